@@ -1,0 +1,220 @@
+<?xml version="1.0"?>
+<!-- Barrett WAM 7-DOF + BH-280 hand. Z up; base link 0.346 below the shoulder, shoulder frame from the anchor table; tip link bh_grasp: palm centre, z out of the palm -->
+<robot name="wam">
+  <link name="wam_base">
+    <collision>
+      <origin xyz="0.17 0.14 0.14" rpy="0 0 0"/>
+      <geometry><box size="0.3 0.3 0.28"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0.22 0.14 0.28" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.11" length="0.12"/></geometry>
+    </collision>
+  </link>
+  <joint name="wam_joint1" type="revolute">
+    <parent link="wam_base"/>
+    <child link="wam_link1"/>
+    <origin xyz="0.22 0.14 0.346" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-2.61799" upper="2.61799" effort="100" velocity="2"/>
+  </joint>
+  <link name="wam_link1">
+    <collision>
+      <origin xyz="0 0 -0.02" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.1" length="0.24"/></geometry>
+    </collision>
+  </link>
+  <joint name="wam_joint2" type="revolute">
+    <parent link="wam_link1"/>
+    <child link="wam_link2"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="-1.97222" upper="1.97222" effort="100" velocity="2"/>
+  </joint>
+  <link name="wam_link2">
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.1"/></geometry>
+    </collision>
+  </link>
+  <joint name="wam_joint3" type="revolute">
+    <parent link="wam_link2"/>
+    <child link="wam_link3"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-2.74017" upper="2.74017" effort="100" velocity="2"/>
+  </joint>
+  <link name="wam_link3">
+    <collision>
+      <origin xyz="0.0225 0 0.32" rpy="0 0.112029 0"/>
+      <geometry><cylinder radius="0.06" length="0.402523"/></geometry>
+    </collision>
+  </link>
+  <joint name="wam_joint4" type="revolute">
+    <parent link="wam_link3"/>
+    <child link="wam_link4"/>
+    <origin xyz="0.045 0 0.55" rpy="0 0 0"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="-0.872665" upper="3.14159" effort="100" velocity="2"/>
+  </joint>
+  <link name="wam_link4">
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.06"/></geometry>
+    </collision>
+  </link>
+  <joint name="wam_joint5" type="revolute">
+    <parent link="wam_link4"/>
+    <child link="wam_link5"/>
+    <origin xyz="-0.045 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-4.79966" upper="1.309" effort="100" velocity="2"/>
+  </joint>
+  <link name="wam_link5">
+    <collision>
+      <origin xyz="0 0 0.155" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.17"/></geometry>
+    </collision>
+  </link>
+  <joint name="wam_joint6" type="revolute">
+    <parent link="wam_link5"/>
+    <child link="wam_link6"/>
+    <origin xyz="0 0 0.3" rpy="0 0 0"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="-1.5708" upper="1.5708" effort="100" velocity="2"/>
+  </joint>
+  <link name="wam_link6">
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.045"/></geometry>
+    </collision>
+  </link>
+  <joint name="wam_joint7" type="revolute">
+    <parent link="wam_link6"/>
+    <child link="wam_link7"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-3.00197" upper="3.00197" effort="100" velocity="2"/>
+  </joint>
+  <link name="wam_link7">
+    <collision>
+      <origin xyz="0 0 0.03" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="0.06"/></geometry>
+    </collision>
+  </link>
+  <joint name="bh_mount" type="fixed">
+    <parent link="wam_link7"/>
+    <child link="bh_grasp"/>
+    <origin xyz="0 0 0.1515" rpy="0 0 0"/>
+  </joint>
+  <link name="bh_grasp">
+    <collision>
+      <origin xyz="0 0 -0.045" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.08"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 -0.01" rpy="0 0 0"/>
+      <geometry><box size="0.12 0.06 0.02"/></geometry>
+    </collision>
+  </link>
+  <joint name="bh_spread1" type="revolute">
+    <parent link="bh_grasp"/>
+    <child link="bh_finger1_base"/>
+    <origin xyz="0 0.025 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="0" upper="3.14159" effort="100" velocity="2"/>
+  </joint>
+  <link name="bh_finger1_base">
+  </link>
+  <joint name="bh_finger1_joint" type="revolute">
+    <parent link="bh_finger1_base"/>
+    <child link="bh_finger1_proximal"/>
+    <origin xyz="0.05 0 0" rpy="0 0 0"/>
+    <axis xyz="0 -1 0"/>
+    <limit lower="0" upper="2.44346" effort="100" velocity="2"/>
+  </joint>
+  <link name="bh_finger1_proximal">
+    <collision>
+      <origin xyz="0 0 0.035" rpy="0 0 0"/>
+      <geometry><box size="0.012 0.016 0.07"/></geometry>
+    </collision>
+  </link>
+  <joint name="bh_finger1_distal_joint" type="revolute">
+    <parent link="bh_finger1_proximal"/>
+    <child link="bh_finger1_distal"/>
+    <origin xyz="0 0 0.07" rpy="0 0 0"/>
+    <axis xyz="0 -1 0"/>
+    <limit lower="0" upper="2.44346" effort="100" velocity="2"/>
+    <mimic joint="bh_finger1_joint" multiplier="0.3333" offset="0.8727"/>
+  </joint>
+  <link name="bh_finger1_distal">
+    <collision>
+      <origin xyz="0 0 0.028" rpy="0 0 0"/>
+      <geometry><box size="0.012 0.016 0.056"/></geometry>
+    </collision>
+  </link>
+  <joint name="bh_spread2" type="revolute">
+    <parent link="bh_grasp"/>
+    <child link="bh_finger2_base"/>
+    <origin xyz="0 -0.025 0" rpy="0 0 0"/>
+    <axis xyz="0 0 -1"/>
+    <limit lower="0" upper="3.14159" effort="100" velocity="2"/>
+    <mimic joint="bh_spread1" multiplier="1" offset="0"/>
+  </joint>
+  <link name="bh_finger2_base">
+  </link>
+  <joint name="bh_finger2_joint" type="revolute">
+    <parent link="bh_finger2_base"/>
+    <child link="bh_finger2_proximal"/>
+    <origin xyz="0.05 0 0" rpy="0 0 0"/>
+    <axis xyz="0 -1 0"/>
+    <limit lower="0" upper="2.44346" effort="100" velocity="2"/>
+  </joint>
+  <link name="bh_finger2_proximal">
+    <collision>
+      <origin xyz="0 0 0.035" rpy="0 0 0"/>
+      <geometry><box size="0.012 0.016 0.07"/></geometry>
+    </collision>
+  </link>
+  <joint name="bh_finger2_distal_joint" type="revolute">
+    <parent link="bh_finger2_proximal"/>
+    <child link="bh_finger2_distal"/>
+    <origin xyz="0 0 0.07" rpy="0 0 0"/>
+    <axis xyz="0 -1 0"/>
+    <limit lower="0" upper="2.44346" effort="100" velocity="2"/>
+    <mimic joint="bh_finger2_joint" multiplier="0.3333" offset="0.8727"/>
+  </joint>
+  <link name="bh_finger2_distal">
+    <collision>
+      <origin xyz="0 0 0.028" rpy="0 0 0"/>
+      <geometry><box size="0.012 0.016 0.056"/></geometry>
+    </collision>
+  </link>
+  <joint name="bh_finger3_joint" type="revolute">
+    <parent link="bh_grasp"/>
+    <child link="bh_finger3_proximal"/>
+    <origin xyz="-0.05 0 0" rpy="0 0 0"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="0" upper="2.44346" effort="100" velocity="2"/>
+  </joint>
+  <link name="bh_finger3_proximal">
+    <collision>
+      <origin xyz="0 0 0.035" rpy="0 0 0"/>
+      <geometry><box size="0.012 0.016 0.07"/></geometry>
+    </collision>
+  </link>
+  <joint name="bh_finger3_distal_joint" type="revolute">
+    <parent link="bh_finger3_proximal"/>
+    <child link="bh_finger3_distal"/>
+    <origin xyz="0 0 0.07" rpy="0 0 0"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="0" upper="2.44346" effort="100" velocity="2"/>
+    <mimic joint="bh_finger3_joint" multiplier="0.3333" offset="0.8727"/>
+  </joint>
+  <link name="bh_finger3_distal">
+    <collision>
+      <origin xyz="0 0 0.028" rpy="0 0 0"/>
+      <geometry><box size="0.012 0.016 0.056"/></geometry>
+    </collision>
+  </link>
+</robot>

@@ -1,0 +1,313 @@
+//! `cage`: plan how a robot arm opens doors and drawers with caging grasps.
+//!
+//! Exit codes: 0 success, 1 negative result (e.g. the home configuration collides),
+//! 2 bad input. Data goes to stdout (`--format json` for machines), logs to stderr.
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Context, Result, bail};
+use cage_core::math::{pose_to_matrix, quat_wxyz};
+use cage_core::render::{View, render_svg, scene_layers, write_image};
+use cage_core::scene::{CheckReport, Scene, SceneOptions};
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+#[derive(Parser)]
+#[command(
+    name = "cage",
+    version,
+    about = "Manipulation planning with caging grasps",
+    propagate_version = true
+)]
+struct Cli {
+    #[command(flatten)]
+    global: Global,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Args)]
+#[command(next_help_heading = "Global options")]
+struct Global {
+    /// Folder searched for `package://NAME/...` mesh URIs (repeatable; also CAGE_PACKAGE_PATH).
+    #[arg(long = "package-path", global = true, value_name = "DIR")]
+    package_paths: Vec<PathBuf>,
+    /// Output format for results on stdout.
+    #[arg(long, global = true, value_enum, default_value_t = Format::Text)]
+    format: Format,
+    /// Print less on stderr.
+    #[arg(short, long, global = true)]
+    quiet: bool,
+}
+
+#[derive(Copy, Clone, PartialEq, Eq, ValueEnum)]
+enum Format {
+    Text,
+    Json,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Load a scene and report on its robot, object, collision setup and seed grasp.
+    Check {
+        /// Scene file (TOML).
+        scene: PathBuf,
+    },
+    /// Print every link pose of the robot at a configuration.
+    Fk {
+        scene: PathBuf,
+        /// Joint values (radians / metres), one per planned joint; default: home.
+        #[arg(long, num_args = 1.., allow_negative_numbers = true, value_delimiter = ',')]
+        q: Option<Vec<f64>>,
+    },
+    /// Draw the scene's collision geometry in orthographic views (SVG or PNG).
+    Render {
+        scene: PathBuf,
+        /// Joint values; default: home.
+        #[arg(long, num_args = 1.., allow_negative_numbers = true, value_delimiter = ',')]
+        q: Option<Vec<f64>>,
+        /// Object configuration; default: the task start.
+        #[arg(long, num_args = 1.., allow_negative_numbers = true, value_delimiter = ',')]
+        rho: Option<Vec<f64>>,
+        /// Output image (.svg or .png).
+        #[arg(short, long, default_value = "scene.png")]
+        output: PathBuf,
+        /// front, side, top or all.
+        #[arg(long, default_value = "all")]
+        view: String,
+        /// Also draw the hand alone at the seed grasp (translucent blue).
+        #[arg(long)]
+        seed: bool,
+        /// Draw only the hand and the object (hide the arm and obstacles).
+        #[arg(long)]
+        hand_only: bool,
+        /// Overwrite an existing output file.
+        #[arg(long)]
+        force: bool,
+    },
+}
+
+fn load(scene: &PathBuf, g: &Global) -> Result<Scene> {
+    Ok(Scene::load(
+        scene,
+        &SceneOptions {
+            package_paths: g.package_paths.clone(),
+        },
+    )?)
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(&cli) {
+        Ok(code) => code,
+        Err(e) => {
+            if let Some(io) = e.downcast_ref::<std::io::Error>()
+                && io.kind() == std::io::ErrorKind::BrokenPipe
+            {
+                return ExitCode::SUCCESS;
+            }
+            if cli.global.format == Format::Json {
+                let kind = e
+                    .downcast_ref::<cage_core::Error>()
+                    .map(|c| c.kind())
+                    .unwrap_or("error");
+                let msg = format!("{e:#}");
+                println!(
+                    "{}",
+                    serde_json::json!({ "error": { "kind": kind, "message": msg } })
+                );
+            }
+            eprintln!("error: {e}");
+            for cause in e.chain().skip(1) {
+                eprintln!("  caused by: {cause}");
+            }
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn run(cli: &Cli) -> Result<ExitCode> {
+    let g = &cli.global;
+    let mut out = std::io::stdout().lock();
+    match &cli.command {
+        Command::Check { scene } => {
+            let s = load(scene, g)?;
+            let r = s.check();
+            if g.format == Format::Json {
+                writeln!(out, "{}", serde_json::to_string_pretty(&r)?)?;
+            } else {
+                print_check(&mut out, &r)?;
+            }
+            Ok(if r.home.in_collision || r.seed_grasp.clearance < 0.0 {
+                ExitCode::from(1)
+            } else {
+                ExitCode::SUCCESS
+            })
+        }
+        Command::Fk { scene, q } => {
+            let s = load(scene, g)?;
+            let q = q.clone().unwrap_or_else(|| s.home.clone());
+            s.robot.tree.check_q(&q, "--q")?;
+            let mut data = s.robot.data();
+            let tip = s.robot.forward_kinematics(&q, &s.base_pose, &mut data);
+            let names = s.robot.tree.link_names();
+            if g.format == Format::Json {
+                let links: Vec<_> = names
+                    .iter()
+                    .zip(&data.poses)
+                    .map(|(n, p)| serde_json::json!({ "link": n, "matrix": pose_to_matrix(p) }))
+                    .collect();
+                let v = serde_json::json!({ "joint_names": s.robot.tree.joint_names(), "q": q, "tip": pose_to_matrix(&tip), "links": links });
+                writeln!(out, "{}", serde_json::to_string_pretty(&v)?)?;
+            } else {
+                writeln!(
+                    out,
+                    "{:<28} {:>10} {:>10} {:>10}   quaternion (w, x, y, z)",
+                    "link", "x", "y", "z"
+                )?;
+                for (n, p) in names.iter().zip(&data.poses) {
+                    let t = p.translation.vector;
+                    let qw = quat_wxyz(p);
+                    writeln!(
+                        out,
+                        "{n:<28} {:>10.5} {:>10.5} {:>10.5}   ({:.5}, {:.5}, {:.5}, {:.5})",
+                        t.x, t.y, t.z, qw[0], qw[1], qw[2], qw[3]
+                    )?;
+                }
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Render {
+            scene,
+            q,
+            rho,
+            output,
+            view,
+            seed,
+            hand_only,
+            force,
+        } => {
+            let s = load(scene, g)?;
+            let views = View::parse_list(view)?;
+            let q = q.clone().unwrap_or_else(|| s.home.clone());
+            let rho = rho.clone().unwrap_or_else(|| s.start.clone());
+            s.robot.tree.check_q(&q, "--q")?;
+            s.object.check_rho(&rho, "--rho")?;
+            if output.exists() && !force {
+                bail!("{} exists; pass --force to overwrite it", output.display());
+            }
+            let mut data = s.world.data();
+            s.world.place(&s.base_pose, &q, &rho, &mut data);
+            let ghost = seed.then(|| s.object.task_frame(&rho, &mut data.object) * s.seed_grasp);
+            s.world.place(&s.base_pose, &q, &rho, &mut data);
+            let mut layers = scene_layers(&s.world, &data, ghost.as_ref());
+            if *hand_only {
+                layers.retain(|l| {
+                    l.shape.group == cage_core::collision::Group::Object || l.fill == "#2e86de"
+                });
+            }
+            let title = format!("{} — q = {:?}, rho = {:?}", s.name, round(&q), round(&rho));
+            write_image(&render_svg(&layers, &views, &title), output)
+                .with_context(|| format!("writing {}", output.display()))?;
+            if !g.quiet {
+                eprintln!("wrote {}", output.display());
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}
+
+fn round(v: &[f64]) -> Vec<f64> {
+    v.iter().map(|x| (x * 1000.0).round() / 1000.0).collect()
+}
+
+fn print_check(out: &mut impl Write, r: &CheckReport) -> std::io::Result<()> {
+    writeln!(out, "scene {} ({})", r.scene, r.file)?;
+    let rb = &r.robot;
+    writeln!(
+        out,
+        "robot {} from {}: {} DOF, chain {} -> {}, {} links, {} collision shapes",
+        rb.name, rb.urdf, rb.dof, rb.base_link, rb.tip_link, rb.links, rb.collision_shapes
+    )?;
+    for j in &rb.joints {
+        writeln!(
+            out,
+            "  {:<24} {:<10} [{:>8.4}, {:>8.4}]",
+            j.name, j.kind, j.lower, j.upper
+        )?;
+    }
+    writeln!(out, "  hand links: {}", rb.hand_links.join(", "))?;
+    if !rb.frozen_joints.is_empty() {
+        let f: Vec<String> = rb
+            .frozen_joints
+            .iter()
+            .map(|(n, v)| format!("{n}={v:.4}"))
+            .collect();
+        writeln!(out, "  frozen joints: {}", f.join(", "))?;
+    }
+    let ob = &r.object;
+    writeln!(
+        out,
+        "object {} from {}: {} links, {} collision shapes, handle {}",
+        ob.name, ob.urdf, ob.links, ob.collision_shapes, ob.handle_link
+    )?;
+    for j in &ob.joints {
+        writeln!(
+            out,
+            "  {:<24} {:<10} range [{:.4}, {:.4}]",
+            j.name, j.kind, j.lower, j.upper
+        )?;
+    }
+    writeln!(
+        out,
+        "obstacles: {} ({} shapes)",
+        r.obstacles, r.obstacle_shapes
+    )?;
+    writeln!(
+        out,
+        "task: rho {:?} -> {:?}, step {}",
+        r.task.start, r.task.goal, r.task.step
+    )?;
+    let c = &r.collision;
+    writeln!(
+        out,
+        "collision: margin {} m; pairs checked: {} self, {} environment, {} object; {} allowed self pairs",
+        c.margin,
+        c.self_pairs_checked,
+        c.environment_pairs_checked,
+        c.object_pairs_checked,
+        c.allowed.len()
+    )?;
+    for a in &c.allowed {
+        writeln!(out, "  allowed {:<22} {:<22} ({:?})", a.a, a.b, a.reason)?;
+    }
+    if r.home.in_collision {
+        writeln!(out, "home {:?}: IN COLLISION", r.home.q)?;
+        for k in &r.home.contacts {
+            writeln!(
+                out,
+                "  {} ({:?}) x {} ({:?}): distance {:.4} m",
+                k.a, k.a_group, k.b, k.b_group, k.distance
+            )?;
+        }
+    } else {
+        writeln!(out, "home {:?}: collision-free", r.home.q)?;
+    }
+    let s = &r.seed_grasp;
+    writeln!(
+        out,
+        "seed grasp: hand-object clearance {:.4} m ({} to {}){}; {:.3} m from the first joint (chain length {:.3} m)",
+        s.clearance,
+        s.closest_hand_link,
+        s.closest_object_link,
+        if s.hits_environment {
+            ", HITS THE ENVIRONMENT"
+        } else {
+            ""
+        },
+        s.distance_from_first_joint,
+        s.chain_length
+    )?;
+    Ok(())
+}

@@ -1,0 +1,154 @@
+//! The one error type of cage-core.
+//!
+//! Every variant names the file (or `<string>` for in-memory input), the element and the
+//! offending value, so that a message alone tells the user what to fix. Failure to find a
+//! plan is never an error: planners return a status.
+
+use std::path::PathBuf;
+
+/// Result alias used throughout cage-core.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// Errors for bad input. Planning failures are statuses, not errors.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// A file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// The URDF text is not valid URDF XML.
+    #[error("{file}: malformed URDF: {message}")]
+    Urdf { file: String, message: String },
+    /// The scene file is not valid TOML or does not match the scene schema.
+    #[error("{file}: malformed scene: {message}")]
+    Scene { file: String, message: String },
+    /// A mesh file could not be found, read or turned into a collision shape.
+    #[error("{file}: link `{link}`: mesh `{mesh}`: {message}")]
+    Mesh {
+        file: String,
+        link: String,
+        mesh: String,
+        message: String,
+    },
+    /// A `package://` URI whose package is not on the search path.
+    #[error(
+        "{file}: link `{link}`: cannot resolve `{uri}`: package `{package}` not found in the search path [{searched}] (set `package_paths` in the scene, pass --package-path, or set CAGE_PACKAGE_PATH)"
+    )]
+    Package {
+        file: String,
+        link: String,
+        uri: String,
+        package: String,
+        searched: String,
+    },
+    /// A name (link, joint, ...) that does not exist where it was looked up.
+    #[error("{file}: unknown {kind} `{name}`{}", known_hint(.known))]
+    UnknownName {
+        file: String,
+        kind: &'static str,
+        name: String,
+        known: Vec<String>,
+    },
+    /// A well-formed model that cage cannot use as asked (a planar joint in the chain, a tip
+    /// that is not below the base, a cycle, ...).
+    #[error("{file}: {element} `{name}`: {message}")]
+    Model {
+        file: String,
+        element: &'static str,
+        name: String,
+        message: String,
+    },
+    /// A number that must be finite is not.
+    #[error("{file}: {element}: value {value} is not finite")]
+    NonFinite {
+        file: String,
+        element: String,
+        value: f64,
+    },
+    /// A value outside its allowed range.
+    #[error("{file}: {element}: value {value} outside the allowed range [{lower}, {upper}]")]
+    OutOfRange {
+        file: String,
+        element: String,
+        value: f64,
+        lower: f64,
+        upper: f64,
+    },
+    /// An array of the wrong length or shape.
+    #[error("{what}: expected {expected} values, got {got}")]
+    Dimension {
+        what: String,
+        expected: usize,
+        got: usize,
+    },
+    /// Anything else about an argument (a pose that is not rigid, an empty list, ...).
+    #[error("{what}: {message}")]
+    Invalid { what: String, message: String },
+}
+
+fn known_hint(known: &[String]) -> String {
+    if known.is_empty() {
+        return String::new();
+    }
+    const SHOW: usize = 12;
+    let mut s = String::from(" (known: ");
+    s.push_str(
+        &known
+            .iter()
+            .take(SHOW)
+            .cloned()
+            .collect::<Vec<_>>()
+            .join(", "),
+    );
+    if known.len() > SHOW {
+        s.push_str(&format!(", ... {} more", known.len() - SHOW));
+    }
+    s.push(')');
+    s
+}
+
+impl Error {
+    /// A short machine-readable kind, used by the CLI's JSON output and the Python exception tree.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Error::Io { .. } => "io",
+            Error::Urdf { .. } => "urdf",
+            Error::Scene { .. } => "scene",
+            Error::Mesh { .. } | Error::Package { .. } => "mesh",
+            Error::UnknownName { .. } => "unknown_name",
+            Error::Model { .. } => "model",
+            Error::NonFinite { .. } | Error::OutOfRange { .. } | Error::Dimension { .. } => "value",
+            Error::Invalid { .. } => "value",
+        }
+    }
+
+    pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Error::Io {
+            path: path.into(),
+            source,
+        }
+    }
+}
+
+/// Checks that every value is finite, naming the element on failure.
+pub(crate) fn check_finite(file: &str, element: &str, values: &[f64]) -> Result<()> {
+    for (i, &v) in values.iter().enumerate() {
+        if !v.is_finite() {
+            let element = if values.len() > 1 {
+                format!("{element}[{i}]")
+            } else {
+                element.to_string()
+            };
+            return Err(Error::NonFinite {
+                file: file.to_string(),
+                element,
+                value: v,
+            });
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,306 @@
+//! Collision shapes as the user wrote them, and their parry counterparts.
+//!
+//! Entry points: [`ShapeSpec`] (URDF convention: cylinders and capsules along z),
+//! [`Collider`] (the spec plus the parry shape and a bounding sphere), [`MeshMode`],
+//! [`resolve_uri`] (relative paths, `file://`, `package://NAME/...` from a search path).
+//!
+//! parry's cylinders and capsules lie along y; the one rotation that converts them lives in
+//! [`Collider::new`].
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use nalgebra::{Point3, UnitQuaternion};
+use parry3d_f64::shape::SharedShape;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::math::{Pose, Real, Vec3};
+
+/// How mesh collision geometry is represented.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MeshMode {
+    /// The convex hull of the mesh's vertices (default: fast and robust).
+    #[default]
+    ConvexHull,
+    /// The exact triangle mesh (slower; surfaces only, no volume).
+    Trimesh,
+}
+
+/// A collision shape in the URDF convention, placed by `origin` in its link's frame.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ShapeKind {
+    /// A box with the given half extents.
+    Box { half_extents: [Real; 3] },
+    /// A cylinder along z, centred at its origin.
+    Cylinder { radius: Real, length: Real },
+    /// A capsule along z (length of the cylindrical part), centred at its origin.
+    Capsule { radius: Real, length: Real },
+    /// A sphere.
+    Sphere { radius: Real },
+    /// A convex polyhedron (the hull of a mesh), vertices and outward triangles.
+    Convex {
+        vertices: Arc<Vec<[Real; 3]>>,
+        faces: Arc<Vec<[u32; 3]>>,
+    },
+    /// A triangle mesh.
+    Trimesh {
+        vertices: Arc<Vec<[Real; 3]>>,
+        faces: Arc<Vec<[u32; 3]>>,
+    },
+}
+
+impl ShapeKind {
+    /// A short name: box, cylinder, capsule, sphere, convex, trimesh.
+    pub fn name(&self) -> &'static str {
+        match self {
+            ShapeKind::Box { .. } => "box",
+            ShapeKind::Cylinder { .. } => "cylinder",
+            ShapeKind::Capsule { .. } => "capsule",
+            ShapeKind::Sphere { .. } => "sphere",
+            ShapeKind::Convex { .. } => "convex",
+            ShapeKind::Trimesh { .. } => "trimesh",
+        }
+    }
+}
+
+/// A shape and where it sits in its link's frame (URDF convention).
+#[derive(Debug, Clone)]
+pub struct ShapeSpec {
+    pub kind: ShapeKind,
+    pub origin: Pose,
+}
+
+/// A shape ready for queries: the spec, the parry shape with its parry-convention pose in the
+/// link frame, and a bounding sphere in the link frame for culling.
+#[derive(Clone)]
+pub struct Collider {
+    pub spec: ShapeSpec,
+    pub shape: SharedShape,
+    /// Pose of the parry shape in the link frame.
+    pub local: Pose,
+    /// Bounding-sphere centre in the link frame.
+    pub center: Point3<Real>,
+    pub radius: Real,
+}
+
+impl std::fmt::Debug for Collider {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Collider")
+            .field("kind", &self.spec.kind.name())
+            .field("origin", &self.spec.origin)
+            .field("radius", &self.radius)
+            .finish()
+    }
+}
+
+impl Collider {
+    /// Builds the parry shape for a spec. `what` names the element for errors.
+    pub fn new(spec: ShapeSpec, what: &str) -> Result<Self> {
+        let bad = |message: String| Error::Invalid {
+            what: what.to_string(),
+            message,
+        };
+        let positive = |name: &str, v: Real| -> Result<()> {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(bad(format!("{name} must be positive and finite, got {v}")))
+            }
+        };
+        // parry's cylinder/capsule axis is y; URDF's is z. Rx(+90°) maps y to z.
+        let y_to_z = Pose::from_parts(
+            nalgebra::Translation3::identity(),
+            UnitQuaternion::from_axis_angle(&Vec3::x_axis(), std::f64::consts::FRAC_PI_2),
+        );
+        let (shape, local) = match &spec.kind {
+            ShapeKind::Box { half_extents: h } => {
+                for (i, &v) in h.iter().enumerate() {
+                    positive(&format!("box size[{i}]"), v)?;
+                }
+                (SharedShape::cuboid(h[0], h[1], h[2]), spec.origin)
+            }
+            ShapeKind::Cylinder { radius, length } => {
+                positive("cylinder radius", *radius)?;
+                positive("cylinder length", *length)?;
+                (
+                    SharedShape::cylinder(length / 2.0, *radius),
+                    spec.origin * y_to_z,
+                )
+            }
+            ShapeKind::Capsule { radius, length } => {
+                positive("capsule radius", *radius)?;
+                if !(length.is_finite() && *length >= 0.0) {
+                    return Err(bad(format!("capsule length must be ≥ 0, got {length}")));
+                }
+                (
+                    SharedShape::capsule_y(length / 2.0, *radius),
+                    spec.origin * y_to_z,
+                )
+            }
+            ShapeKind::Sphere { radius } => {
+                positive("sphere radius", *radius)?;
+                (SharedShape::ball(*radius), spec.origin)
+            }
+            ShapeKind::Convex { vertices, faces } => {
+                let pts: Vec<Point3<Real>> = vertices.iter().map(|v| Point3::from(*v)).collect();
+                let shape = SharedShape::convex_mesh(pts, faces).ok_or_else(|| {
+                    bad("degenerate convex hull (flat or fewer than 4 points)".into())
+                })?;
+                (shape, spec.origin)
+            }
+            ShapeKind::Trimesh { vertices, faces } => {
+                let pts: Vec<Point3<Real>> = vertices.iter().map(|v| Point3::from(*v)).collect();
+                let shape = SharedShape::trimesh(pts, faces.to_vec())
+                    .map_err(|e| bad(format!("invalid triangle mesh: {e}")))?;
+                (shape, spec.origin)
+            }
+        };
+        let bs = shape.compute_local_bounding_sphere();
+        let center = local * bs.center;
+        Ok(Collider {
+            radius: bs.radius,
+            center,
+            shape,
+            local,
+            spec,
+        })
+    }
+}
+
+/// Resolves a mesh URI from a URDF: `package://NAME/rest` (searched in `package_paths`, then
+/// in the `CAGE_PACKAGE_PATH` environment variable, colon-separated), `file://path`, or a
+/// path relative to `base_dir` (the URDF's folder). Never shells out to ROS tools.
+pub fn resolve_uri(
+    uri: &str,
+    base_dir: Option<&Path>,
+    package_paths: &[PathBuf],
+) -> std::result::Result<PathBuf, (String, String)> {
+    if let Some(rest) = uri.strip_prefix("package://") {
+        let (package, tail) = rest.split_once('/').unwrap_or((rest, ""));
+        let mut searched: Vec<PathBuf> = package_paths.to_vec();
+        if let Ok(env) = std::env::var("CAGE_PACKAGE_PATH") {
+            searched.extend(env.split(':').filter(|s| !s.is_empty()).map(PathBuf::from));
+        }
+        for dir in &searched {
+            let candidate = dir.join(package);
+            if candidate.is_dir() {
+                return Ok(candidate.join(tail));
+            }
+            if dir.file_name().is_some_and(|n| n == package) && dir.is_dir() {
+                return Ok(dir.join(tail));
+            }
+        }
+        let list = searched
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ");
+        return Err((package.to_string(), list));
+    }
+    let path = uri.strip_prefix("file://").unwrap_or(uri);
+    let p = PathBuf::from(path);
+    Ok(match base_dir {
+        Some(b) if p.is_relative() => b.join(p),
+        _ => p,
+    })
+}
+
+/// Loads a mesh file (STL, OBJ, COLLADA) as vertices and triangles, scaled.
+pub fn load_mesh(
+    path: &Path,
+    scale: [Real; 3],
+) -> std::result::Result<(Vec<[Real; 3]>, Vec<[u32; 3]>), String> {
+    let loader = mesh_loader::Loader::default();
+    let scene = loader
+        .load(path)
+        .map_err(|e| format!("{} ({})", e, path.display()))?;
+    let mut vertices = Vec::new();
+    let mut faces = Vec::new();
+    for mesh in &scene.meshes {
+        let offset = vertices.len() as u32;
+        vertices.extend(mesh.vertices.iter().map(|v| {
+            [
+                v[0] as Real * scale[0],
+                v[1] as Real * scale[1],
+                v[2] as Real * scale[2],
+            ]
+        }));
+        faces.extend(
+            mesh.faces
+                .iter()
+                .map(|f| [f[0] + offset, f[1] + offset, f[2] + offset]),
+        );
+    }
+    if vertices.is_empty() {
+        return Err(format!("no vertices in {}", path.display()));
+    }
+    Ok((vertices, faces))
+}
+
+/// The convex hull of a point set, as vertices and outward triangles.
+pub fn convex_hull(
+    points: &[[Real; 3]],
+) -> std::result::Result<(Vec<[Real; 3]>, Vec<[u32; 3]>), String> {
+    let pts: Vec<Point3<Real>> = points.iter().map(|p| Point3::from(*p)).collect();
+    if pts.len() < 4 {
+        return Err(format!("{} points cannot make a solid hull", pts.len()));
+    }
+    let (v, f) = parry3d_f64::transformation::try_convex_hull(&pts)
+        .map_err(|e| format!("convex hull failed: {e:?}"))?;
+    if f.is_empty() {
+        return Err("degenerate (flat) mesh: empty convex hull".into());
+    }
+    Ok((v.iter().map(|p| [p.x, p.y, p.z]).collect(), f))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use parry3d_f64::query;
+
+    #[test]
+    fn urdf_cylinder_lies_along_z() {
+        let spec = ShapeSpec {
+            kind: ShapeKind::Cylinder {
+                radius: 0.05,
+                length: 1.0,
+            },
+            origin: Pose::identity(),
+        };
+        let c = Collider::new(spec, "test").unwrap();
+        let ball = SharedShape::ball(0.01);
+        // A point 0.45 up z is inside; 0.45 along y is not.
+        let up = Pose::translation(0.0, 0.0, 0.45);
+        let side = Pose::translation(0.0, 0.45, 0.0);
+        assert!(query::intersection_test(&c.local, c.shape.as_ref(), &up, ball.as_ref()).unwrap());
+        assert!(
+            !query::intersection_test(&c.local, c.shape.as_ref(), &side, ball.as_ref()).unwrap()
+        );
+    }
+
+    #[test]
+    fn package_uri_resolution() {
+        let dir = std::env::temp_dir().join(format!("cage-pkg-{}", std::process::id()));
+        std::fs::create_dir_all(dir.join("mypkg/meshes")).unwrap();
+        let p = resolve_uri("package://mypkg/meshes/a.stl", None, &[dir.clone()]).unwrap();
+        assert_eq!(p, dir.join("mypkg/meshes/a.stl"));
+        let err = resolve_uri("package://nopkg/a.stl", None, &[dir.clone()]).unwrap_err();
+        assert_eq!(err.0, "nopkg");
+        let rel = resolve_uri("meshes/b.stl", Some(Path::new("/x/y")), &[]).unwrap();
+        assert_eq!(rel, PathBuf::from("/x/y/meshes/b.stl"));
+        let abs = resolve_uri("file:///m/c.stl", Some(Path::new("/x")), &[]).unwrap();
+        assert_eq!(abs, PathBuf::from("/m/c.stl"));
+        std::fs::remove_dir_all(dir).ok();
+    }
+
+    #[test]
+    fn non_positive_sizes_are_refused() {
+        let spec = ShapeSpec {
+            kind: ShapeKind::Sphere { radius: -1.0 },
+            origin: Pose::identity(),
+        };
+        assert!(Collider::new(spec, "x").is_err());
+    }
+}

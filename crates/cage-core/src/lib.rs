@@ -1,0 +1,18 @@
+//! cage-core: robot models, kinematics, collision and caging-grasp planning.
+//!
+//! Modules: [`math`] (poses, conventions), [`error`], [`geometry`] (shapes, meshes,
+//! `package://`), [`model`] (URDF → kinematic trees, robots, FK, Jacobians), [`object`]
+//! (articulated objects), [`collision`] (the collision world and its queries), [`scene`]
+//! (scene files), [`render`] (orthographic pictures).
+pub mod collision;
+pub mod error;
+pub mod geometry;
+pub mod math;
+pub mod model;
+pub mod object;
+pub mod render;
+pub mod scene;
+
+pub use error::{Error, Result};
+pub use math::{Pose, Real};
+pub use model::{KinData, KinematicTree, RobotModel, RobotOptions};

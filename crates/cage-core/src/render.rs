@@ -1,0 +1,400 @@
+//! Orthographic pictures of a scene's collision geometry.
+//!
+//! Entry points: [`render_svg`] (SVG text), [`write_image`] (`.svg`, or `.png` rasterized by
+//! resvg), [`View`], [`Layer`]. Each shape is projected to the view plane and drawn as the
+//! convex outline of its projection, far to near; later issues add layers (grasp sets,
+//! feasibility maps) through [`Layer`].
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use nalgebra::{Point3, Vector3};
+
+use crate::collision::{Group, PlacedShape};
+use crate::error::{Error, Result};
+use crate::geometry::ShapeKind;
+use crate::math::{Pose, Real};
+
+/// A view direction.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum View {
+    /// Looking along +y: x to the right, z up.
+    Front,
+    /// Looking along −x: y to the right, z up.
+    Side,
+    /// Looking down −z: x to the right, y up.
+    Top,
+}
+
+impl View {
+    pub fn name(self) -> &'static str {
+        match self {
+            View::Front => "front (looking +y)",
+            View::Side => "side (looking -x)",
+            View::Top => "top (looking -z)",
+        }
+    }
+
+    /// Parses `front`, `side`, `top`, or `all`.
+    pub fn parse_list(s: &str) -> Result<Vec<View>> {
+        match s {
+            "front" => Ok(vec![View::Front]),
+            "side" => Ok(vec![View::Side]),
+            "top" => Ok(vec![View::Top]),
+            "all" => Ok(vec![View::Front, View::Side, View::Top]),
+            other => Err(Error::Invalid {
+                what: "view".into(),
+                message: format!("`{other}` is not one of front, side, top, all"),
+            }),
+        }
+    }
+
+    /// (right, up, towards the viewer).
+    fn axes(self) -> (Vector3<Real>, Vector3<Real>, Vector3<Real>) {
+        match self {
+            View::Front => (Vector3::x(), Vector3::z(), -Vector3::y()),
+            View::Side => (Vector3::y(), Vector3::z(), Vector3::x()),
+            View::Top => (Vector3::x(), Vector3::y(), Vector3::z()),
+        }
+    }
+}
+
+/// One thing to draw: a shape with a style.
+#[derive(Debug, Clone)]
+pub struct Layer<'a> {
+    pub shape: PlacedShape<'a>,
+    pub fill: &'static str,
+    pub stroke: &'static str,
+    pub opacity: Real,
+}
+
+/// Colours by group (and the hand and handle, which matter most here).
+pub fn style(group: Group, is_hand: bool, is_handle: bool) -> (&'static str, &'static str) {
+    match (group, is_hand, is_handle) {
+        (Group::Robot, true, _) => ("#f0a04b", "#8a5311"),
+        (Group::Robot, false, _) => ("#aab4bf", "#4a5561"),
+        (Group::Object, _, true) => ("#d9534f", "#7a1f1c"),
+        (Group::Object, _, false) => ("#d8b48a", "#7a5a35"),
+        (Group::Environment, _, _) => ("#9cc7e6", "#3b6f94"),
+    }
+}
+
+fn outline_points(
+    kind: &ShapeKind,
+    pose: &Pose,
+    right: &Vector3<Real>,
+    up: &Vector3<Real>,
+) -> Vec<Point3<Real>> {
+    let circle = |c: Point3<Real>,
+                  r: Real,
+                  a: Vector3<Real>,
+                  b: Vector3<Real>,
+                  out: &mut Vec<Point3<Real>>| {
+        for k in 0..32 {
+            let t = k as Real / 32.0 * std::f64::consts::TAU;
+            out.push(c + (a * t.cos() + b * t.sin()) * r);
+        }
+    };
+    let mut pts = Vec::new();
+    match kind {
+        ShapeKind::Box { half_extents: h } => {
+            for sx in [-1.0, 1.0] {
+                for sy in [-1.0, 1.0] {
+                    for sz in [-1.0, 1.0] {
+                        pts.push(pose * Point3::new(sx * h[0], sy * h[1], sz * h[2]));
+                    }
+                }
+            }
+        }
+        ShapeKind::Cylinder { radius, length } => {
+            let (a, b) = (pose.rotation * Vector3::x(), pose.rotation * Vector3::y());
+            for s in [-0.5, 0.5] {
+                circle(
+                    pose * Point3::new(0.0, 0.0, s * length),
+                    *radius,
+                    a,
+                    b,
+                    &mut pts,
+                );
+            }
+        }
+        ShapeKind::Capsule { radius, length } => {
+            for s in [-0.5, 0.5] {
+                circle(
+                    pose * Point3::new(0.0, 0.0, s * length),
+                    *radius,
+                    *right,
+                    *up,
+                    &mut pts,
+                );
+            }
+        }
+        ShapeKind::Sphere { radius } => {
+            circle(pose * Point3::origin(), *radius, *right, *up, &mut pts)
+        }
+        ShapeKind::Convex { vertices, .. } | ShapeKind::Trimesh { vertices, .. } => {
+            pts.extend(vertices.iter().map(|v| pose * Point3::from(*v)));
+        }
+    }
+    pts
+}
+
+/// Andrew's monotone chain on 2-D points.
+fn hull_2d(mut p: Vec<[Real; 2]>) -> Vec<[Real; 2]> {
+    p.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    p.dedup();
+    if p.len() < 3 {
+        return p;
+    }
+    let cross = |o: [Real; 2], a: [Real; 2], b: [Real; 2]| {
+        (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    };
+    let mut h: Vec<[Real; 2]> = Vec::with_capacity(2 * p.len());
+    for pass in 0..2 {
+        let start = h.len();
+        let iter: Box<dyn Iterator<Item = &[Real; 2]>> = if pass == 0 {
+            Box::new(p.iter())
+        } else {
+            Box::new(p.iter().rev())
+        };
+        for &q in iter {
+            while h.len() >= start + 2 && cross(h[h.len() - 2], h[h.len() - 1], q) <= 0.0 {
+                h.pop();
+            }
+            h.push(q);
+        }
+        h.pop();
+    }
+    h
+}
+
+/// An SVG picture of the layers in the given views, side by side, with a common scale.
+pub fn render_svg(layers: &[Layer<'_>], views: &[View], title: &str) -> String {
+    const PANEL: Real = 520.0;
+    const PAD: Real = 30.0;
+    // Project every layer in every view.
+    let mut projected: Vec<Vec<(Real, Vec<[Real; 2]>)>> = Vec::new();
+    let mut extent: Real = 1e-3;
+    let mut boxes = Vec::new();
+    for &v in views {
+        let (right, up, toward) = v.axes();
+        let mut polys = Vec::new();
+        let (mut lo, mut hi) = ([Real::INFINITY; 2], [Real::NEG_INFINITY; 2]);
+        for layer in layers {
+            let pts = outline_points(layer.shape.kind, &layer.shape.pose, &right, &up);
+            let depth = layer.shape.pose.translation.vector.dot(&toward);
+            let p2: Vec<[Real; 2]> = pts
+                .iter()
+                .map(|p| [p.coords.dot(&right), p.coords.dot(&up)])
+                .collect();
+            for q in &p2 {
+                for k in 0..2 {
+                    lo[k] = lo[k].min(q[k]);
+                    hi[k] = hi[k].max(q[k]);
+                }
+            }
+            polys.push((depth, hull_2d(p2)));
+        }
+        if lo[0].is_finite() {
+            extent = extent.max(hi[0] - lo[0]).max(hi[1] - lo[1]);
+        }
+        boxes.push((lo, hi));
+        projected.push(polys);
+    }
+    let scale = (PANEL - 2.0 * PAD) / extent;
+    let width = PANEL * views.len() as Real;
+    let height = PANEL + 30.0;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" viewBox="0 0 {width} {height}" font-family="DejaVu Sans, sans-serif">"#
+    );
+    let _ = writeln!(s, r##"<rect width="100%" height="100%" fill="#ffffff"/>"##);
+    let _ = writeln!(
+        s,
+        r##"<text x="10" y="20" font-size="15" fill="#222">{}</text>"##,
+        xml_escape(title)
+    );
+    for (i, (v, polys)) in views.iter().zip(&projected).enumerate() {
+        let (lo, hi) = boxes[i];
+        let ox = i as Real * PANEL;
+        let cx = (lo[0] + hi[0]) / 2.0;
+        let cy = (lo[1] + hi[1]) / 2.0;
+        let tx = |x: Real| ox + PANEL / 2.0 + (x - cx) * scale;
+        let ty = |y: Real| 30.0 + PANEL / 2.0 - (y - cy) * scale;
+        let _ = writeln!(
+            s,
+            r##"<rect x="{}" y="30" width="{}" height="{}" fill="none" stroke="#ddd"/>"##,
+            ox + 2.0,
+            PANEL - 4.0,
+            PANEL - 4.0
+        );
+        let _ = writeln!(
+            s,
+            r##"<text x="{}" y="{}" font-size="13" fill="#555">{}</text>"##,
+            ox + 10.0,
+            48.0,
+            v.name()
+        );
+        let mut order: Vec<usize> = (0..polys.len()).collect();
+        order.sort_by(|&a, &b| polys[a].0.total_cmp(&polys[b].0));
+        for k in order {
+            let (_, poly) = &polys[k];
+            if poly.len() < 2 {
+                continue;
+            }
+            let l = &layers[k];
+            let pts: Vec<String> = poly
+                .iter()
+                .map(|p| format!("{:.1},{:.1}", tx(p[0]), ty(p[1])))
+                .collect();
+            let _ = writeln!(
+                s,
+                r#"<polygon points="{}" fill="{}" fill-opacity="{:.2}" stroke="{}" stroke-width="0.8"/>"#,
+                pts.join(" "),
+                l.fill,
+                l.opacity,
+                l.stroke
+            );
+        }
+        // Scale bar: the largest of 1, 0.5, 0.2, 0.1, 0.05, 0.02 m under a third of the panel.
+        let bar = [1.0, 0.5, 0.2, 0.1, 0.05, 0.02, 0.01]
+            .into_iter()
+            .find(|b| b * scale < PANEL / 3.0)
+            .unwrap_or(0.01);
+        let (bx, by) = (ox + 15.0, PANEL + 15.0);
+        let _ = writeln!(
+            s,
+            r##"<line x1="{bx}" y1="{by}" x2="{}" y2="{by}" stroke="#222" stroke-width="2"/>"##,
+            bx + bar * scale
+        );
+        let _ = writeln!(
+            s,
+            r##"<text x="{}" y="{}" font-size="12" fill="#222">{} m</text>"##,
+            bx + bar * scale + 6.0,
+            by + 4.0,
+            bar
+        );
+    }
+    s.push_str("</svg>\n");
+    s
+}
+
+fn xml_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+/// Writes SVG text to `path`: as is for `.svg`, rasterized for `.png`.
+pub fn write_image(svg: &str, path: &Path) -> Result<()> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    match ext.as_deref() {
+        Some("svg") => std::fs::write(path, svg).map_err(|e| Error::io(path, e)),
+        Some("png") => {
+            let mut opt = resvg::usvg::Options::default();
+            opt.fontdb_mut().load_system_fonts();
+            let tree = resvg::usvg::Tree::from_str(svg, &opt).map_err(|e| Error::Invalid {
+                what: "svg".into(),
+                message: e.to_string(),
+            })?;
+            let size = tree.size().to_int_size();
+            let mut pixmap = resvg::tiny_skia::Pixmap::new(size.width(), size.height())
+                .ok_or_else(|| Error::Invalid {
+                    what: "image".into(),
+                    message: "empty picture".into(),
+                })?;
+            resvg::render(
+                &tree,
+                resvg::tiny_skia::Transform::default(),
+                &mut pixmap.as_mut(),
+            );
+            let png = pixmap.encode_png().map_err(|e| Error::Invalid {
+                what: "png".into(),
+                message: e.to_string(),
+            })?;
+            std::fs::write(path, png).map_err(|e| Error::io(path, e))
+        }
+        _ => Err(Error::Invalid {
+            what: format!("image file {}", path.display()),
+            message: "the name must end in .svg or .png".into(),
+        }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hull_of_square_with_interior_point() {
+        let h = hull_2d(vec![
+            [0.0, 0.0],
+            [1.0, 0.0],
+            [1.0, 1.0],
+            [0.0, 1.0],
+            [0.5, 0.5],
+        ]);
+        assert_eq!(h.len(), 4);
+        assert!(!h.contains(&[0.5, 0.5]));
+    }
+}
+
+/// Layers for a whole scene placed in `data` (see [`crate::collision::CollisionWorld::place`]),
+/// plus, when `ghost_tip` is given, the hand alone with its tip frame at that pose (drawn
+/// translucent): how a seed grasp or a grasp set is looked at.
+pub fn scene_layers<'a>(
+    world: &'a crate::collision::CollisionWorld,
+    data: &crate::collision::CollisionData,
+    ghost_tip: Option<&Pose>,
+) -> Vec<Layer<'a>> {
+    let hand_names: Vec<&str> = world
+        .robot
+        .hand
+        .iter()
+        .map(|&l| world.robot.tree.links[l].name.as_str())
+        .collect();
+    let handle = world.object.tree.links[world.object.handle].name.as_str();
+    let mut out: Vec<Layer<'a>> = world
+        .placed_shapes(data)
+        .into_iter()
+        .map(|shape| {
+            let is_hand = shape.group == Group::Robot && hand_names.contains(&shape.owner.as_str());
+            let is_handle = shape.group == Group::Object && shape.owner == handle;
+            let (fill, stroke) = style(shape.group, is_hand, is_handle);
+            let opacity = if shape.group == Group::Environment {
+                0.45
+            } else {
+                0.8
+            };
+            Layer {
+                shape,
+                fill,
+                stroke,
+                opacity,
+            }
+        })
+        .collect();
+    if let Some(tip) = ghost_tip {
+        for (h, &l) in world.robot.hand.iter().enumerate() {
+            let pose = tip * world.robot.hand_offsets[h];
+            for c in &world.robot.tree.links[l].colliders {
+                out.push(Layer {
+                    shape: PlacedShape {
+                        group: Group::Robot,
+                        owner: world.robot.tree.links[l].name.clone(),
+                        kind: &c.spec.kind,
+                        pose: pose * c.spec.origin,
+                    },
+                    fill: "#2e86de",
+                    stroke: "#1b4f8a",
+                    opacity: 0.55,
+                });
+            }
+        }
+    }
+    out
+}

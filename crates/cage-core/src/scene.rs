@@ -1,0 +1,760 @@
+//! Scene files: one task for one robot, as TOML.
+//!
+//! Entry points: [`Scene::load`] (read, resolve paths relative to the file, build models and
+//! the collision world), [`SceneFile`] (the serde schema, `deny_unknown_fields`),
+//! [`Scene::check`] (the summary behind `cage check`). Every field and its default is
+//! documented in `docs/scene-format.md`.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use serde::{Deserialize, Serialize};
+
+use crate::collision::{AllowedPair, CollisionOptions, CollisionWorld, Contact, Obstacle};
+use crate::error::{Error, Result, check_finite};
+use crate::geometry::{Collider, MeshMode, ShapeKind, ShapeSpec, convex_hull, load_mesh};
+use crate::math::{Pose, Real, pose_from_xyz_quat_wxyz, pose_from_xyz_rpy, quat_wxyz};
+use crate::model::{ActiveSet, KinData, KinematicTree, LoadOptions, RobotModel, RobotOptions};
+use crate::object::ArticulatedObject;
+
+/// A pose as written in a scene: `xyz` plus either `rpy` (URDF convention) or `quat_wxyz`.
+#[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PoseSpec {
+    #[serde(default)]
+    pub xyz: [Real; 3],
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rpy: Option<[Real; 3]>,
+    /// Quaternion in w, x, y, z order.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub quat_wxyz: Option<[Real; 4]>,
+}
+
+impl PoseSpec {
+    /// The pose, or an error naming `element` in `file`.
+    pub fn to_pose(&self, file: &str, element: &str) -> Result<Pose> {
+        check_finite(file, &format!("{element}.xyz"), &self.xyz)?;
+        match (self.rpy, self.quat_wxyz) {
+            (Some(_), Some(_)) => Err(Error::Scene {
+                file: file.into(),
+                message: format!("{element}: give `rpy` or `quat_wxyz`, not both"),
+            }),
+            (Some(rpy), None) => {
+                check_finite(file, &format!("{element}.rpy"), &rpy)?;
+                Ok(pose_from_xyz_rpy(self.xyz, rpy))
+            }
+            (None, Some(q)) => {
+                check_finite(file, &format!("{element}.quat_wxyz"), &q)?;
+                pose_from_xyz_quat_wxyz(self.xyz, q).map_err(|e| Error::Scene {
+                    file: file.into(),
+                    message: format!("{element}: {e}"),
+                })
+            }
+            (None, None) => Ok(pose_from_xyz_rpy(self.xyz, [0.0; 3])),
+        }
+    }
+
+    /// The spec of a pose (xyz + w,x,y,z quaternion).
+    pub fn from_pose(p: &Pose) -> Self {
+        let t = p.translation.vector;
+        PoseSpec {
+            xyz: [t.x, t.y, t.z],
+            rpy: None,
+            quat_wxyz: Some(quat_wxyz(p)),
+        }
+    }
+}
+
+/// `[robot]`: the arm, its hand and where it stands.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotSpec {
+    /// URDF file, relative to the scene file.
+    pub urdf: PathBuf,
+    pub base_link: String,
+    pub tip_link: String,
+    /// Default: the tip link and every link below it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hand_links: Option<Vec<String>>,
+    /// Hand joint values by name (the fingers stay at this shape while planning).
+    #[serde(default)]
+    pub preshape: HashMap<String, Real>,
+    /// Nominal pose of the base link in the world.
+    #[serde(default)]
+    pub base_pose: PoseSpec,
+    /// Home configuration (default: zeros clamped into the limits).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub home: Option<Vec<Real>>,
+}
+
+/// `[object]`: the articulated object.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectSpec {
+    pub urdf: PathBuf,
+    /// Actuated joints, in the order of the configuration vector rho.
+    pub joints: Vec<String>,
+    /// The link whose frame is the task frame.
+    pub handle_link: String,
+    #[serde(default)]
+    pub pose: PoseSpec,
+}
+
+/// A cylinder's size.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CylinderSpec {
+    pub radius: Real,
+    pub length: Real,
+}
+
+/// `[[obstacles]]`: one static obstacle; exactly one of `box`, `cylinder`, `sphere`,
+/// `mesh`, `urdf`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObstacleSpec {
+    pub name: String,
+    #[serde(default)]
+    pub pose: PoseSpec,
+    /// Full sizes (x, y, z), centred on the pose.
+    #[serde(default, rename = "box", skip_serializing_if = "Option::is_none")]
+    pub box_size: Option<[Real; 3]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cylinder: Option<CylinderSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sphere: Option<Real>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mesh: Option<PathBuf>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scale: Option<[Real; 3]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub urdf: Option<PathBuf>,
+}
+
+/// `[task]`: move the object from `start` to `goal`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TaskSpec {
+    pub start: Vec<Real>,
+    pub goal: Vec<Real>,
+    /// Path step of the discrete planner (rad or m per step). Default 0.05.
+    #[serde(default = "default_step")]
+    pub step: Real,
+}
+
+fn default_step() -> Real {
+    0.05
+}
+
+/// `[seed_grasp]`: the one human-given grasp, the tip frame's pose in the handle frame.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SeedGraspSpec {
+    #[serde(flatten)]
+    pub pose: PoseSpec,
+}
+
+/// `[placement]`: the region of base placements for experiments, as offsets from the
+/// nominal base pose: x and y in the world (m), yaw about world z (rad).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlacementSpec {
+    #[serde(default = "default_xy")]
+    pub x: [Real; 2],
+    #[serde(default = "default_xy")]
+    pub y: [Real; 2],
+    #[serde(default = "default_yaw")]
+    pub yaw: [Real; 2],
+}
+
+fn default_xy() -> [Real; 2] {
+    [-0.25, 0.25]
+}
+fn default_yaw() -> [Real; 2] {
+    [-0.5, 0.5]
+}
+
+impl Default for PlacementSpec {
+    fn default() -> Self {
+        PlacementSpec {
+            x: default_xy(),
+            y: default_xy(),
+            yaw: default_yaw(),
+        }
+    }
+}
+
+/// `[collision]`: collision options.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CollisionSpec {
+    /// Padding (m): closer than this counts as contact. Default 0.
+    #[serde(default)]
+    pub margin: Real,
+    /// Random configurations sampled for always-colliding link pairs. Default 1000.
+    #[serde(default = "default_acm_samples")]
+    pub acm_samples: usize,
+    /// Pairs never checked: [robot link, robot link | object link | obstacle].
+    #[serde(default)]
+    pub allowed: Vec<[String; 2]>,
+    /// Mesh representation: "convex_hull" (default) or "trimesh".
+    #[serde(default)]
+    pub mesh: MeshMode,
+}
+
+fn default_acm_samples() -> usize {
+    1000
+}
+
+impl Default for CollisionSpec {
+    fn default() -> Self {
+        CollisionSpec {
+            margin: 0.0,
+            acm_samples: default_acm_samples(),
+            allowed: Vec::new(),
+            mesh: MeshMode::ConvexHull,
+        }
+    }
+}
+
+/// The whole scene file.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    /// Default: the file's stem.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    #[serde(default)]
+    pub description: String,
+    /// Folders searched for `package://` URIs, relative to the scene file.
+    #[serde(default)]
+    pub package_paths: Vec<PathBuf>,
+    pub robot: RobotSpec,
+    pub object: ObjectSpec,
+    #[serde(default)]
+    pub obstacles: Vec<ObstacleSpec>,
+    pub task: TaskSpec,
+    pub seed_grasp: SeedGraspSpec,
+    #[serde(default)]
+    pub placement: PlacementSpec,
+    #[serde(default)]
+    pub collision: CollisionSpec,
+}
+
+/// Options that come from outside the scene file (CLI flags, Python arguments).
+#[derive(Debug, Clone, Default)]
+pub struct SceneOptions {
+    /// Extra `package://` search folders, searched after the scene's own.
+    pub package_paths: Vec<PathBuf>,
+}
+
+/// A loaded scene: models, the collision world and the task.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    pub name: String,
+    /// The scene file.
+    pub path: PathBuf,
+    pub spec: SceneFile,
+    pub robot: Arc<RobotModel>,
+    pub object: Arc<ArticulatedObject>,
+    pub world: Arc<CollisionWorld>,
+    /// Nominal base pose.
+    pub base_pose: Pose,
+    pub home: Vec<Real>,
+    pub start: Vec<Real>,
+    pub goal: Vec<Real>,
+    /// The seed grasp: tip frame in the handle frame.
+    pub seed_grasp: Pose,
+}
+
+impl Scene {
+    /// Loads a scene file and everything it names.
+    pub fn load(path: impl AsRef<Path>, opts: &SceneOptions) -> Result<Self> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let file = path.display().to_string();
+        let spec: SceneFile = toml::from_str(&text).map_err(|e| Error::Scene {
+            file: file.clone(),
+            message: e.to_string(),
+        })?;
+        let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        let name = spec.name.clone().unwrap_or_else(|| {
+            path.file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default()
+        });
+        Self::from_spec(spec, name, path.to_path_buf(), &dir, opts)
+    }
+
+    fn from_spec(
+        spec: SceneFile,
+        name: String,
+        path: PathBuf,
+        dir: &Path,
+        opts: &SceneOptions,
+    ) -> Result<Self> {
+        let file = path.display().to_string();
+        let mut package_paths: Vec<PathBuf> =
+            spec.package_paths.iter().map(|p| dir.join(p)).collect();
+        package_paths.extend(opts.package_paths.iter().cloned());
+        let load = |frozen: HashMap<String, Real>| LoadOptions {
+            frozen,
+            package_paths: package_paths.clone(),
+            mesh_mode: spec.collision.mesh,
+        };
+        let robot = RobotModel::from_urdf_file(
+            dir.join(&spec.robot.urdf),
+            &RobotOptions {
+                base_link: spec.robot.base_link.clone(),
+                tip_link: spec.robot.tip_link.clone(),
+                hand_links: spec.robot.hand_links.clone(),
+                load: load(spec.robot.preshape.clone()),
+            },
+        )?;
+        let base_pose = spec.robot.base_pose.to_pose(&file, "robot.base_pose")?;
+        let object_pose = spec.object.pose.to_pose(&file, "object.pose")?;
+        let object = ArticulatedObject::from_urdf_file(
+            dir.join(&spec.object.urdf),
+            &spec.object.joints,
+            &spec.object.handle_link,
+            object_pose,
+            &load(HashMap::new()),
+        )?;
+        let mut obstacles = Vec::new();
+        for (i, o) in spec.obstacles.iter().enumerate() {
+            obstacles.extend(build_obstacle(o, i, &file, dir, &load(HashMap::new()))?);
+        }
+        let mut names = std::collections::HashSet::new();
+        for o in &spec.obstacles {
+            if !names.insert(o.name.as_str()) {
+                return Err(Error::Scene {
+                    file: file.clone(),
+                    message: format!("obstacles: name `{}` is used twice", o.name),
+                });
+            }
+        }
+        let home = match &spec.robot.home {
+            Some(h) => {
+                robot.tree.check_q(h, "robot.home")?;
+                h.clone()
+            }
+            None => robot
+                .tree
+                .limits()
+                .iter()
+                .map(|(lo, hi)| 0.0_f64.clamp(*lo, *hi))
+                .collect(),
+        };
+        object.check_rho(&spec.task.start, "task.start")?;
+        object.check_rho(&spec.task.goal, "task.goal")?;
+        if !(spec.task.step.is_finite() && spec.task.step > 0.0) {
+            return Err(Error::OutOfRange {
+                file: file.clone(),
+                element: "task.step".into(),
+                value: spec.task.step,
+                lower: 1e-6,
+                upper: f64::INFINITY,
+            });
+        }
+        let seed_grasp = spec.seed_grasp.pose.to_pose(&file, "seed_grasp")?;
+        for (axis, r) in [
+            ("x", spec.placement.x),
+            ("y", spec.placement.y),
+            ("yaw", spec.placement.yaw),
+        ] {
+            check_finite(&file, &format!("placement.{axis}"), &r)?;
+            if r[0] > r[1] {
+                return Err(Error::Scene {
+                    file: file.clone(),
+                    message: format!("placement.{axis}: lower {} exceeds upper {}", r[0], r[1]),
+                });
+            }
+        }
+        let world = CollisionWorld::new(
+            Arc::new(robot.clone()),
+            Arc::new(object.clone()),
+            obstacles,
+            &CollisionOptions {
+                margin: spec.collision.margin,
+                allowed: spec
+                    .collision
+                    .allowed
+                    .iter()
+                    .map(|[a, b]| (a.clone(), b.clone()))
+                    .collect(),
+                acm_samples: spec.collision.acm_samples,
+            },
+        )
+        .map_err(|e| match e {
+            Error::UnknownName {
+                kind, name, known, ..
+            } => Error::UnknownName {
+                file: format!("{file}: collision.allowed"),
+                kind,
+                name,
+                known,
+            },
+            Error::OutOfRange {
+                element,
+                value,
+                lower,
+                upper,
+                ..
+            } => Error::OutOfRange {
+                file: file.clone(),
+                element: format!("collision.{element}"),
+                value,
+                lower,
+                upper,
+            },
+            other => other,
+        })?;
+        let robot = world.robot.clone();
+        let object = world.object.clone();
+        Ok(Scene {
+            name,
+            path,
+            start: spec.task.start.clone(),
+            goal: spec.task.goal.clone(),
+            spec,
+            robot,
+            object,
+            world: Arc::new(world),
+            base_pose,
+            home,
+            seed_grasp,
+        })
+    }
+
+    /// The world pose of a grasp `g` (tip frame in the handle frame) at object configuration `rho`.
+    pub fn grasp_in_world(&self, g: &Pose, rho: &[Real], data: &mut KinData) -> Pose {
+        self.object.task_frame(rho, data) * g
+    }
+
+    /// The summary behind `cage check`.
+    pub fn check(&self) -> CheckReport {
+        let rt = &self.robot.tree;
+        let mut data = self.world.data();
+        let home_report = self
+            .world
+            .report(&self.base_pose, &self.home, &self.start, &mut data);
+        let target = self.grasp_in_world(&self.seed_grasp, &self.start, &mut data.object);
+        let (clearance, hand_link, object_link) =
+            self.world.hand_clearance(&target, &self.start, &mut data);
+        let seed_hits_env = {
+            let mut d = self.world.data();
+            self.world
+                .hand_in_collision(&target, &self.start, true, &mut d)
+                && clearance > self.world.margin
+        };
+        // Reach: distance from the first planned joint to the target, against the chain length.
+        self.world
+            .place(&self.base_pose, &self.home, &self.start, &mut data);
+        let first = rt
+            .active
+            .first()
+            .map(|j| data.robot.poses[j.link].translation.vector)
+            .unwrap_or_default();
+        let reach = chain_length(&self.robot);
+        let t = target.translation.vector;
+        let shapes =
+            |tree: &KinematicTree| tree.links.iter().map(|l| l.colliders.len()).sum::<usize>();
+        let (n_self, n_env, n_obj) = self.world.pair_counts();
+        CheckReport {
+            scene: self.name.clone(),
+            file: self.path.display().to_string(),
+            robot: RobotSummary {
+                name: rt.name.clone(),
+                urdf: rt.source.clone(),
+                dof: rt.dof(),
+                base_link: rt.links[rt.reference].name.clone(),
+                tip_link: rt.links[self.robot.tip].name.clone(),
+                joints: rt
+                    .active
+                    .iter()
+                    .map(|j| JointSummary {
+                        name: j.name.clone(),
+                        kind: j.kind.name().into(),
+                        lower: j.lower,
+                        upper: j.upper,
+                    })
+                    .collect(),
+                links: rt.links.len(),
+                collision_shapes: shapes(rt),
+                hand_links: self
+                    .robot
+                    .hand
+                    .iter()
+                    .map(|&l| rt.links[l].name.clone())
+                    .collect(),
+                frozen_joints: rt.frozen.clone(),
+                base_pose: PoseSpec::from_pose(&self.base_pose),
+            },
+            object: ObjectSummary {
+                name: self.object.tree.name.clone(),
+                urdf: self.object.tree.source.clone(),
+                joints: self
+                    .object
+                    .tree
+                    .active
+                    .iter()
+                    .map(|j| JointSummary {
+                        name: j.name.clone(),
+                        kind: j.kind.name().into(),
+                        lower: j.lower,
+                        upper: j.upper,
+                    })
+                    .collect(),
+                handle_link: self.object.tree.links[self.object.handle].name.clone(),
+                links: self.object.tree.links.len(),
+                collision_shapes: shapes(&self.object.tree),
+            },
+            obstacles: self.world.obstacles.len(),
+            obstacle_shapes: self.world.obstacles.iter().map(|o| o.colliders.len()).sum(),
+            task: TaskSummary {
+                start: self.start.clone(),
+                goal: self.goal.clone(),
+                step: self.spec.task.step,
+            },
+            collision: CollisionSummary {
+                margin: self.world.margin,
+                self_pairs_checked: n_self,
+                environment_pairs_checked: n_env,
+                object_pairs_checked: n_obj,
+                allowed: self.world.allowed().to_vec(),
+            },
+            home: HomeSummary {
+                q: self.home.clone(),
+                in_collision: home_report.in_collision(),
+                contacts: home_report.contacts,
+            },
+            seed_grasp: SeedSummary {
+                pose_in_handle: PoseSpec::from_pose(&self.seed_grasp),
+                pose_in_world: PoseSpec::from_pose(&target),
+                clearance,
+                closest_hand_link: hand_link,
+                closest_object_link: object_link,
+                hits_environment: seed_hits_env,
+                distance_from_first_joint: (t - first).norm(),
+                chain_length: reach,
+            },
+        }
+    }
+}
+
+/// An upper bound on the arm's reach: the sum of distances between successive joint origins
+/// along the chain, from the first planned joint to the tip.
+pub fn chain_length(robot: &RobotModel) -> Real {
+    let mut data = robot.data();
+    let q: Vec<Real> = robot
+        .tree
+        .limits()
+        .iter()
+        .map(|(lo, hi)| 0.0_f64.clamp(*lo, *hi))
+        .collect();
+    robot.forward_kinematics(&q, &Pose::identity(), &mut data);
+    let mut pts: Vec<_> = robot
+        .tree
+        .active
+        .iter()
+        .map(|j| data.poses[j.link].translation.vector)
+        .collect();
+    pts.push(data.poses[robot.tip].translation.vector);
+    pts.windows(2).map(|w| (w[1] - w[0]).norm()).sum()
+}
+
+fn build_obstacle(
+    o: &ObstacleSpec,
+    i: usize,
+    file: &str,
+    dir: &Path,
+    load: &LoadOptions,
+) -> Result<Vec<Obstacle>> {
+    let element = format!("obstacles[{i}] `{}`", o.name);
+    let pose = o.pose.to_pose(file, &format!("{element}.pose"))?;
+    let given = [
+        o.box_size.is_some(),
+        o.cylinder.is_some(),
+        o.sphere.is_some(),
+        o.mesh.is_some(),
+        o.urdf.is_some(),
+    ]
+    .iter()
+    .filter(|b| **b)
+    .count();
+    if given != 1 {
+        return Err(Error::Scene {
+            file: file.into(),
+            message: format!(
+                "{element}: give exactly one of box, cylinder, sphere, mesh, urdf (found {given})"
+            ),
+        });
+    }
+    let single = |kind: ShapeKind| -> Result<Vec<Obstacle>> {
+        let c = Collider::new(
+            ShapeSpec {
+                kind,
+                origin: Pose::identity(),
+            },
+            &format!("{file}: {element}"),
+        )?;
+        Ok(vec![Obstacle {
+            name: o.name.clone(),
+            pose,
+            colliders: vec![c],
+        }])
+    };
+    if let Some(b) = o.box_size {
+        return single(ShapeKind::Box {
+            half_extents: [b[0] / 2.0, b[1] / 2.0, b[2] / 2.0],
+        });
+    }
+    if let Some(c) = &o.cylinder {
+        return single(ShapeKind::Cylinder {
+            radius: c.radius,
+            length: c.length,
+        });
+    }
+    if let Some(r) = o.sphere {
+        return single(ShapeKind::Sphere { radius: r });
+    }
+    if let Some(m) = &o.mesh {
+        let path = dir.join(m);
+        let scale = o.scale.unwrap_or([1.0; 3]);
+        let mesh_err = |message: String| Error::Mesh {
+            file: file.into(),
+            link: element.clone(),
+            mesh: m.display().to_string(),
+            message,
+        };
+        if !path.is_file() {
+            return Err(mesh_err(format!("file {} does not exist", path.display())));
+        }
+        let (v, f) = load_mesh(&path, scale).map_err(mesh_err)?;
+        return match load.mesh_mode {
+            MeshMode::ConvexHull => {
+                let (v, f) = convex_hull(&v).map_err(mesh_err)?;
+                single(ShapeKind::Convex {
+                    vertices: v.into(),
+                    faces: f.into(),
+                })
+            }
+            MeshMode::Trimesh => single(ShapeKind::Trimesh {
+                vertices: v.into(),
+                faces: f.into(),
+            }),
+        };
+    }
+    let urdf = o.urdf.as_ref().expect("one kind given");
+    let path = dir.join(urdf);
+    let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+    let tree = KinematicTree::from_urdf_str(
+        &text,
+        &path.display().to_string(),
+        path.parent(),
+        &ActiveSet::Named(vec![]),
+        None,
+        load,
+    )?;
+    let mut poses = vec![Pose::identity(); tree.links.len()];
+    tree.forward(&[], &pose, &mut poses);
+    Ok(tree
+        .links
+        .iter()
+        .zip(&poses)
+        .filter(|(l, _)| !l.colliders.is_empty())
+        .map(|(l, p)| Obstacle {
+            name: format!("{}/{}", o.name, l.name),
+            pose: *p,
+            colliders: l.colliders.clone(),
+        })
+        .collect())
+}
+
+/// One joint in a summary.
+#[derive(Debug, Clone, Serialize)]
+pub struct JointSummary {
+    pub name: String,
+    pub kind: String,
+    pub lower: Real,
+    pub upper: Real,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct RobotSummary {
+    pub name: String,
+    pub urdf: String,
+    pub dof: usize,
+    pub base_link: String,
+    pub tip_link: String,
+    pub joints: Vec<JointSummary>,
+    pub links: usize,
+    pub collision_shapes: usize,
+    pub hand_links: Vec<String>,
+    pub frozen_joints: Vec<(String, Real)>,
+    pub base_pose: PoseSpec,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct ObjectSummary {
+    pub name: String,
+    pub urdf: String,
+    pub joints: Vec<JointSummary>,
+    pub handle_link: String,
+    pub links: usize,
+    pub collision_shapes: usize,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct TaskSummary {
+    pub start: Vec<Real>,
+    pub goal: Vec<Real>,
+    pub step: Real,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct CollisionSummary {
+    pub margin: Real,
+    pub self_pairs_checked: usize,
+    pub environment_pairs_checked: usize,
+    pub object_pairs_checked: usize,
+    pub allowed: Vec<AllowedPair>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct HomeSummary {
+    pub q: Vec<Real>,
+    pub in_collision: bool,
+    pub contacts: Vec<Contact>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct SeedSummary {
+    pub pose_in_handle: PoseSpec,
+    pub pose_in_world: PoseSpec,
+    /// Smallest hand–object signed distance at the start configuration (m).
+    pub clearance: Real,
+    pub closest_hand_link: String,
+    pub closest_object_link: String,
+    pub hits_environment: bool,
+    /// Distance from the first planned joint (at home) to the seed grasp's tip position (m).
+    pub distance_from_first_joint: Real,
+    /// Upper bound on reach along the chain (m).
+    pub chain_length: Real,
+}
+
+/// What `cage check` reports.
+#[derive(Debug, Clone, Serialize)]
+pub struct CheckReport {
+    pub scene: String,
+    pub file: String,
+    pub robot: RobotSummary,
+    pub object: ObjectSummary,
+    pub obstacles: usize,
+    pub obstacle_shapes: usize,
+    pub task: TaskSummary,
+    pub collision: CollisionSummary,
+    pub home: HomeSummary,
+    pub seed_grasp: SeedSummary,
+}
