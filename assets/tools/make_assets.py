@@ -165,7 +165,11 @@ def puma():
 # ---------------------------------------------------------------- WAM + BH ----
 def wam():
     u = Urdf("wam", "Barrett WAM 7-DOF + BH-280 hand. Z up; base link 0.346 below the shoulder, shoulder frame from the anchor table; tip link bh_grasp: palm centre, z out of the palm")
-    u.link("wam_base", [box((0.3, 0.3, 0.28), (0.22 - 0.05, 0.14, 0.14)), cyl(0.11, 0.12, (0.22, 0.14, 0.28))])
+    # A pedestal carries the base link 0.75 m above the floor (the cabinet scene's mounting),
+    # so base placements move the robot and its stand together.
+    u.link("wam_pedestal", [box((0.4, 0.4, 0.74), (0.17, 0.14, 0.37))])
+    u.joint("wam_pedestal_joint", "fixed", "wam_pedestal", "wam_base", (0, 0, 0.75))
+    u.link("wam_base", [box((0.3, 0.3, 0.2), (0.22 - 0.05, 0.14, 0.1)), cyl(0.11, 0.12, (0.22, 0.14, 0.26))])
     lim = [(-150, 150), (-113, 113), (-157, 157), (-50, 180), (-275, 75), (-90, 90), (-172, 172)]
     joints = [  # origin relative to previous link frame, axis
         ((0.22, 0.14, 0.346), (0, 0, 1)),
@@ -179,9 +183,9 @@ def wam():
     geoms = [
         [cyl(0.1, 0.24, (0, 0, -0.02))],                          # shoulder yaw housing
         [sphere(0.1)],                                             # shoulder pitch
-        [segment((0, 0, 0.12), (0.045, 0, 0.52), 0.06)],           # upper arm
-        [sphere(0.06, (0, 0, 0))],                                 # elbow
-        [segment((0, 0, 0.07), (0, 0, 0.24), 0.045)],              # forearm
+        [segment((0, 0, 0.12), (0.045, 0, 0.45), 0.055)],          # upper arm
+        [sphere(0.055, (0, 0, 0))],                                # elbow
+        [segment((0, 0, 0.11), (0, 0, 0.24), 0.045)],              # forearm
         [sphere(0.045)],                                           # wrist pitch
         [cyl(0.04, 0.06, (0, 0, 0.03))],                           # wrist flange
     ]

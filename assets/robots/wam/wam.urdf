@@ -1,13 +1,24 @@
 <?xml version="1.0"?>
 <!-- Barrett WAM 7-DOF + BH-280 hand. Z up; base link 0.346 below the shoulder, shoulder frame from the anchor table; tip link bh_grasp: palm centre, z out of the palm -->
 <robot name="wam">
+  <link name="wam_pedestal">
+    <collision>
+      <origin xyz="0.17 0.14 0.37" rpy="0 0 0"/>
+      <geometry><box size="0.4 0.4 0.74"/></geometry>
+    </collision>
+  </link>
+  <joint name="wam_pedestal_joint" type="fixed">
+    <parent link="wam_pedestal"/>
+    <child link="wam_base"/>
+    <origin xyz="0 0 0.75" rpy="0 0 0"/>
+  </joint>
   <link name="wam_base">
     <collision>
-      <origin xyz="0.17 0.14 0.14" rpy="0 0 0"/>
-      <geometry><box size="0.3 0.3 0.28"/></geometry>
+      <origin xyz="0.17 0.14 0.1" rpy="0 0 0"/>
+      <geometry><box size="0.3 0.3 0.2"/></geometry>
     </collision>
     <collision>
-      <origin xyz="0.22 0.14 0.28" rpy="0 0 0"/>
+      <origin xyz="0.22 0.14 0.26" rpy="0 0 0"/>
       <geometry><cylinder radius="0.11" length="0.12"/></geometry>
     </collision>
   </link>
@@ -46,8 +57,8 @@
   </joint>
   <link name="wam_link3">
     <collision>
-      <origin xyz="0.0225 0 0.32" rpy="0 0.112029 0"/>
-      <geometry><cylinder radius="0.06" length="0.402523"/></geometry>
+      <origin xyz="0.0225 0 0.285" rpy="0 0.135528 0"/>
+      <geometry><cylinder radius="0.055" length="0.333054"/></geometry>
     </collision>
   </link>
   <joint name="wam_joint4" type="revolute">
@@ -60,7 +71,7 @@
   <link name="wam_link4">
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.06"/></geometry>
+      <geometry><sphere radius="0.055"/></geometry>
     </collision>
   </link>
   <joint name="wam_joint5" type="revolute">
@@ -72,8 +83,8 @@
   </joint>
   <link name="wam_link5">
     <collision>
-      <origin xyz="0 0 0.155" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.045" length="0.17"/></geometry>
+      <origin xyz="0 0 0.175" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.13"/></geometry>
     </collision>
   </link>
   <joint name="wam_joint6" type="revolute">

@@ -152,3 +152,8 @@ pub(crate) fn check_finite(file: &str, element: &str, values: &[f64]) -> Result<
     }
     Ok(())
 }
+
+/// Checks that every value of an argument array is finite (for bindings).
+pub fn check_finite_pub(what: &str, values: &[f64]) -> Result<()> {
+    check_finite("<argument>", what, values)
+}

@@ -1,1 +1,514 @@
+//! Python bindings of cage (module `cage._cage`, re-exported by the `cage` package).
+//!
+//! Inputs are copied out of numpy arrays into core types, the work runs with the GIL
+//! released, results come back as new numpy arrays. Core errors map to a tree of Python
+//! exceptions rooted at `cage.CageError` (see `exception_for`).
 
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use cage_core::collision::{CollisionData, Group};
+use cage_core::geometry::ShapeKind;
+use cage_core::math::{Pose, pose_from_matrix, pose_to_matrix};
+use cage_core::model::{LoadOptions, RobotModel, RobotOptions};
+use cage_core::render::{View, render_svg, scene_layers, write_image};
+use cage_core::scene::{Scene, SceneOptions};
+use numpy::ndarray::{Array1, Array2, Array3, Array4};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyArray4, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::exceptions::PyException;
+use pyo3::PyTypeInfo;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList, PyTuple, PyType};
+use rayon::prelude::*;
+
+/// (class name, extra builtin base) for each core error kind.
+const EXCEPTIONS: &[(&str, &str, Option<&str>)] = &[
+    ("io", "CageIOError", Some("OSError")),
+    ("urdf", "UrdfError", None),
+    ("scene", "SceneError", None),
+    ("mesh", "MeshError", None),
+    ("unknown_name", "UnknownNameError", Some("LookupError")),
+    ("model", "ModelError", None),
+    ("value", "InvalidValueError", Some("ValueError")),
+];
+
+fn exception_for(py: Python<'_>, e: &cage_core::Error) -> PyErr {
+    let module = match py.import("cage._cage") {
+        Ok(m) => m,
+        Err(err) => return err,
+    };
+    let name = EXCEPTIONS.iter().find(|(k, _, _)| *k == e.kind()).map(|(_, n, _)| *n).unwrap_or("CageError");
+    match module.getattr(name).and_then(|c| c.cast_into::<PyType>().map_err(PyErr::from)) {
+        Ok(cls) => PyErr::from_type(cls, e.to_string()),
+        Err(err) => err,
+    }
+}
+
+trait IntoPy<T> {
+    fn py(self, py: Python<'_>) -> PyResult<T>;
+}
+
+impl<T> IntoPy<T> for cage_core::Result<T> {
+    fn py(self, py: Python<'_>) -> PyResult<T> {
+        self.map_err(|e| exception_for(py, &e))
+    }
+}
+
+fn matrix_array(p: &Pose) -> Array2<f64> {
+    let m = pose_to_matrix(p);
+    Array2::from_shape_fn((4, 4), |(r, c)| m[r][c])
+}
+
+fn pose_arg(py: Python<'_>, a: &PyReadonlyArray2<'_, f64>, what: &str) -> PyResult<Pose> {
+    let v = a.as_array();
+    if v.shape() != [4, 4] {
+        return Err(exception_for(py, &cage_core::Error::Invalid { what: what.into(), message: format!("expected a 4x4 array, got shape {:?}", v.shape()) }));
+    }
+    let mut m = [[0.0; 4]; 4];
+    for r in 0..4 {
+        for c in 0..4 {
+            m[r][c] = v[(r, c)];
+        }
+    }
+    pose_from_matrix(&m).map_err(|e| match e {
+        cage_core::Error::Invalid { message, .. } => cage_core::Error::Invalid { what: what.into(), message },
+        other => other,
+    })
+    .py(py)
+}
+
+fn vec_arg(a: &PyReadonlyArray1<'_, f64>) -> Vec<f64> {
+    a.as_array().iter().copied().collect()
+}
+
+/// A robot arm loaded from URDF: planned joints from `base_link` to `tip_link`, a rigid hand.
+#[pyclass(name = "RobotModel", module = "cage", frozen)]
+struct PyRobot {
+    model: Arc<RobotModel>,
+}
+
+#[pymethods]
+impl PyRobot {
+    /// Load a robot from a URDF file.
+    #[staticmethod]
+    #[pyo3(signature = (path, base_link, tip_link, hand_links=None, preshape=None, package_paths=None, mesh="convex_hull"))]
+    #[allow(clippy::too_many_arguments)]
+    fn from_urdf(
+        py: Python<'_>,
+        path: PathBuf,
+        base_link: String,
+        tip_link: String,
+        hand_links: Option<Vec<String>>,
+        preshape: Option<std::collections::HashMap<String, f64>>,
+        package_paths: Option<Vec<PathBuf>>,
+        mesh: &str,
+    ) -> PyResult<Self> {
+        let mesh_mode = match mesh {
+            "convex_hull" => cage_core::geometry::MeshMode::ConvexHull,
+            "trimesh" => cage_core::geometry::MeshMode::Trimesh,
+            other => {
+                return Err(exception_for(py, &cage_core::Error::Invalid { what: "mesh".into(), message: format!("`{other}` is not convex_hull or trimesh") }));
+            }
+        };
+        let opts = RobotOptions {
+            base_link,
+            tip_link,
+            hand_links,
+            load: LoadOptions { frozen: preshape.unwrap_or_default(), package_paths: package_paths.unwrap_or_default(), mesh_mode },
+        };
+        let model = py.detach(|| RobotModel::from_urdf_file(&path, &opts)).py(py)?;
+        Ok(PyRobot { model: Arc::new(model) })
+    }
+
+    /// Number of planned joints.
+    #[getter]
+    fn dof(&self) -> usize {
+        self.model.dof()
+    }
+
+    /// Planned joint names, in `q` order.
+    #[getter]
+    fn joint_names(&self) -> Vec<String> {
+        self.model.tree.joint_names()
+    }
+
+    /// Every link name, in the order of `fk`'s first axis.
+    #[getter]
+    fn link_names(&self) -> Vec<String> {
+        self.model.tree.link_names()
+    }
+
+    /// Joint limits as a (dof, 2) array of (lower, upper).
+    #[getter]
+    fn limits<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let l = self.model.tree.limits();
+        Array2::from_shape_fn((l.len(), 2), |(i, k)| if k == 0 { l[i].0 } else { l[i].1 }).into_pyarray(py)
+    }
+
+    /// Name of the tip link (the grasp frame).
+    #[getter]
+    fn tip_link(&self) -> String {
+        self.model.tree.links[self.model.tip].name.clone()
+    }
+
+    /// Hand links (rigid on the tip).
+    #[getter]
+    fn hand_links(&self) -> Vec<String> {
+        self.model.hand.iter().map(|&l| self.model.tree.links[l].name.clone()).collect()
+    }
+
+    /// Values of every joint that is not planned (the preshape and mimic joints).
+    #[getter]
+    fn frozen_joints(&self) -> std::collections::HashMap<String, f64> {
+        self.model.tree.frozen.iter().cloned().collect()
+    }
+
+    /// World pose of every link for joints `q`, as a (links, 4, 4) array; `base` is the
+    /// base link's 4x4 pose (default identity).
+    #[pyo3(signature = (q, base=None))]
+    fn fk<'py>(&self, py: Python<'py>, q: PyReadonlyArray1<'py, f64>, base: Option<PyReadonlyArray2<'py, f64>>) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        let q = vec_arg(&q);
+        self.model.tree.check_q(&q, "q").py(py)?;
+        let base = base.map(|b| pose_arg(py, &b, "base")).transpose()?.unwrap_or_else(Pose::identity);
+        let mut data = self.model.data();
+        self.model.forward_kinematics(&q, &base, &mut data);
+        let n = data.poses.len();
+        let mut out = Array3::zeros((n, 4, 4));
+        for (i, p) in data.poses.iter().enumerate() {
+            out.slice_mut(numpy::ndarray::s![i, .., ..]).assign(&matrix_array(p));
+        }
+        Ok(out.into_pyarray(py))
+    }
+
+    /// FK for an (N, dof) array of configurations: an (N, links, 4, 4) array. Runs in
+    /// parallel with the GIL released.
+    #[pyo3(signature = (qs, base=None))]
+    fn fk_batch<'py>(&self, py: Python<'py>, qs: PyReadonlyArray2<'py, f64>, base: Option<PyReadonlyArray2<'py, f64>>) -> PyResult<Bound<'py, PyArray4<f64>>> {
+        let arr = qs.as_array();
+        let (n, d) = (arr.shape()[0], arr.shape()[1]);
+        if d != self.model.dof() {
+            return Err(exception_for(py, &cage_core::Error::Dimension { what: "qs (N, dof)".into(), expected: self.model.dof(), got: d }));
+        }
+        let flat: Vec<f64> = arr.iter().copied().collect();
+        cage_core::error::check_finite_pub("qs", &flat).py(py)?;
+        let base = base.map(|b| pose_arg(py, &b, "base")).transpose()?.unwrap_or_else(Pose::identity);
+        let model = self.model.clone();
+        let links = model.tree.links.len();
+        let out = py.detach(move || {
+            let mut out = vec![0.0; n * links * 16];
+            out.par_chunks_mut((links * 16).max(1)).zip(flat.par_chunks(d.max(1))).for_each_init(
+                || model.data(),
+                |data, (dst, q)| {
+                    model.forward_kinematics(q, &base, data);
+                    for (i, p) in data.poses.iter().enumerate() {
+                        let m = pose_to_matrix(p);
+                        for r in 0..4 {
+                            dst[i * 16 + r * 4..i * 16 + r * 4 + 4].copy_from_slice(&m[r]);
+                        }
+                    }
+                },
+            );
+            out
+        });
+        Ok(Array4::from_shape_vec((n, links, 4, 4), out).expect("shape").into_pyarray(py))
+    }
+
+    /// Tip pose (4x4) for joints `q`.
+    #[pyo3(signature = (q, base=None))]
+    fn tip_pose<'py>(&self, py: Python<'py>, q: PyReadonlyArray1<'py, f64>, base: Option<PyReadonlyArray2<'py, f64>>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let q = vec_arg(&q);
+        self.model.tree.check_q(&q, "q").py(py)?;
+        let base = base.map(|b| pose_arg(py, &b, "base")).transpose()?.unwrap_or_else(Pose::identity);
+        let mut data = self.model.data();
+        Ok(matrix_array(&self.model.forward_kinematics(&q, &base, &mut data)).into_pyarray(py))
+    }
+
+    /// The tip's geometric Jacobian (6, dof): rows (linear; angular) in world axes.
+    #[pyo3(signature = (q, base=None))]
+    fn jacobian<'py>(&self, py: Python<'py>, q: PyReadonlyArray1<'py, f64>, base: Option<PyReadonlyArray2<'py, f64>>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let q = vec_arg(&q);
+        self.model.tree.check_q(&q, "q").py(py)?;
+        let base = base.map(|b| pose_arg(py, &b, "base")).transpose()?.unwrap_or_else(Pose::identity);
+        let mut data = self.model.data();
+        self.model.forward_kinematics(&q, &base, &mut data);
+        self.model.tip_jacobian(&mut data);
+        let j = &data.jacobian;
+        Ok(Array2::from_shape_fn((6, j.ncols()), |(r, c)| j[(r, c)]).into_pyarray(py))
+    }
+
+    fn __repr__(&self) -> String {
+        format!("RobotModel(name={:?}, dof={}, tip={:?})", self.model.tree.name, self.model.dof(), self.tip_link())
+    }
+}
+
+/// A scene: robot, articulated object, obstacles and a task, loaded from a TOML file.
+#[pyclass(name = "Scene", module = "cage", frozen)]
+struct PyScene {
+    scene: Arc<Scene>,
+}
+
+impl PyScene {
+    fn rho_or_start(&self, py: Python<'_>, rho: Option<PyReadonlyArray1<'_, f64>>) -> PyResult<Vec<f64>> {
+        let rho = rho.map(|r| vec_arg(&r)).unwrap_or_else(|| self.scene.start.clone());
+        self.scene.object.check_rho(&rho, "rho").py(py)?;
+        Ok(rho)
+    }
+    fn base_or_nominal(&self, py: Python<'_>, base: Option<PyReadonlyArray2<'_, f64>>) -> PyResult<Pose> {
+        Ok(base.map(|b| pose_arg(py, &b, "base")).transpose()?.unwrap_or(self.scene.base_pose))
+    }
+}
+
+fn group_name(g: Group) -> &'static str {
+    match g {
+        Group::Robot => "robot",
+        Group::Object => "object",
+        Group::Environment => "environment",
+    }
+}
+
+#[pymethods]
+impl PyScene {
+    /// Load a scene file. `package_paths` adds `package://` search folders.
+    #[staticmethod]
+    #[pyo3(signature = (path, package_paths=None))]
+    fn load(py: Python<'_>, path: PathBuf, package_paths: Option<Vec<PathBuf>>) -> PyResult<Self> {
+        let opts = SceneOptions { package_paths: package_paths.unwrap_or_default() };
+        let scene = py.detach(|| Scene::load(&path, &opts)).py(py)?;
+        Ok(PyScene { scene: Arc::new(scene) })
+    }
+
+    #[getter]
+    fn name(&self) -> String {
+        self.scene.name.clone()
+    }
+
+    /// The robot model.
+    #[getter]
+    fn robot(&self) -> PyRobot {
+        PyRobot { model: self.scene.robot.clone() }
+    }
+
+    /// The object's actuated joint names (the order of rho).
+    #[getter]
+    fn object_joint_names(&self) -> Vec<String> {
+        self.scene.object.tree.joint_names()
+    }
+
+    /// The object's configuration range as a (k, 2) array.
+    #[getter]
+    fn object_range<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let l = self.scene.object.range();
+        Array2::from_shape_fn((l.len(), 2), |(i, k)| if k == 0 { l[i].0 } else { l[i].1 }).into_pyarray(py)
+    }
+
+    #[getter]
+    fn home<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        Array1::from(self.scene.home.clone()).into_pyarray(py)
+    }
+
+    #[getter]
+    fn start<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        Array1::from(self.scene.start.clone()).into_pyarray(py)
+    }
+
+    #[getter]
+    fn goal<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        Array1::from(self.scene.goal.clone()).into_pyarray(py)
+    }
+
+    /// Nominal base pose (4x4).
+    #[getter]
+    fn base_pose<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        matrix_array(&self.scene.base_pose).into_pyarray(py)
+    }
+
+    /// The seed grasp: tip frame in the handle frame (4x4).
+    #[getter]
+    fn seed_grasp<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        matrix_array(&self.scene.seed_grasp).into_pyarray(py)
+    }
+
+    /// The task frame T_rho: world pose of the handle link (4x4); default rho: the start.
+    #[pyo3(signature = (rho=None))]
+    fn task_frame<'py>(&self, py: Python<'py>, rho: Option<PyReadonlyArray1<'py, f64>>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let rho = self.rho_or_start(py, rho)?;
+        let mut d = self.scene.object.data();
+        Ok(matrix_array(&self.scene.object.task_frame(&rho, &mut d)).into_pyarray(py))
+    }
+
+    /// Whether the robot (joints q, at `base`, default nominal) collides with the obstacles,
+    /// the object at rho (default: start) or itself.
+    #[pyo3(signature = (q, rho=None, base=None))]
+    fn in_collision(&self, py: Python<'_>, q: PyReadonlyArray1<'_, f64>, rho: Option<PyReadonlyArray1<'_, f64>>, base: Option<PyReadonlyArray2<'_, f64>>) -> PyResult<bool> {
+        let q = vec_arg(&q);
+        self.scene.robot.tree.check_q(&q, "q").py(py)?;
+        let rho = self.rho_or_start(py, rho)?;
+        let base = self.base_or_nominal(py, base)?;
+        let mut data = self.scene.world.data();
+        Ok(self.scene.world.in_collision(&base, &q, &rho, &mut data))
+    }
+
+    /// `in_collision` for an (N, dof) array: a bool array, in parallel with the GIL released.
+    #[pyo3(signature = (qs, rho=None, base=None))]
+    fn in_collision_batch<'py>(&self, py: Python<'py>, qs: PyReadonlyArray2<'py, f64>, rho: Option<PyReadonlyArray1<'py, f64>>, base: Option<PyReadonlyArray2<'py, f64>>) -> PyResult<Bound<'py, PyArray1<bool>>> {
+        let arr = qs.as_array();
+        let d = arr.shape()[1];
+        let dof = self.scene.robot.dof();
+        if d != dof {
+            return Err(exception_for(py, &cage_core::Error::Dimension { what: "qs (N, dof)".into(), expected: dof, got: d }));
+        }
+        let flat: Vec<f64> = arr.iter().copied().collect();
+        cage_core::error::check_finite_pub("qs", &flat).py(py)?;
+        let rho = self.rho_or_start(py, rho)?;
+        let base = self.base_or_nominal(py, base)?;
+        let scene = self.scene.clone();
+        let out: Vec<bool> = py.detach(move || {
+            flat.par_chunks(d.max(1)).map_init(|| scene.world.data(), |data: &mut CollisionData, q| scene.world.in_collision(&base, q, &rho, data)).collect()
+        });
+        Ok(Array1::from(out).into_pyarray(py))
+    }
+
+    /// Every colliding pair at (q, rho): a list of dicts {a, a_group, b, b_group, distance}.
+    #[pyo3(signature = (q, rho=None, base=None))]
+    fn collision_report<'py>(&self, py: Python<'py>, q: PyReadonlyArray1<'py, f64>, rho: Option<PyReadonlyArray1<'py, f64>>, base: Option<PyReadonlyArray2<'py, f64>>) -> PyResult<Bound<'py, PyList>> {
+        let q = vec_arg(&q);
+        self.scene.robot.tree.check_q(&q, "q").py(py)?;
+        let rho = self.rho_or_start(py, rho)?;
+        let base = self.base_or_nominal(py, base)?;
+        let mut data = self.scene.world.data();
+        let r = self.scene.world.report(&base, &q, &rho, &mut data);
+        let list = PyList::empty(py);
+        for c in r.contacts {
+            let d = PyDict::new(py);
+            d.set_item("a", c.a)?;
+            d.set_item("a_group", group_name(c.a_group))?;
+            d.set_item("b", c.b)?;
+            d.set_item("b_group", group_name(c.b_group))?;
+            d.set_item("distance", c.distance)?;
+            list.append(d)?;
+        }
+        Ok(list)
+    }
+
+    /// Every collision shape placed at (q, rho), in the URDF convention (cylinders along z):
+    /// a list of dicts {group, owner, kind, pose (4x4), and radius/length/half_extents or
+    /// vertices/faces}. For independent checkers and custom pictures.
+    #[pyo3(signature = (q, rho=None, base=None))]
+    fn shapes<'py>(&self, py: Python<'py>, q: PyReadonlyArray1<'py, f64>, rho: Option<PyReadonlyArray1<'py, f64>>, base: Option<PyReadonlyArray2<'py, f64>>) -> PyResult<Bound<'py, PyList>> {
+        let q = vec_arg(&q);
+        self.scene.robot.tree.check_q(&q, "q").py(py)?;
+        let rho = self.rho_or_start(py, rho)?;
+        let base = self.base_or_nominal(py, base)?;
+        let mut data = self.scene.world.data();
+        self.scene.world.place(&base, &q, &rho, &mut data);
+        let list = PyList::empty(py);
+        for s in self.scene.world.placed_shapes(&data) {
+            let d = PyDict::new(py);
+            d.set_item("group", group_name(s.group))?;
+            d.set_item("owner", &s.owner)?;
+            d.set_item("kind", s.kind.name())?;
+            d.set_item("pose", matrix_array(&s.pose).into_pyarray(py))?;
+            match s.kind {
+                ShapeKind::Box { half_extents } => d.set_item("half_extents", half_extents.to_vec())?,
+                ShapeKind::Cylinder { radius, length } | ShapeKind::Capsule { radius, length } => {
+                    d.set_item("radius", radius)?;
+                    d.set_item("length", length)?;
+                }
+                ShapeKind::Sphere { radius } => d.set_item("radius", radius)?,
+                ShapeKind::Convex { vertices, faces } | ShapeKind::Trimesh { vertices, faces } => {
+                    d.set_item("vertices", vertices.iter().map(|v| v.to_vec()).collect::<Vec<_>>())?;
+                    d.set_item("faces", faces.iter().map(|f| f.to_vec()).collect::<Vec<_>>())?;
+                }
+            }
+            list.append(d)?;
+        }
+        Ok(list)
+    }
+
+    /// The allowed-collision matrix: (link, link, reason) tuples never checked.
+    #[getter]
+    fn allowed_pairs<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyTuple>>> {
+        self.scene
+            .world
+            .allowed()
+            .iter()
+            .map(|a| {
+                let reason = serde_json::to_value(a.reason).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default();
+                PyTuple::new(py, [a.a.clone(), a.b.clone(), reason])
+            })
+            .collect()
+    }
+
+    /// Extra pairs the scene allows (robot link, robot/object link or obstacle).
+    #[getter]
+    fn user_allowed_pairs(&self) -> Vec<(String, String)> {
+        self.scene.spec.collision.allowed.iter().map(|[a, b]| (a.clone(), b.clone())).collect()
+    }
+
+    /// Collision padding (m).
+    #[getter]
+    fn margin(&self) -> f64 {
+        self.scene.world.margin
+    }
+
+    /// The `cage check` summary as a dict.
+    fn check<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let scene = self.scene.clone();
+        let text = py.detach(move || serde_json::to_string(&scene.check())).map_err(|e| PyException::new_err(e.to_string()))?;
+        py.import("json")?.call_method1("loads", (text,))
+    }
+
+    /// Draw the scene to `path` (.svg or .png). `seed` also draws the hand at the seed grasp.
+    #[pyo3(signature = (path, q=None, rho=None, view="all", seed=false))]
+    fn render(&self, py: Python<'_>, path: PathBuf, q: Option<PyReadonlyArray1<'_, f64>>, rho: Option<PyReadonlyArray1<'_, f64>>, view: &str, seed: bool) -> PyResult<()> {
+        let q = q.map(|q| vec_arg(&q)).unwrap_or_else(|| self.scene.home.clone());
+        self.scene.robot.tree.check_q(&q, "q").py(py)?;
+        let rho = self.rho_or_start(py, rho)?;
+        let views = View::parse_list(view).py(py)?;
+        let s = &self.scene;
+        let mut data = s.world.data();
+        s.world.place(&s.base_pose, &q, &rho, &mut data);
+        let ghost = seed.then(|| s.object.task_frame(&rho, &mut data.object) * s.seed_grasp);
+        s.world.place(&s.base_pose, &q, &rho, &mut data);
+        let svg = render_svg(&scene_layers(&s.world, &data, ghost.as_ref()), &views, &s.name);
+        py.detach(|| write_image(&svg, &path)).py(py)
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Scene(name={:?}, robot={:?}, object={:?})", self.scene.name, self.scene.robot.tree.name, self.scene.object.tree.name)
+    }
+}
+
+/// Convert a 4x4 pose to (xyz, quaternion w, x, y, z) — the order cage uses everywhere.
+#[pyfunction]
+fn matrix_to_xyz_quat_wxyz(py: Python<'_>, m: PyReadonlyArray2<'_, f64>) -> PyResult<(Vec<f64>, Vec<f64>)> {
+    let p = pose_arg(py, &m, "matrix")?;
+    let t = p.translation.vector;
+    Ok((vec![t.x, t.y, t.z], cage_core::math::quat_wxyz(&p).to_vec()))
+}
+
+#[pymodule]
+fn _cage(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    let builtins = py.import("builtins")?;
+    let base = PyException::type_object(py);
+    let type_fn = builtins.getattr("type")?;
+    let cage_error = type_fn.call1(("CageError", (base,), PyDict::new(py)))?;
+    cage_error.setattr("__module__", "cage")?;
+    cage_error.setattr("__doc__", "Base class of every error cage raises for bad input.")?;
+    m.add("CageError", &cage_error)?;
+    for (_, name, extra) in EXCEPTIONS {
+        let bases = match extra {
+            Some(b) => PyTuple::new(py, [cage_error.clone(), builtins.getattr(*b)?])?,
+            None => PyTuple::new(py, [cage_error.clone()])?,
+        };
+        let cls = type_fn.call1((*name, bases, PyDict::new(py)))?;
+        cls.setattr("__module__", "cage")?;
+        m.add(*name, cls)?;
+    }
+    m.add_class::<PyRobot>()?;
+    m.add_class::<PyScene>()?;
+    m.add_function(wrap_pyfunction!(matrix_to_xyz_quat_wxyz, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

@@ -1,0 +1,51 @@
+//! Helpers shared by the end-to-end tests.
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+
+use cage::model::RobotModel;
+use cage::{Pose, Real};
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+
+pub const SCENES: [&str; 5] = ["wam-easy", "wam-harder", "puma-cupboard", "manus-door", "panda-drawer"];
+
+pub fn scene_path(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/scenes").join(format!("{name}.toml"))
+}
+
+pub fn random_q(model: &RobotModel, rng: &mut Pcg64Mcg) -> Vec<Real> {
+    model.tree.limits().iter().map(|(lo, hi)| rng.random_range(*lo..=*hi)).collect()
+}
+
+/// A plain damped-least-squares pose solver with random restarts, for checking that scenes
+/// are reachable. (The product's IK lives in cage-core; this one is deliberately separate.)
+pub fn reach(model: &RobotModel, base: &Pose, target: &Pose, seed: u64, mut accept: impl FnMut(&[Real]) -> bool) -> Option<Vec<Real>> {
+    let mut rng = Pcg64Mcg::seed_from_u64(seed);
+    let mut data = model.data();
+    let limits = model.tree.limits();
+    for _ in 0..400 {
+        let mut q = random_q(model, &mut rng);
+        for _ in 0..200 {
+            let tip = model.forward_kinematics(&q, base, &mut data);
+            let dp = target.translation.vector - tip.translation.vector;
+            let dr = (target.rotation * tip.rotation.inverse()).scaled_axis();
+            let err = nalgebra::Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z);
+            if dp.norm() < 1e-6 && dr.norm() < 1e-6 {
+                if accept(&q) {
+                    return Some(q);
+                }
+                break;
+            }
+            model.tip_jacobian(&mut data);
+            let j = &data.jacobian;
+            let lambda = 1e-3;
+            let jjt = j * j.transpose() + nalgebra::Matrix6::identity() * lambda;
+            let step = j.transpose() * jjt.try_inverse()? * err;
+            for (k, v) in q.iter_mut().enumerate() {
+                *v = (*v + step[k].clamp(-0.3, 0.3)).clamp(limits[k].0, limits[k].1);
+            }
+        }
+    }
+    None
+}

@@ -1,0 +1,58 @@
+//! The bundled scenes: each loads, its home configuration is free, its seed grasp is clear
+//! of the handle and reachable collision-free at the start of the task. (Held rigidly, the
+//! seed grasp cannot finish most tasks: that is what the relaxed grasp set is for. WAM-easy,
+//! the paper's case with the smallest gain, can: pinned below.)
+
+mod common;
+
+use cage::scene::{Scene, SceneOptions};
+use common::{SCENES, reach, scene_path};
+
+#[test]
+fn every_scene_loads_and_checks() {
+    for name in SCENES {
+        let s = Scene::load(scene_path(name), &SceneOptions::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let r = s.check();
+        assert!(!r.home.in_collision, "{name}: home collides: {:?}", r.home.contacts);
+        assert!(r.seed_grasp.clearance > 0.0005, "{name}: seed grasp clearance {}", r.seed_grasp.clearance);
+        assert!(r.seed_grasp.clearance < 0.05, "{name}: seed grasp {} m from the handle is not closed around it", r.seed_grasp.clearance);
+        assert!(!r.seed_grasp.hits_environment, "{name}: seed grasp hits the environment");
+        assert!(r.robot.dof >= 6, "{name}");
+        assert_eq!(r.object.joints.len(), 1, "{name}");
+        assert!(r.collision.self_pairs_checked > 0, "{name}: no self pairs checked");
+    }
+}
+
+#[test]
+fn seed_grasp_reachable_at_start() {
+    let mut cases: Vec<(&str, &str)> = SCENES.iter().map(|n| (*n, "start")).collect();
+    cases.push(("wam-easy", "goal"));
+    for (name, what) in cases {
+        let s = Scene::load(scene_path(name), &SceneOptions::default()).unwrap();
+        {
+            let rho = if what == "start" { s.start.clone() } else { s.goal.clone() };
+            let mut d = s.world.data();
+            let target = s.grasp_in_world(&s.seed_grasp, &rho, &mut d.object);
+            let world = s.world.clone();
+            let q = reach(&s.robot, &s.base_pose, &target, 7, |q| {
+                let mut d = world.data();
+                !world.in_collision(&s.base_pose, q, &rho, &mut d)
+            });
+            let q = q.unwrap_or_else(|| panic!("{name}: seed grasp not reachable collision-free at the {what} (rho = {rho:?})"));
+            // Verify independently of the solver: FK puts the tip on the target.
+            let mut kd = s.robot.data();
+            let tip = s.robot.forward_kinematics(&q, &s.base_pose, &mut kd);
+            let (dt, da) = cage::math::pose_distance(&tip, &target);
+            assert!(dt < 1e-5 && da < 1e-5, "{name}: {dt} {da}");
+            assert!(s.robot.tree.within_limits(&q));
+        }
+    }
+}
+
+#[test]
+fn models_are_shareable_across_threads() {
+    fn assert_send_sync<T: Send + Sync>() {}
+    assert_send_sync::<cage::RobotModel>();
+    assert_send_sync::<cage::collision::CollisionWorld>();
+    assert_send_sync::<Scene>();
+}
