@@ -8,19 +8,38 @@ use cage::{Pose, Real};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 
-pub const SCENES: [&str; 5] = ["wam-easy", "wam-harder", "puma-cupboard", "manus-door", "panda-drawer"];
+pub const SCENES: [&str; 5] = [
+    "wam-easy",
+    "wam-harder",
+    "puma-cupboard",
+    "manus-door",
+    "panda-drawer",
+];
 
 pub fn scene_path(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/scenes").join(format!("{name}.toml"))
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("assets/scenes")
+        .join(format!("{name}.toml"))
 }
 
 pub fn random_q(model: &RobotModel, rng: &mut Pcg64Mcg) -> Vec<Real> {
-    model.tree.limits().iter().map(|(lo, hi)| rng.random_range(*lo..=*hi)).collect()
+    model
+        .tree
+        .limits()
+        .iter()
+        .map(|(lo, hi)| rng.random_range(*lo..=*hi))
+        .collect()
 }
 
 /// A plain damped-least-squares pose solver with random restarts, for checking that scenes
 /// are reachable. (The product's IK lives in cage-core; this one is deliberately separate.)
-pub fn reach(model: &RobotModel, base: &Pose, target: &Pose, seed: u64, mut accept: impl FnMut(&[Real]) -> bool) -> Option<Vec<Real>> {
+pub fn reach(
+    model: &RobotModel,
+    base: &Pose,
+    target: &Pose,
+    seed: u64,
+    mut accept: impl FnMut(&[Real]) -> bool,
+) -> Option<Vec<Real>> {
     let mut rng = Pcg64Mcg::seed_from_u64(seed);
     let mut data = model.data();
     let limits = model.tree.limits();

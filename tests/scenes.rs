@@ -11,15 +11,34 @@ use common::{SCENES, reach, scene_path};
 #[test]
 fn every_scene_loads_and_checks() {
     for name in SCENES {
-        let s = Scene::load(scene_path(name), &SceneOptions::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let s = Scene::load(scene_path(name), &SceneOptions::default())
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
         let r = s.check();
-        assert!(!r.home.in_collision, "{name}: home collides: {:?}", r.home.contacts);
-        assert!(r.seed_grasp.clearance > 0.0005, "{name}: seed grasp clearance {}", r.seed_grasp.clearance);
-        assert!(r.seed_grasp.clearance < 0.05, "{name}: seed grasp {} m from the handle is not closed around it", r.seed_grasp.clearance);
-        assert!(!r.seed_grasp.hits_environment, "{name}: seed grasp hits the environment");
+        assert!(
+            !r.home.in_collision,
+            "{name}: home collides: {:?}",
+            r.home.contacts
+        );
+        assert!(
+            r.seed_grasp.clearance > 0.0005,
+            "{name}: seed grasp clearance {}",
+            r.seed_grasp.clearance
+        );
+        assert!(
+            r.seed_grasp.clearance < 0.05,
+            "{name}: seed grasp {} m from the handle is not closed around it",
+            r.seed_grasp.clearance
+        );
+        assert!(
+            !r.seed_grasp.hits_environment,
+            "{name}: seed grasp hits the environment"
+        );
         assert!(r.robot.dof >= 6, "{name}");
         assert_eq!(r.object.joints.len(), 1, "{name}");
-        assert!(r.collision.self_pairs_checked > 0, "{name}: no self pairs checked");
+        assert!(
+            r.collision.self_pairs_checked > 0,
+            "{name}: no self pairs checked"
+        );
     }
 }
 
@@ -30,7 +49,11 @@ fn seed_grasp_reachable_at_start() {
     for (name, what) in cases {
         let s = Scene::load(scene_path(name), &SceneOptions::default()).unwrap();
         {
-            let rho = if what == "start" { s.start.clone() } else { s.goal.clone() };
+            let rho = if what == "start" {
+                s.start.clone()
+            } else {
+                s.goal.clone()
+            };
             let mut d = s.world.data();
             let target = s.grasp_in_world(&s.seed_grasp, &rho, &mut d.object);
             let world = s.world.clone();
@@ -38,7 +61,11 @@ fn seed_grasp_reachable_at_start() {
                 let mut d = world.data();
                 !world.in_collision(&s.base_pose, q, &rho, &mut d)
             });
-            let q = q.unwrap_or_else(|| panic!("{name}: seed grasp not reachable collision-free at the {what} (rho = {rho:?})"));
+            let q = q.unwrap_or_else(|| {
+                panic!(
+                    "{name}: seed grasp not reachable collision-free at the {what} (rho = {rho:?})"
+                )
+            });
             // Verify independently of the solver: FK puts the tip on the target.
             let mut kd = s.robot.data();
             let tip = s.robot.forward_kinematics(&q, &s.base_pose, &mut kd);

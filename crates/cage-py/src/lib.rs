@@ -14,9 +14,11 @@ use cage_core::model::{LoadOptions, RobotModel, RobotOptions};
 use cage_core::render::{View, render_svg, scene_layers, write_image};
 use cage_core::scene::{Scene, SceneOptions};
 use numpy::ndarray::{Array1, Array2, Array3, Array4};
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyArray4, PyReadonlyArray1, PyReadonlyArray2};
-use pyo3::exceptions::PyException;
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyArray3, PyArray4, PyReadonlyArray1, PyReadonlyArray2,
+};
 use pyo3::PyTypeInfo;
+use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple, PyType};
 use rayon::prelude::*;
@@ -37,8 +39,15 @@ fn exception_for(py: Python<'_>, e: &cage_core::Error) -> PyErr {
         Ok(m) => m,
         Err(err) => return err,
     };
-    let name = EXCEPTIONS.iter().find(|(k, _, _)| *k == e.kind()).map(|(_, n, _)| *n).unwrap_or("CageError");
-    match module.getattr(name).and_then(|c| c.cast_into::<PyType>().map_err(PyErr::from)) {
+    let name = EXCEPTIONS
+        .iter()
+        .find(|(k, _, _)| *k == e.kind())
+        .map(|(_, n, _)| *n)
+        .unwrap_or("CageError");
+    match module
+        .getattr(name)
+        .and_then(|c| c.cast_into::<PyType>().map_err(PyErr::from))
+    {
         Ok(cls) => PyErr::from_type(cls, e.to_string()),
         Err(err) => err,
     }
@@ -62,7 +71,13 @@ fn matrix_array(p: &Pose) -> Array2<f64> {
 fn pose_arg(py: Python<'_>, a: &PyReadonlyArray2<'_, f64>, what: &str) -> PyResult<Pose> {
     let v = a.as_array();
     if v.shape() != [4, 4] {
-        return Err(exception_for(py, &cage_core::Error::Invalid { what: what.into(), message: format!("expected a 4x4 array, got shape {:?}", v.shape()) }));
+        return Err(exception_for(
+            py,
+            &cage_core::Error::Invalid {
+                what: what.into(),
+                message: format!("expected a 4x4 array, got shape {:?}", v.shape()),
+            },
+        ));
     }
     let mut m = [[0.0; 4]; 4];
     for r in 0..4 {
@@ -70,11 +85,15 @@ fn pose_arg(py: Python<'_>, a: &PyReadonlyArray2<'_, f64>, what: &str) -> PyResu
             m[r][c] = v[(r, c)];
         }
     }
-    pose_from_matrix(&m).map_err(|e| match e {
-        cage_core::Error::Invalid { message, .. } => cage_core::Error::Invalid { what: what.into(), message },
-        other => other,
-    })
-    .py(py)
+    pose_from_matrix(&m)
+        .map_err(|e| match e {
+            cage_core::Error::Invalid { message, .. } => cage_core::Error::Invalid {
+                what: what.into(),
+                message,
+            },
+            other => other,
+        })
+        .py(py)
 }
 
 fn vec_arg(a: &PyReadonlyArray1<'_, f64>) -> Vec<f64> {
@@ -107,17 +126,31 @@ impl PyRobot {
             "convex_hull" => cage_core::geometry::MeshMode::ConvexHull,
             "trimesh" => cage_core::geometry::MeshMode::Trimesh,
             other => {
-                return Err(exception_for(py, &cage_core::Error::Invalid { what: "mesh".into(), message: format!("`{other}` is not convex_hull or trimesh") }));
+                return Err(exception_for(
+                    py,
+                    &cage_core::Error::Invalid {
+                        what: "mesh".into(),
+                        message: format!("`{other}` is not convex_hull or trimesh"),
+                    },
+                ));
             }
         };
         let opts = RobotOptions {
             base_link,
             tip_link,
             hand_links,
-            load: LoadOptions { frozen: preshape.unwrap_or_default(), package_paths: package_paths.unwrap_or_default(), mesh_mode },
+            load: LoadOptions {
+                frozen: preshape.unwrap_or_default(),
+                package_paths: package_paths.unwrap_or_default(),
+                mesh_mode,
+            },
         };
-        let model = py.detach(|| RobotModel::from_urdf_file(&path, &opts)).py(py)?;
-        Ok(PyRobot { model: Arc::new(model) })
+        let model = py
+            .detach(|| RobotModel::from_urdf_file(&path, &opts))
+            .py(py)?;
+        Ok(PyRobot {
+            model: Arc::new(model),
+        })
     }
 
     /// Number of planned joints.
@@ -142,7 +175,8 @@ impl PyRobot {
     #[getter]
     fn limits<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         let l = self.model.tree.limits();
-        Array2::from_shape_fn((l.len(), 2), |(i, k)| if k == 0 { l[i].0 } else { l[i].1 }).into_pyarray(py)
+        Array2::from_shape_fn((l.len(), 2), |(i, k)| if k == 0 { l[i].0 } else { l[i].1 })
+            .into_pyarray(py)
     }
 
     /// Name of the tip link (the grasp frame).
@@ -154,7 +188,11 @@ impl PyRobot {
     /// Hand links (rigid on the tip).
     #[getter]
     fn hand_links(&self) -> Vec<String> {
-        self.model.hand.iter().map(|&l| self.model.tree.links[l].name.clone()).collect()
+        self.model
+            .hand
+            .iter()
+            .map(|&l| self.model.tree.links[l].name.clone())
+            .collect()
     }
 
     /// Values of every joint that is not planned (the preshape and mimic joints).
@@ -166,16 +204,25 @@ impl PyRobot {
     /// World pose of every link for joints `q`, as a (links, 4, 4) array; `base` is the
     /// base link's 4x4 pose (default identity).
     #[pyo3(signature = (q, base=None))]
-    fn fk<'py>(&self, py: Python<'py>, q: PyReadonlyArray1<'py, f64>, base: Option<PyReadonlyArray2<'py, f64>>) -> PyResult<Bound<'py, PyArray3<f64>>> {
+    fn fk<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArray1<'py, f64>,
+        base: Option<PyReadonlyArray2<'py, f64>>,
+    ) -> PyResult<Bound<'py, PyArray3<f64>>> {
         let q = vec_arg(&q);
         self.model.tree.check_q(&q, "q").py(py)?;
-        let base = base.map(|b| pose_arg(py, &b, "base")).transpose()?.unwrap_or_else(Pose::identity);
+        let base = base
+            .map(|b| pose_arg(py, &b, "base"))
+            .transpose()?
+            .unwrap_or_else(Pose::identity);
         let mut data = self.model.data();
         self.model.forward_kinematics(&q, &base, &mut data);
         let n = data.poses.len();
         let mut out = Array3::zeros((n, 4, 4));
         for (i, p) in data.poses.iter().enumerate() {
-            out.slice_mut(numpy::ndarray::s![i, .., ..]).assign(&matrix_array(p));
+            out.slice_mut(numpy::ndarray::s![i, .., ..])
+                .assign(&matrix_array(p));
         }
         Ok(out.into_pyarray(py))
     }
@@ -183,52 +230,87 @@ impl PyRobot {
     /// FK for an (N, dof) array of configurations: an (N, links, 4, 4) array. Runs in
     /// parallel with the GIL released.
     #[pyo3(signature = (qs, base=None))]
-    fn fk_batch<'py>(&self, py: Python<'py>, qs: PyReadonlyArray2<'py, f64>, base: Option<PyReadonlyArray2<'py, f64>>) -> PyResult<Bound<'py, PyArray4<f64>>> {
+    fn fk_batch<'py>(
+        &self,
+        py: Python<'py>,
+        qs: PyReadonlyArray2<'py, f64>,
+        base: Option<PyReadonlyArray2<'py, f64>>,
+    ) -> PyResult<Bound<'py, PyArray4<f64>>> {
         let arr = qs.as_array();
         let (n, d) = (arr.shape()[0], arr.shape()[1]);
         if d != self.model.dof() {
-            return Err(exception_for(py, &cage_core::Error::Dimension { what: "qs (N, dof)".into(), expected: self.model.dof(), got: d }));
+            return Err(exception_for(
+                py,
+                &cage_core::Error::Dimension {
+                    what: "qs (N, dof)".into(),
+                    expected: self.model.dof(),
+                    got: d,
+                },
+            ));
         }
         let flat: Vec<f64> = arr.iter().copied().collect();
         cage_core::error::check_finite_pub("qs", &flat).py(py)?;
-        let base = base.map(|b| pose_arg(py, &b, "base")).transpose()?.unwrap_or_else(Pose::identity);
+        let base = base
+            .map(|b| pose_arg(py, &b, "base"))
+            .transpose()?
+            .unwrap_or_else(Pose::identity);
         let model = self.model.clone();
         let links = model.tree.links.len();
         let out = py.detach(move || {
             let mut out = vec![0.0; n * links * 16];
-            out.par_chunks_mut((links * 16).max(1)).zip(flat.par_chunks(d.max(1))).for_each_init(
-                || model.data(),
-                |data, (dst, q)| {
-                    model.forward_kinematics(q, &base, data);
-                    for (i, p) in data.poses.iter().enumerate() {
-                        let m = pose_to_matrix(p);
-                        for r in 0..4 {
-                            dst[i * 16 + r * 4..i * 16 + r * 4 + 4].copy_from_slice(&m[r]);
+            out.par_chunks_mut((links * 16).max(1))
+                .zip(flat.par_chunks(d.max(1)))
+                .for_each_init(
+                    || model.data(),
+                    |data, (dst, q)| {
+                        model.forward_kinematics(q, &base, data);
+                        for (i, p) in data.poses.iter().enumerate() {
+                            let m = pose_to_matrix(p);
+                            for r in 0..4 {
+                                dst[i * 16 + r * 4..i * 16 + r * 4 + 4].copy_from_slice(&m[r]);
+                            }
                         }
-                    }
-                },
-            );
+                    },
+                );
             out
         });
-        Ok(Array4::from_shape_vec((n, links, 4, 4), out).expect("shape").into_pyarray(py))
+        Ok(Array4::from_shape_vec((n, links, 4, 4), out)
+            .expect("shape")
+            .into_pyarray(py))
     }
 
     /// Tip pose (4x4) for joints `q`.
     #[pyo3(signature = (q, base=None))]
-    fn tip_pose<'py>(&self, py: Python<'py>, q: PyReadonlyArray1<'py, f64>, base: Option<PyReadonlyArray2<'py, f64>>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn tip_pose<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArray1<'py, f64>,
+        base: Option<PyReadonlyArray2<'py, f64>>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let q = vec_arg(&q);
         self.model.tree.check_q(&q, "q").py(py)?;
-        let base = base.map(|b| pose_arg(py, &b, "base")).transpose()?.unwrap_or_else(Pose::identity);
+        let base = base
+            .map(|b| pose_arg(py, &b, "base"))
+            .transpose()?
+            .unwrap_or_else(Pose::identity);
         let mut data = self.model.data();
         Ok(matrix_array(&self.model.forward_kinematics(&q, &base, &mut data)).into_pyarray(py))
     }
 
     /// The tip's geometric Jacobian (6, dof): rows (linear; angular) in world axes.
     #[pyo3(signature = (q, base=None))]
-    fn jacobian<'py>(&self, py: Python<'py>, q: PyReadonlyArray1<'py, f64>, base: Option<PyReadonlyArray2<'py, f64>>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArray1<'py, f64>,
+        base: Option<PyReadonlyArray2<'py, f64>>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let q = vec_arg(&q);
         self.model.tree.check_q(&q, "q").py(py)?;
-        let base = base.map(|b| pose_arg(py, &b, "base")).transpose()?.unwrap_or_else(Pose::identity);
+        let base = base
+            .map(|b| pose_arg(py, &b, "base"))
+            .transpose()?
+            .unwrap_or_else(Pose::identity);
         let mut data = self.model.data();
         self.model.forward_kinematics(&q, &base, &mut data);
         self.model.tip_jacobian(&mut data);
@@ -237,7 +319,12 @@ impl PyRobot {
     }
 
     fn __repr__(&self) -> String {
-        format!("RobotModel(name={:?}, dof={}, tip={:?})", self.model.tree.name, self.model.dof(), self.tip_link())
+        format!(
+            "RobotModel(name={:?}, dof={}, tip={:?})",
+            self.model.tree.name,
+            self.model.dof(),
+            self.tip_link()
+        )
     }
 }
 
@@ -248,13 +335,26 @@ struct PyScene {
 }
 
 impl PyScene {
-    fn rho_or_start(&self, py: Python<'_>, rho: Option<PyReadonlyArray1<'_, f64>>) -> PyResult<Vec<f64>> {
-        let rho = rho.map(|r| vec_arg(&r)).unwrap_or_else(|| self.scene.start.clone());
+    fn rho_or_start(
+        &self,
+        py: Python<'_>,
+        rho: Option<PyReadonlyArray1<'_, f64>>,
+    ) -> PyResult<Vec<f64>> {
+        let rho = rho
+            .map(|r| vec_arg(&r))
+            .unwrap_or_else(|| self.scene.start.clone());
         self.scene.object.check_rho(&rho, "rho").py(py)?;
         Ok(rho)
     }
-    fn base_or_nominal(&self, py: Python<'_>, base: Option<PyReadonlyArray2<'_, f64>>) -> PyResult<Pose> {
-        Ok(base.map(|b| pose_arg(py, &b, "base")).transpose()?.unwrap_or(self.scene.base_pose))
+    fn base_or_nominal(
+        &self,
+        py: Python<'_>,
+        base: Option<PyReadonlyArray2<'_, f64>>,
+    ) -> PyResult<Pose> {
+        Ok(base
+            .map(|b| pose_arg(py, &b, "base"))
+            .transpose()?
+            .unwrap_or(self.scene.base_pose))
     }
 }
 
@@ -272,9 +372,13 @@ impl PyScene {
     #[staticmethod]
     #[pyo3(signature = (path, package_paths=None))]
     fn load(py: Python<'_>, path: PathBuf, package_paths: Option<Vec<PathBuf>>) -> PyResult<Self> {
-        let opts = SceneOptions { package_paths: package_paths.unwrap_or_default() };
+        let opts = SceneOptions {
+            package_paths: package_paths.unwrap_or_default(),
+        };
         let scene = py.detach(|| Scene::load(&path, &opts)).py(py)?;
-        Ok(PyScene { scene: Arc::new(scene) })
+        Ok(PyScene {
+            scene: Arc::new(scene),
+        })
     }
 
     #[getter]
@@ -285,7 +389,9 @@ impl PyScene {
     /// The robot model.
     #[getter]
     fn robot(&self) -> PyRobot {
-        PyRobot { model: self.scene.robot.clone() }
+        PyRobot {
+            model: self.scene.robot.clone(),
+        }
     }
 
     /// The object's actuated joint names (the order of rho).
@@ -298,7 +404,8 @@ impl PyScene {
     #[getter]
     fn object_range<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         let l = self.scene.object.range();
-        Array2::from_shape_fn((l.len(), 2), |(i, k)| if k == 0 { l[i].0 } else { l[i].1 }).into_pyarray(py)
+        Array2::from_shape_fn((l.len(), 2), |(i, k)| if k == 0 { l[i].0 } else { l[i].1 })
+            .into_pyarray(py)
     }
 
     #[getter]
@@ -330,7 +437,11 @@ impl PyScene {
 
     /// The task frame T_rho: world pose of the handle link (4x4); default rho: the start.
     #[pyo3(signature = (rho=None))]
-    fn task_frame<'py>(&self, py: Python<'py>, rho: Option<PyReadonlyArray1<'py, f64>>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn task_frame<'py>(
+        &self,
+        py: Python<'py>,
+        rho: Option<PyReadonlyArray1<'py, f64>>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let rho = self.rho_or_start(py, rho)?;
         let mut d = self.scene.object.data();
         Ok(matrix_array(&self.scene.object.task_frame(&rho, &mut d)).into_pyarray(py))
@@ -339,7 +450,13 @@ impl PyScene {
     /// Whether the robot (joints q, at `base`, default nominal) collides with the obstacles,
     /// the object at rho (default: start) or itself.
     #[pyo3(signature = (q, rho=None, base=None))]
-    fn in_collision(&self, py: Python<'_>, q: PyReadonlyArray1<'_, f64>, rho: Option<PyReadonlyArray1<'_, f64>>, base: Option<PyReadonlyArray2<'_, f64>>) -> PyResult<bool> {
+    fn in_collision(
+        &self,
+        py: Python<'_>,
+        q: PyReadonlyArray1<'_, f64>,
+        rho: Option<PyReadonlyArray1<'_, f64>>,
+        base: Option<PyReadonlyArray2<'_, f64>>,
+    ) -> PyResult<bool> {
         let q = vec_arg(&q);
         self.scene.robot.tree.check_q(&q, "q").py(py)?;
         let rho = self.rho_or_start(py, rho)?;
@@ -350,12 +467,25 @@ impl PyScene {
 
     /// `in_collision` for an (N, dof) array: a bool array, in parallel with the GIL released.
     #[pyo3(signature = (qs, rho=None, base=None))]
-    fn in_collision_batch<'py>(&self, py: Python<'py>, qs: PyReadonlyArray2<'py, f64>, rho: Option<PyReadonlyArray1<'py, f64>>, base: Option<PyReadonlyArray2<'py, f64>>) -> PyResult<Bound<'py, PyArray1<bool>>> {
+    fn in_collision_batch<'py>(
+        &self,
+        py: Python<'py>,
+        qs: PyReadonlyArray2<'py, f64>,
+        rho: Option<PyReadonlyArray1<'py, f64>>,
+        base: Option<PyReadonlyArray2<'py, f64>>,
+    ) -> PyResult<Bound<'py, PyArray1<bool>>> {
         let arr = qs.as_array();
         let d = arr.shape()[1];
         let dof = self.scene.robot.dof();
         if d != dof {
-            return Err(exception_for(py, &cage_core::Error::Dimension { what: "qs (N, dof)".into(), expected: dof, got: d }));
+            return Err(exception_for(
+                py,
+                &cage_core::Error::Dimension {
+                    what: "qs (N, dof)".into(),
+                    expected: dof,
+                    got: d,
+                },
+            ));
         }
         let flat: Vec<f64> = arr.iter().copied().collect();
         cage_core::error::check_finite_pub("qs", &flat).py(py)?;
@@ -363,14 +493,25 @@ impl PyScene {
         let base = self.base_or_nominal(py, base)?;
         let scene = self.scene.clone();
         let out: Vec<bool> = py.detach(move || {
-            flat.par_chunks(d.max(1)).map_init(|| scene.world.data(), |data: &mut CollisionData, q| scene.world.in_collision(&base, q, &rho, data)).collect()
+            flat.par_chunks(d.max(1))
+                .map_init(
+                    || scene.world.data(),
+                    |data: &mut CollisionData, q| scene.world.in_collision(&base, q, &rho, data),
+                )
+                .collect()
         });
         Ok(Array1::from(out).into_pyarray(py))
     }
 
     /// Every colliding pair at (q, rho): a list of dicts {a, a_group, b, b_group, distance}.
     #[pyo3(signature = (q, rho=None, base=None))]
-    fn collision_report<'py>(&self, py: Python<'py>, q: PyReadonlyArray1<'py, f64>, rho: Option<PyReadonlyArray1<'py, f64>>, base: Option<PyReadonlyArray2<'py, f64>>) -> PyResult<Bound<'py, PyList>> {
+    fn collision_report<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArray1<'py, f64>,
+        rho: Option<PyReadonlyArray1<'py, f64>>,
+        base: Option<PyReadonlyArray2<'py, f64>>,
+    ) -> PyResult<Bound<'py, PyList>> {
         let q = vec_arg(&q);
         self.scene.robot.tree.check_q(&q, "q").py(py)?;
         let rho = self.rho_or_start(py, rho)?;
@@ -394,7 +535,13 @@ impl PyScene {
     /// a list of dicts {group, owner, kind, pose (4x4), and radius/length/half_extents or
     /// vertices/faces}. For independent checkers and custom pictures.
     #[pyo3(signature = (q, rho=None, base=None))]
-    fn shapes<'py>(&self, py: Python<'py>, q: PyReadonlyArray1<'py, f64>, rho: Option<PyReadonlyArray1<'py, f64>>, base: Option<PyReadonlyArray2<'py, f64>>) -> PyResult<Bound<'py, PyList>> {
+    fn shapes<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArray1<'py, f64>,
+        rho: Option<PyReadonlyArray1<'py, f64>>,
+        base: Option<PyReadonlyArray2<'py, f64>>,
+    ) -> PyResult<Bound<'py, PyList>> {
         let q = vec_arg(&q);
         self.scene.robot.tree.check_q(&q, "q").py(py)?;
         let rho = self.rho_or_start(py, rho)?;
@@ -409,15 +556,23 @@ impl PyScene {
             d.set_item("kind", s.kind.name())?;
             d.set_item("pose", matrix_array(&s.pose).into_pyarray(py))?;
             match s.kind {
-                ShapeKind::Box { half_extents } => d.set_item("half_extents", half_extents.to_vec())?,
+                ShapeKind::Box { half_extents } => {
+                    d.set_item("half_extents", half_extents.to_vec())?
+                }
                 ShapeKind::Cylinder { radius, length } | ShapeKind::Capsule { radius, length } => {
                     d.set_item("radius", radius)?;
                     d.set_item("length", length)?;
                 }
                 ShapeKind::Sphere { radius } => d.set_item("radius", radius)?,
                 ShapeKind::Convex { vertices, faces } | ShapeKind::Trimesh { vertices, faces } => {
-                    d.set_item("vertices", vertices.iter().map(|v| v.to_vec()).collect::<Vec<_>>())?;
-                    d.set_item("faces", faces.iter().map(|f| f.to_vec()).collect::<Vec<_>>())?;
+                    d.set_item(
+                        "vertices",
+                        vertices.iter().map(|v| v.to_vec()).collect::<Vec<_>>(),
+                    )?;
+                    d.set_item(
+                        "faces",
+                        faces.iter().map(|f| f.to_vec()).collect::<Vec<_>>(),
+                    )?;
                 }
             }
             list.append(d)?;
@@ -433,7 +588,10 @@ impl PyScene {
             .allowed()
             .iter()
             .map(|a| {
-                let reason = serde_json::to_value(a.reason).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default();
+                let reason = serde_json::to_value(a.reason)
+                    .ok()
+                    .and_then(|v| v.as_str().map(String::from))
+                    .unwrap_or_default();
                 PyTuple::new(py, [a.a.clone(), a.b.clone(), reason])
             })
             .collect()
@@ -442,7 +600,13 @@ impl PyScene {
     /// Extra pairs the scene allows (robot link, robot/object link or obstacle).
     #[getter]
     fn user_allowed_pairs(&self) -> Vec<(String, String)> {
-        self.scene.spec.collision.allowed.iter().map(|[a, b]| (a.clone(), b.clone())).collect()
+        self.scene
+            .spec
+            .collision
+            .allowed
+            .iter()
+            .map(|[a, b]| (a.clone(), b.clone()))
+            .collect()
     }
 
     /// Collision padding (m).
@@ -454,14 +618,26 @@ impl PyScene {
     /// The `cage check` summary as a dict.
     fn check<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let scene = self.scene.clone();
-        let text = py.detach(move || serde_json::to_string(&scene.check())).map_err(|e| PyException::new_err(e.to_string()))?;
+        let text = py
+            .detach(move || serde_json::to_string(&scene.check()))
+            .map_err(|e| PyException::new_err(e.to_string()))?;
         py.import("json")?.call_method1("loads", (text,))
     }
 
     /// Draw the scene to `path` (.svg or .png). `seed` also draws the hand at the seed grasp.
     #[pyo3(signature = (path, q=None, rho=None, view="all", seed=false))]
-    fn render(&self, py: Python<'_>, path: PathBuf, q: Option<PyReadonlyArray1<'_, f64>>, rho: Option<PyReadonlyArray1<'_, f64>>, view: &str, seed: bool) -> PyResult<()> {
-        let q = q.map(|q| vec_arg(&q)).unwrap_or_else(|| self.scene.home.clone());
+    fn render(
+        &self,
+        py: Python<'_>,
+        path: PathBuf,
+        q: Option<PyReadonlyArray1<'_, f64>>,
+        rho: Option<PyReadonlyArray1<'_, f64>>,
+        view: &str,
+        seed: bool,
+    ) -> PyResult<()> {
+        let q = q
+            .map(|q| vec_arg(&q))
+            .unwrap_or_else(|| self.scene.home.clone());
         self.scene.robot.tree.check_q(&q, "q").py(py)?;
         let rho = self.rho_or_start(py, rho)?;
         let views = View::parse_list(view).py(py)?;
@@ -470,18 +646,28 @@ impl PyScene {
         s.world.place(&s.base_pose, &q, &rho, &mut data);
         let ghost = seed.then(|| s.object.task_frame(&rho, &mut data.object) * s.seed_grasp);
         s.world.place(&s.base_pose, &q, &rho, &mut data);
-        let svg = render_svg(&scene_layers(&s.world, &data, ghost.as_ref()), &views, &s.name);
+        let svg = render_svg(
+            &scene_layers(&s.world, &data, ghost.as_ref()),
+            &views,
+            &s.name,
+        );
         py.detach(|| write_image(&svg, &path)).py(py)
     }
 
     fn __repr__(&self) -> String {
-        format!("Scene(name={:?}, robot={:?}, object={:?})", self.scene.name, self.scene.robot.tree.name, self.scene.object.tree.name)
+        format!(
+            "Scene(name={:?}, robot={:?}, object={:?})",
+            self.scene.name, self.scene.robot.tree.name, self.scene.object.tree.name
+        )
     }
 }
 
 /// Convert a 4x4 pose to (xyz, quaternion w, x, y, z) — the order cage uses everywhere.
 #[pyfunction]
-fn matrix_to_xyz_quat_wxyz(py: Python<'_>, m: PyReadonlyArray2<'_, f64>) -> PyResult<(Vec<f64>, Vec<f64>)> {
+fn matrix_to_xyz_quat_wxyz(
+    py: Python<'_>,
+    m: PyReadonlyArray2<'_, f64>,
+) -> PyResult<(Vec<f64>, Vec<f64>)> {
     let p = pose_arg(py, &m, "matrix")?;
     let t = p.translation.vector;
     Ok((vec![t.x, t.y, t.z], cage_core::math::quat_wxyz(&p).to_vec()))
@@ -495,7 +681,10 @@ fn _cage(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let type_fn = builtins.getattr("type")?;
     let cage_error = type_fn.call1(("CageError", (base,), PyDict::new(py)))?;
     cage_error.setattr("__module__", "cage")?;
-    cage_error.setattr("__doc__", "Base class of every error cage raises for bad input.")?;
+    cage_error.setattr(
+        "__doc__",
+        "Base class of every error cage raises for bad input.",
+    )?;
     m.add("CageError", &cage_error)?;
     for (_, name, extra) in EXCEPTIONS {
         let bases = match extra {

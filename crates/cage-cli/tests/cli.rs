@@ -1,0 +1,183 @@
+//! The `cage` binary: exit codes, JSON output, pictures, refusing to overwrite.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn cage() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_cage"))
+}
+
+fn scene(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../assets/scenes")
+        .join(format!("{name}.toml"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("cage-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d.join(name)
+}
+
+#[test]
+fn check_succeeds_on_every_scene() {
+    for s in [
+        "wam-easy",
+        "wam-harder",
+        "puma-cupboard",
+        "manus-door",
+        "panda-drawer",
+    ] {
+        let out = cage().arg("check").arg(scene(s)).output().unwrap();
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{s}: {text}\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(
+            text.contains("DOF") && text.contains("collision-free") && text.contains("seed grasp"),
+            "{s}: {text}"
+        );
+    }
+}
+
+#[test]
+fn check_json_is_machine_readable() {
+    let out = cage()
+        .args(["check", "--format", "json"])
+        .arg(scene("puma-cupboard"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["robot"]["dof"], 6);
+    assert_eq!(v["robot"]["joints"].as_array().unwrap().len(), 6);
+    assert_eq!(v["home"]["in_collision"], false);
+    assert!(v["seed_grasp"]["clearance"].as_f64().unwrap() > 0.0);
+    assert!(!v["collision"]["allowed"].as_array().unwrap().is_empty());
+}
+
+#[test]
+fn fk_prints_every_link_and_checks_length() {
+    let out = cage()
+        .arg("fk")
+        .arg(scene("puma-cupboard"))
+        .args([
+            "--format", "json", "--q", "0", "0.1", "0.2", "0.3", "0.4", "0.5",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["links"].as_array().unwrap().len(), 10);
+    let bad = cage()
+        .arg("fk")
+        .arg(scene("puma-cupboard"))
+        .args(["--q", "0,0.1"])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(err.contains("expected 6") && err.contains("got 2"), "{err}");
+}
+
+#[test]
+fn colliding_configuration_is_a_negative_result() {
+    // A copy of the Puma scene whose home tips the upper arm into the pedestal: exit 1, the
+    // colliding pair named.
+    let text = std::fs::read_to_string(scene("puma-cupboard")).unwrap();
+    let text = text.replace(
+        "base_pose = { xyz = [0.0, 0.0, 0.0] }",
+        "base_pose = { xyz = [0.0, 0.0, 0.0] }\nhome = [0.0, -0.7, 0.0, 0.0, 0.0, 0.0]",
+    );
+    let dir = scene("puma-cupboard").parent().unwrap().to_path_buf();
+    let p = dir.join(format!("tmp-colliding-{}.toml", std::process::id()));
+    std::fs::write(&p, text).unwrap();
+    let out = cage().arg("check").arg(&p).output().unwrap();
+    std::fs::remove_file(&p).ok();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{stdout}");
+    assert!(
+        stdout.contains("IN COLLISION") && stdout.contains("puma_base"),
+        "{stdout}"
+    );
+}
+
+#[test]
+fn bad_input_exits_2_with_the_file_named() {
+    let out = cage()
+        .args(["check", "/nonexistent/x.toml"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/x.toml"));
+    let out = cage()
+        .args(["check", "--format", "json", "/nonexistent/x.toml"])
+        .output()
+        .unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["error"]["kind"], "io");
+}
+
+#[test]
+fn render_writes_png_and_svg_and_never_overwrites_silently() {
+    let png = tmp("wam.png");
+    std::fs::remove_file(&png).ok();
+    let out = cage()
+        .args(["render", "--seed", "-o"])
+        .arg(&png)
+        .arg(scene("wam-easy"))
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&bytes[1..4], b"PNG");
+    let again = cage()
+        .args(["render", "-o"])
+        .arg(&png)
+        .arg(scene("wam-easy"))
+        .output()
+        .unwrap();
+    assert_eq!(again.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&again.stderr).contains("--force"));
+    assert_eq!(
+        std::fs::read(&png).unwrap(),
+        bytes,
+        "the existing picture was changed"
+    );
+    let svg = tmp("manus.svg");
+    let out = cage()
+        .args(["render", "--force", "--view", "top", "--rho", "0.5", "-o"])
+        .arg(&svg)
+        .arg(scene("manus-door"))
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.starts_with("<svg") && text.matches("<polygon").count() > 10);
+    let bad = cage()
+        .args(["render", "--force", "--rho", "5", "-o"])
+        .arg(&svg)
+        .arg(scene("manus-door"))
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("door_hinge"));
+}

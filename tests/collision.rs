@@ -1,0 +1,216 @@
+//! The collision world on analytic cases: spheres at known distances, the margin, the
+//! allowed-collision matrix, the diagnostic report and the hand-only query.
+
+use std::sync::Arc;
+
+use cage::collision::{AllowReason, CollisionOptions, CollisionWorld, Group, Obstacle};
+use cage::geometry::{Collider, ShapeKind, ShapeSpec};
+use cage::math::Pose;
+use cage::model::{LoadOptions, RobotModel, RobotOptions};
+use cage::object::ArticulatedObject;
+
+const ARM: &str = r#"<robot name="arm">
+  <link name="base"><collision><geometry><sphere radius="0.1"/></geometry></collision></link>
+  <link name="l1"><collision><origin xyz="0 0 0.25"/><geometry><cylinder radius="0.03" length="0.3"/></geometry></collision></link>
+  <link name="l2"><collision><origin xyz="0.2 0 0"/><geometry><box size="0.4 0.04 0.04"/></geometry></collision></link>
+  <link name="hand"><collision><geometry><sphere radius="0.05"/></geometry></collision></link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/><origin xyz="0 0 0.4"/><axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="jh" type="fixed"><parent link="l2"/><child link="hand"/><origin xyz="0.45 0 0"/></joint>
+</robot>"#;
+
+const BALL: &str = r#"<robot name="ball">
+  <link name="root"/>
+  <link name="ball"><collision><geometry><sphere radius="0.05"/></geometry></collision></link>
+  <joint name="slide" type="prismatic"><parent link="root"/><child link="ball"/><axis xyz="1 0 0"/><limit lower="0" upper="1" effort="1" velocity="1"/></joint>
+</robot>"#;
+
+fn world(margin: f64, obstacle_at: [f64; 3]) -> CollisionWorld {
+    let robot = RobotModel::from_urdf_str(
+        ARM,
+        &RobotOptions {
+            base_link: "base".into(),
+            tip_link: "hand".into(),
+            hand_links: None,
+            load: LoadOptions::default(),
+        },
+    )
+    .unwrap();
+    // Ball object at x = 1 + rho, on the hand's height.
+    let object = ArticulatedObject::from_urdf_str(
+        BALL,
+        &["slide".into()],
+        "ball",
+        Pose::translation(1.0, 0.0, 0.4),
+        &LoadOptions::default(),
+    )
+    .unwrap();
+    let sphere = Collider::new(
+        ShapeSpec {
+            kind: ShapeKind::Sphere { radius: 0.1 },
+            origin: Pose::identity(),
+        },
+        "test",
+    )
+    .unwrap();
+    let obstacles = vec![Obstacle {
+        name: "rock".into(),
+        pose: Pose::translation(obstacle_at[0], obstacle_at[1], obstacle_at[2]),
+        colliders: vec![sphere],
+    }];
+    CollisionWorld::new(
+        Arc::new(robot),
+        Arc::new(object),
+        obstacles,
+        &CollisionOptions {
+            margin,
+            ..Default::default()
+        },
+    )
+    .unwrap()
+}
+
+#[test]
+fn hand_sphere_against_object_sphere_at_known_distances() {
+    // Hand centre at (0.45, 0, 0.4) at q = 0; ball centre at (1 + rho, 0, 0.4); radii 0.05 + 0.05.
+    let w = world(0.0, [0.0, 3.0, 0.0]);
+    let mut d = w.data();
+    let base = Pose::identity();
+    for (rho, hit) in [(-0.0, false), (0.0, false)] {
+        assert_eq!(w.in_collision(&base, &[0.0, 0.0], &[rho], &mut d), hit);
+    }
+    // Move the hand towards the ball: rotate nothing, the ball is fixed; instead put the ball
+    // at rho = 0 and move the base: gap = 1 - 0.45 - dx - 0.1.
+    for (dx, hit) in [(0.44, false), (0.449, false), (0.451, true), (0.5, true)] {
+        let b = Pose::translation(dx, 0.0, 0.0);
+        assert_eq!(
+            w.in_collision(&b, &[0.0, 0.0], &[0.0], &mut d),
+            hit,
+            "dx = {dx}"
+        );
+    }
+    let r = w.report(
+        &Pose::translation(0.5, 0.0, 0.0),
+        &[0.0, 0.0],
+        &[0.0],
+        &mut d,
+    );
+    let c = r
+        .contacts
+        .iter()
+        .find(|c| c.b == "ball")
+        .expect("hand-ball contact named");
+    assert_eq!(
+        (c.a.as_str(), c.a_group, c.b_group),
+        ("hand", Group::Robot, Group::Object)
+    );
+    assert!(
+        (c.distance - (-0.05)).abs() < 1e-9,
+        "penetration depth {}",
+        c.distance
+    );
+}
+
+#[test]
+fn margin_pads_every_shape() {
+    let w = world(0.02, [0.0, 3.0, 0.0]);
+    let mut d = w.data();
+    // Gap 0.011 < margin 0.02: counts as contact; gap 0.03 does not.
+    assert!(w.in_collision(
+        &Pose::translation(0.439, 0.0, 0.0),
+        &[0.0, 0.0],
+        &[0.0],
+        &mut d
+    ));
+    assert!(!w.in_collision(
+        &Pose::translation(0.42, 0.0, 0.0),
+        &[0.0, 0.0],
+        &[0.0],
+        &mut d
+    ));
+}
+
+#[test]
+fn obstacles_and_self_collision() {
+    // A rock where the hand passes when j2 pitches down.
+    let w = world(0.0, [0.25, 0.0, 0.08]);
+    let mut d = w.data();
+    assert!(!w.in_collision(&Pose::identity(), &[0.0, 0.0], &[0.0], &mut d));
+    let r = w.report(&Pose::identity(), &[0.0, 1.2], &[0.0], &mut d);
+    assert!(
+        r.contacts
+            .iter()
+            .any(|c| c.b == "rock" && c.b_group == Group::Environment),
+        "{:?}",
+        r.contacts
+    );
+    // Pointing the forearm straight down drives it and the hand into the base: a self
+    // collision between links that are not adjacent.
+    let r = w.report(
+        &Pose::translation(0.0, 5.0, 0.0),
+        &[0.0, std::f64::consts::FRAC_PI_2],
+        &[0.0],
+        &mut d,
+    );
+    let pairs: Vec<(&str, &str)> = r
+        .contacts
+        .iter()
+        .filter(|c| c.b_group == Group::Robot)
+        .map(|c| (c.a.as_str(), c.b.as_str()))
+        .collect();
+    assert!(
+        pairs.contains(&("base", "hand")) && pairs.contains(&("base", "l2")),
+        "{pairs:?}"
+    );
+    assert!(w.in_collision(
+        &Pose::translation(0.0, 5.0, 0.0),
+        &[0.0, std::f64::consts::FRAC_PI_2],
+        &[0.0],
+        &mut d
+    ));
+}
+
+#[test]
+fn allowed_matrix_reasons() {
+    let w = world(0.0, [0.0, 3.0, 0.0]);
+    let reason = |a: &str, b: &str| {
+        w.allowed()
+            .iter()
+            .find(|p| (p.a == a && p.b == b) || (p.a == b && p.b == a))
+            .map(|p| p.reason)
+    };
+    assert_eq!(reason("base", "l1"), Some(AllowReason::Adjacent));
+    assert_eq!(reason("l1", "l2"), Some(AllowReason::Adjacent));
+    assert_eq!(reason("l2", "hand"), Some(AllowReason::Rigid));
+    assert_eq!(
+        reason("base", "l2"),
+        None,
+        "base and forearm must be checked"
+    );
+    // Adjacency is between rigid bodies: the hand rides on l2, one joint from l1.
+    assert_eq!(reason("l1", "hand"), Some(AllowReason::Adjacent));
+    assert_eq!(
+        reason("base", "hand"),
+        None,
+        "base and hand must be checked"
+    );
+}
+
+#[test]
+fn hand_only_queries() {
+    let w = world(0.0, [0.0, 3.0, 0.0]);
+    let mut d = w.data();
+    // The hand alone, its frame 0.09 m from the ball's centre: overlapping (radii sum 0.1).
+    assert!(w.hand_in_collision(&Pose::translation(1.09, 0.0, 0.4), &[0.0], false, &mut d));
+    assert!(!w.hand_in_collision(&Pose::translation(1.12, 0.0, 0.4), &[0.0], false, &mut d));
+    let (gap, h, o) = w.hand_clearance(&Pose::translation(1.2, 0.0, 0.4), &[0.0], &mut d);
+    assert!(
+        (gap - 0.1).abs() < 1e-9 && h == "hand" && o == "ball",
+        "{gap} {h} {o}"
+    );
+    // The object moves with rho.
+    assert!(w.hand_in_collision(&Pose::translation(1.2, 0.0, 0.4), &[0.15], false, &mut d));
+    // Obstacles only when asked.
+    assert!(w.hand_in_collision(&Pose::translation(0.0, 3.0, 0.0), &[0.0], true, &mut d));
+    assert!(!w.hand_in_collision(&Pose::translation(0.0, 3.0, 0.0), &[0.0], false, &mut d));
+}
