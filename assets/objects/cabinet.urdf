@@ -27,7 +27,7 @@
       <geometry><box size="0.242 0.018 0.694"/></geometry>
     </collision>
     <collision>
-      <origin xyz="-0.116 0 0.347" rpy="0 0 0"/>
+      <origin xyz="-0.11599999999999999 0 0.347" rpy="0 0 0"/>
       <geometry><box size="0.01 0.662 0.694"/></geometry>
     </collision>
   </link>
@@ -35,39 +35,39 @@
     <parent link="cabinet"/>
     <child link="right_door"/>
     <origin xyz="0.146 0.31 0" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="0" upper="1.5708" effort="100" velocity="2"/>
+    <axis xyz="0 0 1.0"/>
+    <limit lower="0" upper="1.5707963267948966" effort="100" velocity="2"/>
   </joint>
   <link name="right_door">
     <collision>
-      <origin xyz="-0.014 -0.142 0.347" rpy="0 0 0"/>
+      <origin xyz="-0.013999999999999985 -0.142 0.347" rpy="0 0 0"/>
       <geometry><box size="0.022 0.325 0.694"/></geometry>
     </collision>
   </link>
   <joint name="right_handle_joint" type="fixed">
     <parent link="right_door"/>
     <child link="right_handle"/>
-    <origin xyz="0.027 -0.194 0.325" rpy="0 0 0"/>
+    <origin xyz="0.026999999999999996 -0.194 0.325" rpy="0 0 0"/>
   </joint>
   <link name="right_handle">
     <collision>
-      <origin xyz="0 0 0" rpy="1.5708 0 0"/>
+      <origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>
       <geometry><cylinder radius="0.008" length="0.22"/></geometry>
     </collision>
     <collision>
-      <origin xyz="-0.015 -0.075 0" rpy="0 1.5708 0"/>
+      <origin xyz="-0.015 -0.07500000000000001 0" rpy="0 1.5707963267948966 0"/>
       <geometry><cylinder radius="0.006" length="0.03"/></geometry>
     </collision>
     <collision>
-      <origin xyz="-0.015 0.069 0" rpy="0 1.5708 0"/>
+      <origin xyz="-0.015 0.06899999999999999 0" rpy="0 1.5707963267948966 0"/>
       <geometry><cylinder radius="0.006" length="0.03"/></geometry>
     </collision>
     <collision>
-      <origin xyz="0 -0.075 -0.2125" rpy="0 0 0"/>
+      <origin xyz="0 -0.07500000000000001 -0.21250000000000002" rpy="0 0 0"/>
       <geometry><cylinder radius="0.004" length="0.108"/></geometry>
     </collision>
     <collision>
-      <origin xyz="-0.01 -0.075 0.2" rpy="0 1.5708 0"/>
+      <origin xyz="-0.009999999999999981 -0.07500000000000001 0.2" rpy="0 1.5707963267948966 0"/>
       <geometry><cylinder radius="0.0225" length="0.015"/></geometry>
     </collision>
   </link>
@@ -75,31 +75,31 @@
     <parent link="cabinet"/>
     <child link="left_door"/>
     <origin xyz="0.146 -0.31 0" rpy="0 0 0"/>
-    <axis xyz="0 0 -1"/>
-    <limit lower="0" upper="1.5708" effort="100" velocity="2"/>
+    <axis xyz="0 0 -1.0"/>
+    <limit lower="0" upper="1.5707963267948966" effort="100" velocity="2"/>
   </joint>
   <link name="left_door">
     <collision>
-      <origin xyz="-0.014 0.142 0.347" rpy="0 0 0"/>
+      <origin xyz="-0.013999999999999985 0.142 0.347" rpy="0 0 0"/>
       <geometry><box size="0.022 0.325 0.694"/></geometry>
     </collision>
   </link>
   <joint name="left_handle_joint" type="fixed">
     <parent link="left_door"/>
     <child link="left_handle"/>
-    <origin xyz="0.027 0.2365 0.325" rpy="0 0 0"/>
+    <origin xyz="0.026999999999999996 0.2365 0.325" rpy="0 0 0"/>
   </joint>
   <link name="left_handle">
     <collision>
-      <origin xyz="0 0 0" rpy="1.5708 0 0"/>
+      <origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>
       <geometry><cylinder radius="0.008" length="0.135"/></geometry>
     </collision>
     <collision>
-      <origin xyz="-0.015 -0.05 0" rpy="0 1.5708 0"/>
+      <origin xyz="-0.015 -0.05 0" rpy="0 1.5707963267948966 0"/>
       <geometry><cylinder radius="0.006" length="0.03"/></geometry>
     </collision>
     <collision>
-      <origin xyz="-0.015 0.05 0" rpy="0 1.5708 0"/>
+      <origin xyz="-0.015 0.05 0" rpy="0 1.5707963267948966 0"/>
       <geometry><cylinder radius="0.006" length="0.03"/></geometry>
     </collision>
   </link>

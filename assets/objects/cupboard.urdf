@@ -27,8 +27,8 @@
     <parent link="cupboard"/>
     <child link="cupboard_door"/>
     <origin xyz="0 -0.25 0" rpy="0 0 0"/>
-    <axis xyz="0 0 -1"/>
-    <limit lower="0" upper="2.0944" effort="100" velocity="2"/>
+    <axis xyz="0 0 -1.0"/>
+    <limit lower="0" upper="2.0943951023931953" effort="100" velocity="2"/>
   </joint>
   <link name="cupboard_door">
     <collision>
@@ -47,11 +47,11 @@
       <geometry><cylinder radius="0.01" length="0.18"/></geometry>
     </collision>
     <collision>
-      <origin xyz="-0.025 0 0.075" rpy="0 1.5708 0"/>
+      <origin xyz="-0.025 0 0.075" rpy="0 1.5707963267948966 0"/>
       <geometry><cylinder radius="0.007" length="0.05"/></geometry>
     </collision>
     <collision>
-      <origin xyz="-0.025 0 -0.075" rpy="0 1.5708 0"/>
+      <origin xyz="-0.025 0 -0.075" rpy="0 1.5707963267948966 0"/>
       <geometry><cylinder radius="0.007" length="0.05"/></geometry>
     </collision>
   </link>

@@ -7,7 +7,7 @@
       <geometry><box size="0.1 0.1 2.27"/></geometry>
     </collision>
     <collision>
-      <origin xyz="-0.05 0.97 1.135" rpy="0 0 0"/>
+      <origin xyz="-0.05 0.9700000000000001 1.135" rpy="0 0 0"/>
       <geometry><box size="0.1 0.1 2.27"/></geometry>
     </collision>
     <collision>
@@ -19,8 +19,8 @@
     <parent link="door_frame"/>
     <child link="door_panel"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 0 -1"/>
-    <limit lower="0" upper="2.0944" effort="100" velocity="2"/>
+    <axis xyz="0 0 -1.0"/>
+    <limit lower="0" upper="2.0943951023931953" effort="100" velocity="2"/>
   </joint>
   <link name="door_panel">
     <collision>
@@ -31,11 +31,11 @@
   <joint name="handle_joint" type="fixed">
     <parent link="door_panel"/>
     <child link="door_handle"/>
-    <origin xyz="0.057 0.8 0.95" rpy="0 0 0"/>
+    <origin xyz="0.057 0.7999999999999999 0.95" rpy="0 0 0"/>
   </joint>
   <link name="door_handle">
     <collision>
-      <origin xyz="-0.033 0.05 0" rpy="0 1.5708 0"/>
+      <origin xyz="-0.033 0.05 0" rpy="0 1.5707963267948966 0"/>
       <geometry><cylinder radius="0.015" length="0.08"/></geometry>
     </collision>
     <collision>
@@ -43,7 +43,7 @@
       <geometry><box size="0.014 0.1 0.03"/></geometry>
     </collision>
     <collision>
-      <origin xyz="-0.023 -0.036 0" rpy="0 0 0"/>
+      <origin xyz="-0.023 -0.036000000000000004 0" rpy="0 0 0"/>
       <geometry><box size="0.06 0.028 0.02"/></geometry>
     </collision>
   </link>

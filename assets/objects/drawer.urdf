@@ -15,15 +15,15 @@
       <geometry><box size="0.45 0.5 0.018"/></geometry>
     </collision>
     <collision>
-      <origin xyz="-0.01 0 0.15" rpy="0 0 0"/>
-      <geometry><box size="0.02 0.5 0.3"/></geometry>
+      <origin xyz="-0.01 0 0.15000000000000002" rpy="0 0 0"/>
+      <geometry><box size="0.02 0.5 0.30000000000000004"/></geometry>
     </collision>
   </link>
   <joint name="drawer_slide" type="prismatic">
     <parent link="drawer_cabinet"/>
     <child link="drawer"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="1 0 0"/>
+    <axis xyz="1.0 0 0"/>
     <limit lower="0" upper="0.4" effort="100" velocity="2"/>
   </joint>
   <link name="drawer">
@@ -51,15 +51,15 @@
   </joint>
   <link name="drawer_handle">
     <collision>
-      <origin xyz="0 0 0" rpy="1.5708 0 0"/>
+      <origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>
       <geometry><cylinder radius="0.008" length="0.14"/></geometry>
     </collision>
     <collision>
-      <origin xyz="-0.02 0.06 0" rpy="0 1.5708 0"/>
+      <origin xyz="-0.02 0.06 0" rpy="0 1.5707963267948966 0"/>
       <geometry><cylinder radius="0.006" length="0.04"/></geometry>
     </collision>
     <collision>
-      <origin xyz="-0.02 -0.06 0" rpy="0 1.5708 0"/>
+      <origin xyz="-0.02 -0.06 0" rpy="0 1.5707963267948966 0"/>
       <geometry><cylinder radius="0.006" length="0.04"/></geometry>
     </collision>
   </link>

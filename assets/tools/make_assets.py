@@ -20,8 +20,14 @@ OUT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 PI = math.pi
 
 
+def num(x):
+    """Shortest text that reads back as exactly the same double."""
+    x = float(x)
+    return "0" if x == 0 else repr(x)
+
+
 def f(v):
-    return " ".join(f"{x:.6g}" for x in v)
+    return " ".join(num(x) for x in v)
 
 
 class Urdf:
@@ -47,9 +53,9 @@ class Urdf:
         if kind != "fixed":
             s.append(f'    <axis xyz="{f(axis)}"/>')
         if limit is not None:
-            s.append(f'    <limit lower="{limit[0]:.6g}" upper="{limit[1]:.6g}" effort="100" velocity="2"/>')
+            s.append(f'    <limit lower="{num(limit[0])}" upper="{num(limit[1])}" effort="100" velocity="2"/>')
         if mimic is not None:
-            s.append(f'    <mimic joint="{mimic[0]}" multiplier="{mimic[1]:.6g}" offset="{mimic[2]:.6g}"/>')
+            s.append(f'    <mimic joint="{mimic[0]}" multiplier="{num(mimic[1])}" offset="{num(mimic[2])}"/>')
         s.append("  </joint>")
         self.parts.append("\n".join(s))
 
@@ -63,11 +69,11 @@ def box(size, xyz=(0, 0, 0), rpy=(0, 0, 0)):
 
 
 def cyl(r, length, xyz=(0, 0, 0), rpy=(0, 0, 0)):
-    return {"geom": f'<cylinder radius="{r:.6g}" length="{length:.6g}"/>', "xyz": xyz, "rpy": rpy}
+    return {"geom": f'<cylinder radius="{num(r)}" length="{num(length)}"/>', "xyz": xyz, "rpy": rpy}
 
 
 def sphere(r, xyz=(0, 0, 0)):
-    return {"geom": f'<sphere radius="{r:.6g}"/>', "xyz": xyz}
+    return {"geom": f'<sphere radius="{num(r)}"/>', "xyz": xyz}
 
 
 def segment(p0, p1, r):

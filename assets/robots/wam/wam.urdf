@@ -14,7 +14,7 @@
   </joint>
   <link name="wam_base">
     <collision>
-      <origin xyz="0.17 0.14 0.1" rpy="0 0 0"/>
+      <origin xyz="0.16999999999999998 0.14 0.1" rpy="0 0 0"/>
       <geometry><box size="0.3 0.3 0.2"/></geometry>
     </collision>
     <collision>
@@ -26,8 +26,8 @@
     <parent link="wam_base"/>
     <child link="wam_link1"/>
     <origin xyz="0.22 0.14 0.346" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-2.61799" upper="2.61799" effort="100" velocity="2"/>
+    <axis xyz="0 0 1.0"/>
+    <limit lower="-2.6179938779914944" upper="2.6179938779914944" effort="100" velocity="2"/>
   </joint>
   <link name="wam_link1">
     <collision>
@@ -39,8 +39,8 @@
     <parent link="wam_link1"/>
     <child link="wam_link2"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-1.97222" upper="1.97222" effort="100" velocity="2"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="-1.9722220547535925" upper="1.9722220547535925" effort="100" velocity="2"/>
   </joint>
   <link name="wam_link2">
     <collision>
@@ -52,21 +52,21 @@
     <parent link="wam_link2"/>
     <child link="wam_link3"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-2.74017" upper="2.74017" effort="100" velocity="2"/>
+    <axis xyz="0 0 1.0"/>
+    <limit lower="-2.7401669256310974" upper="2.7401669256310974" effort="100" velocity="2"/>
   </joint>
   <link name="wam_link3">
     <collision>
-      <origin xyz="0.0225 0 0.285" rpy="0 0.135528 0"/>
-      <geometry><cylinder radius="0.055" length="0.333054"/></geometry>
+      <origin xyz="0.0225 0 0.28500000000000003" rpy="0 0.1355277139855003 0"/>
+      <geometry><cylinder radius="0.055" length="0.33305404966761776"/></geometry>
     </collision>
   </link>
   <joint name="wam_joint4" type="revolute">
     <parent link="wam_link3"/>
     <child link="wam_link4"/>
     <origin xyz="0.045 0 0.55" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-0.872665" upper="3.14159" effort="100" velocity="2"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="-0.8726646259971648" upper="3.141592653589793" effort="100" velocity="2"/>
   </joint>
   <link name="wam_link4">
     <collision>
@@ -78,8 +78,8 @@
     <parent link="wam_link4"/>
     <child link="wam_link5"/>
     <origin xyz="-0.045 0 0" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-4.79966" upper="1.309" effort="100" velocity="2"/>
+    <axis xyz="0 0 1.0"/>
+    <limit lower="-4.799655442984406" upper="1.3089969389957472" effort="100" velocity="2"/>
   </joint>
   <link name="wam_link5">
     <collision>
@@ -91,8 +91,8 @@
     <parent link="wam_link5"/>
     <child link="wam_link6"/>
     <origin xyz="0 0 0.3" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-1.5708" upper="1.5708" effort="100" velocity="2"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="100" velocity="2"/>
   </joint>
   <link name="wam_link6">
     <collision>
@@ -104,8 +104,8 @@
     <parent link="wam_link6"/>
     <child link="wam_link7"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-3.00197" upper="3.00197" effort="100" velocity="2"/>
+    <axis xyz="0 0 1.0"/>
+    <limit lower="-3.001966313430247" upper="3.001966313430247" effort="100" velocity="2"/>
   </joint>
   <link name="wam_link7">
     <collision>
@@ -132,8 +132,8 @@
     <parent link="bh_grasp"/>
     <child link="bh_finger1_base"/>
     <origin xyz="0 0.025 0" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="0" upper="3.14159" effort="100" velocity="2"/>
+    <axis xyz="0 0 1.0"/>
+    <limit lower="0" upper="3.141592653589793" effort="100" velocity="2"/>
   </joint>
   <link name="bh_finger1_base">
   </link>
@@ -141,8 +141,8 @@
     <parent link="bh_finger1_base"/>
     <child link="bh_finger1_proximal"/>
     <origin xyz="0.05 0 0" rpy="0 0 0"/>
-    <axis xyz="0 -1 0"/>
-    <limit lower="0" upper="2.44346" effort="100" velocity="2"/>
+    <axis xyz="0 -1.0 0"/>
+    <limit lower="0" upper="2.443460952792061" effort="100" velocity="2"/>
   </joint>
   <link name="bh_finger1_proximal">
     <collision>
@@ -154,8 +154,8 @@
     <parent link="bh_finger1_proximal"/>
     <child link="bh_finger1_distal"/>
     <origin xyz="0 0 0.07" rpy="0 0 0"/>
-    <axis xyz="0 -1 0"/>
-    <limit lower="0" upper="2.44346" effort="100" velocity="2"/>
+    <axis xyz="0 -1.0 0"/>
+    <limit lower="0" upper="2.443460952792061" effort="100" velocity="2"/>
     <mimic joint="bh_finger1_joint" multiplier="0.3333" offset="0.8727"/>
   </joint>
   <link name="bh_finger1_distal">
@@ -168,9 +168,9 @@
     <parent link="bh_grasp"/>
     <child link="bh_finger2_base"/>
     <origin xyz="0 -0.025 0" rpy="0 0 0"/>
-    <axis xyz="0 0 -1"/>
-    <limit lower="0" upper="3.14159" effort="100" velocity="2"/>
-    <mimic joint="bh_spread1" multiplier="1" offset="0"/>
+    <axis xyz="0 0 -1.0"/>
+    <limit lower="0" upper="3.141592653589793" effort="100" velocity="2"/>
+    <mimic joint="bh_spread1" multiplier="1.0" offset="0"/>
   </joint>
   <link name="bh_finger2_base">
   </link>
@@ -178,8 +178,8 @@
     <parent link="bh_finger2_base"/>
     <child link="bh_finger2_proximal"/>
     <origin xyz="0.05 0 0" rpy="0 0 0"/>
-    <axis xyz="0 -1 0"/>
-    <limit lower="0" upper="2.44346" effort="100" velocity="2"/>
+    <axis xyz="0 -1.0 0"/>
+    <limit lower="0" upper="2.443460952792061" effort="100" velocity="2"/>
   </joint>
   <link name="bh_finger2_proximal">
     <collision>
@@ -191,8 +191,8 @@
     <parent link="bh_finger2_proximal"/>
     <child link="bh_finger2_distal"/>
     <origin xyz="0 0 0.07" rpy="0 0 0"/>
-    <axis xyz="0 -1 0"/>
-    <limit lower="0" upper="2.44346" effort="100" velocity="2"/>
+    <axis xyz="0 -1.0 0"/>
+    <limit lower="0" upper="2.443460952792061" effort="100" velocity="2"/>
     <mimic joint="bh_finger2_joint" multiplier="0.3333" offset="0.8727"/>
   </joint>
   <link name="bh_finger2_distal">
@@ -205,8 +205,8 @@
     <parent link="bh_grasp"/>
     <child link="bh_finger3_proximal"/>
     <origin xyz="-0.05 0 0" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="0" upper="2.44346" effort="100" velocity="2"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="0" upper="2.443460952792061" effort="100" velocity="2"/>
   </joint>
   <link name="bh_finger3_proximal">
     <collision>
@@ -218,8 +218,8 @@
     <parent link="bh_finger3_proximal"/>
     <child link="bh_finger3_distal"/>
     <origin xyz="0 0 0.07" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="0" upper="2.44346" effort="100" velocity="2"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="0" upper="2.443460952792061" effort="100" velocity="2"/>
     <mimic joint="bh_finger3_joint" multiplier="0.3333" offset="0.8727"/>
   </joint>
   <link name="bh_finger3_distal">

@@ -1,0 +1,25 @@
+import pathlib
+import sysconfig
+
+import pytest
+
+REPO = pathlib.Path(__file__).resolve().parents[2]
+SCENES = REPO / "assets" / "scenes"
+SCENE_NAMES = ["wam-easy", "wam-harder", "puma-cupboard", "manus-door", "panda-drawer"]
+
+
+def scene_path(name: str) -> pathlib.Path:
+    return SCENES / f"{name}.toml"
+
+
+def erd_share() -> pathlib.Path:
+    """The folder that holds example-robot-data (the `package://example-robot-data` root)."""
+    share = pathlib.Path(sysconfig.get_paths()["purelib"]) / "cmeel.prefix" / "share"
+    if not (share / "example-robot-data" / "robots").is_dir():
+        pytest.fail(f"example-robot-data not installed under {share}; run scripts/test")
+    return share
+
+
+@pytest.fixture(scope="session")
+def share() -> pathlib.Path:
+    return erd_share()
