@@ -54,8 +54,7 @@ fn seed_grasp_reachable_at_start() {
             } else {
                 s.goal.clone()
             };
-            let mut d = s.world.data();
-            let target = s.grasp_in_world(&s.seed_grasp, &rho, &mut d.object);
+            let target = s.grasp_in_world(&s.seed_grasp, &rho, &mut s.object.data());
             let world = s.world.clone();
             let q = reach(&s.robot, &s.base_pose, &target, 7, |q| {
                 let mut d = world.data();

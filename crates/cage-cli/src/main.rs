@@ -9,7 +9,7 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
 use cage_core::math::{pose_to_matrix, quat_wxyz};
-use cage_core::render::{View, render_svg, scene_layers, write_image};
+use cage_core::render::{PictureOptions, View, scene_picture, write_image};
 use cage_core::scene::{CheckReport, Scene, SceneOptions};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
@@ -192,34 +192,26 @@ fn run(cli: &Cli) -> Result<ExitCode> {
             let views = View::parse_list(view)?;
             let q = q.clone().unwrap_or_else(|| s.home.clone());
             let rho = rho.clone().unwrap_or_else(|| s.start.clone());
-            s.robot.tree.check_q(&q, "--q")?;
-            s.object.check_rho(&rho, "--rho")?;
             if output.exists() && !force {
                 bail!("{} exists; pass --force to overwrite it", output.display());
             }
-            let mut data = s.world.data();
-            s.world.place(&s.base_pose, &q, &rho, &mut data);
-            let ghost = seed.then(|| s.object.task_frame(&rho, &mut data.object) * s.seed_grasp);
-            s.world.place(&s.base_pose, &q, &rho, &mut data);
-            let mut layers = scene_layers(&s.world, &data, ghost.as_ref());
-            if *hand_only {
-                layers.retain(|l| {
-                    l.shape.group == cage_core::collision::Group::Object || l.fill == "#2e86de"
-                });
-            }
-            let title = format!("{} — q = {:?}, rho = {:?}", s.name, round(&q), round(&rho));
-            write_image(&render_svg(&layers, &views, &title), output)
-                .with_context(|| format!("writing {}", output.display()))?;
+            let svg = scene_picture(
+                &s,
+                &q,
+                &rho,
+                &PictureOptions {
+                    views,
+                    seed: *seed,
+                    hand_only: *hand_only,
+                },
+            )?;
+            write_image(&svg, output).with_context(|| format!("writing {}", output.display()))?;
             if !g.quiet {
                 eprintln!("wrote {}", output.display());
             }
             Ok(ExitCode::SUCCESS)
         }
     }
-}
-
-fn round(v: &[f64]) -> Vec<f64> {
-    v.iter().map(|x| (x * 1000.0).round() / 1000.0).collect()
 }
 
 fn print_check(out: &mut impl Write, r: &CheckReport) -> std::io::Result<()> {

@@ -8,13 +8,15 @@
 //! query), [`CollisionWorld::placed_shapes`] (every shape in the world, for peers and
 //! pictures), [`CollisionWorld::allowed`] (the allowed-collision matrix with reasons).
 //!
-//! Culling: each link (or obstacle) has a bounding sphere around all its shapes and each
-//! shape has its own; parry's narrow phase runs only when both spheres overlap.
+//! Culling: [`CollisionWorld::place`] computes every shape's world pose and world AABB once
+//! per query (parry's `compute_aabb`), and one merged AABB per link; a pair reaches parry's
+//! narrow phase only when the link AABBs and then the shape AABBs overlap. Obstacles are
+//! static and placed once, when the world is built.
 
 use std::collections::BTreeSet;
 use std::sync::Arc;
 
-use nalgebra::Point3;
+use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 use parry3d_f64::query;
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
@@ -87,27 +89,6 @@ impl Default for CollisionOptions {
     }
 }
 
-#[derive(Debug, Clone, Copy)]
-struct Sphere {
-    center: Point3<Real>,
-    radius: Real,
-}
-
-fn bound(colliders: &[Collider]) -> Option<Sphere> {
-    let first = colliders.first()?;
-    // Centre at the mean of the shape centres; radius covers every shape sphere.
-    let mut c = nalgebra::Vector3::zeros();
-    for k in colliders {
-        c += k.center.coords;
-    }
-    let center = Point3::from(c / colliders.len() as Real);
-    let radius = colliders
-        .iter()
-        .map(|k| (k.center - center).norm() + k.radius)
-        .fold(first.radius, Real::max);
-    Some(Sphere { center, radius })
-}
-
 /// The pair that a diagnostic query found, with the signed distance (negative: penetration).
 #[derive(Debug, Clone, Serialize)]
 pub struct Contact {
@@ -141,12 +122,108 @@ pub struct PlacedShape<'a> {
     pub pose: Pose,
 }
 
-/// Per-thread scratch space for collision queries.
+/// Per-thread scratch space for collision queries: link poses and world AABBs of the robot
+/// and the object (refreshed by [`CollisionWorld::place`]).
 #[derive(Debug, Clone)]
 pub struct CollisionData {
-    pub robot: KinData,
-    pub object: KinData,
-    hand: Vec<Pose>,
+    robot: KinData,
+    object: KinData,
+    robot_aabbs: Vec<Aabb>,
+    object_aabbs: Vec<Aabb>,
+    /// The rho the object was last placed at (placing is skipped when it is unchanged).
+    object_rho: Vec<Real>,
+    object_valid: bool,
+}
+
+impl CollisionData {
+    /// Robot link poses from the last placement (model link order).
+    pub fn robot_poses(&self) -> &[Pose] {
+        &self.robot.poses
+    }
+
+    /// Object link poses from the last placement.
+    pub fn object_poses(&self) -> &[Pose] {
+        &self.object.poses
+    }
+}
+
+/// The local AABB of each link (all its shapes, in the link frame); `None` without geometry.
+fn link_aabbs(tree: &KinematicTree) -> Vec<Option<Aabb>> {
+    tree.links
+        .iter()
+        .map(|l| {
+            let mut it = l.colliders.iter();
+            let first = it.next()?.local_aabb;
+            Some(it.fold(first, |acc, c| acc.merged(&c.local_aabb)))
+        })
+        .collect()
+}
+
+fn world_aabbs(local: &[Option<Aabb>], poses: &[Pose], margin: Real, out: &mut [Aabb]) {
+    for ((o, l), p) in out.iter_mut().zip(local).zip(poses) {
+        if let Some(l) = l {
+            *o = l.transform_by(p).loosened(margin);
+        }
+    }
+}
+
+/// One link (or obstacle) placed in the world: its shapes, its pose, its world AABB.
+#[derive(Clone, Copy)]
+struct Body<'a> {
+    colliders: &'a [Collider],
+    pose: &'a Pose,
+    aabb: &'a Aabb,
+}
+
+#[inline]
+fn narrow_hit(pa: &Pose, ca: &Collider, pb: &Pose, cb: &Collider, margin: Real) -> bool {
+    if margin <= 0.0 {
+        // Unsupported shape pairs count as colliding: conservative, never silently free.
+        query::intersection_test(pa, ca.shape.as_ref(), pb, cb.shape.as_ref()).unwrap_or(true)
+    } else {
+        query::distance(pa, ca.shape.as_ref(), pb, cb.shape.as_ref())
+            .map(|d| d <= margin)
+            .unwrap_or(true)
+    }
+}
+
+/// Link AABBs, then shape AABBs, then parry's narrow phase.
+#[inline]
+fn placed_hit(a: Body<'_>, b: Body<'_>, margin: Real) -> bool {
+    if a.colliders.is_empty() || b.colliders.is_empty() || !a.aabb.intersects(b.aabb) {
+        return false;
+    }
+    for ca in a.colliders {
+        let ba = ca.local_aabb.transform_by(a.pose).loosened(margin);
+        if !ba.intersects(b.aabb) {
+            continue;
+        }
+        let pa = a.pose * ca.local;
+        for cb in b.colliders {
+            if ba.intersects(&cb.local_aabb.transform_by(b.pose))
+                && narrow_hit(&pa, ca, &(b.pose * cb.local), cb, margin)
+            {
+                return true;
+            }
+        }
+    }
+    false
+}
+
+fn placed_distance(a: Body<'_>, b: Body<'_>) -> Real {
+    let mut best = Real::INFINITY;
+    for ca in a.colliders {
+        let pa = a.pose * ca.local;
+        for cb in b.colliders {
+            let pb = b.pose * cb.local;
+            let d = match query::contact(&pa, ca.shape.as_ref(), &pb, cb.shape.as_ref(), 0.0) {
+                Ok(Some(c)) => c.dist,
+                _ => query::distance(&pa, ca.shape.as_ref(), &pb, cb.shape.as_ref()).unwrap_or(0.0),
+            };
+            best = best.min(d);
+        }
+    }
+    best
 }
 
 /// The robot, the object and the obstacles, with the pairs to check.
@@ -156,73 +233,14 @@ pub struct CollisionWorld {
     pub object: Arc<ArticulatedObject>,
     pub obstacles: Vec<Obstacle>,
     pub margin: Real,
-    robot_bounds: Vec<Option<Sphere>>,
-    object_bounds: Vec<Option<Sphere>>,
-    /// World-frame bounds of obstacles and their shapes' world poses.
-    obstacle_bounds: Vec<Option<Sphere>>,
+    robot_local: Vec<Option<Aabb>>,
+    object_local: Vec<Option<Aabb>>,
+    /// Obstacles are static: their world AABBs are computed once.
+    obstacle_aabbs: Vec<Aabb>,
     self_pairs: Vec<(usize, usize)>,
     env_pairs: Vec<(usize, usize)>,
     object_pairs: Vec<(usize, usize)>,
     allowed: Vec<AllowedPair>,
-}
-
-#[inline]
-fn spheres_apart(pa: &Pose, a: &Sphere, pb: &Pose, b: &Sphere, margin: Real) -> bool {
-    let r = a.radius + b.radius + margin;
-    (pa * a.center - pb * b.center).norm_squared() > r * r
-}
-
-#[inline]
-fn shapes_hit(pa: &Pose, ca: &Collider, pb: &Pose, cb: &Collider, margin: Real) -> bool {
-    let r = ca.radius + cb.radius + margin;
-    if (pa * ca.center - pb * cb.center).norm_squared() > r * r {
-        return false;
-    }
-    let (ga, gb) = (pa * ca.local, pb * cb.local);
-    if margin <= 0.0 {
-        // Unsupported shape pairs count as colliding: conservative, never silently free.
-        query::intersection_test(&ga, ca.shape.as_ref(), &gb, cb.shape.as_ref()).unwrap_or(true)
-    } else {
-        query::distance(&ga, ca.shape.as_ref(), &gb, cb.shape.as_ref())
-            .map(|d| d <= margin)
-            .unwrap_or(true)
-    }
-}
-
-#[inline]
-#[allow(clippy::too_many_arguments)]
-fn bodies_hit(
-    pa: &Pose,
-    ba: &Option<Sphere>,
-    ca: &[Collider],
-    pb: &Pose,
-    bb: &Option<Sphere>,
-    cb: &[Collider],
-    margin: Real,
-) -> bool {
-    let (Some(sa), Some(sb)) = (ba, bb) else {
-        return false;
-    };
-    if spheres_apart(pa, sa, pb, sb, margin) {
-        return false;
-    }
-    ca.iter()
-        .any(|a| cb.iter().any(|b| shapes_hit(pa, a, pb, b, margin)))
-}
-
-fn signed_distance(pa: &Pose, ca: &[Collider], pb: &Pose, cb: &[Collider]) -> Real {
-    let mut best = Real::INFINITY;
-    for a in ca {
-        for b in cb {
-            let (ga, gb) = (pa * a.local, pb * b.local);
-            let d = match query::contact(&ga, a.shape.as_ref(), &gb, b.shape.as_ref(), 0.0) {
-                Ok(Some(c)) => c.dist,
-                _ => query::distance(&ga, a.shape.as_ref(), &gb, b.shape.as_ref()).unwrap_or(0.0),
-            };
-            best = best.min(d);
-        }
-    }
-    best
 }
 
 impl CollisionWorld {
@@ -244,18 +262,21 @@ impl CollisionWorld {
             });
         }
         let rt = &robot.tree;
-        let robot_bounds: Vec<Option<Sphere>> =
-            rt.links.iter().map(|l| bound(&l.colliders)).collect();
-        let object_bounds: Vec<Option<Sphere>> = object
-            .tree
-            .links
+        let robot_local = link_aabbs(rt);
+        let object_local = link_aabbs(&object.tree);
+        let obstacle_aabbs: Vec<Aabb> = obstacles
             .iter()
-            .map(|l| bound(&l.colliders))
+            .map(|o| {
+                o.colliders
+                    .iter()
+                    .fold(Aabb::new_invalid(), |acc, c| {
+                        acc.merged(&c.local_aabb.transform_by(&o.pose))
+                    })
+                    .loosened(opts.margin)
+            })
             .collect();
-        let obstacle_bounds: Vec<Option<Sphere>> =
-            obstacles.iter().map(|o| bound(&o.colliders)).collect();
         let geo: Vec<usize> = (0..rt.links.len())
-            .filter(|&l| robot_bounds[l].is_some())
+            .filter(|&l| !rt.links[l].colliders.is_empty())
             .collect();
 
         // User pairs, resolved by name.
@@ -304,15 +325,16 @@ impl CollisionWorld {
             }
         }
 
+        // Adjacency is between rigid bodies (links joined by fixed or frozen joints): two
+        // links are adjacent when one planned joint separates their bodies.
         let group_of = |l: usize| rt.rigid_group(l);
+        // The body a moving link's parent belongs to (None: the base's body).
+        let parent_group = |g: Option<usize>| g.map(|g| rt.links[g].parent.and_then(group_of));
         let mut allowed = Vec::new();
         let mut candidates = Vec::new();
         for (i, &a) in geo.iter().enumerate() {
             for &b in &geo[i + 1..] {
                 let (ga, gb) = (group_of(a), group_of(b));
-                // The group a moving link's parent belongs to (None: the base's rigid group).
-                let parent_group =
-                    |g: Option<usize>| g.map(|g| rt.links[g].parent.and_then(group_of));
                 let reason = if ga == gb {
                     Some(AllowReason::Rigid)
                 } else if parent_group(ga) == Some(gb) || parent_group(gb) == Some(ga) {
@@ -337,6 +359,7 @@ impl CollisionWorld {
         if opts.acm_samples > 0 && !candidates.is_empty() {
             let mut rng = Pcg64Mcg::seed_from_u64(0xCA6E_AC3);
             let mut data = robot.data();
+            let mut aabbs = vec![Aabb::new_invalid(); rt.links.len()];
             let limits = rt.limits();
             let mut q = vec![0.0; rt.dof()];
             for _ in 0..opts.acm_samples {
@@ -348,18 +371,16 @@ impl CollisionWorld {
                     };
                 }
                 rt.forward(&q, &Pose::identity(), &mut data.poses);
+                world_aabbs(&robot_local, &data.poses, 0.0, &mut aabbs);
                 let mut any = false;
                 for (k, &(a, b)) in candidates.iter().enumerate() {
                     if always[k] {
-                        let hit = bodies_hit(
-                            &data.poses[a],
-                            &robot_bounds[a],
-                            &rt.links[a].colliders,
-                            &data.poses[b],
-                            &robot_bounds[b],
-                            &rt.links[b].colliders,
-                            0.0,
-                        );
+                        let body = |l: usize| Body {
+                            colliders: &rt.links[l].colliders,
+                            pose: &data.poses[l],
+                            aabb: &aabbs[l],
+                        };
+                        let hit = placed_hit(body(a), body(b), 0.0);
                         always[k] = hit;
                         any |= hit;
                     }
@@ -385,13 +406,13 @@ impl CollisionWorld {
         let mut env_pairs = Vec::new();
         let mut object_pairs = Vec::new();
         for &a in &geo {
-            for (e, b) in obstacle_bounds.iter().enumerate() {
-                if b.is_some() && !user_env.contains(&(a, e)) {
+            for (e, o) in obstacles.iter().enumerate() {
+                if !o.colliders.is_empty() && !user_env.contains(&(a, e)) {
                     env_pairs.push((a, e));
                 }
             }
-            for (o, b) in object_bounds.iter().enumerate() {
-                if b.is_some() && !user_obj.contains(&(a, o)) {
+            for (o, l) in object.tree.links.iter().enumerate() {
+                if !l.colliders.is_empty() && !user_obj.contains(&(a, o)) {
                     object_pairs.push((a, o));
                 }
             }
@@ -401,9 +422,9 @@ impl CollisionWorld {
             object,
             obstacles,
             margin: opts.margin,
-            robot_bounds,
-            object_bounds,
-            obstacle_bounds,
+            robot_local,
+            object_local,
+            obstacle_aabbs,
             self_pairs,
             env_pairs,
             object_pairs,
@@ -416,7 +437,10 @@ impl CollisionWorld {
         CollisionData {
             robot: self.robot.data(),
             object: self.object.data(),
-            hand: vec![Pose::identity(); self.robot.hand.len()],
+            robot_aabbs: vec![Aabb::new_invalid(); self.robot.tree.links.len()],
+            object_aabbs: vec![Aabb::new_invalid(); self.object.tree.links.len()],
+            object_rho: vec![Real::NAN; self.object.dof()],
+            object_valid: false,
         }
     }
 
@@ -425,7 +449,7 @@ impl CollisionWorld {
         &self.allowed
     }
 
-    /// Numbers of (self, environment, object) pairs checked.
+    /// Numbers of (self, environment, object) link pairs checked.
     pub fn pair_counts(&self) -> (usize, usize, usize) {
         (
             self.self_pairs.len(),
@@ -434,10 +458,58 @@ impl CollisionWorld {
         )
     }
 
-    /// Places robot and object (FK into `data`).
+    fn robot_body<'a>(&'a self, data: &'a CollisionData, l: usize) -> Body<'a> {
+        Body {
+            colliders: &self.robot.tree.links[l].colliders,
+            pose: &data.robot.poses[l],
+            aabb: &data.robot_aabbs[l],
+        }
+    }
+
+    fn object_body<'a>(&'a self, data: &'a CollisionData, l: usize) -> Body<'a> {
+        Body {
+            colliders: &self.object.tree.links[l].colliders,
+            pose: &data.object.poses[l],
+            aabb: &data.object_aabbs[l],
+        }
+    }
+
+    fn obstacle_body(&self, e: usize) -> Body<'_> {
+        let o = &self.obstacles[e];
+        Body {
+            colliders: &o.colliders,
+            pose: &o.pose,
+            aabb: &self.obstacle_aabbs[e],
+        }
+    }
+
+    /// Places the object at `rho` (FK and AABBs into `data`); nothing to do when `data`
+    /// already holds that configuration.
+    pub fn place_object(&self, rho: &[Real], data: &mut CollisionData) {
+        if data.object_valid && data.object_rho == rho {
+            return;
+        }
+        self.object.forward(rho, &mut data.object);
+        world_aabbs(
+            &self.object_local,
+            &data.object.poses,
+            self.margin,
+            &mut data.object_aabbs,
+        );
+        data.object_rho.copy_from_slice(rho);
+        data.object_valid = true;
+    }
+
+    /// Places robot and object (FK and AABBs into `data`).
     pub fn place(&self, base: &Pose, q: &[Real], rho: &[Real], data: &mut CollisionData) {
         self.robot.tree.forward(q, base, &mut data.robot.poses);
-        self.object.forward(rho, &mut data.object);
+        world_aabbs(
+            &self.robot_local,
+            &data.robot.poses,
+            self.margin,
+            &mut data.robot_aabbs,
+        );
+        self.place_object(rho, data);
     }
 
     /// Whether the robot at `base` with joints `q` collides with the obstacles, the object
@@ -455,52 +527,18 @@ impl CollisionWorld {
 
     /// As [`CollisionWorld::in_collision`], for poses already in `data` (see [`CollisionWorld::place`]).
     pub fn placed_in_collision(&self, data: &CollisionData) -> bool {
-        let rl = &self.robot.tree.links;
-        let rp = &data.robot.poses;
         let m = self.margin;
-        for &(a, e) in &self.env_pairs {
-            let o = &self.obstacles[e];
-            if bodies_hit(
-                &rp[a],
-                &self.robot_bounds[a],
-                &rl[a].colliders,
-                &o.pose,
-                &self.obstacle_bounds[e],
-                &o.colliders,
-                m,
-            ) {
-                return true;
-            }
-        }
-        let ol = &self.object.tree.links;
-        let op = &data.object.poses;
-        for &(a, b) in &self.object_pairs {
-            if bodies_hit(
-                &rp[a],
-                &self.robot_bounds[a],
-                &rl[a].colliders,
-                &op[b],
-                &self.object_bounds[b],
-                &ol[b].colliders,
-                m,
-            ) {
-                return true;
-            }
-        }
-        for &(a, b) in &self.self_pairs {
-            if bodies_hit(
-                &rp[a],
-                &self.robot_bounds[a],
-                &rl[a].colliders,
-                &rp[b],
-                &self.robot_bounds[b],
-                &rl[b].colliders,
-                m,
-            ) {
-                return true;
-            }
-        }
-        false
+        self.env_pairs
+            .iter()
+            .any(|&(a, e)| placed_hit(self.robot_body(data, a), self.obstacle_body(e), m))
+            || self
+                .object_pairs
+                .iter()
+                .any(|&(a, b)| placed_hit(self.robot_body(data, a), self.object_body(data, b), m))
+            || self
+                .self_pairs
+                .iter()
+                .any(|&(a, b)| placed_hit(self.robot_body(data, a), self.robot_body(data, b), m))
     }
 
     /// Every colliding pair (signed distance ≤ margin), deepest first.
@@ -514,84 +552,65 @@ impl CollisionWorld {
         self.place(base, q, rho, data);
         let rl = &self.robot.tree.links;
         let ol = &self.object.tree.links;
-        let rp = &data.robot.poses;
-        let op = &data.object.poses;
         let m = self.margin;
         let mut contacts = Vec::new();
-        let mut push = |a: String, ag, b: String, bg, d: Real| {
-            if d <= m {
+        let mut push = |a: &str, ag, b: &str, bg, x: Body<'_>, y: Body<'_>| {
+            if placed_hit(x, y, m) {
+                let d = placed_distance(x, y).min(m);
                 contacts.push(Contact {
-                    a,
+                    a: a.to_string(),
                     a_group: ag,
-                    b,
+                    b: b.to_string(),
                     b_group: bg,
                     distance: d,
                 });
             }
         };
         for &(a, e) in &self.env_pairs {
-            let o = &self.obstacles[e];
-            if bodies_hit(
-                &rp[a],
-                &self.robot_bounds[a],
-                &rl[a].colliders,
-                &o.pose,
-                &self.obstacle_bounds[e],
-                &o.colliders,
-                m,
-            ) {
-                let d = signed_distance(&rp[a], &rl[a].colliders, &o.pose, &o.colliders);
-                push(
-                    rl[a].name.clone(),
-                    Group::Robot,
-                    o.name.clone(),
-                    Group::Environment,
-                    d.min(m),
-                );
-            }
+            push(
+                &rl[a].name,
+                Group::Robot,
+                &self.obstacles[e].name,
+                Group::Environment,
+                self.robot_body(data, a),
+                self.obstacle_body(e),
+            );
         }
         for &(a, b) in &self.object_pairs {
-            if bodies_hit(
-                &rp[a],
-                &self.robot_bounds[a],
-                &rl[a].colliders,
-                &op[b],
-                &self.object_bounds[b],
-                &ol[b].colliders,
-                m,
-            ) {
-                let d = signed_distance(&rp[a], &rl[a].colliders, &op[b], &ol[b].colliders);
-                push(
-                    rl[a].name.clone(),
-                    Group::Robot,
-                    ol[b].name.clone(),
-                    Group::Object,
-                    d.min(m),
-                );
-            }
+            push(
+                &rl[a].name,
+                Group::Robot,
+                &ol[b].name,
+                Group::Object,
+                self.robot_body(data, a),
+                self.object_body(data, b),
+            );
         }
         for &(a, b) in &self.self_pairs {
-            if bodies_hit(
-                &rp[a],
-                &self.robot_bounds[a],
-                &rl[a].colliders,
-                &rp[b],
-                &self.robot_bounds[b],
-                &rl[b].colliders,
-                m,
-            ) {
-                let d = signed_distance(&rp[a], &rl[a].colliders, &rp[b], &rl[b].colliders);
-                push(
-                    rl[a].name.clone(),
-                    Group::Robot,
-                    rl[b].name.clone(),
-                    Group::Robot,
-                    d.min(m),
-                );
-            }
+            push(
+                &rl[a].name,
+                Group::Robot,
+                &rl[b].name,
+                Group::Robot,
+                self.robot_body(data, a),
+                self.robot_body(data, b),
+            );
         }
         contacts.sort_by(|x, y| x.distance.total_cmp(&y.distance));
         CollisionReport { contacts }
+    }
+
+    /// Places the hand alone with its tip frame at `tip_world` (the arm is not moved: its
+    /// link poses in `data` are stale until the next [`CollisionWorld::place`]).
+    pub fn place_hand(&self, tip_world: &Pose, data: &mut CollisionData) {
+        for (&l, off) in self.robot.hand.iter().zip(&self.robot.hand_offsets) {
+            data.robot.poses[l] = tip_world * off;
+            if let Some(local) = &self.robot_local[l] {
+                data.robot_aabbs[l] = local
+                    .transform_by(&data.robot.poses[l])
+                    .loosened(self.margin);
+            }
+        }
     }
 
     /// Whether the hand alone, with its tip frame at `tip_world`, touches the object at
@@ -603,77 +622,59 @@ impl CollisionWorld {
         with_environment: bool,
         data: &mut CollisionData,
     ) -> bool {
-        self.object.forward(rho, &mut data.object);
-        self.robot.hand_poses(tip_world, &mut data.hand);
+        self.place_object(rho, data);
+        self.place_hand(tip_world, data);
         self.placed_hand_in_collision(with_environment, data)
     }
 
-    /// As [`CollisionWorld::hand_in_collision`] with the object already placed in `data`
-    /// (the caging test moves the object, then the hand, without recomputing the other).
+    /// As [`CollisionWorld::hand_in_collision`] with the object and the hand already placed
+    /// ([`CollisionWorld::place_object`], [`CollisionWorld::place_hand`]): the caging test
+    /// moves one without recomputing the other.
     pub fn placed_hand_in_collision(&self, with_environment: bool, data: &CollisionData) -> bool {
-        let rl = &self.robot.tree.links;
-        let ol = &self.object.tree.links;
         let m = self.margin;
-        for (h, &a) in self.robot.hand.iter().enumerate() {
-            let pa = &data.hand[h];
-            for (b, l) in ol.iter().enumerate() {
-                if bodies_hit(
-                    pa,
-                    &self.robot_bounds[a],
-                    &rl[a].colliders,
-                    &data.object.poses[b],
-                    &self.object_bounds[b],
-                    &l.colliders,
-                    m,
-                ) {
-                    return true;
-                }
-            }
-            if with_environment {
-                for (e, o) in self.obstacles.iter().enumerate() {
-                    if bodies_hit(
-                        pa,
-                        &self.robot_bounds[a],
-                        &rl[a].colliders,
-                        &o.pose,
-                        &self.obstacle_bounds[e],
-                        &o.colliders,
-                        m,
-                    ) {
-                        return true;
-                    }
-                }
-            }
-        }
-        false
+        self.robot.hand.iter().any(|&a| {
+            let body = self.robot_body(data, a);
+            (0..self.object.tree.links.len())
+                .any(|b| placed_hit(body, self.object_body(data, b), m))
+                || (with_environment
+                    && (0..self.obstacles.len())
+                        .any(|e| placed_hit(body, self.obstacle_body(e), m)))
+        })
+    }
+
+    /// Whether the hand alone, tip at `tip_world`, touches any obstacle (the object ignored).
+    pub fn hand_hits_environment(&self, tip_world: &Pose, data: &mut CollisionData) -> bool {
+        self.place_hand(tip_world, data);
+        let m = self.margin;
+        self.robot.hand.iter().any(|&a| {
+            (0..self.obstacles.len())
+                .any(|e| placed_hit(self.robot_body(data, a), self.obstacle_body(e), m))
+        })
     }
 
     /// The smallest signed distance between the hand (tip at `tip_world`) and the object at
-    /// `rho`, with the pair's names (hand link, object link). Negative: penetration.
+    /// `rho`, with the pair's names (hand link, object link). Negative: penetration. Infinite
+    /// (with empty names) when the hand or the object has no geometry.
     pub fn hand_clearance(
         &self,
         tip_world: &Pose,
         rho: &[Real],
         data: &mut CollisionData,
     ) -> (Real, String, String) {
-        self.object.forward(rho, &mut data.object);
-        self.robot.hand_poses(tip_world, &mut data.hand);
+        self.place_object(rho, data);
+        self.place_hand(tip_world, data);
         let rl = &self.robot.tree.links;
         let ol = &self.object.tree.links;
         let mut best = (Real::INFINITY, String::new(), String::new());
-        for (h, &a) in self.robot.hand.iter().enumerate() {
-            for (b, l) in ol.iter().enumerate() {
-                if rl[a].colliders.is_empty() || l.colliders.is_empty() {
+        for &a in &self.robot.hand {
+            for b in 0..ol.len() {
+                let (x, y) = (self.robot_body(data, a), self.object_body(data, b));
+                if x.colliders.is_empty() || y.colliders.is_empty() {
                     continue;
                 }
-                let d = signed_distance(
-                    &data.hand[h],
-                    &rl[a].colliders,
-                    &data.object.poses[b],
-                    &l.colliders,
-                );
+                let d = placed_distance(x, y);
                 if d < best.0 {
-                    best = (d, rl[a].name.clone(), l.name.clone());
+                    best = (d, rl[a].name.clone(), ol[b].name.clone());
                 }
             }
         }

@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use nalgebra::{Point3, UnitQuaternion};
+use parry3d_f64::bounding_volume::Aabb;
 use parry3d_f64::shape::SharedShape;
 use serde::{Deserialize, Serialize};
 
@@ -80,9 +81,8 @@ pub struct Collider {
     pub shape: SharedShape,
     /// Pose of the parry shape in the link frame.
     pub local: Pose,
-    /// Bounding-sphere centre in the link frame.
-    pub center: Point3<Real>,
-    pub radius: Real,
+    /// Bounding box of the shape in the link frame.
+    pub local_aabb: Aabb,
 }
 
 impl std::fmt::Debug for Collider {
@@ -90,7 +90,7 @@ impl std::fmt::Debug for Collider {
         f.debug_struct("Collider")
             .field("kind", &self.spec.kind.name())
             .field("origin", &self.spec.origin)
-            .field("radius", &self.radius)
+            .field("local_aabb", &self.local_aabb)
             .finish()
     }
 }
@@ -157,11 +157,9 @@ impl Collider {
                 (shape, spec.origin)
             }
         };
-        let bs = shape.compute_local_bounding_sphere();
-        let center = local * bs.center;
+        let local_aabb = shape.compute_aabb(&local);
         Ok(Collider {
-            radius: bs.radius,
-            center,
+            local_aabb,
             shape,
             local,
             spec,

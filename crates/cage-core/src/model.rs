@@ -971,11 +971,4 @@ impl RobotModel {
             col[5] = ang.z;
         }
     }
-
-    /// World poses of the hand links when the tip frame is at `tip_world` (no arm needed).
-    pub fn hand_poses(&self, tip_world: &Pose, out: &mut [Pose]) {
-        for (o, off) in out.iter_mut().zip(&self.hand_offsets) {
-            *o = tip_world * off;
-        }
-    }
 }

@@ -1,6 +1,7 @@
 //! Orthographic pictures of a scene's collision geometry.
 //!
-//! Entry points: [`render_svg`] (SVG text), [`write_image`] (`.svg`, or `.png` rasterized by
+//! Entry points: [`scene_picture`] (a scene at (q, rho), optionally with the hand at the seed
+//! grasp), [`render_svg`] (SVG text from layers), [`write_image`] (`.svg`, or `.png` rasterized by
 //! resvg), [`View`], [`Layer`]. Each shape is projected to the view plane and drawn as the
 //! convex outline of its projection, far to near; later issues add layers (grasp sets,
 //! feasibility maps) through [`Layer`].
@@ -389,7 +390,7 @@ pub fn scene_layers<'a>(
                         kind: &c.spec.kind,
                         pose: pose * c.spec.origin,
                     },
-                    fill: "#2e86de",
+                    fill: GHOST_FILL,
                     stroke: "#1b4f8a",
                     opacity: 0.55,
                 });
@@ -398,3 +399,58 @@ pub fn scene_layers<'a>(
     }
     out
 }
+
+/// What [`scene_picture`] draws.
+#[derive(Debug, Clone)]
+pub struct PictureOptions {
+    pub views: Vec<View>,
+    /// Also draw the hand alone at the seed grasp (translucent blue).
+    pub seed: bool,
+    /// Draw only the object and the seed-grasp hand.
+    pub hand_only: bool,
+}
+
+impl Default for PictureOptions {
+    fn default() -> Self {
+        PictureOptions {
+            views: vec![View::Front, View::Side, View::Top],
+            seed: false,
+            hand_only: false,
+        }
+    }
+}
+
+/// An SVG picture of a scene with the robot at `q` (nominal base) and the object at `rho`.
+pub fn scene_picture(
+    scene: &crate::scene::Scene,
+    q: &[Real],
+    rho: &[Real],
+    opts: &PictureOptions,
+) -> Result<String> {
+    scene.robot.tree.check_q(q, "q")?;
+    scene.object.check_rho(rho, "rho")?;
+    let mut data = scene.world.data();
+    scene.world.place(&scene.base_pose, q, rho, &mut data);
+    let ghost = opts
+        .seed
+        .then(|| scene.grasp_in_world(&scene.seed_grasp, rho, &mut scene.object.data()));
+    let mut layers = scene_layers(&scene.world, &data, ghost.as_ref());
+    if opts.hand_only {
+        layers.retain(|l| l.shape.group == Group::Object || l.fill == GHOST_FILL);
+    }
+    let round = |v: &[Real]| {
+        v.iter()
+            .map(|x| format!("{x:.3}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let title = format!(
+        "{} — q = [{}], rho = [{}]",
+        scene.name,
+        round(q),
+        round(rho)
+    );
+    Ok(render_svg(&layers, &opts.views, &title))
+}
+
+const GHOST_FILL: &str = "#2e86de";

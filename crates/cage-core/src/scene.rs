@@ -439,22 +439,17 @@ impl Scene {
         let home_report = self
             .world
             .report(&self.base_pose, &self.home, &self.start, &mut data);
-        let target = self.grasp_in_world(&self.seed_grasp, &self.start, &mut data.object);
+        let target = self.grasp_in_world(&self.seed_grasp, &self.start, &mut self.object.data());
         let (clearance, hand_link, object_link) =
             self.world.hand_clearance(&target, &self.start, &mut data);
-        let seed_hits_env = {
-            let mut d = self.world.data();
-            self.world
-                .hand_in_collision(&target, &self.start, true, &mut d)
-                && clearance > self.world.margin
-        };
+        let seed_hits_env = self.world.hand_hits_environment(&target, &mut data);
         // Reach: distance from the first planned joint to the target, against the chain length.
         self.world
             .place(&self.base_pose, &self.home, &self.start, &mut data);
         let first = rt
             .active
             .first()
-            .map(|j| data.robot.poses[j.link].translation.vector)
+            .map(|j| data.robot_poses()[j.link].translation.vector)
             .unwrap_or_default();
         let reach = chain_length(&self.robot);
         let t = target.translation.vector;

@@ -11,7 +11,7 @@ use cage_core::collision::{CollisionData, Group};
 use cage_core::geometry::ShapeKind;
 use cage_core::math::{Pose, pose_from_matrix, pose_to_matrix};
 use cage_core::model::{LoadOptions, RobotModel, RobotOptions};
-use cage_core::render::{View, render_svg, scene_layers, write_image};
+use cage_core::render::{PictureOptions, View, scene_picture, write_image};
 use cage_core::scene::{Scene, SceneOptions};
 use numpy::ndarray::{Array1, Array2, Array3, Array4};
 use numpy::{
@@ -641,16 +641,17 @@ impl PyScene {
         self.scene.robot.tree.check_q(&q, "q").py(py)?;
         let rho = self.rho_or_start(py, rho)?;
         let views = View::parse_list(view).py(py)?;
-        let s = &self.scene;
-        let mut data = s.world.data();
-        s.world.place(&s.base_pose, &q, &rho, &mut data);
-        let ghost = seed.then(|| s.object.task_frame(&rho, &mut data.object) * s.seed_grasp);
-        s.world.place(&s.base_pose, &q, &rho, &mut data);
-        let svg = render_svg(
-            &scene_layers(&s.world, &data, ghost.as_ref()),
-            &views,
-            &s.name,
-        );
+        let svg = scene_picture(
+            &self.scene,
+            &q,
+            &rho,
+            &PictureOptions {
+                views,
+                seed,
+                hand_only: false,
+            },
+        )
+        .py(py)?;
         py.detach(|| write_image(&svg, &path)).py(py)
     }
 
