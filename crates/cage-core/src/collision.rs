@@ -357,7 +357,7 @@ impl CollisionWorld {
         // Pairs colliding in every sampled configuration.
         let mut always = vec![opts.acm_samples > 0; candidates.len()];
         if opts.acm_samples > 0 && !candidates.is_empty() {
-            let mut rng = Pcg64Mcg::seed_from_u64(0xCA6E_AC3);
+            let mut rng = Pcg64Mcg::seed_from_u64(0x0CA6_EAC3);
             let mut data = robot.data();
             let mut aabbs = vec![Aabb::new_invalid(); rt.links.len()];
             let limits = rt.limits();
@@ -667,14 +667,14 @@ impl CollisionWorld {
         let ol = &self.object.tree.links;
         let mut best = (Real::INFINITY, String::new(), String::new());
         for &a in &self.robot.hand {
-            for b in 0..ol.len() {
+            for (b, link) in ol.iter().enumerate() {
                 let (x, y) = (self.robot_body(data, a), self.object_body(data, b));
                 if x.colliders.is_empty() || y.colliders.is_empty() {
                     continue;
                 }
                 let d = placed_distance(x, y);
                 if d < best.0 {
-                    best = (d, rl[a].name.clone(), ol[b].name.clone());
+                    best = (d, rl[a].name.clone(), link.name.clone());
                 }
             }
         }

@@ -205,11 +205,11 @@ pub fn resolve_uri(
     })
 }
 
+/// Vertices and triangles (indices into the vertices).
+pub type TriangleSoup = (Vec<[Real; 3]>, Vec<[u32; 3]>);
+
 /// Loads a mesh file (STL, OBJ, COLLADA) as vertices and triangles, scaled.
-pub fn load_mesh(
-    path: &Path,
-    scale: [Real; 3],
-) -> std::result::Result<(Vec<[Real; 3]>, Vec<[u32; 3]>), String> {
+pub fn load_mesh(path: &Path, scale: [Real; 3]) -> std::result::Result<TriangleSoup, String> {
     let loader = mesh_loader::Loader::default();
     let scene = loader
         .load(path)
@@ -238,9 +238,7 @@ pub fn load_mesh(
 }
 
 /// The convex hull of a point set, as vertices and outward triangles.
-pub fn convex_hull(
-    points: &[[Real; 3]],
-) -> std::result::Result<(Vec<[Real; 3]>, Vec<[u32; 3]>), String> {
+pub fn convex_hull(points: &[[Real; 3]]) -> std::result::Result<TriangleSoup, String> {
     let pts: Vec<Point3<Real>> = points.iter().map(|p| Point3::from(*p)).collect();
     if pts.len() < 4 {
         return Err(format!("{} points cannot make a solid hull", pts.len()));
@@ -282,9 +280,15 @@ mod tests {
     fn package_uri_resolution() {
         let dir = std::env::temp_dir().join(format!("cage-pkg-{}", std::process::id()));
         std::fs::create_dir_all(dir.join("mypkg/meshes")).unwrap();
-        let p = resolve_uri("package://mypkg/meshes/a.stl", None, &[dir.clone()]).unwrap();
+        let p = resolve_uri(
+            "package://mypkg/meshes/a.stl",
+            None,
+            std::slice::from_ref(&dir),
+        )
+        .unwrap();
         assert_eq!(p, dir.join("mypkg/meshes/a.stl"));
-        let err = resolve_uri("package://nopkg/a.stl", None, &[dir.clone()]).unwrap_err();
+        let err =
+            resolve_uri("package://nopkg/a.stl", None, std::slice::from_ref(&dir)).unwrap_err();
         assert_eq!(err.0, "nopkg");
         let rel = resolve_uri("meshes/b.stl", Some(Path::new("/x/y")), &[]).unwrap();
         assert_eq!(rel, PathBuf::from("/x/y/meshes/b.stl"));

@@ -355,82 +355,20 @@ impl KinematicTree {
         }
 
         // Frozen values: explicit, else mimic, else 0 clamped into the limits.
-        let mut frozen_val: HashMap<usize, Real> = HashMap::new();
-        fn frozen_value(
-            j: usize,
-            urdf: &urdf_rs::Robot,
-            opts: &LoadOptions,
-            q_of_joint: &HashMap<usize, usize>,
-            joint_idx: &HashMap<&str, usize>,
-            memo: &mut HashMap<usize, Real>,
-            depth: usize,
-            file: &str,
-        ) -> Result<Real> {
-            if let Some(v) = memo.get(&j) {
-                return Ok(*v);
-            }
-            let joint = &urdf.joints[j];
-            let v = if let Some(v) = opts.frozen.get(&joint.name) {
-                check_finite(
-                    file,
-                    &format!("preshape value of joint `{}`", joint.name),
-                    &[*v],
-                )?;
-                *v
-            } else if let Some(m) = &joint.mimic {
-                let leader = joint_idx[m.joint.as_str()];
-                if q_of_joint.contains_key(&leader) {
-                    return Err(Error::Model {
-                        file: file.to_string(),
-                        element: "joint",
-                        name: joint.name.clone(),
-                        message: format!(
-                            "mimics planned joint `{}`; mimic of an arm joint is not supported",
-                            m.joint
-                        ),
-                    });
-                }
-                if depth > urdf.joints.len() {
-                    return Err(Error::Model {
-                        file: file.to_string(),
-                        element: "joint",
-                        name: joint.name.clone(),
-                        message: "mimic joints form a cycle".into(),
-                    });
-                }
-                let lv = frozen_value(
-                    leader,
-                    urdf,
-                    opts,
-                    q_of_joint,
-                    joint_idx,
-                    memo,
-                    depth + 1,
-                    file,
-                )?;
-                m.multiplier.unwrap_or(1.0) * lv + m.offset.unwrap_or(0.0)
-            } else {
-                let (lo, hi) = limits_of(joint);
-                0.0_f64.clamp(lo, hi)
-            };
-            memo.insert(j, v);
-            Ok(v)
-        }
+        let mut freezer = Freezer {
+            urdf,
+            opts,
+            q_of_joint: &q_of_joint,
+            joint_idx: &joint_idx,
+            file: source,
+            memo: HashMap::new(),
+        };
         for (j, joint) in urdf.joints.iter().enumerate() {
             if matches!(joint.joint_type, urdf_rs::JointType::Fixed) || q_of_joint.contains_key(&j)
             {
                 continue;
             }
-            let v = frozen_value(
-                j,
-                urdf,
-                opts,
-                &q_of_joint,
-                &joint_idx,
-                &mut frozen_val,
-                0,
-                source,
-            )?;
+            let v = freezer.value(j, 0)?;
             let (lo, hi) = limits_of(joint);
             if v < lo - 1e-9 || v > hi + 1e-9 {
                 return Err(Error::OutOfRange {
@@ -444,6 +382,7 @@ impl KinematicTree {
         }
 
         // Compile links in topological order.
+        let frozen_val = freezer.memo;
         let mut new_index = vec![usize::MAX; urdf.links.len()];
         for (n, &l) in order.iter().enumerate() {
             new_index[l] = n;
@@ -688,6 +627,57 @@ impl KinematicTree {
             .iter()
             .zip(q)
             .all(|(j, &v)| j.kind == JointKind::Continuous || (v >= j.lower && v <= j.upper))
+    }
+}
+
+/// Resolves the value of every joint that is not planned: the preshape, else the mimic
+/// leader's value times the multiplier plus the offset, else 0 clamped into the limits.
+struct Freezer<'a> {
+    urdf: &'a urdf_rs::Robot,
+    opts: &'a LoadOptions,
+    q_of_joint: &'a HashMap<usize, usize>,
+    joint_idx: &'a HashMap<&'a str, usize>,
+    file: &'a str,
+    memo: HashMap<usize, Real>,
+}
+
+impl Freezer<'_> {
+    fn value(&mut self, j: usize, depth: usize) -> Result<Real> {
+        if let Some(v) = self.memo.get(&j) {
+            return Ok(*v);
+        }
+        let joint = &self.urdf.joints[j];
+        let model_err = |message: String| Error::Model {
+            file: self.file.to_string(),
+            element: "joint",
+            name: joint.name.clone(),
+            message,
+        };
+        let v = if let Some(v) = self.opts.frozen.get(&joint.name) {
+            check_finite(
+                self.file,
+                &format!("preshape value of joint `{}`", joint.name),
+                &[*v],
+            )?;
+            *v
+        } else if let Some(m) = &joint.mimic {
+            let leader = self.joint_idx[m.joint.as_str()];
+            if self.q_of_joint.contains_key(&leader) {
+                return Err(model_err(format!(
+                    "mimics planned joint `{}`; mimic of an arm joint is not supported",
+                    m.joint
+                )));
+            }
+            if depth > self.urdf.joints.len() {
+                return Err(model_err("mimic joints form a cycle".into()));
+            }
+            m.multiplier.unwrap_or(1.0) * self.value(leader, depth + 1)? + m.offset.unwrap_or(0.0)
+        } else {
+            let (lo, hi) = limits_of(joint);
+            0.0_f64.clamp(lo, hi)
+        };
+        self.memo.insert(j, v);
+        Ok(v)
     }
 }
 
