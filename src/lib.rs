@@ -1,5 +1,5 @@
-//! `cage`: manipulation planning with caging grasps.
+#![doc = include_str!("../README.md")]
 //!
-//! This crate is a facade: it re-exports [`cage_core`] so that a Rust controller
-//! depends on one crate. See the README for the method and the command line.
+//! This crate is a facade: it re-exports [`cage_core`] so that a Rust controller depends on
+//! one crate.
 pub use cage_core::*;
