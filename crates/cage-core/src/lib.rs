@@ -2,11 +2,12 @@
 //!
 //! Modules: [`math`] (poses, conventions), [`error`], [`geometry`] (shapes, meshes,
 //! `package://`), [`model`] (URDF → kinematic trees, robots, FK, Jacobians), [`object`]
-//! (articulated objects), [`collision`] (the collision world and its queries), [`scene`]
+//! (articulated objects), [`ik`] (inverse kinematics), [`collision`] (the collision world and its queries), [`scene`]
 //! (scene files), [`render`] (orthographic pictures).
 pub mod collision;
 pub mod error;
 pub mod geometry;
+pub mod ik;
 pub mod math;
 pub mod model;
 pub mod object;

@@ -74,6 +74,21 @@ pub struct Link {
     q_index: usize,
 }
 
+impl Link {
+    #[inline]
+    fn pose_from(&self, parent: &Pose, q: &[Real]) -> Pose {
+        match self.motion {
+            Motion::Fixed => parent * self.offset,
+            Motion::Revolute(axis) => {
+                parent * self.offset * UnitQuaternion::from_axis_angle(&axis, q[self.q_index])
+            }
+            Motion::Prismatic(axis) => {
+                parent * self.offset * Translation3::from(axis.into_inner() * q[self.q_index])
+            }
+        }
+    }
+}
+
 /// Which joints of a URDF are planned.
 #[derive(Debug, Clone)]
 pub enum ActiveSet {
@@ -576,6 +591,14 @@ impl KinematicTree {
         }
     }
 
+    /// The axis of the joint that moves link `l`, in the link's frame (z for fixed links).
+    pub fn joint_axis(&self, l: usize) -> Vec3 {
+        match self.links[l].motion {
+            Motion::Revolute(a) | Motion::Prismatic(a) => a.into_inner(),
+            Motion::Fixed => Vec3::z(),
+        }
+    }
+
     /// Whether link `l` moves relative to its parent (an active joint).
     pub fn is_moving(&self, l: usize) -> bool {
         !matches!(self.links[l].motion, Motion::Fixed)
@@ -593,15 +616,21 @@ impl KinematicTree {
                 Some(p) => poses[p],
                 None => root,
             };
-            poses[i] = match link.motion {
-                Motion::Fixed => parent * link.offset,
-                Motion::Revolute(axis) => {
-                    parent * link.offset * UnitQuaternion::from_axis_angle(&axis, q[link.q_index])
-                }
-                Motion::Prismatic(axis) => {
-                    parent * link.offset * Translation3::from(axis.into_inner() * q[link.q_index])
-                }
+            poses[i] = link.pose_from(&parent, q);
+        }
+    }
+
+    /// As [`KinematicTree::forward`], for the listed links only (each listed after its
+    /// parent, every ancestor listed).
+    pub fn forward_subset(&self, q: &[Real], base: &Pose, links: &[usize], poses: &mut [Pose]) {
+        let root = base * self.root_offset;
+        for &i in links {
+            let link = &self.links[i];
+            let parent = match link.parent {
+                Some(p) => poses[p],
+                None => root,
             };
+            poses[i] = link.pose_from(&parent, q);
         }
     }
 
@@ -818,6 +847,8 @@ pub struct RobotModel {
     pub hand: Vec<usize>,
     /// Pose of each hand link in the tip frame (same order as `hand`).
     pub hand_offsets: Vec<Pose>,
+    /// The tip and its ancestors, root first: all that tip FK and the Jacobian need.
+    chain: Vec<usize>,
 }
 
 /// Per-thread scratch space for FK and Jacobians: create with [`RobotModel::data`] or
@@ -914,11 +945,15 @@ impl RobotModel {
         tree.forward(&vec![0.0; tree.dof()], &Pose::identity(), &mut data.poses);
         let tip_inv = data.poses[tip].inverse();
         let hand_offsets = hand.iter().map(|&l| tip_inv * data.poses[l]).collect();
+        let chain: Vec<usize> = (0..tree.links.len())
+            .filter(|&l| tree.is_ancestor(l, tip))
+            .collect();
         Ok(RobotModel {
             tree,
             tip,
             hand,
             hand_offsets,
+            chain,
         })
     }
 
@@ -935,6 +970,14 @@ impl RobotModel {
     /// Every link pose (into `data.poses`) with the base link at `base`; returns the tip pose.
     pub fn forward_kinematics(&self, q: &[Real], base: &Pose, data: &mut KinData) -> Pose {
         self.tree.forward(q, base, &mut data.poses);
+        data.poses[self.tip]
+    }
+
+    /// The tip pose, computing only the links from the root to the tip (the hand and any
+    /// side branches keep stale poses in `data`). What IK iterates on.
+    pub fn tip_kinematics(&self, q: &[Real], base: &Pose, data: &mut KinData) -> Pose {
+        self.tree
+            .forward_subset(q, base, &self.chain, &mut data.poses);
         data.poses[self.tip]
     }
 

@@ -14,6 +14,7 @@ use serde::{Deserialize, Serialize};
 use crate::collision::{AllowedPair, CollisionOptions, CollisionWorld, Contact, Obstacle};
 use crate::error::{Error, Result, check_finite};
 use crate::geometry::{Collider, MeshMode, ShapeKind, ShapeSpec, convex_hull, load_mesh};
+use crate::ik::{Ik, IkOptions, IkSolver, IkWorkspace, collision_free};
 use crate::math::{Pose, Real, pose_from_xyz_quat_wxyz, pose_from_xyz_rpy, quat_wxyz};
 use crate::model::{ActiveSet, KinData, KinematicTree, LoadOptions, RobotModel, RobotOptions};
 use crate::object::ArticulatedObject;
@@ -240,6 +241,9 @@ pub struct SceneFile {
     pub placement: PlacementSpec,
     #[serde(default)]
     pub collision: CollisionSpec,
+    /// Inverse kinematics options (see [`IkOptions`]).
+    #[serde(default)]
+    pub ik: IkOptions,
 }
 
 /// Options that come from outside the scene file (CLI flags, Python arguments).
@@ -266,6 +270,8 @@ pub struct Scene {
     pub goal: Vec<Real>,
     /// The seed grasp: tip frame in the handle frame.
     pub seed_grasp: Pose,
+    /// The IK solver chosen for the robot (`[ik]`).
+    pub ik: Arc<Ik>,
 }
 
 impl Scene {
@@ -412,7 +418,33 @@ impl Scene {
         })?;
         let robot = world.robot.clone();
         let object = world.object.clone();
+        let ik = Ik::new(robot.clone(), &spec.ik).map_err(|e| match e {
+            Error::OutOfRange {
+                element,
+                value,
+                lower,
+                upper,
+                ..
+            } => Error::OutOfRange {
+                file: file.clone(),
+                element: format!("ik.{element}"),
+                value,
+                lower,
+                upper,
+            },
+            Error::UnknownName {
+                kind, name, known, ..
+            } => Error::UnknownName {
+                file: format!("{file}: ik.free_joints"),
+                kind,
+                name,
+                known,
+            },
+            other => other,
+        })?;
+        let ik = Arc::new(ik);
         Ok(Scene {
+            ik,
             name,
             path,
             start: spec.task.start.clone(),
@@ -452,6 +484,17 @@ impl Scene {
             .map(|j| data.robot_poses()[j.link].translation.vector)
             .unwrap_or_default();
         let reach = chain_length(&self.robot);
+        let reach_q = {
+            let base_target = self.base_pose.inverse() * target;
+            let mut ws = IkWorkspace::new(&self.robot);
+            let mut out = vec![0.0; self.robot.dof()];
+            let mut cd = self.world.data();
+            let mut accept = collision_free(&self.world, &self.base_pose, &self.start, &mut cd);
+            let r = self
+                .ik
+                .solve_near(&base_target, &self.home, &mut ws, &mut accept, &mut out);
+            r.solved.then_some(out)
+        };
         let t = target.translation.vector;
         let shapes =
             |tree: &KinematicTree| tree.links.iter().map(|l| l.colliders.len()).sum::<usize>();
@@ -533,6 +576,14 @@ impl Scene {
                 hits_environment: seed_hits_env,
                 distance_from_first_joint: (t - first).norm(),
                 chain_length: reach,
+                ik_solver: self.ik.kind().into(),
+                ik_free_joints: self
+                    .ik
+                    .free_joints()
+                    .iter()
+                    .map(|&i| rt.active[i].name.clone())
+                    .collect(),
+                reach_q,
             },
         }
     }
@@ -737,6 +788,11 @@ pub struct SeedSummary {
     pub distance_from_first_joint: Real,
     /// Upper bound on reach along the chain (m).
     pub chain_length: Real,
+    /// The IK solver used ("analytic" or "numeric") and its free joints.
+    pub ik_solver: String,
+    pub ik_free_joints: Vec<String>,
+    /// A collision-free arm configuration reaching the seed grasp at the start, if IK found one.
+    pub reach_q: Option<Vec<Real>>,
 }
 
 /// What `cage check` reports.

@@ -9,6 +9,7 @@ use std::sync::Arc;
 
 use cage_core::collision::{CollisionData, Group};
 use cage_core::geometry::ShapeKind;
+use cage_core::ik::{Ik, IkOptions, IkReport, IkSolver, IkWorkspace, Solutions, SolverKind};
 use cage_core::math::{Pose, pose_from_matrix, pose_to_matrix};
 use cage_core::model::{LoadOptions, RobotModel, RobotOptions};
 use cage_core::render::{PictureOptions, View, scene_picture, write_image};
@@ -16,6 +17,7 @@ use cage_core::scene::{Scene, SceneOptions};
 use numpy::ndarray::{Array1, Array2, Array3, Array4};
 use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyArray3, PyArray4, PyReadonlyArray1, PyReadonlyArray2,
+    PyReadonlyArray3,
 };
 use pyo3::PyTypeInfo;
 use pyo3::exceptions::PyException;
@@ -104,13 +106,138 @@ fn vec_arg(a: &PyReadonlyArray1<'_, f64>) -> Vec<f64> {
 #[pyclass(name = "RobotModel", module = "cage", frozen)]
 struct PyRobot {
     model: Arc<RobotModel>,
+    ik: Arc<Ik>,
+}
+
+/// The outcome of one IK call: `solved`, the configuration `q` (None when not solved), the
+/// residual and the iterations spent.
+#[pyclass(name = "IkResult", module = "cage", frozen, get_all)]
+struct PyIkResult {
+    solved: bool,
+    q: Option<Py<PyArray1<f64>>>,
+    position_error: f64,
+    orientation_error: f64,
+    iterations: usize,
+}
+
+#[pymethods]
+impl PyIkResult {
+    fn __repr__(&self) -> String {
+        format!(
+            "IkResult(solved={}, position_error={:.3e}, orientation_error={:.3e}, iterations={})",
+            self.solved, self.position_error, self.orientation_error, self.iterations
+        )
+    }
+    fn __bool__(&self) -> bool {
+        self.solved
+    }
+}
+
+fn ik_result(py: Python<'_>, r: &IkReport, q: &[f64]) -> PyIkResult {
+    PyIkResult {
+        solved: r.solved,
+        q: r.solved
+            .then(|| Array1::from(q.to_vec()).into_pyarray(py).unbind()),
+        position_error: r.position_error,
+        orientation_error: r.orientation_error,
+        iterations: r.iterations,
+    }
+}
+
+fn poses_arg(py: Python<'_>, a: &PyReadonlyArray3<'_, f64>) -> PyResult<Vec<Pose>> {
+    let v = a.as_array();
+    if v.shape()[1..] != [4, 4] {
+        return Err(exception_for(
+            py,
+            &cage_core::Error::Invalid {
+                what: "poses".into(),
+                message: format!("expected an (N, 4, 4) array, got shape {:?}", v.shape()),
+            },
+        ));
+    }
+    (0..v.shape()[0])
+        .map(|i| {
+            let mut m = [[0.0; 4]; 4];
+            for r in 0..4 {
+                for c in 0..4 {
+                    m[r][c] = v[(i, r, c)];
+                }
+            }
+            pose_from_matrix(&m).map_err(|e| {
+                exception_for(
+                    py,
+                    &cage_core::Error::Invalid {
+                        what: format!("poses[{i}]"),
+                        message: e.to_string(),
+                    },
+                )
+            })
+        })
+        .collect()
+}
+
+/// Shared IK entry points over any solver (robot-level and scene-level).
+fn ik_near_impl(
+    py: Python<'_>,
+    ik: &Ik,
+    target: Pose,
+    seed: Vec<f64>,
+    accept: Option<(Arc<Scene>, Vec<f64>)>,
+) -> PyResult<PyIkResult> {
+    let model = ik.model();
+    cage_core::ik::check_inputs(model, &target, Some(&seed)).py(py)?;
+    let dof = model.dof();
+    let (r, q) = py.detach(|| {
+        let mut ws = IkWorkspace::new(model);
+        let mut q = vec![0.0; dof];
+        let r = match &accept {
+            Some((scene, rho)) => {
+                let mut cd = scene.world.data();
+                let mut f =
+                    cage_core::ik::collision_free(&scene.world, &scene.base_pose, rho, &mut cd);
+                ik.solve_near(&target, &seed, &mut ws, &mut f, &mut q)
+            }
+            None => ik.solve_near(&target, &seed, &mut ws, &mut |_| true, &mut q),
+        };
+        (r, q)
+    });
+    Ok(ik_result(py, &r, &q))
+}
+
+fn ik_all_impl<'py>(
+    py: Python<'py>,
+    ik: &Ik,
+    target: Pose,
+    accept: Option<(Arc<Scene>, Vec<f64>)>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let model = ik.model();
+    cage_core::ik::check_inputs(model, &target, None).py(py)?;
+    let dof = model.dof();
+    let sols = py.detach(|| {
+        let mut ws = IkWorkspace::new(model);
+        let mut sols = Solutions::new(dof);
+        match &accept {
+            Some((scene, rho)) => {
+                let mut cd = scene.world.data();
+                let mut f =
+                    cage_core::ik::collision_free(&scene.world, &scene.base_pose, rho, &mut cd);
+                ik.solve_all(&target, &mut ws, &mut f, &mut sols)
+            }
+            None => ik.solve_all(&target, &mut ws, &mut |_| true, &mut sols),
+        };
+        sols
+    });
+    let flat: Vec<f64> = sols.iter().flat_map(|q| q.iter().copied()).collect();
+    Ok(Array2::from_shape_vec((sols.len(), dof), flat)
+        .expect("shape")
+        .into_pyarray(py))
 }
 
 #[pymethods]
 impl PyRobot {
     /// Load a robot from a URDF file.
     #[staticmethod]
-    #[pyo3(signature = (path, base_link, tip_link, hand_links=None, preshape=None, package_paths=None, mesh="convex_hull"))]
+    #[pyo3(signature = (path, base_link, tip_link, hand_links=None, preshape=None, package_paths=None, mesh="convex_hull", solver="auto", free_joints=None))]
     #[allow(clippy::too_many_arguments)]
     fn from_urdf(
         py: Python<'_>,
@@ -121,6 +248,8 @@ impl PyRobot {
         preshape: Option<std::collections::HashMap<String, f64>>,
         package_paths: Option<Vec<PathBuf>>,
         mesh: &str,
+        solver: &str,
+        free_joints: Option<Vec<String>>,
     ) -> PyResult<Self> {
         let mesh_mode = match mesh {
             "convex_hull" => cage_core::geometry::MeshMode::ConvexHull,
@@ -145,12 +274,17 @@ impl PyRobot {
                 mesh_mode,
             },
         };
-        let model = py
-            .detach(|| RobotModel::from_urdf_file(&path, &opts))
-            .py(py)?;
-        Ok(PyRobot {
-            model: Arc::new(model),
-        })
+        let model = Arc::new(
+            py.detach(|| RobotModel::from_urdf_file(&path, &opts))
+                .py(py)?,
+        );
+        let ik_opts = IkOptions {
+            solver: parse_solver(py, solver)?,
+            free_joints,
+            ..Default::default()
+        };
+        let ik = Arc::new(Ik::new(model.clone(), &ik_opts).py(py)?);
+        Ok(PyRobot { model, ik })
     }
 
     /// Number of planned joints.
@@ -318,6 +452,140 @@ impl PyRobot {
         Ok(Array2::from_shape_fn((6, j.ncols()), |(r, c)| j[(r, c)]).into_pyarray(py))
     }
 
+    /// "analytic" or "numeric": the IK solver this model uses.
+    #[getter]
+    fn ik_solver(&self) -> &'static str {
+        self.ik.kind()
+    }
+
+    /// Names of the joints the IK holds and sweeps (redundant arms).
+    #[getter]
+    fn ik_free_joints(&self) -> Vec<String> {
+        self.ik
+            .free_joints()
+            .iter()
+            .map(|&i| self.model.tree.active[i].name.clone())
+            .collect()
+    }
+
+    /// The IK solution closest to `q_seed` for a 4x4 tip pose in the base frame.
+    fn ik_near(
+        &self,
+        py: Python<'_>,
+        pose: PyReadonlyArray2<'_, f64>,
+        q_seed: PyReadonlyArray1<'_, f64>,
+    ) -> PyResult<PyIkResult> {
+        let target = pose_arg(py, &pose, "pose")?;
+        ik_near_impl(py, &self.ik, target, vec_arg(&q_seed), None)
+    }
+
+    /// Every distinct IK solution (K, dof) for a 4x4 tip pose in the base frame (K = 0: none).
+    fn ik_all<'py>(
+        &self,
+        py: Python<'py>,
+        pose: PyReadonlyArray2<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let target = pose_arg(py, &pose, "pose")?;
+        ik_all_impl(py, &self.ik, target, None)
+    }
+
+    /// `ik_near` for (N, 4, 4) poses and (N, dof) or (dof,) seeds: (q (N, dof) with NaN rows
+    /// where unsolved, solved (N,) bool). Parallel, GIL released.
+    fn ik_near_batch<'py>(
+        &self,
+        py: Python<'py>,
+        poses: PyReadonlyArray3<'py, f64>,
+        seeds: Bound<'py, PyAny>,
+    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<bool>>)> {
+        let targets = poses_arg(py, &poses)?;
+        let dof = self.model.dof();
+        let n = targets.len();
+        let seeds: Vec<f64> = if let Ok(s2) = seeds.extract::<PyReadonlyArray2<'py, f64>>() {
+            let a = s2.as_array();
+            if a.shape() != [n, dof] {
+                return Err(exception_for(
+                    py,
+                    &cage_core::Error::Invalid {
+                        what: "seeds".into(),
+                        message: format!("expected ({n}, {dof}) or ({dof},), got {:?}", a.shape()),
+                    },
+                ));
+            }
+            a.iter().copied().collect()
+        } else {
+            let s1: PyReadonlyArray1<'py, f64> = seeds.extract()?;
+            let one = vec_arg(&s1);
+            self.model.tree.check_q(&one, "seeds").py(py)?;
+            (0..n).flat_map(|_| one.iter().copied()).collect()
+        };
+        cage_core::error::check_finite_pub("seeds", &seeds).py(py)?;
+        let ik = self.ik.clone();
+        let model = self.model.clone();
+        let (qs, ok) = py.detach(move || {
+            let mut qs = vec![f64::NAN; n * dof];
+            let mut ok = vec![false; n];
+            qs.par_chunks_mut(dof.max(1))
+                .zip(ok.par_iter_mut())
+                .enumerate()
+                .for_each_init(
+                    || IkWorkspace::new(&model),
+                    |ws, (i, (q, flag))| {
+                        let r = ik.solve_near(
+                            &targets[i],
+                            &seeds[i * dof..(i + 1) * dof],
+                            ws,
+                            &mut |_| true,
+                            q,
+                        );
+                        *flag = r.solved;
+                        if !r.solved {
+                            q.fill(f64::NAN);
+                        }
+                    },
+                );
+            (qs, ok)
+        });
+        Ok((
+            Array2::from_shape_vec((n, dof), qs)
+                .expect("shape")
+                .into_pyarray(py),
+            Array1::from(ok).into_pyarray(py),
+        ))
+    }
+
+    /// `ik_all` for (N, 4, 4) poses: a list of (K_i, dof) arrays. Parallel, GIL released.
+    fn ik_all_batch<'py>(
+        &self,
+        py: Python<'py>,
+        poses: PyReadonlyArray3<'py, f64>,
+    ) -> PyResult<Vec<Bound<'py, PyArray2<f64>>>> {
+        let targets = poses_arg(py, &poses)?;
+        let dof = self.model.dof();
+        let ik = self.ik.clone();
+        let model = self.model.clone();
+        let all: Vec<Vec<f64>> = py.detach(move || {
+            targets
+                .par_iter()
+                .map_init(
+                    || (IkWorkspace::new(&model), Solutions::new(dof)),
+                    |(ws, sols), t| {
+                        ik.solve_all(t, ws, &mut |_| true, sols);
+                        sols.iter().flat_map(|q| q.iter().copied()).collect()
+                    },
+                )
+                .collect()
+        });
+        Ok(all
+            .into_iter()
+            .map(|f| {
+                let k = f.len() / dof.max(1);
+                Array2::from_shape_vec((k, dof), f)
+                    .expect("shape")
+                    .into_pyarray(py)
+            })
+            .collect())
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "RobotModel(name={:?}, dof={}, tip={:?})",
@@ -391,7 +659,69 @@ impl PyScene {
     fn robot(&self) -> PyRobot {
         PyRobot {
             model: self.scene.robot.clone(),
+            ik: self.scene.ik.clone(),
         }
+    }
+
+    /// IK for a 4x4 tip pose **in the world** (the robot at the nominal base): the solution
+    /// closest to `q_seed` (default: home); `collision_free` keeps only configurations free
+    /// of collision with the object at `rho` (default: start).
+    #[pyo3(signature = (pose, q_seed=None, rho=None, collision_free=false))]
+    fn ik_near(
+        &self,
+        py: Python<'_>,
+        pose: PyReadonlyArray2<'_, f64>,
+        q_seed: Option<PyReadonlyArray1<'_, f64>>,
+        rho: Option<PyReadonlyArray1<'_, f64>>,
+        collision_free: bool,
+    ) -> PyResult<PyIkResult> {
+        let target = self.scene.base_pose.inverse() * pose_arg(py, &pose, "pose")?;
+        let seed = q_seed
+            .map(|s| vec_arg(&s))
+            .unwrap_or_else(|| self.scene.home.clone());
+        let rho = self.rho_or_start(py, rho)?;
+        ik_near_impl(
+            py,
+            &self.scene.ik,
+            target,
+            seed,
+            collision_free.then(|| (self.scene.clone(), rho)),
+        )
+    }
+
+    /// Every IK solution (K, dof) for a 4x4 tip pose in the world; `collision_free` as in `ik_near`.
+    #[pyo3(signature = (pose, rho=None, collision_free=false))]
+    fn ik_all<'py>(
+        &self,
+        py: Python<'py>,
+        pose: PyReadonlyArray2<'py, f64>,
+        rho: Option<PyReadonlyArray1<'py, f64>>,
+        collision_free: bool,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let target = self.scene.base_pose.inverse() * pose_arg(py, &pose, "pose")?;
+        let rho = self.rho_or_start(py, rho)?;
+        ik_all_impl(
+            py,
+            &self.scene.ik,
+            target,
+            collision_free.then(|| (self.scene.clone(), rho)),
+        )
+    }
+
+    /// The seed grasp's tip pose in the world at `rho` (default: start), 4x4.
+    #[pyo3(signature = (rho=None))]
+    fn seed_grasp_in_world<'py>(
+        &self,
+        py: Python<'py>,
+        rho: Option<PyReadonlyArray1<'py, f64>>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let rho = self.rho_or_start(py, rho)?;
+        Ok(matrix_array(&self.scene.grasp_in_world(
+            &self.scene.seed_grasp,
+            &rho,
+            &mut self.scene.object.data(),
+        ))
+        .into_pyarray(py))
     }
 
     /// The object's actuated joint names (the order of rho).
@@ -674,6 +1004,21 @@ fn matrix_to_xyz_quat_wxyz(
     Ok((vec![t.x, t.y, t.z], cage_core::math::quat_wxyz(&p).to_vec()))
 }
 
+fn parse_solver(py: Python<'_>, s: &str) -> PyResult<SolverKind> {
+    match s {
+        "auto" => Ok(SolverKind::Auto),
+        "numeric" => Ok(SolverKind::Numeric),
+        "analytic" => Ok(SolverKind::Analytic),
+        other => Err(exception_for(
+            py,
+            &cage_core::Error::Invalid {
+                what: "solver".into(),
+                message: format!("`{other}` is not auto, numeric or analytic"),
+            },
+        )),
+    }
+}
+
 #[pymodule]
 fn _cage(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
@@ -698,6 +1043,7 @@ fn _cage(m: &Bound<'_, PyModule>) -> PyResult<()> {
     }
     m.add_class::<PyRobot>()?;
     m.add_class::<PyScene>()?;
+    m.add_class::<PyIkResult>()?;
     m.add_function(wrap_pyfunction!(matrix_to_xyz_quat_wxyz, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

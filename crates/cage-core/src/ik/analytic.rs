@@ -1,0 +1,455 @@
+//! Closed-form IK for 6R arms with a spherical shoulder (axes 1 and 2 meet) and a spherical
+//! wrist (axes 4, 5 and 6 meet), extra joints of a redundant arm held at a free value: the
+//! Puma 560, the Manus, and the WAM with joint 3 free. Product of exponentials with the
+//! Paden–Kahan subproblems: the elbow from the shoulder–wrist distance (subproblem 3), the
+//! shoulder from the wrist centre (subproblem 2), the wrist from the remaining rotation
+//! (subproblems 2 and 1). Up to 8 branches per free value; every angle is also tried ±2π
+//! where the limits allow, and every solution is verified by FK.
+
+use std::sync::Arc;
+
+use nalgebra::{Translation3, UnitQuaternion};
+use rand::Rng;
+use rand_pcg::Pcg64Mcg;
+
+use super::subproblems::{sp1, sp2, sp3};
+use super::{
+    Accept, IkOptions, IkReport, IkSolver, IkWorkspace, Solutions, clamp_into_limits, dist2,
+    pose_error, wrap_pi,
+};
+use crate::math::{Pose, Real, Vec3};
+use crate::model::{JointKind, RobotModel};
+
+/// The closed-form solver.
+pub struct SphericalWristIk {
+    model: Arc<RobotModel>,
+    opts: IkOptions,
+    free: Vec<usize>,
+    /// The six solved joints, in chain order.
+    solved: [usize; 6],
+    /// For a redundant arm, the numeric solver that `solve_near` and `sample` fall back on
+    /// when the free-joint sweep misses a narrow self-motion range.
+    fallback: Option<super::NumericIk>,
+}
+
+/// The twists of the solved joints at a reference configuration.
+struct Frame {
+    w: [Vec3; 6],
+    r: [Vec3; 6],
+    /// Tip pose at the reference configuration, and its inverse.
+    m_inv: Pose,
+    shoulder: Vec3,
+    wrist: Vec3,
+}
+
+fn closest_points(p1: &Vec3, d1: &Vec3, p2: &Vec3, d2: &Vec3) -> Option<(Vec3, Vec3)> {
+    let w0 = p1 - p2;
+    let (a, b, c) = (d1.dot(d1), d1.dot(d2), d2.dot(d2));
+    let (d, e) = (d1.dot(&w0), d2.dot(&w0));
+    let den = a * c - b * b;
+    if den.abs() < 1e-12 {
+        return None;
+    }
+    let s = (b * e - c * d) / den;
+    let t = (a * e - b * d) / den;
+    Some((p1 + d1 * s, p2 + d2 * t))
+}
+
+fn line_distance(p: &Vec3, r: &Vec3, w: &Vec3) -> Real {
+    let v = p - r;
+    (v - w * w.dot(&v)).norm()
+}
+
+fn exp_pose(w: &Vec3, r: &Vec3, theta: Real) -> Pose {
+    let rot = UnitQuaternion::from_scaled_axis(w * theta);
+    Pose::from_parts(Translation3::from(r - rot * r), rot)
+}
+
+/// The free joint of a 7-DOF arm that leaves a closed-form 6R arm, if any.
+pub(crate) fn choose_free(model: &Arc<RobotModel>) -> Option<Vec<usize>> {
+    match model.dof() {
+        6 => Some(vec![]),
+        // Joint 3 first: the upper-arm roll, the WAM's usual free joint.
+        7 => [2, 0, 1, 3, 4, 5, 6]
+            .into_iter()
+            .find(|&f| SphericalWristIk::structure(model, &[f]).is_ok())
+            .map(|f| vec![f]),
+        _ => None,
+    }
+}
+
+impl SphericalWristIk {
+    /// The solver, or the reason the arm does not have this structure.
+    pub fn new(model: Arc<RobotModel>, opts: IkOptions, free: Vec<usize>) -> Result<Self, String> {
+        let solved = Self::structure(&model, &free)?;
+        let fallback = (!free.is_empty())
+            .then(|| super::NumericIk::new(model.clone(), opts.clone(), free.clone()));
+        Ok(SphericalWristIk {
+            model,
+            opts,
+            free,
+            solved,
+            fallback,
+        })
+    }
+
+    /// Free joint indices.
+    pub fn free(&self) -> &[usize] {
+        &self.free
+    }
+
+    fn structure(model: &RobotModel, free: &[usize]) -> Result<[usize; 6], String> {
+        let n = model.dof();
+        if n != 6 + free.len() {
+            return Err(format!(
+                "{n} planned joints with {} free joints does not leave 6",
+                free.len()
+            ));
+        }
+        if let Some(j) = model
+            .tree
+            .active
+            .iter()
+            .find(|j| j.kind == JointKind::Prismatic)
+        {
+            return Err(format!("joint `{}` is prismatic", j.name));
+        }
+        let solved: Vec<usize> = (0..n).filter(|i| !free.contains(i)).collect();
+        let solved: [usize; 6] = solved
+            .try_into()
+            .map_err(|_| "bad free joints".to_string())?;
+        // The structure must hold whatever the free values: check at several.
+        let mut kin = model.data();
+        for v in [0.0_f64, 0.7, -1.3] {
+            let mut q = vec![0.0; n];
+            for &f in free {
+                q[f] = v.clamp(model.tree.active[f].lower, model.tree.active[f].upper);
+            }
+            let fr = frame(model, &solved, &q, &mut kin)
+                .ok_or("axes 1 and 2 (or 4 and 5) are parallel")?;
+            let scale = 1.0 + fr.r.iter().map(|r| r.norm()).fold(0.0, Real::max);
+            let tol = 1e-9 * scale;
+            if line_distance(&fr.shoulder, &fr.r[0], &fr.w[0]) > tol
+                || line_distance(&fr.shoulder, &fr.r[1], &fr.w[1]) > tol
+            {
+                return Err("axes 1 and 2 do not intersect".into());
+            }
+            for k in 3..6 {
+                if line_distance(&fr.wrist, &fr.r[k], &fr.w[k]) > tol {
+                    return Err(
+                        "axes 4, 5 and 6 do not meet in a point (no spherical wrist)".into(),
+                    );
+                }
+            }
+            if line_distance(&fr.shoulder, &fr.r[2], &fr.w[2]) < 1e-6
+                || line_distance(&fr.wrist, &fr.r[2], &fr.w[2]) < 1e-6
+            {
+                return Err("the elbow axis passes through the shoulder or the wrist".into());
+            }
+        }
+        Ok(solved)
+    }
+
+    fn solve_at_free(
+        &self,
+        target: &Pose,
+        q_ref: &[Real],
+        ws: &mut IkWorkspace,
+        accept: &mut Accept<'_>,
+        out: &mut Solutions,
+    ) {
+        let model = &*self.model;
+        let Some(fr) = frame(model, &self.solved, q_ref, &mut ws.kin) else {
+            return;
+        };
+        let g_all = target * fr.m_inv; // = e1 e2 e3 e4 e5 e6
+        let p_w = g_all * nalgebra::Point3::from(fr.wrist);
+        let delta = (p_w.coords - fr.shoulder).norm();
+        let mut elbows = [0.0; 2];
+        let ne = sp3(
+            &fr.w[2],
+            &fr.r[2],
+            &fr.wrist,
+            &fr.shoulder,
+            delta,
+            &mut elbows,
+        );
+        for &t3 in &elbows[..ne] {
+            let p1 = super::subproblems::rotate(&fr.w[2], &fr.r[2], t3, &fr.wrist);
+            let mut sh = [(0.0, 0.0); 2];
+            let ns = sp2(&fr.w[0], &fr.w[1], &fr.shoulder, &p1, &p_w.coords, &mut sh);
+            for &(t1, t2) in &sh[..ns] {
+                let e123 = exp_pose(&fr.w[0], &fr.r[0], t1)
+                    * exp_pose(&fr.w[1], &fr.r[1], t2)
+                    * exp_pose(&fr.w[2], &fr.r[2], t3);
+                let g = e123.inverse() * g_all; // = e4 e5 e6
+                // A point on axis 6 (fixed by e6) away from the wrist centre.
+                let p = fr.wrist + fr.w[5] * 0.1;
+                let gp = (g * nalgebra::Point3::from(p)).coords;
+                let mut wr = [(0.0, 0.0); 2];
+                let nw = sp2(&fr.w[3], &fr.w[4], &fr.wrist, &p, &gp, &mut wr);
+                for &(t4, t5) in &wr[..nw] {
+                    let e45 = exp_pose(&fr.w[3], &fr.r[3], t4) * exp_pose(&fr.w[4], &fr.r[4], t5);
+                    let perp = if fr.w[5].x.abs() < 0.9 {
+                        Vec3::x()
+                    } else {
+                        Vec3::y()
+                    };
+                    let qpt = fr.wrist + fr.w[5].cross(&perp).normalize() * 0.1;
+                    let rhs = ((e45.inverse() * g) * nalgebra::Point3::from(qpt)).coords;
+                    let t6 = sp1(&fr.w[5], &fr.r[5], &qpt, &rhs).unwrap_or(0.0);
+                    let angles = [t1, t2, t3, t4, t5, t6];
+                    self.emit(target, q_ref, &angles, ws, accept, out);
+                }
+            }
+        }
+    }
+
+    /// Writes every in-limit variant (±2π) of one branch, once FK confirms the branch (a
+    /// shift by 2π does not change the pose, so variants are not re-verified).
+    fn emit(
+        &self,
+        target: &Pose,
+        q_ref: &[Real],
+        angles: &[Real; 6],
+        ws: &mut IkWorkspace,
+        accept: &mut Accept<'_>,
+        out: &mut Solutions,
+    ) {
+        let model = &*self.model;
+        ws.q.copy_from_slice(q_ref);
+        for (k, &j) in self.solved.iter().enumerate() {
+            ws.q[j] = wrap_pi(angles[k]);
+        }
+        let (dp, dr) = pose_error(model, &ws.q, target, &mut ws.kin);
+        if !(dp < self.opts.position_tolerance && dr < self.opts.orientation_tolerance) {
+            return;
+        }
+        let tau = std::f64::consts::TAU;
+        let mut options = [[Real::NAN; 3]; 6];
+        for (k, &j) in self.solved.iter().enumerate() {
+            let lim = &model.tree.active[j];
+            let base = ws.q[j];
+            let mut m = 0;
+            if lim.kind == JointKind::Continuous {
+                options[k][0] = base;
+                m = 1;
+            } else {
+                for c in [base - tau, base, base + tau] {
+                    if c >= lim.lower - 1e-9 && c <= lim.upper + 1e-9 {
+                        options[k][m] = c.clamp(lim.lower, lim.upper);
+                        m += 1;
+                    }
+                }
+            }
+            if m == 0 {
+                return;
+            }
+        }
+        let mut idx = [0usize; 6];
+        loop {
+            for (k, &j) in self.solved.iter().enumerate() {
+                ws.q[j] = options[k][idx[k]];
+            }
+            if accept(&ws.q) {
+                out.push_distinct(&ws.q, self.opts.dedup_tolerance);
+            }
+            let mut k = 0;
+            loop {
+                if k == 6 {
+                    return;
+                }
+                idx[k] += 1;
+                if idx[k] < 3 && !options[k][idx[k]].is_nan() {
+                    break;
+                }
+                idx[k] = 0;
+                k += 1;
+            }
+        }
+    }
+
+    fn free_values(&self) -> Vec<Real> {
+        // One free joint at most in practice (7-DOF); sweep it at free_step.
+        let Some(&f) = self.free.first() else {
+            return vec![];
+        };
+        let j = &self.model.tree.active[f];
+        let n = ((j.upper - j.lower) / self.opts.free_step).floor() as usize;
+        (0..=n)
+            .map(|i| j.lower + i as Real * self.opts.free_step)
+            .collect()
+    }
+
+    fn best_near(&self, seed: &[Real], sols: &Solutions, out: &mut [Real]) -> bool {
+        let best = sols
+            .iter()
+            .min_by(|a, b| dist2(a, seed).total_cmp(&dist2(b, seed)));
+        if let Some(b) = best {
+            out.copy_from_slice(b);
+            true
+        } else {
+            false
+        }
+    }
+
+    fn report(
+        &self,
+        target: &Pose,
+        q: &[Real],
+        ws: &mut IkWorkspace,
+        solved: bool,
+        n: usize,
+    ) -> IkReport {
+        let (dp, dr) = if solved {
+            pose_error(&self.model, q, target, &mut ws.kin)
+        } else {
+            (Real::INFINITY, Real::INFINITY)
+        };
+        IkReport {
+            solved,
+            solutions: n,
+            position_error: dp,
+            orientation_error: dr,
+            iterations: 0,
+        }
+    }
+}
+
+fn frame(
+    model: &RobotModel,
+    solved: &[usize; 6],
+    q_ref: &[Real],
+    kin: &mut crate::model::KinData,
+) -> Option<Frame> {
+    let tip = model.forward_kinematics(q_ref, &Pose::identity(), kin);
+    let mut w = [Vec3::zeros(); 6];
+    let mut r = [Vec3::zeros(); 6];
+    for (k, &j) in solved.iter().enumerate() {
+        let link = model.tree.active[j].link;
+        let pose = &kin.poses[link];
+        w[k] = pose.rotation * model.tree.joint_axis(link);
+        r[k] = pose.translation.vector;
+    }
+    let (s1, s2) = closest_points(&r[0], &w[0], &r[1], &w[1])?;
+    let (w1, w2) = closest_points(&r[3], &w[3], &r[4], &w[4])?;
+    Some(Frame {
+        w,
+        r,
+        m_inv: tip.inverse(),
+        shoulder: (s1 + s2) / 2.0,
+        wrist: (w1 + w2) / 2.0,
+    })
+}
+
+impl IkSolver for SphericalWristIk {
+    fn model(&self) -> &RobotModel {
+        &self.model
+    }
+
+    fn solve_all(
+        &self,
+        target: &Pose,
+        ws: &mut IkWorkspace,
+        accept: &mut Accept<'_>,
+        out: &mut Solutions,
+    ) -> IkReport {
+        out.clear();
+        let mut q_ref = vec![0.0; self.model.dof()];
+        let frees = self.free_values();
+        if frees.is_empty() {
+            self.solve_at_free(target, &q_ref, ws, accept, out);
+        } else {
+            for v in frees {
+                q_ref[self.free[0]] = v;
+                self.solve_at_free(target, &q_ref, ws, accept, out);
+            }
+        }
+        let n = out.len();
+        if n == 0 {
+            return IkReport::failed(Real::INFINITY, Real::INFINITY, 0);
+        }
+        let first = out.get(0).to_vec();
+        self.report(target, &first, ws, true, n)
+    }
+
+    fn solve_near(
+        &self,
+        target: &Pose,
+        seed: &[Real],
+        ws: &mut IkWorkspace,
+        accept: &mut Accept<'_>,
+        out: &mut [Real],
+    ) -> IkReport {
+        let mut seed_c = seed.to_vec();
+        clamp_into_limits(&self.model, &mut seed_c);
+        let mut sols = std::mem::take(&mut ws.scratch);
+        sols.clear();
+        let mut q_ref = vec![0.0; self.model.dof()];
+        let found = if let Some(&f) = self.free.first() {
+            // Free joint at the seed's value first, then further out in both directions.
+            let j = &self.model.tree.active[f];
+            let mut found = false;
+            for k in 0..=((j.upper - j.lower) / self.opts.free_step) as usize {
+                for s in [1.0, -1.0] {
+                    let v = seed_c[f] + s * k as Real * self.opts.free_step;
+                    if v < j.lower || v > j.upper || (k == 0 && s < 0.0) {
+                        continue;
+                    }
+                    q_ref[f] = v;
+                    self.solve_at_free(target, &q_ref, ws, accept, &mut sols);
+                }
+                if !sols.is_empty() {
+                    found = self.best_near(&seed_c, &sols, out);
+                    break;
+                }
+            }
+            found
+        } else {
+            self.solve_at_free(target, &q_ref, ws, accept, &mut sols);
+            self.best_near(&seed_c, &sols, out)
+        };
+        ws.scratch = sols;
+        if !found && let Some(num) = &self.fallback {
+            return num.solve_near(target, seed, ws, accept, out);
+        }
+        self.report(target, out, ws, found, found as usize)
+    }
+
+    fn sample(
+        &self,
+        target: &Pose,
+        near: &[Real],
+        rng: &mut Pcg64Mcg,
+        ws: &mut IkWorkspace,
+        accept: &mut Accept<'_>,
+        out: &mut [Real],
+    ) -> IkReport {
+        let mut near_c = near.to_vec();
+        clamp_into_limits(&self.model, &mut near_c);
+        let mut sols = std::mem::take(&mut ws.scratch);
+        let mut q_ref = vec![0.0; self.model.dof()];
+        let mut found = false;
+        for _ in 0..16 {
+            sols.clear();
+            if let Some(&f) = self.free.first() {
+                let j = &self.model.tree.active[f];
+                let r = self.opts.sample_radius;
+                q_ref[f] = (near_c[f] + rng.random_range(-r..=r)).clamp(j.lower, j.upper);
+            }
+            self.solve_at_free(target, &q_ref, ws, accept, &mut sols);
+            if self.best_near(&near_c, &sols, out) {
+                found = true;
+                break;
+            }
+            if self.free.is_empty() {
+                break;
+            }
+        }
+        ws.scratch = sols;
+        if !found && let Some(num) = &self.fallback {
+            return num.sample(target, near, rng, ws, accept, out);
+        }
+        self.report(target, out, ws, found, found as usize)
+    }
+}

@@ -1,0 +1,392 @@
+//! The general numeric solver for any serial chain: Levenberg–Marquardt on the analytic
+//! geometric Jacobian (damped least squares in task space, damping adapted per step).
+//!
+//! Joint limits: a step that would leave the limits is shortened to stay inside, and joints
+//! that sit at a limit while the step pushes them out are taken out of the step (an active
+//! set), so the iterate is never clamped into another branch. Failed attempts restart from
+//! random configurations drawn from a seeded RNG (`Pcg64Mcg`), so results are reproducible.
+//! No allocation inside the iteration loop.
+
+use std::sync::Arc;
+
+use nalgebra::{Matrix6, Vector6};
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+
+use super::{
+    Accept, IkOptions, IkReport, IkSolver, IkWorkspace, Solutions, clamp_into_limits, dist2,
+};
+use crate::math::{Pose, Real};
+use crate::model::RobotModel;
+
+/// The numeric solver. Free joints (for `solve_all` and `sample` on redundant arms) are
+/// held while the others are solved.
+pub struct NumericIk {
+    model: Arc<RobotModel>,
+    opts: IkOptions,
+    free: Vec<usize>,
+}
+
+struct Attempt {
+    solved: bool,
+    dp: Real,
+    dr: Real,
+    iterations: usize,
+}
+
+impl NumericIk {
+    pub fn new(model: Arc<RobotModel>, opts: IkOptions, free: Vec<usize>) -> Self {
+        NumericIk { model, opts, free }
+    }
+
+    /// Free joint indices.
+    pub fn free(&self) -> &[usize] {
+        &self.free
+    }
+
+    /// One LM descent from `ws.q`, holding the joints flagged in `hold` (bit i = joint i).
+    fn descend(&self, target: &Pose, ws: &mut IkWorkspace, hold: u64) -> Attempt {
+        let m = &*self.model;
+        let n = m.dof();
+        let IkWorkspace {
+            kin,
+            q,
+            trial,
+            best,
+            jac,
+            ..
+        } = ws;
+        let (tp, tr) = (
+            self.opts.position_tolerance,
+            self.opts.orientation_tolerance,
+        );
+        let limits = &m.tree.active;
+        let mut e = task_error(m, target, q, kin);
+        let mut cost = e.norm_squared();
+        let mut lambda = 1e-3;
+        let mut it = 0;
+        let mut checkpoint = cost;
+        // Once within tolerance, a few more steps polish the answer towards machine
+        // precision, so that solutions near singularities agree in joint space too.
+        let mut polish = 0;
+        while it < self.opts.max_iterations + polish {
+            let (dp, dr) = (e.fixed_rows::<3>(0).norm(), e.fixed_rows::<3>(3).norm());
+            if dp < tp && dr < tr {
+                if polish == 0 {
+                    polish = 4;
+                }
+                if (dp < tp * 1e-4 && dr < tr * 1e-4) || it >= self.opts.max_iterations + polish - 1
+                {
+                    return Attempt {
+                        solved: true,
+                        dp,
+                        dr,
+                        iterations: it,
+                    };
+                }
+            }
+            // A stalled descent (a local minimum, or pinned at limits) rarely recovers: every
+            // 6 iterations it must have cut the squared error by 4x, else restart.
+            if polish == 0 && it > 0 && it % 6 == 0 {
+                if cost > 0.25 * checkpoint && cost > 1e-8 {
+                    break;
+                }
+                checkpoint = cost;
+            }
+            it += 1;
+            // Jacobian at the current iterate (its FK is the one left in `kin`).
+            m.tip_jacobian(kin);
+            jac.copy_from(&kin.jacobian);
+            // Active set: held joints out, and joints at a limit that the step pushes outward.
+            let mut active = !hold & ((1u64 << n) - 1);
+            for (c, lim) in limits.iter().enumerate() {
+                if active & (1 << c) == 0 || lim.kind == crate::model::JointKind::Continuous {
+                    continue;
+                }
+                let g = jac.fixed_view::<6, 1>(0, c).dot(&e);
+                if (q[c] <= lim.lower + 1e-12 && g < 0.0) || (q[c] >= lim.upper - 1e-12 && g > 0.0)
+                {
+                    active &= !(1 << c);
+                }
+            }
+            let mut jjt = Matrix6::<Real>::zeros();
+            for c in 0..n {
+                if active & (1 << c) != 0 {
+                    let col = jac.fixed_view::<6, 1>(0, c);
+                    jjt += col * col.transpose();
+                }
+            }
+            let mut improved = false;
+            for _ in 0..8 {
+                let Some(chol) = (jjt + Matrix6::identity() * lambda).cholesky() else {
+                    lambda *= 10.0;
+                    continue;
+                };
+                let y = chol.solve(&e);
+                // dq = J^T y over the active joints; the largest move capped at 1.0 rad.
+                let mut biggest: Real = 0.0;
+                for c in 0..n {
+                    trial[c] = if active & (1 << c) != 0 {
+                        jac.fixed_view::<6, 1>(0, c).dot(&y)
+                    } else {
+                        0.0
+                    };
+                    biggest = biggest.max(trial[c].abs());
+                }
+                let scale = if biggest > 1.0 { 1.0 / biggest } else { 1.0 };
+                for c in 0..n {
+                    // A joint that would cross its limit stops at it (and leaves the active
+                    // set next iteration); the others keep their full step.
+                    best[c] = q[c] + trial[c] * scale;
+                }
+                clamp_into_limits(m, best);
+                let e_new = task_error(m, target, best, kin);
+                let c_new = e_new.norm_squared();
+                if c_new < cost {
+                    q.copy_from_slice(best);
+                    e = e_new;
+                    cost = c_new;
+                    lambda = (lambda * 0.3).max(1e-12);
+                    improved = true;
+                    break;
+                }
+                lambda *= 8.0;
+            }
+            if !improved {
+                break; // a local minimum (or fully polished): the caller checks the tolerance
+            }
+            // `kin` now holds the FK of the accepted iterate (computed for its error).
+        }
+        let (dp, dr) = (e.fixed_rows::<3>(0).norm(), e.fixed_rows::<3>(3).norm());
+        Attempt {
+            solved: dp < tp && dr < tr,
+            dp,
+            dr,
+            iterations: it,
+        }
+    }
+
+    fn random_into(&self, rng: &mut Pcg64Mcg, q: &mut [Real], hold: u64, keep: &[Real]) {
+        for (c, (v, j)) in q.iter_mut().zip(&self.model.tree.active).enumerate() {
+            *v = if hold & (1 << c) != 0 {
+                keep[c]
+            } else {
+                rng.random_range(j.lower..=j.upper)
+            };
+        }
+    }
+
+    fn hold_mask(&self) -> u64 {
+        self.free.iter().fold(0u64, |m, &f| m | (1 << f))
+    }
+
+    fn seed_rng(&self, target: &Pose) -> Pcg64Mcg {
+        // Reproducible per target: the same call gives the same answer.
+        let t = target.translation.vector;
+        let q = target.rotation.coords;
+        let mut h: u64 = 0x9E37_79B9_7F4A_7C15;
+        for v in [t.x, t.y, t.z, q.x, q.y, q.z, q.w] {
+            h = (h ^ v.to_bits()).wrapping_mul(0x0100_0000_01B3);
+        }
+        Pcg64Mcg::seed_from_u64(h)
+    }
+}
+
+/// The task-space error (position; rotation vector), base frame; leaves the FK in `kin`.
+fn task_error(
+    m: &RobotModel,
+    target: &Pose,
+    q: &[Real],
+    kin: &mut crate::model::KinData,
+) -> Vector6<Real> {
+    let tip = m.tip_kinematics(q, &Pose::identity(), kin);
+    let dp = target.translation.vector - tip.translation.vector;
+    let dr = (target.rotation * tip.rotation.inverse()).scaled_axis();
+    Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z)
+}
+
+impl IkSolver for NumericIk {
+    fn model(&self) -> &RobotModel {
+        &self.model
+    }
+
+    fn solve_near(
+        &self,
+        target: &Pose,
+        seed: &[Real],
+        ws: &mut IkWorkspace,
+        accept: &mut Accept<'_>,
+        out: &mut [Real],
+    ) -> IkReport {
+        let mut rng = self.seed_rng(target);
+        let mut iterations = 0;
+        let mut best_res = (Real::INFINITY, Real::INFINITY);
+        let mut have = false;
+        let mut best_d = Real::INFINITY;
+        ws.q.copy_from_slice(seed);
+        clamp_into_limits(&self.model, &mut ws.q);
+        let seed_c: [Real; 64] = {
+            let mut a = [0.0; 64];
+            a[..seed.len()].copy_from_slice(&ws.q);
+            a
+        };
+        let seed_c = &seed_c[..seed.len()];
+        // The seed first; then restarts from random configurations, keeping the solution
+        // closest to the seed among the first few found.
+        for attempt in 0..=self.opts.max_restarts {
+            if attempt > 0 {
+                self.random_into(&mut rng, &mut ws.q, 0, seed_c);
+            }
+            let a = self.descend(target, ws, 0);
+            iterations += a.iterations;
+            if a.solved && accept(&ws.q) {
+                let d = dist2(&ws.q, seed_c);
+                if d < best_d {
+                    best_d = d;
+                    out.copy_from_slice(&ws.q);
+                    best_res = (a.dp, a.dr);
+                    have = true;
+                }
+                if attempt == 0 || have && attempt >= 3 {
+                    break;
+                }
+            } else if !have && a.dp + a.dr < best_res.0 + best_res.1 {
+                best_res = (a.dp, a.dr);
+            }
+        }
+        if have {
+            IkReport {
+                solved: true,
+                solutions: 1,
+                position_error: best_res.0,
+                orientation_error: best_res.1,
+                iterations,
+            }
+        } else {
+            IkReport::failed(best_res.0, best_res.1, iterations)
+        }
+    }
+
+    fn solve_all(
+        &self,
+        target: &Pose,
+        ws: &mut IkWorkspace,
+        accept: &mut Accept<'_>,
+        out: &mut Solutions,
+    ) -> IkReport {
+        out.clear();
+        let mut rng = self.seed_rng(target);
+        let hold = self.hold_mask();
+        let mut iterations = 0;
+        let mut best_res = (Real::INFINITY, Real::INFINITY);
+        let mut keep = vec![0.0; self.model.dof()];
+        let free_values: Vec<Vec<Real>> = match self.free.first() {
+            None => vec![vec![]],
+            Some(&f) => {
+                let j = &self.model.tree.active[f];
+                let n = ((j.upper - j.lower) / self.opts.free_step).floor() as usize;
+                (0..=n)
+                    .map(|i| vec![j.lower + i as Real * self.opts.free_step])
+                    .collect()
+            }
+        };
+        // A 6-DOF arm: many random attempts. A redundant arm: the free joint swept, each value
+        // seeded from the previous value's solutions (continuation along the self-motion
+        // manifold), plus a few random attempts to pick up branches that appear on the way.
+        let (first_attempts, later_attempts) = if self.free.is_empty() {
+            (self.opts.all_attempts * 8, 0)
+        } else {
+            (self.opts.all_attempts, self.opts.all_attempts.div_ceil(4))
+        };
+        let dof = self.model.dof();
+        let mut previous = Solutions::new(dof);
+        let mut current = Solutions::new(dof);
+        for (k, fv) in free_values.iter().enumerate() {
+            for (i, &f) in self.free.iter().enumerate() {
+                keep[f] = fv[i];
+            }
+            current.clear();
+            for p in 0..previous.len() {
+                ws.q.copy_from_slice(previous.get(p));
+                for &f in &self.free {
+                    ws.q[f] = keep[f];
+                }
+                let a = self.descend(target, ws, hold);
+                iterations += a.iterations;
+                if a.solved {
+                    current.push_distinct(&ws.q, self.opts.dedup_tolerance);
+                }
+            }
+            let attempts = if k == 0 {
+                first_attempts
+            } else {
+                later_attempts
+            };
+            for _ in 0..attempts {
+                self.random_into(&mut rng, &mut ws.q, hold, &keep);
+                let a = self.descend(target, ws, hold);
+                iterations += a.iterations;
+                if a.solved {
+                    current.push_distinct(&ws.q, self.opts.dedup_tolerance);
+                } else if a.dp + a.dr < best_res.0 + best_res.1 {
+                    best_res = (a.dp, a.dr);
+                }
+            }
+            for q in current.iter() {
+                if accept(q) {
+                    out.push_distinct(q, self.opts.dedup_tolerance);
+                }
+            }
+            std::mem::swap(&mut previous, &mut current);
+        }
+        if out.is_empty() {
+            IkReport::failed(best_res.0, best_res.1, iterations)
+        } else {
+            IkReport {
+                solved: true,
+                solutions: out.len(),
+                position_error: 0.0,
+                orientation_error: 0.0,
+                iterations,
+            }
+        }
+    }
+
+    fn sample(
+        &self,
+        target: &Pose,
+        near: &[Real],
+        rng: &mut Pcg64Mcg,
+        ws: &mut IkWorkspace,
+        accept: &mut Accept<'_>,
+        out: &mut [Real],
+    ) -> IkReport {
+        let hold = self.hold_mask();
+        let r = self.opts.sample_radius;
+        let mut iterations = 0;
+        let mut best_res = (Real::INFINITY, Real::INFINITY);
+        for _ in 0..=self.opts.max_restarts {
+            // Free joints moved by at most r; the others start from near and move freely.
+            for (c, (v, j)) in ws.q.iter_mut().zip(&self.model.tree.active).enumerate() {
+                let jitter = if hold & (1 << c) != 0 { r } else { 0.1 };
+                *v = (near[c] + rng.random_range(-jitter..=jitter)).clamp(j.lower, j.upper);
+            }
+            let a = self.descend(target, ws, hold);
+            iterations += a.iterations;
+            if a.solved && accept(&ws.q) {
+                out.copy_from_slice(&ws.q);
+                return IkReport {
+                    solved: true,
+                    solutions: 1,
+                    position_error: a.dp,
+                    orientation_error: a.dr,
+                    iterations,
+                };
+            }
+            if a.dp + a.dr < best_res.0 + best_res.1 {
+                best_res = (a.dp, a.dr);
+            }
+        }
+        IkReport::failed(best_res.0, best_res.1, iterations)
+    }
+}

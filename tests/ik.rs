@@ -1,0 +1,409 @@
+//! Inverse kinematics: round trips on every asset robot, every branch of the Puma, closed
+//! form against numeric, FK∘IK as a property, collision-aware solutions, bad input.
+
+mod common;
+
+use std::sync::Arc;
+
+use cage::ik::{
+    Ik, IkOptions, IkSolver, IkWorkspace, Solutions, SolverKind, check_inputs, collision_free,
+};
+use cage::model::{LoadOptions, RobotModel, RobotOptions};
+use cage::scene::{Scene, SceneOptions};
+use cage::{Pose, Real};
+use common::{SCENES, random_q, scene_path};
+use proptest::prelude::*;
+use rand::SeedableRng;
+use rand_pcg::Pcg64Mcg;
+
+fn scene(name: &str) -> Scene {
+    Scene::load(scene_path(name), &SceneOptions::default()).unwrap()
+}
+
+fn solver(m: &Arc<RobotModel>, kind: SolverKind) -> Ik {
+    Ik::new(
+        m.clone(),
+        &IkOptions {
+            solver: kind,
+            ..Default::default()
+        },
+    )
+    .unwrap()
+}
+
+fn verify(m: &RobotModel, q: &[Real], target: &Pose) -> (Real, Real) {
+    let mut d = m.data();
+    let tip = m.forward_kinematics(q, &Pose::identity(), &mut d);
+    cage::math::pose_distance(&tip, target)
+}
+
+/// Solves FK(q) for `n` random in-limit q from a fixed mid-range seed; returns the success
+/// rate and the worst verified error of the solutions.
+fn round_trip(m: &Arc<RobotModel>, ik: &Ik, n: usize, seed: u64) -> (f64, Real) {
+    let mut rng = Pcg64Mcg::seed_from_u64(seed);
+    let mut ws = IkWorkspace::new(m);
+    let mut kd = m.data();
+    let mid: Vec<Real> = m.tree.limits().iter().map(|(l, h)| (l + h) / 2.0).collect();
+    let mut out = vec![0.0; m.dof()];
+    let (mut ok, mut worst) = (0, 0.0f64);
+    for _ in 0..n {
+        let q = random_q(m, &mut rng);
+        let t = m.forward_kinematics(&q, &Pose::identity(), &mut kd);
+        let r = ik.solve_near(&t, &mid, &mut ws, &mut |_| true, &mut out);
+        if r.solved {
+            ok += 1;
+            assert!(m.tree.within_limits(&out), "solution outside the limits");
+            let (dt, da) = verify(m, &out, &t);
+            worst = worst.max(dt).max(da);
+        }
+    }
+    (ok as f64 / n as f64, worst)
+}
+
+#[test]
+fn solver_choice_follows_the_kinematics() {
+    let kinds: Vec<(&str, &str, Vec<String>)> = SCENES
+        .iter()
+        .map(|n| {
+            let s = scene(n);
+            (
+                *n,
+                s.ik.kind(),
+                s.ik.free_joints()
+                    .iter()
+                    .map(|&i| s.robot.tree.active[i].name.clone())
+                    .collect(),
+            )
+        })
+        .collect();
+    for (name, kind, free) in &kinds {
+        match *name {
+            "wam-easy" | "wam-harder" => assert_eq!(
+                (*kind, free.as_slice()),
+                ("analytic", &["wam_joint3".to_string()][..]),
+                "{name}"
+            ),
+            "puma-cupboard" | "manus-door" => {
+                assert_eq!((*kind, free.len()), ("analytic", 0), "{name}")
+            }
+            "panda-drawer" => assert_eq!(*kind, "numeric", "{name}: no spherical wrist"),
+            _ => unreachable!(),
+        }
+    }
+}
+
+#[test]
+fn round_trips_on_every_asset_robot() {
+    for name in SCENES {
+        let s = scene(name);
+        for kind in [SolverKind::Auto, SolverKind::Numeric] {
+            let ik = solver(&s.robot, kind);
+            let n = 10_000;
+            let (rate, worst) = round_trip(&s.robot, &ik, n, 11);
+            println!(
+                "{name} {}: {:.2}% of {n}, worst error {worst:.1e}",
+                ik.kind(),
+                100.0 * rate
+            );
+            let bar = if ik.kind() == "analytic" {
+                1.0
+            } else if s.robot.dof() > 6 {
+                0.997
+            } else {
+                0.999
+            };
+            assert!(
+                rate >= bar,
+                "{name} {}: success {rate} below {bar}",
+                ik.kind()
+            );
+            assert!(worst < 2e-6, "{name}: error {worst}");
+        }
+    }
+}
+
+/// The Puma with its limits opened to ±π has 8 branches for a generic pose.
+#[test]
+fn puma_has_eight_branches_and_numeric_agrees() {
+    let text = std::fs::read_to_string(
+        scene_path("puma-cupboard")
+            .parent()
+            .unwrap()
+            .join("../robots/puma560/puma560.urdf"),
+    )
+    .unwrap();
+    let wide = regex_free_limits(&text);
+    let opts = RobotOptions {
+        base_link: "puma_base".into(),
+        tip_link: "claw_grasp".into(),
+        hand_links: None,
+        load: LoadOptions::default(),
+    };
+    let m = Arc::new(RobotModel::from_urdf_str(&wide, &opts).unwrap());
+    let analytic = solver(&m, SolverKind::Analytic);
+    // A larger budget than the default, so that branches near the ±π limits are found too.
+    let numeric = Ik::new(
+        m.clone(),
+        &IkOptions {
+            solver: SolverKind::Numeric,
+            all_attempts: 64,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let mut rng = Pcg64Mcg::seed_from_u64(2);
+    let mut ws = IkWorkspace::new(&m);
+    let mut kd = m.data();
+    let (mut a, mut b) = (Solutions::new(6), Solutions::new(6));
+    for trial in 0..40 {
+        let q = random_q(&m, &mut rng);
+        let t = m.forward_kinematics(&q, &Pose::identity(), &mut kd);
+        analytic.solve_all(&t, &mut ws, &mut |_| true, &mut a);
+        assert_eq!(a.len(), 8, "trial {trial}: {} branches", a.len());
+        for s in a.iter() {
+            let (dt, da) = verify(&m, s, &t);
+            assert!(dt < 1e-9 && da < 1e-9);
+        }
+        assert!(
+            a.iter()
+                .any(|s| s.iter().zip(&q).all(|(x, y)| (x - y).abs() < 1e-6)),
+            "the generating q is among them"
+        );
+        if trial < 10 {
+            numeric.solve_all(&t, &mut ws, &mut |_| true, &mut b);
+            // The same set: every numeric solution is a closed-form one (to 1e-3 rad: near
+            // singular poses the joints are less well pinned than the pose), and vice versa.
+            for s in b.iter() {
+                assert!(
+                    a.iter()
+                        .any(|x| x.iter().zip(s).all(|(p, q)| (p - q).abs() < 1e-3)),
+                    "numeric solution {s:?} not in the closed form's set"
+                );
+            }
+            for s in a.iter() {
+                assert!(
+                    b.iter()
+                        .any(|x| x.iter().zip(s).all(|(p, q)| (p - q).abs() < 1e-3)),
+                    "trial {trial}: closed-form solution {s:?} not found numerically ({} found)",
+                    b.len()
+                );
+            }
+        }
+    }
+}
+
+fn regex_free_limits(urdf: &str) -> String {
+    // Replace every puma joint limit by [-π, π] (a plain text edit; no regex crate needed).
+    urdf.lines()
+        .map(|l| if l.contains("<limit") && !l.contains("claw") { r#"    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="100" velocity="2"/>"#.to_string() } else { l.to_string() })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+#[test]
+fn wam_closed_form_matches_numeric_with_the_free_joint_held() {
+    let s = scene("wam-easy");
+    let m = &s.robot;
+    let analytic = solver(m, SolverKind::Analytic);
+    let numeric = solver(m, SolverKind::Numeric);
+    let mut rng = Pcg64Mcg::seed_from_u64(4);
+    let mut ws = IkWorkspace::new(m);
+    let mut kd = m.data();
+    let mut a = Solutions::new(7);
+    for _ in 0..20 {
+        let q = random_q(m, &mut rng);
+        let t = m.forward_kinematics(&q, &Pose::identity(), &mut kd);
+        analytic.solve_all(&t, &mut ws, &mut |_| true, &mut a);
+        assert!(!a.is_empty());
+        // Each numeric sample (free joint moved, the rest solved) lies on the closed form's
+        // self-motion manifold: the closed form at that free value contains it.
+        let mut out = vec![0.0; 7];
+        let r = numeric.sample(&t, &q, &mut rng, &mut ws, &mut |_| true, &mut out);
+        assert!(r.solved);
+        let (dt, da) = verify(m, &out, &t);
+        assert!(dt < 1e-6 && da < 1e-6);
+        let mut near = vec![0.0; 7];
+        assert!(
+            analytic
+                .solve_near(&t, &out, &mut ws, &mut |_| true, &mut near)
+                .solved
+        );
+        let gap = near
+            .iter()
+            .zip(&out)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, Real::max);
+        assert!(
+            gap < 0.04 + 1e-6,
+            "closed form near a numeric solution differs by {gap}"
+        );
+    }
+}
+
+#[test]
+fn sample_stays_near_and_varies() {
+    for name in ["wam-easy", "panda-drawer"] {
+        let s = scene(name);
+        let m = &s.robot;
+        let mut rng = Pcg64Mcg::seed_from_u64(8);
+        let mut ws = IkWorkspace::new(m);
+        let mut kd = m.data();
+        let q = random_q(m, &mut rng);
+        let t = m.forward_kinematics(&q, &Pose::identity(), &mut kd);
+        let mut seen = Solutions::new(m.dof());
+        for _ in 0..10 {
+            let mut out = vec![0.0; m.dof()];
+            assert!(
+                s.ik.sample(&t, &q, &mut rng, &mut ws, &mut |_| true, &mut out)
+                    .solved,
+                "{name}"
+            );
+            let f = s.ik.free_joints()[0];
+            assert!(
+                (out[f] - q[f]).abs() <= 0.25 + 1e-9,
+                "{name}: free joint moved {}",
+                out[f] - q[f]
+            );
+            seen.push_distinct(&out, 1e-6);
+        }
+        assert!(seen.len() > 3, "{name}: samples do not vary");
+    }
+}
+
+#[test]
+fn collision_aware_solutions_are_collision_free() {
+    let s = scene("puma-cupboard");
+    let mut d = s.object.data();
+    let target = s.base_pose.inverse() * s.grasp_in_world(&s.seed_grasp, &s.start, &mut d);
+    let mut ws = IkWorkspace::new(&s.robot);
+    let (mut all, mut free) = (Solutions::new(6), Solutions::new(6));
+    s.ik.solve_all(&target, &mut ws, &mut |_| true, &mut all);
+    let mut cd = s.world.data();
+    s.ik.solve_all(
+        &target,
+        &mut ws,
+        &mut collision_free(&s.world, &s.base_pose, &s.start, &mut cd),
+        &mut free,
+    );
+    assert!(
+        !free.is_empty() && free.len() < all.len(),
+        "{} free of {}",
+        free.len(),
+        all.len()
+    );
+    let mut cd = s.world.data();
+    for q in free.iter() {
+        assert!(!s.world.in_collision(&s.base_pose, q, &s.start, &mut cd));
+    }
+    for q in all.iter().filter(|q| !free.iter().any(|f| f == *q)) {
+        assert!(s.world.in_collision(&s.base_pose, q, &s.start, &mut cd));
+    }
+}
+
+#[test]
+fn unreachable_is_a_result_and_bad_input_an_error() {
+    let s = scene("panda-drawer");
+    let mut ws = IkWorkspace::new(&s.robot);
+    let mut out = vec![0.0; 7];
+    let far = Pose::translation(3.0, 0.0, 0.5);
+    let r =
+        s.ik.solve_near(&far, &s.home, &mut ws, &mut |_| true, &mut out);
+    assert!(!r.solved && r.position_error > 1.0, "{r:?}");
+    let nan = Pose::translation(f64::NAN, 0.0, 0.0);
+    assert!(check_inputs(&s.robot, &nan, None).is_err());
+    assert!(check_inputs(&s.robot, &far, Some(&[0.0; 3])).is_err());
+    // A seed outside the limits is clamped, not refused.
+    let q = vec![10.0; 7];
+    let mut kd = s.robot.data();
+    let t = s
+        .robot
+        .forward_kinematics(&s.home, &Pose::identity(), &mut kd);
+    assert!(
+        s.ik.solve_near(&t, &q, &mut ws, &mut |_| true, &mut out)
+            .solved
+    );
+    // Too few joints for a full pose; free joints that do not leave six.
+    let short = r#"<robot name="s"><link name="a"/><link name="b"/><joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"#;
+    let m = Arc::new(
+        RobotModel::from_urdf_str(
+            short,
+            &RobotOptions {
+                base_link: "a".into(),
+                tip_link: "b".into(),
+                hand_links: None,
+                load: LoadOptions::default(),
+            },
+        )
+        .unwrap(),
+    );
+    let e = Ik::new(m, &IkOptions::default()).unwrap_err().to_string();
+    assert!(e.contains("1 planned joints") && e.contains("6"), "{e}");
+    let e = Ik::new(
+        s.robot.clone(),
+        &IkOptions {
+            free_joints: Some(vec!["panda_joint9".into()]),
+            ..Default::default()
+        },
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("panda_joint9"), "{e}");
+    let e = Ik::new(
+        s.robot.clone(),
+        &IkOptions {
+            solver: SolverKind::Analytic,
+            ..Default::default()
+        },
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("no closed-form solver"), "{e}");
+    let e = Ik::new(
+        s.robot.clone(),
+        &IkOptions {
+            free_step: 0.0,
+            ..Default::default()
+        },
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("free_step"), "{e}");
+}
+
+#[test]
+fn solutions_are_deterministic() {
+    let s = scene("panda-drawer");
+    let mut kd = s.robot.data();
+    let mut rng = Pcg64Mcg::seed_from_u64(9);
+    let q = random_q(&s.robot, &mut rng);
+    let t = s.robot.forward_kinematics(&q, &Pose::identity(), &mut kd);
+    let run = || {
+        let mut ws = IkWorkspace::new(&s.robot);
+        let mut out = vec![0.0; 7];
+        s.ik.solve_near(&t, &s.home, &mut ws, &mut |_| true, &mut out);
+        out
+    };
+    assert_eq!(run(), run());
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+    #[test]
+    fn fk_of_ik_is_the_target(seed in 0u64..1_000_000) {
+        for name in ["puma-cupboard", "wam-easy", "panda-drawer", "manus-door"] {
+            let s = scene(name);
+            let mut rng = Pcg64Mcg::seed_from_u64(seed);
+            let q = random_q(&s.robot, &mut rng);
+            let mut kd = s.robot.data();
+            let t = s.robot.forward_kinematics(&q, &Pose::identity(), &mut kd);
+            let mut ws = IkWorkspace::new(&s.robot);
+            let mut out = vec![0.0; s.robot.dof()];
+            // Seeded at the answer's neighbourhood, as a planner would.
+            let near: Vec<Real> = q.iter().map(|v| v + 0.05).collect();
+            let r = s.ik.solve_near(&t, &near, &mut ws, &mut |_| true, &mut out);
+            prop_assert!(r.solved, "{} {:?}", name, r);
+            let (dt, da) = verify(&s.robot, &out, &t);
+            prop_assert!(dt < 1e-6 && da < 1e-6);
+        }
+    }
+}
