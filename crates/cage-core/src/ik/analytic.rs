@@ -37,6 +37,7 @@ struct Frame {
     w: [Vec3; 6],
     r: [Vec3; 6],
     /// Tip pose at the reference configuration, and its inverse.
+    m: Pose,
     m_inv: Pose,
     shoulder: Vec3,
     wrist: Vec3,
@@ -198,8 +199,14 @@ impl SphericalWristIk {
                     let qpt = fr.wrist + fr.w[5].cross(&perp).normalize() * 0.1;
                     let rhs = ((e45.inverse() * g) * nalgebra::Point3::from(qpt)).coords;
                     let t6 = sp1(&fr.w[5], &fr.r[5], &qpt, &rhs).unwrap_or(0.0);
-                    let angles = [t1, t2, t3, t4, t5, t6];
-                    self.emit(target, q_ref, &angles, ws, accept, out);
+                    // Verify the branch by its own product of exponentials (the subproblems
+                    // are approximate only at degenerate configurations).
+                    let tip = e123 * e45 * exp_pose(&fr.w[5], &fr.r[5], t6) * fr.m;
+                    let dp = (tip.translation.vector - target.translation.vector).norm();
+                    let dr = (tip.rotation * target.rotation.inverse()).angle();
+                    if dp < self.opts.position_tolerance && dr < self.opts.orientation_tolerance {
+                        self.emit(q_ref, &[t1, t2, t3, t4, t5, t6], ws, accept, out);
+                    }
                 }
             }
         }
@@ -209,7 +216,6 @@ impl SphericalWristIk {
     /// shift by 2π does not change the pose, so variants are not re-verified).
     fn emit(
         &self,
-        target: &Pose,
         q_ref: &[Real],
         angles: &[Real; 6],
         ws: &mut IkWorkspace,
@@ -220,10 +226,6 @@ impl SphericalWristIk {
         ws.q.copy_from_slice(q_ref);
         for (k, &j) in self.solved.iter().enumerate() {
             ws.q[j] = wrap_pi(angles[k]);
-        }
-        let (dp, dr) = pose_error(model, &ws.q, target, &mut ws.kin);
-        if !(dp < self.opts.position_tolerance && dr < self.opts.orientation_tolerance) {
-            return;
         }
         let tau = std::f64::consts::TAU;
         let mut options = [[Real::NAN; 3]; 6];
@@ -322,7 +324,7 @@ fn frame(
     q_ref: &[Real],
     kin: &mut crate::model::KinData,
 ) -> Option<Frame> {
-    let tip = model.forward_kinematics(q_ref, &Pose::identity(), kin);
+    let tip = model.tip_kinematics(q_ref, &Pose::identity(), kin);
     let mut w = [Vec3::zeros(); 6];
     let mut r = [Vec3::zeros(); 6];
     for (k, &j) in solved.iter().enumerate() {
@@ -336,6 +338,7 @@ fn frame(
     Some(Frame {
         w,
         r,
+        m: tip,
         m_inv: tip.inverse(),
         shoulder: (s1 + s2) / 2.0,
         wrist: (w1 + w2) / 2.0,

@@ -14,6 +14,7 @@ Every error raised for bad input derives from :class:`cage.CageError`.
 from ._cage import (
     CageError,
     CageIOError,
+    IkResult,
     InvalidValueError,
     MeshError,
     ModelError,
@@ -29,6 +30,7 @@ from ._cage import (
 __all__ = [
     "CageError",
     "CageIOError",
+    "IkResult",
     "InvalidValueError",
     "MeshError",
     "ModelError",
