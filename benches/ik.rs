@@ -14,8 +14,13 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use rand::{Rng, SeedableRng};
 
 fn robot(name: &str) -> Arc<RobotModel> {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/scenes").join(format!("{name}.toml"));
-    Scene::load(p, &SceneOptions::default()).unwrap().robot.clone()
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("assets/scenes")
+        .join(format!("{name}.toml"));
+    Scene::load(p, &SceneOptions::default())
+        .unwrap()
+        .robot
+        .clone()
 }
 
 fn targets(m: &RobotModel, n: usize) -> Vec<Pose> {
@@ -23,7 +28,12 @@ fn targets(m: &RobotModel, n: usize) -> Vec<Pose> {
     let mut d = m.data();
     (0..n)
         .map(|_| {
-            let q: Vec<f64> = m.tree.limits().iter().map(|(l, h)| rng.random_range(*l..=*h)).collect();
+            let q: Vec<f64> = m
+                .tree
+                .limits()
+                .iter()
+                .map(|(l, h)| rng.random_range(*l..=*h))
+                .collect();
             m.forward_kinematics(&q, &Pose::identity(), &mut d)
         })
         .collect()
@@ -40,18 +50,36 @@ fn ik(c: &mut Criterion) {
         ("wam-easy", "wam7_analytic", SolverKind::Analytic),
     ] {
         let m = robot(scene);
-        let solver = Ik::new(m.clone(), &IkOptions { solver: kind, ..Default::default() }).unwrap();
+        let solver = Ik::new(
+            m.clone(),
+            &IkOptions {
+                solver: kind,
+                ..Default::default()
+            },
+        )
+        .unwrap();
         let ts = targets(&m, 1000);
         let mid: Vec<f64> = m.tree.limits().iter().map(|(l, h)| (l + h) / 2.0).collect();
         let mut ws = IkWorkspace::new(&m);
         let mut out = vec![0.0; m.dof()];
-        let ok = ts.iter().filter(|t| solver.solve_near(t, &mid, &mut ws, &mut |_| true, &mut out).solved).count();
+        let ok = ts
+            .iter()
+            .filter(|t| {
+                solver
+                    .solve_near(t, &mid, &mut ws, &mut |_| true, &mut out)
+                    .solved
+            })
+            .count();
         eprintln!("ik_near/{label}: {ok}/1000 solved");
         let mut i = 0;
         c.bench_function(&format!("ik_near/{label}"), |b| {
             b.iter(|| {
                 i = (i + 1) % ts.len();
-                black_box(solver.solve_near(&ts[i], &mid, &mut ws, &mut |_| true, &mut out).solved)
+                black_box(
+                    solver
+                        .solve_near(&ts[i], &mid, &mut ws, &mut |_| true, &mut out)
+                        .solved,
+                )
             })
         });
         if kind == SolverKind::Analytic && m.dof() == 6 {
@@ -60,7 +88,11 @@ fn ik(c: &mut Criterion) {
             c.bench_function(&format!("ik_all/{label}"), |b| {
                 b.iter(|| {
                     j = (j + 1) % ts.len();
-                    black_box(solver.solve_all(&ts[j], &mut ws, &mut |_| true, &mut sols).solutions)
+                    black_box(
+                        solver
+                            .solve_all(&ts[j], &mut ws, &mut |_| true, &mut sols)
+                            .solutions,
+                    )
                 })
             });
         }

@@ -146,6 +146,12 @@ fn the_good_case_loads() {
     let s = r.unwrap();
     assert_eq!(s.robot.dof(), 2);
     assert_eq!(s.robot.tree.frozen, vec![("jf".to_string(), 0.5)]);
+    // Too short for full-pose IK: the scene still loads; asking for IK says why not.
+    let e = s.ik().unwrap_err().to_string();
+    assert!(
+        e.contains("2 planned joints") && e.contains("at least 6"),
+        "{e}"
+    );
 }
 
 #[test]

@@ -68,8 +68,10 @@ fn solver_choice_follows_the_kinematics() {
             let s = scene(n);
             (
                 *n,
-                s.ik.kind(),
-                s.ik.free_joints()
+                s.ik().unwrap().kind(),
+                s.ik()
+                    .unwrap()
+                    .free_joints()
                     .iter()
                     .map(|&i| s.robot.tree.active[i].name.clone())
                     .collect(),
@@ -254,11 +256,13 @@ fn sample_stays_near_and_varies() {
         for _ in 0..10 {
             let mut out = vec![0.0; m.dof()];
             assert!(
-                s.ik.sample(&t, &q, &mut rng, &mut ws, &mut |_| true, &mut out)
+                s.ik()
+                    .unwrap()
+                    .sample(&t, &q, &mut rng, &mut ws, &mut |_| true, &mut out)
                     .solved,
                 "{name}"
             );
-            let f = s.ik.free_joints()[0];
+            let f = s.ik().unwrap().free_joints()[0];
             assert!(
                 (out[f] - q[f]).abs() <= 0.25 + 1e-9,
                 "{name}: free joint moved {}",
@@ -277,9 +281,11 @@ fn collision_aware_solutions_are_collision_free() {
     let target = s.base_pose.inverse() * s.grasp_in_world(&s.seed_grasp, &s.start, &mut d);
     let mut ws = IkWorkspace::new(&s.robot);
     let (mut all, mut free) = (Solutions::new(6), Solutions::new(6));
-    s.ik.solve_all(&target, &mut ws, &mut |_| true, &mut all);
+    s.ik()
+        .unwrap()
+        .solve_all(&target, &mut ws, &mut |_| true, &mut all);
     let mut cd = s.world.data();
-    s.ik.solve_all(
+    s.ik().unwrap().solve_all(
         &target,
         &mut ws,
         &mut collision_free(&s.world, &s.base_pose, &s.start, &mut cd),
@@ -306,8 +312,10 @@ fn unreachable_is_a_result_and_bad_input_an_error() {
     let mut ws = IkWorkspace::new(&s.robot);
     let mut out = vec![0.0; 7];
     let far = Pose::translation(3.0, 0.0, 0.5);
-    let r =
-        s.ik.solve_near(&far, &s.home, &mut ws, &mut |_| true, &mut out);
+    let r = s
+        .ik()
+        .unwrap()
+        .solve_near(&far, &s.home, &mut ws, &mut |_| true, &mut out);
     assert!(!r.solved && r.position_error > 1.0, "{r:?}");
     let nan = Pose::translation(f64::NAN, 0.0, 0.0);
     assert!(check_inputs(&s.robot, &nan, None).is_err());
@@ -319,7 +327,9 @@ fn unreachable_is_a_result_and_bad_input_an_error() {
         .robot
         .forward_kinematics(&s.home, &Pose::identity(), &mut kd);
     assert!(
-        s.ik.solve_near(&t, &q, &mut ws, &mut |_| true, &mut out)
+        s.ik()
+            .unwrap()
+            .solve_near(&t, &q, &mut ws, &mut |_| true, &mut out)
             .solved
     );
     // Too few joints for a full pose; free joints that do not leave six.
@@ -380,7 +390,9 @@ fn solutions_are_deterministic() {
     let run = || {
         let mut ws = IkWorkspace::new(&s.robot);
         let mut out = vec![0.0; 7];
-        s.ik.solve_near(&t, &s.home, &mut ws, &mut |_| true, &mut out);
+        s.ik()
+            .unwrap()
+            .solve_near(&t, &s.home, &mut ws, &mut |_| true, &mut out);
         out
     };
     assert_eq!(run(), run());
@@ -400,7 +412,7 @@ proptest! {
             let mut out = vec![0.0; s.robot.dof()];
             // Seeded at the answer's neighbourhood, as a planner would.
             let near: Vec<Real> = q.iter().map(|v| v + 0.05).collect();
-            let r = s.ik.solve_near(&t, &near, &mut ws, &mut |_| true, &mut out);
+            let r = s.ik().unwrap().solve_near(&t, &near, &mut ws, &mut |_| true, &mut out);
             prop_assert!(r.solved, "{} {:?}", name, r);
             let (dt, da) = verify(&s.robot, &out, &t);
             prop_assert!(dt < 1e-6 && da < 1e-6);

@@ -229,6 +229,7 @@ fn run(cli: &Cli) -> Result<ExitCode> {
             rho,
         } => {
             let s = load(scene, g)?;
+            let ik = s.ik()?.clone();
             let rho = rho.clone().unwrap_or_else(|| s.start.clone());
             s.object.check_rho(&rho, "--rho")?;
             let target = if let Some(p) = pose {
@@ -269,16 +270,16 @@ fn run(cli: &Cli) -> Result<ExitCode> {
             };
             let (report, sols) = if *all {
                 let mut sols = Solutions::new(s.robot.dof());
-                let r = s.ik.solve_all(&in_base, &mut ws, accept, &mut sols);
+                let r = ik.solve_all(&in_base, &mut ws, accept, &mut sols);
                 (r, sols.iter().map(|q| q.to_vec()).collect::<Vec<_>>())
             } else {
                 let mut q = vec![0.0; s.robot.dof()];
-                let r = s.ik.solve_near(&in_base, &near, &mut ws, accept, &mut q);
+                let r = ik.solve_near(&in_base, &near, &mut ws, accept, &mut q);
                 (r, if r.solved { vec![q] } else { vec![] })
             };
             if g.format == Format::Json {
                 let v = serde_json::json!({
-                    "solver": s.ik.kind(), "joint_names": s.robot.tree.joint_names(), "report": report, "solutions": sols,
+                    "solver": ik.kind(), "joint_names": s.robot.tree.joint_names(), "report": report, "solutions": sols,
                 });
                 writeln!(out, "{}", serde_json::to_string_pretty(&v)?)?;
             } else if report.solved {
@@ -286,7 +287,7 @@ fn run(cli: &Cli) -> Result<ExitCode> {
                     out,
                     "{} solution(s) ({} solver), joints {}:",
                     sols.len(),
-                    s.ik.kind(),
+                    ik.kind(),
                     s.robot.tree.joint_names().join(", ")
                 )?;
                 for q in &sols {

@@ -184,29 +184,86 @@ fn render_writes_png_and_svg_and_never_overwrites_silently() {
 
 #[test]
 fn ik_finds_the_seed_grasp_and_reports_unreachable_poses() {
-    let out = cage().arg("ik").arg(scene("puma-cupboard")).args(["--seed-grasp", "--all", "--collision-free", "--format", "json"]).output().unwrap();
-    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = cage()
+        .arg("ik")
+        .arg(scene("puma-cupboard"))
+        .args([
+            "--seed-grasp",
+            "--all",
+            "--collision-free",
+            "--format",
+            "json",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["solver"], "analytic");
     let sols = v["solutions"].as_array().unwrap();
     assert!(!sols.is_empty() && sols.iter().all(|q| q.as_array().unwrap().len() == 6));
     // Each solution puts the tip where `fk` says the seed grasp is.
-    let q: Vec<String> = sols[0].as_array().unwrap().iter().map(|x| x.as_f64().unwrap().to_string()).collect();
-    let fk = cage().arg("fk").arg(scene("puma-cupboard")).arg("--format").arg("json").arg("--q").args(&q).output().unwrap();
+    let q: Vec<String> = sols[0]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap().to_string())
+        .collect();
+    let fk = cage()
+        .arg("fk")
+        .arg(scene("puma-cupboard"))
+        .arg("--format")
+        .arg("json")
+        .arg("--q")
+        .args(&q)
+        .output()
+        .unwrap();
     let f: serde_json::Value = serde_json::from_slice(&fk.stdout).unwrap();
     let tip = &f["tip"];
-    let want = cage().arg("check").arg(scene("puma-cupboard")).args(["--format", "json"]).output().unwrap();
+    let want = cage()
+        .arg("check")
+        .arg(scene("puma-cupboard"))
+        .args(["--format", "json"])
+        .output()
+        .unwrap();
     let c: serde_json::Value = serde_json::from_slice(&want.stdout).unwrap();
     let xyz = c["seed_grasp"]["pose_in_world"]["xyz"].as_array().unwrap();
     for k in 0..3 {
         assert!((tip[k][3].as_f64().unwrap() - xyz[k].as_f64().unwrap()).abs() < 1e-6);
     }
-    let far = cage().arg("ik").arg(scene("panda-drawer")).args(["--pose", "3", "0", "0.4", "0", "1", "0", "0"]).output().unwrap();
+    let far = cage()
+        .arg("ik")
+        .arg(scene("panda-drawer"))
+        .args(["--pose", "3", "0", "0.4", "0", "1", "0", "0"])
+        .output()
+        .unwrap();
     assert_eq!(far.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&far.stdout).contains("no solution"));
-    let bad = cage().arg("ik").arg(scene("panda-drawer")).args(["--pose", "0.5", "0", "0.4", "0", "0", "0", "0"]).output().unwrap();
+    let bad = cage()
+        .arg("ik")
+        .arg(scene("panda-drawer"))
+        .args(["--pose", "0.5", "0", "0.4", "0", "0", "0", "0"])
+        .output()
+        .unwrap();
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("quaternion"));
-    let m = cage().arg("ik").arg(scene("panda-drawer")).args(["--matrix", "1", "0", "0", "0.5", "0", "-1", "0", "0", "0", "0", "-1", "0.4", "0", "0", "0", "1"]).output().unwrap();
-    assert_eq!(m.status.code(), Some(0), "{}", String::from_utf8_lossy(&m.stderr));
+    let m = cage()
+        .arg("ik")
+        .arg(scene("panda-drawer"))
+        .args([
+            "--matrix", "1", "0", "0", "0.5", "0", "-1", "0", "0", "0", "0", "-1", "0.4", "0", "0",
+            "0", "1",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(
+        m.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&m.stderr)
+    );
 }

@@ -270,8 +270,9 @@ pub struct Scene {
     pub goal: Vec<Real>,
     /// The seed grasp: tip frame in the handle frame.
     pub seed_grasp: Pose,
-    /// The IK solver chosen for the robot (`[ik]`).
-    pub ik: Arc<Ik>,
+    /// The IK solver chosen for the robot (`[ik]`); `None` for arms with fewer than 6
+    /// planned joints (see [`Scene::ik`]).
+    ik: Option<Arc<Ik>>,
 }
 
 impl Scene {
@@ -418,7 +419,8 @@ impl Scene {
         })?;
         let robot = world.robot.clone();
         let object = world.object.clone();
-        let ik = Ik::new(robot.clone(), &spec.ik).map_err(|e| match e {
+        // [ik] values are checked for every arm; the solver exists for arms of 6+ joints.
+        let ik_err = |e: Error| match e {
             Error::OutOfRange {
                 element,
                 value,
@@ -441,8 +443,13 @@ impl Scene {
                 known,
             },
             other => other,
-        })?;
-        let ik = Arc::new(ik);
+        };
+        spec.ik.validate().map_err(ik_err)?;
+        let ik = if robot.dof() >= 6 {
+            Some(Arc::new(Ik::new(robot.clone(), &spec.ik).map_err(ik_err)?))
+        } else {
+            None
+        };
         Ok(Scene {
             ik,
             name,
@@ -456,6 +463,19 @@ impl Scene {
             base_pose,
             home,
             seed_grasp,
+        })
+    }
+
+    /// The IK solver, or an error when the arm is too short for full-pose IK.
+    pub fn ik(&self) -> Result<&Arc<Ik>> {
+        self.ik.as_ref().ok_or_else(|| Error::Model {
+            file: self.robot.tree.source.clone(),
+            element: "chain",
+            name: self.robot.tree.name.clone(),
+            message: format!(
+                "has {} planned joints; inverse kinematics for a full 6-D pose needs at least 6",
+                self.robot.dof()
+            ),
         })
     }
 
@@ -490,10 +510,11 @@ impl Scene {
             let mut out = vec![0.0; self.robot.dof()];
             let mut cd = self.world.data();
             let mut accept = collision_free(&self.world, &self.base_pose, &self.start, &mut cd);
-            let r = self
-                .ik
-                .solve_near(&base_target, &self.home, &mut ws, &mut accept, &mut out);
-            r.solved.then_some(out)
+            self.ik.as_ref().and_then(|ik| {
+                ik.solve_near(&base_target, &self.home, &mut ws, &mut accept, &mut out)
+                    .solved
+                    .then_some(out)
+            })
         };
         let t = target.translation.vector;
         let shapes =
@@ -576,13 +597,22 @@ impl Scene {
                 hits_environment: seed_hits_env,
                 distance_from_first_joint: (t - first).norm(),
                 chain_length: reach,
-                ik_solver: self.ik.kind().into(),
+                ik_solver: self
+                    .ik
+                    .as_ref()
+                    .map(|ik| ik.kind())
+                    .unwrap_or("none")
+                    .into(),
                 ik_free_joints: self
                     .ik
-                    .free_joints()
-                    .iter()
-                    .map(|&i| rt.active[i].name.clone())
-                    .collect(),
+                    .as_ref()
+                    .map(|ik| {
+                        ik.free_joints()
+                            .iter()
+                            .map(|&i| rt.active[i].name.clone())
+                            .collect()
+                    })
+                    .unwrap_or_default(),
                 reach_q,
             },
         }

@@ -106,7 +106,21 @@ fn vec_arg(a: &PyReadonlyArray1<'_, f64>) -> Vec<f64> {
 #[pyclass(name = "RobotModel", module = "cage", frozen)]
 struct PyRobot {
     model: Arc<RobotModel>,
-    ik: Arc<Ik>,
+    /// `None` for arms with fewer than 6 planned joints (IK calls then raise).
+    ik: Option<Arc<Ik>>,
+}
+
+impl PyRobot {
+    fn ik(&self, py: Python<'_>) -> PyResult<&Arc<Ik>> {
+        self.ik.as_ref().ok_or_else(|| {
+            exception_for(py, &cage_core::Error::Model {
+                file: self.model.tree.source.clone(),
+                element: "chain",
+                name: self.model.tree.name.clone(),
+                message: format!("has {} planned joints; inverse kinematics for a full 6-D pose needs at least 6", self.model.dof()),
+            })
+        })
+    }
 }
 
 /// The outcome of one IK call: `solved`, the configuration `q` (None when not solved), the
@@ -175,6 +189,9 @@ fn poses_arg(py: Python<'_>, a: &PyReadonlyArray3<'_, f64>) -> PyResult<Vec<Pose
         })
         .collect()
 }
+
+/// (solutions (N, dof) with NaN rows where unsolved, solved (N,)).
+type BatchIk<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<bool>>);
 
 /// Shared IK entry points over any solver (robot-level and scene-level).
 fn ik_near_impl(
@@ -283,7 +300,12 @@ impl PyRobot {
             free_joints,
             ..Default::default()
         };
-        let ik = Arc::new(Ik::new(model.clone(), &ik_opts).py(py)?);
+        ik_opts.validate().py(py)?;
+        let ik = if model.dof() >= 6 {
+            Some(Arc::new(Ik::new(model.clone(), &ik_opts).py(py)?))
+        } else {
+            None
+        };
         Ok(PyRobot { model, ik })
     }
 
@@ -452,20 +474,24 @@ impl PyRobot {
         Ok(Array2::from_shape_fn((6, j.ncols()), |(r, c)| j[(r, c)]).into_pyarray(py))
     }
 
-    /// "analytic" or "numeric": the IK solver this model uses.
+    /// "analytic", "numeric", or "none" (fewer than 6 planned joints): the IK solver used.
     #[getter]
     fn ik_solver(&self) -> &'static str {
-        self.ik.kind()
+        self.ik.as_ref().map(|ik| ik.kind()).unwrap_or("none")
     }
 
     /// Names of the joints the IK holds and sweeps (redundant arms).
     #[getter]
     fn ik_free_joints(&self) -> Vec<String> {
         self.ik
-            .free_joints()
-            .iter()
-            .map(|&i| self.model.tree.active[i].name.clone())
-            .collect()
+            .as_ref()
+            .map(|ik| {
+                ik.free_joints()
+                    .iter()
+                    .map(|&i| self.model.tree.active[i].name.clone())
+                    .collect()
+            })
+            .unwrap_or_default()
     }
 
     /// The IK solution closest to `q_seed` for a 4x4 tip pose in the base frame.
@@ -476,7 +502,7 @@ impl PyRobot {
         q_seed: PyReadonlyArray1<'_, f64>,
     ) -> PyResult<PyIkResult> {
         let target = pose_arg(py, &pose, "pose")?;
-        ik_near_impl(py, &self.ik, target, vec_arg(&q_seed), None)
+        ik_near_impl(py, self.ik(py)?, target, vec_arg(&q_seed), None)
     }
 
     /// Every distinct IK solution (K, dof) for a 4x4 tip pose in the base frame (K = 0: none).
@@ -486,7 +512,7 @@ impl PyRobot {
         pose: PyReadonlyArray2<'py, f64>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let target = pose_arg(py, &pose, "pose")?;
-        ik_all_impl(py, &self.ik, target, None)
+        ik_all_impl(py, self.ik(py)?, target, None)
     }
 
     /// `ik_near` for (N, 4, 4) poses and (N, dof) or (dof,) seeds: (q (N, dof) with NaN rows
@@ -496,7 +522,7 @@ impl PyRobot {
         py: Python<'py>,
         poses: PyReadonlyArray3<'py, f64>,
         seeds: Bound<'py, PyAny>,
-    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<bool>>)> {
+    ) -> PyResult<BatchIk<'py>> {
         let targets = poses_arg(py, &poses)?;
         let dof = self.model.dof();
         let n = targets.len();
@@ -519,7 +545,7 @@ impl PyRobot {
             (0..n).flat_map(|_| one.iter().copied()).collect()
         };
         cage_core::error::check_finite_pub("seeds", &seeds).py(py)?;
-        let ik = self.ik.clone();
+        let ik = self.ik(py)?.clone();
         let model = self.model.clone();
         let (qs, ok) = py.detach(move || {
             let mut qs = vec![f64::NAN; n * dof];
@@ -561,7 +587,7 @@ impl PyRobot {
     ) -> PyResult<Vec<Bound<'py, PyArray2<f64>>>> {
         let targets = poses_arg(py, &poses)?;
         let dof = self.model.dof();
-        let ik = self.ik.clone();
+        let ik = self.ik(py)?.clone();
         let model = self.model.clone();
         let all: Vec<Vec<f64>> = py.detach(move || {
             targets
@@ -659,7 +685,7 @@ impl PyScene {
     fn robot(&self) -> PyRobot {
         PyRobot {
             model: self.scene.robot.clone(),
-            ik: self.scene.ik.clone(),
+            ik: self.scene.ik().ok().cloned(),
         }
     }
 
@@ -682,7 +708,7 @@ impl PyScene {
         let rho = self.rho_or_start(py, rho)?;
         ik_near_impl(
             py,
-            &self.scene.ik,
+            self.scene.ik().py(py)?,
             target,
             seed,
             collision_free.then(|| (self.scene.clone(), rho)),
@@ -702,7 +728,7 @@ impl PyScene {
         let rho = self.rho_or_start(py, rho)?;
         ik_all_impl(
             py,
-            &self.scene.ik,
+            self.scene.ik().py(py)?,
             target,
             collision_free.then(|| (self.scene.clone(), rho)),
         )

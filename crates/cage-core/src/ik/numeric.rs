@@ -125,13 +125,13 @@ impl NumericIk {
                 let y = chol.solve(&e);
                 // dq = J^T y over the active joints; the largest move capped at 1.0 rad.
                 let mut biggest: Real = 0.0;
-                for c in 0..n {
-                    trial[c] = if active & (1 << c) != 0 {
+                for (c, t) in trial.iter_mut().enumerate() {
+                    *t = if active & (1 << c) != 0 {
                         jac.fixed_view::<6, 1>(0, c).dot(&y)
                     } else {
                         0.0
                     };
-                    biggest = biggest.max(trial[c].abs());
+                    biggest = biggest.max(t.abs());
                 }
                 let scale = if biggest > 1.0 { 1.0 / biggest } else { 1.0 };
                 for c in 0..n {

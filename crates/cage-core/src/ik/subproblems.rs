@@ -94,7 +94,7 @@ pub fn sp3(w: &Vec3, r: &Vec3, p: &Vec3, q: &Vec3, delta: Real, out: &mut [Real;
     }
     let theta0 = w.dot(&up.cross(&vp)).atan2(up.dot(&vp));
     let c = (nu * nu + nv * nv - d2) / (2.0 * nu * nv);
-    if c > 1.0 + 1e-9 || c < -1.0 - 1e-9 {
+    if !(-1.0 - 1e-9..=1.0 + 1e-9).contains(&c) {
         return 0;
     }
     let c = c.clamp(-1.0, 1.0);
