@@ -393,57 +393,11 @@ impl Scene {
                 acm_samples: spec.collision.acm_samples,
             },
         )
-        .map_err(|e| match e {
-            Error::UnknownName {
-                kind, name, known, ..
-            } => Error::UnknownName {
-                file: format!("{file}: collision.allowed"),
-                kind,
-                name,
-                known,
-            },
-            Error::OutOfRange {
-                element,
-                value,
-                lower,
-                upper,
-                ..
-            } => Error::OutOfRange {
-                file: file.clone(),
-                element: format!("collision.{element}"),
-                value,
-                lower,
-                upper,
-            },
-            other => other,
-        })?;
+        .map_err(|e| in_section(e, &file, "collision"))?;
         let robot = world.robot.clone();
         let object = world.object.clone();
         // [ik] values are checked for every arm; the solver exists for arms of 6+ joints.
-        let ik_err = |e: Error| match e {
-            Error::OutOfRange {
-                element,
-                value,
-                lower,
-                upper,
-                ..
-            } => Error::OutOfRange {
-                file: file.clone(),
-                element: format!("ik.{element}"),
-                value,
-                lower,
-                upper,
-            },
-            Error::UnknownName {
-                kind, name, known, ..
-            } => Error::UnknownName {
-                file: format!("{file}: ik.free_joints"),
-                kind,
-                name,
-                known,
-            },
-            other => other,
-        };
+        let ik_err = |e: Error| in_section(e, &file, "ik");
         spec.ik.validate().map_err(ik_err)?;
         let ik = if robot.dof() >= 6 {
             Some(Arc::new(Ik::new(robot.clone(), &spec.ik).map_err(ik_err)?))
@@ -616,6 +570,35 @@ impl Scene {
                 reach_q,
             },
         }
+    }
+}
+
+/// Names the scene file and the section in an error raised by a component built from it
+/// (the collision world, the IK solver).
+fn in_section(e: Error, file: &str, section: &str) -> Error {
+    match e {
+        Error::UnknownName {
+            kind, name, known, ..
+        } => Error::UnknownName {
+            file: format!("{file}: {section}"),
+            kind,
+            name,
+            known,
+        },
+        Error::OutOfRange {
+            element,
+            value,
+            lower,
+            upper,
+            ..
+        } => Error::OutOfRange {
+            file: file.to_string(),
+            element: format!("{section}.{element}"),
+            value,
+            lower,
+            upper,
+        },
+        other => other,
     }
 }
 

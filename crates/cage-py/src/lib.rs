@@ -11,7 +11,7 @@ use cage_core::collision::{CollisionData, Group};
 use cage_core::geometry::ShapeKind;
 use cage_core::ik::{Ik, IkOptions, IkReport, IkSolver, IkWorkspace, Solutions, SolverKind};
 use cage_core::math::{Pose, pose_from_matrix, pose_to_matrix};
-use cage_core::model::{LoadOptions, RobotModel, RobotOptions};
+use cage_core::model::{KinData, LoadOptions, RobotModel, RobotOptions};
 use cage_core::render::{PictureOptions, View, scene_picture, write_image};
 use cage_core::scene::{Scene, SceneOptions};
 use numpy::ndarray::{Array1, Array2, Array3, Array4};
@@ -111,6 +111,22 @@ struct PyRobot {
 }
 
 impl PyRobot {
+    /// Checked joints, the base pose (default identity) and fresh FK data for one call.
+    fn fk_args(
+        &self,
+        py: Python<'_>,
+        q: &PyReadonlyArray1<'_, f64>,
+        base: Option<&PyReadonlyArray2<'_, f64>>,
+    ) -> PyResult<(Vec<f64>, Pose, KinData)> {
+        let q = vec_arg(q);
+        self.model.tree.check_q(&q, "q").py(py)?;
+        let base = base
+            .map(|b| pose_arg(py, b, "base"))
+            .transpose()?
+            .unwrap_or_else(Pose::identity);
+        Ok((q, base, self.model.data()))
+    }
+
     fn ik(&self, py: Python<'_>) -> PyResult<&Arc<Ik>> {
         self.ik.as_ref().ok_or_else(|| {
             exception_for(py, &cage_core::Error::Model {
@@ -366,13 +382,7 @@ impl PyRobot {
         q: PyReadonlyArray1<'py, f64>,
         base: Option<PyReadonlyArray2<'py, f64>>,
     ) -> PyResult<Bound<'py, PyArray3<f64>>> {
-        let q = vec_arg(&q);
-        self.model.tree.check_q(&q, "q").py(py)?;
-        let base = base
-            .map(|b| pose_arg(py, &b, "base"))
-            .transpose()?
-            .unwrap_or_else(Pose::identity);
-        let mut data = self.model.data();
+        let (q, base, mut data) = self.fk_args(py, &q, base.as_ref())?;
         self.model.forward_kinematics(&q, &base, &mut data);
         let n = data.poses.len();
         let mut out = Array3::zeros((n, 4, 4));
@@ -443,13 +453,7 @@ impl PyRobot {
         q: PyReadonlyArray1<'py, f64>,
         base: Option<PyReadonlyArray2<'py, f64>>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let q = vec_arg(&q);
-        self.model.tree.check_q(&q, "q").py(py)?;
-        let base = base
-            .map(|b| pose_arg(py, &b, "base"))
-            .transpose()?
-            .unwrap_or_else(Pose::identity);
-        let mut data = self.model.data();
+        let (q, base, mut data) = self.fk_args(py, &q, base.as_ref())?;
         Ok(matrix_array(&self.model.forward_kinematics(&q, &base, &mut data)).into_pyarray(py))
     }
 
@@ -461,13 +465,7 @@ impl PyRobot {
         q: PyReadonlyArray1<'py, f64>,
         base: Option<PyReadonlyArray2<'py, f64>>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let q = vec_arg(&q);
-        self.model.tree.check_q(&q, "q").py(py)?;
-        let base = base
-            .map(|b| pose_arg(py, &b, "base"))
-            .transpose()?
-            .unwrap_or_else(Pose::identity);
-        let mut data = self.model.data();
+        let (q, base, mut data) = self.fk_args(py, &q, base.as_ref())?;
         self.model.forward_kinematics(&q, &base, &mut data);
         self.model.tip_jacobian(&mut data);
         let j = &data.jacobian;
