@@ -8,9 +8,10 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
+use cage_core::grasp::{GraspSet, Progress};
 use cage_core::ik::{IkSolver, IkWorkspace, Solutions};
 use cage_core::math::{pose_to_matrix, quat_wxyz};
-use cage_core::render::{PictureOptions, View, scene_picture, write_image};
+use cage_core::render::{PictureOptions, View, grasp_picture, scene_picture, write_image};
 use cage_core::scene::{CheckReport, Scene, SceneOptions};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
@@ -94,6 +95,31 @@ enum Command {
         /// Object configuration (default: the task start).
         #[arg(long, num_args = 1.., allow_negative_numbers = true, value_delimiter = ',')]
         rho: Option<Vec<f64>>,
+    },
+    /// Generate the scene's grasp set (cached beside the scene) and report its counts.
+    Grasps {
+        scene: PathBuf,
+        /// Output file (default: <scene>.grasps.json beside the scene). An up-to-date file is reused.
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// RNG seed; the same seed gives the same file on any number of threads.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Size of the spanning subset (default: the scene's [grasps] size).
+        #[arg(long)]
+        size: Option<usize>,
+        /// Size of the contact subset (default: the scene's [grasps] contact_size).
+        #[arg(long)]
+        contact_size: Option<usize>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Also draw the set around the handle (.png or .svg).
+        #[arg(long)]
+        image: Option<PathBuf>,
+        /// Regenerate and overwrite an existing file that differs.
+        #[arg(long)]
+        force: bool,
     },
     /// Draw the scene's collision geometry in orthographic views (SVG or PNG).
     Render {
@@ -319,6 +345,99 @@ fn run(cli: &Cli) -> Result<ExitCode> {
                 ExitCode::from(1)
             })
         }
+        Command::Grasps {
+            scene,
+            output,
+            seed,
+            size,
+            contact_size,
+            threads,
+            image,
+            force,
+        } => {
+            let s = load(scene, g)?;
+            let mut opts = s.spec.grasps.clone();
+            if let Some(n) = size {
+                opts.size = *n;
+            }
+            if let Some(n) = contact_size {
+                opts.contact_size = *n;
+            }
+            let path = output.clone().unwrap_or_else(|| GraspSet::cache_path(&s));
+            let existing = path.exists().then(|| GraspSet::load(&s, &path));
+            let reuse = match &existing {
+                Some(Ok(set)) if set.made_with(&opts, *seed) && !force => true,
+                Some(_) if !force => bail!(
+                    "{} exists and was made {}; pass --force to regenerate it, or -o to write elsewhere",
+                    path.display(),
+                    match &existing {
+                        Some(Err(e)) => format!("for something else ({e})"),
+                        _ => "with other options or another seed".to_string(),
+                    }
+                ),
+                _ => false,
+            };
+            let t0 = std::time::Instant::now();
+            let set = if reuse {
+                if !g.quiet {
+                    eprintln!(
+                        "{} is up to date (same geometry, options and seed)",
+                        path.display()
+                    );
+                }
+                existing.expect("exists").expect("loaded")
+            } else {
+                let bar = Bar::new(g.quiet);
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads.unwrap_or(0))
+                    .build()?;
+                let set = pool.install(|| GraspSet::generate(&s, &opts, *seed, &bar))?;
+                bar.done();
+                set.save(&s, &path)?;
+                set
+            };
+            let secs = t0.elapsed().as_secs_f64();
+            let st = &set.stats;
+            if g.format == Format::Json {
+                let v = serde_json::json!({ "file": path, "stats": st, "seconds": secs, "reused": reuse, "seed": seed });
+                writeln!(out, "{}", serde_json::to_string_pretty(&v)?)?;
+            } else {
+                writeln!(
+                    out,
+                    "{}: explored {}, caging {}, robust {} of {} tested, kept {}, contact {} ({} contact candidates){}",
+                    path.display(),
+                    st.explored,
+                    st.caging,
+                    st.robust,
+                    st.robust_tested,
+                    st.kept,
+                    st.contact,
+                    st.contact_candidates,
+                    if reuse {
+                        String::new()
+                    } else {
+                        format!(", in {secs:.2} s")
+                    }
+                )?;
+            }
+            if let Some(img) = image {
+                if img.exists() && !force {
+                    bail!("{} exists; pass --force to overwrite it", img.display());
+                }
+                let views = [View::Side, View::Top];
+                let mid: Vec<f64> = s
+                    .start
+                    .iter()
+                    .zip(&s.goal)
+                    .map(|(a, b)| (a + b) / 2.0)
+                    .collect();
+                write_image(&grasp_picture(&s, &set, &mid, &views)?, img)?;
+                if !g.quiet {
+                    eprintln!("wrote {}", img.display());
+                }
+            }
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Render {
             scene,
             q,
@@ -351,6 +470,48 @@ fn run(cli: &Cli) -> Result<ExitCode> {
                 eprintln!("wrote {}", output.display());
             }
             Ok(ExitCode::SUCCESS)
+        }
+    }
+}
+
+/// The library's progress reports drawn as an indicatif bar on stderr.
+struct Bar {
+    bar: Option<indicatif::ProgressBar>,
+}
+
+impl Bar {
+    fn new(quiet: bool) -> Self {
+        let bar = (!quiet).then(|| {
+            let b = indicatif::ProgressBar::new(0);
+            b.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{msg:>18} [{bar:40}] {pos}/{len} {per_sec} eta {eta}",
+                )
+                .expect("template")
+                .progress_chars("=> "),
+            );
+            b
+        });
+        Bar { bar }
+    }
+    fn done(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}
+
+impl Progress for Bar {
+    fn start(&self, phase: &str, total: u64) {
+        if let Some(b) = &self.bar {
+            b.set_message(phase.to_string());
+            b.set_length(total);
+            b.set_position(0);
+        }
+    }
+    fn advance(&self, n: u64) {
+        if let Some(b) = &self.bar {
+            b.inc(n);
         }
     }
 }

@@ -1,12 +1,14 @@
 //! cage-core: robot models, kinematics, collision and caging-grasp planning.
 //!
-//! Modules: [`math`] (poses, conventions), [`error`], [`geometry`] (shapes, meshes,
+//! Modules: [`caging`] (the cage, robustness and contact tests), [`math`] (poses, conventions), [`error`], [`grasp`] (grasp sets: generation, files), [`geometry`] (shapes, meshes,
 //! `package://`), [`model`] (URDF → kinematic trees, robots, FK, Jacobians), [`object`]
 //! (articulated objects), [`ik`] (inverse kinematics), [`collision`] (the collision world and its queries), [`scene`]
 //! (scene files), [`render`] (orthographic pictures).
+pub mod caging;
 pub mod collision;
 pub mod error;
 pub mod geometry;
+pub mod grasp;
 pub mod ik;
 pub mod math;
 pub mod model;

@@ -169,8 +169,29 @@ fn hull_2d(mut p: Vec<[Real; 2]>) -> Vec<[Real; 2]> {
     h
 }
 
+/// A point drawn as a small disc (e.g. a grasp's palm position).
+#[derive(Debug, Clone)]
+pub struct Marker {
+    pub point: nalgebra::Point3<Real>,
+    pub fill: &'static str,
+    /// Radius in pixels.
+    pub radius: Real,
+}
+
 /// An SVG picture of the layers in the given views, side by side, with a common scale.
 pub fn render_svg(layers: &[Layer<'_>], views: &[View], title: &str) -> String {
+    render_svg_with(layers, &[], views, title, None)
+}
+
+/// As [`render_svg`], with markers and an optional focus (centre, half size in m) that fixes
+/// the region shown instead of fitting every layer.
+pub fn render_svg_with(
+    layers: &[Layer<'_>],
+    markers: &[Marker],
+    views: &[View],
+    title: &str,
+    focus: Option<(nalgebra::Point3<Real>, Real)>,
+) -> String {
     const PANEL: Real = 520.0;
     const PAD: Real = 30.0;
     // Project every layer in every view.
@@ -195,6 +216,11 @@ pub fn render_svg(layers: &[Layer<'_>], views: &[View], title: &str) -> String {
                 }
             }
             polys.push((depth, hull_2d(p2)));
+        }
+        if let Some((c, half)) = focus {
+            let cc = [c.coords.dot(&right), c.coords.dot(&up)];
+            lo = [cc[0] - half, cc[1] - half];
+            hi = [cc[0] + half, cc[1] + half];
         }
         if lo[0].is_finite() {
             extent = extent.max(hi[0] - lo[0]).max(hi[1] - lo[1]);
@@ -223,9 +249,10 @@ pub fn render_svg(layers: &[Layer<'_>], views: &[View], title: &str) -> String {
         let cy = (lo[1] + hi[1]) / 2.0;
         let tx = |x: Real| ox + PANEL / 2.0 + (x - cx) * scale;
         let ty = |y: Real| 30.0 + PANEL / 2.0 - (y - cy) * scale;
+        // Everything drawn in a panel is clipped to it (a focused view cuts large objects).
         let _ = writeln!(
             s,
-            r##"<rect x="{}" y="30" width="{}" height="{}" fill="none" stroke="#ddd"/>"##,
+            r##"<clipPath id="panel{i}"><rect x="{}" y="30" width="{}" height="{}"/></clipPath><g clip-path="url(#panel{i})">"##,
             ox + 2.0,
             PANEL - 4.0,
             PANEL - 4.0
@@ -258,6 +285,32 @@ pub fn render_svg(layers: &[Layer<'_>], views: &[View], title: &str) -> String {
                 l.stroke
             );
         }
+        let (right, up, toward) = v.axes();
+        let mut order_m: Vec<usize> = (0..markers.len()).collect();
+        order_m.sort_by(|&a, &b| {
+            markers[a]
+                .point
+                .coords
+                .dot(&toward)
+                .total_cmp(&markers[b].point.coords.dot(&toward))
+        });
+        for k in order_m {
+            let m = &markers[k];
+            let (x, y) = (tx(m.point.coords.dot(&right)), ty(m.point.coords.dot(&up)));
+            let _ = writeln!(
+                s,
+                r##"<circle cx="{x:.1}" cy="{y:.1}" r="{:.1}" fill="{}" fill-opacity="0.85" stroke="#222" stroke-width="0.3"/>"##,
+                m.radius, m.fill
+            );
+        }
+        s.push_str("</g>\n");
+        let _ = writeln!(
+            s,
+            r##"<rect x="{}" y="30" width="{}" height="{}" fill="none" stroke="#ddd"/>"##,
+            ox + 2.0,
+            PANEL - 4.0,
+            PANEL - 4.0
+        );
         // Scale bar: the largest of 1, 0.5, 0.2, 0.1, 0.05, 0.02 m under a third of the panel.
         let bar = [1.0, 0.5, 0.2, 0.1, 0.05, 0.02, 0.01]
             .into_iter()
@@ -454,3 +507,58 @@ pub fn scene_picture(
 }
 
 const GHOST_FILL: &str = "#2e86de";
+
+/// A picture of a grasp set around the handle at `rho` (the paper's Figs. 1 and 3): the object
+/// near the handle, each grasp's tip position as a dot (contact grasps green, the others
+/// blue), and the hand at the seed grasp, translucent.
+pub fn grasp_picture(
+    scene: &crate::scene::Scene,
+    set: &crate::grasp::GraspSet,
+    rho: &[Real],
+    views: &[View],
+) -> Result<String> {
+    scene.object.check_rho(rho, "rho")?;
+    let mut data = scene.world.data();
+    scene
+        .world
+        .place(&scene.base_pose, &scene.home, rho, &mut data);
+    let task = data.object_poses()[scene.object.handle];
+    let ghost = task * scene.seed_grasp;
+    let mut layers = scene_layers(&scene.world, &data, Some(&ghost));
+    layers.retain(|l| l.shape.group == Group::Object || l.fill == GHOST_FILL);
+    let mut markers: Vec<Marker> = set
+        .grasps
+        .iter()
+        .enumerate()
+        .map(|(i, g)| {
+            let contact = set.contact.contains(&i);
+            Marker {
+                point: task * nalgebra::Point3::from(g.translation.vector),
+                fill: if contact { "#27ae60" } else { "#2e6fde" },
+                radius: if contact { 2.6 } else { 2.0 },
+            }
+        })
+        .collect();
+    markers.sort_by_key(|m| m.fill == "#27ae60");
+    let centre = nalgebra::Point3::from(task.translation.vector);
+    let reach = markers
+        .iter()
+        .map(|m| (m.point - centre).norm())
+        .fold(0.0, Real::max);
+    let half = (reach + 0.08).max(0.12);
+    let title = format!(
+        "{}: {} grasps ({} contact, green) around `{}` at rho = {:?}",
+        scene.name,
+        set.grasps.len(),
+        set.contact.len(),
+        scene.object.tree.links[scene.object.handle].name,
+        rho
+    );
+    Ok(render_svg_with(
+        &layers,
+        &markers,
+        views,
+        &title,
+        Some((centre, half)),
+    ))
+}

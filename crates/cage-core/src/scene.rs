@@ -244,6 +244,9 @@ pub struct SceneFile {
     /// Inverse kinematics options (see [`IkOptions`]).
     #[serde(default)]
     pub ik: IkOptions,
+    /// Grasp-set generation options (see [`crate::grasp::GraspOptions`]).
+    #[serde(default)]
+    pub grasps: crate::grasp::GraspOptions,
 }
 
 /// Options that come from outside the scene file (CLI flags, Python arguments).
@@ -399,6 +402,9 @@ impl Scene {
         // [ik] values are checked for every arm; the solver exists for arms of 6+ joints.
         let ik_err = |e: Error| in_section(e, &file, "ik");
         spec.ik.validate().map_err(ik_err)?;
+        spec.grasps
+            .validate()
+            .map_err(|e| in_section(e, &file, "grasps"))?;
         let ik = if robot.dof() >= 6 {
             Some(Arc::new(Ik::new(robot.clone(), &spec.ik).map_err(ik_err)?))
         } else {

@@ -1,0 +1,679 @@
+//! Grasp sets: hand poses in the task frame that cage the handle, grown offline from one
+//! seed grasp, and the contact subset that holds the object at its goal.
+//!
+//! Entry points: [`GraspSet::generate`] (RRT over hand poses at several object
+//! configurations, the cage and robustness tests, union, farthest-point subsets),
+//! [`GraspSet::save`] / [`GraspSet::load`] (versioned JSON with a geometry hash, so a stale
+//! file is refused), [`GraspSet::cache_path`], [`GraspOptions`] (every default documented),
+//! [`Progress`] (how long-running work reports).
+//!
+//! Determinism: each configuration's tree runs on its own RNG stream derived from
+//! (seed, configuration), and each node's robustness test on one derived from (seed,
+//! configuration, node), so the output is identical whatever the thread count.
+
+use std::path::{Path, PathBuf};
+
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+
+use crate::caging::{
+    CageOptions, ContactOptions, RobustOptions, cage_test, cages, contact_test, range, robust_test,
+};
+use crate::collision::CollisionWorld;
+use crate::error::{Error, Result};
+use crate::math::{Pose, Real, pose_distance_sq, pose_from_xyz_quat_wxyz, quat_wxyz};
+use crate::scene::Scene;
+
+/// Options of grasp-set generation. Defaults in brackets.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct GraspOptions {
+    /// [300] Size of the spanning subset (farthest-point selection).
+    pub size: usize,
+    /// [100] Size of the contact subset.
+    pub contact_size: usize,
+    /// [3] Object configurations explored, spread over the task range.
+    pub configurations: usize,
+    /// [2000] Caging nodes grown per configuration.
+    pub nodes: usize,
+    /// [60000] RRT iterations per configuration at most.
+    pub max_iterations: usize,
+    /// [0.0025] RRT step in (translation m, quaternion components).
+    pub step: Real,
+    /// [0.2] Probability of perturbing a random node instead of extending towards a sample.
+    pub perturb_probability: Real,
+    /// [0.5] Half size (m) of the translation sampling region around the seed grasp.
+    pub region: Real,
+    /// [0.4] Weight of the quaternion term in the grasp metric.
+    pub rotation_weight: Real,
+    /// [0.001] Edge check resolution in translation (m).
+    pub edge_translation: Real,
+    /// [0.01] Edge check resolution per quaternion component.
+    pub edge_rotation: Real,
+    pub cage: CageOptions,
+    pub robust: RobustOptions,
+    pub contact: ContactOptions,
+}
+
+impl Default for GraspOptions {
+    fn default() -> Self {
+        GraspOptions {
+            size: 300,
+            contact_size: 100,
+            configurations: 3,
+            nodes: 2000,
+            max_iterations: 60_000,
+            step: 0.0025,
+            perturb_probability: 0.2,
+            region: 0.5,
+            rotation_weight: 0.4,
+            edge_translation: 0.001,
+            edge_rotation: 0.01,
+            cage: CageOptions::default(),
+            robust: RobustOptions::default(),
+            contact: ContactOptions::default(),
+        }
+    }
+}
+
+impl GraspOptions {
+    /// Refuses out-of-range values, naming the allowed range.
+    pub fn validate(&self) -> Result<()> {
+        range("size", self.size as Real, 1.0, 1e6)?;
+        range("contact_size", self.contact_size as Real, 0.0, 1e6)?;
+        range("configurations", self.configurations as Real, 1.0, 100.0)?;
+        range("nodes", self.nodes as Real, 1.0, 1e7)?;
+        range("max_iterations", self.max_iterations as Real, 1.0, 1e9)?;
+        range("step", self.step, 1e-5, 0.1)?;
+        range("perturb_probability", self.perturb_probability, 0.0, 1.0)?;
+        range("region", self.region, 0.0, 5.0)?;
+        range("rotation_weight", self.rotation_weight, 0.0, 100.0)?;
+        range("edge_translation", self.edge_translation, 1e-5, 0.1)?;
+        range("edge_rotation", self.edge_rotation, 1e-5, 0.5)?;
+        self.cage.validate()?;
+        self.robust.validate()?;
+        self.contact.validate()
+    }
+}
+
+/// How long-running work reports progress (the CLI draws a bar; Python and tests ignore it).
+pub trait Progress: Sync {
+    /// A new phase with `total` units of work.
+    fn start(&self, _phase: &str, _total: u64) {}
+    /// `n` more units done.
+    fn advance(&self, _n: u64) {}
+}
+
+/// Reports nothing.
+pub struct NoProgress;
+impl Progress for NoProgress {}
+
+/// Counts from one generation.
+#[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
+pub struct GraspStats {
+    /// RRT candidates tried.
+    pub explored: usize,
+    /// Candidates that were collision-free along their edge and caged (tree nodes).
+    pub caging: usize,
+    /// Tree nodes given the robustness test (lazily, as the selection reaches them).
+    pub robust_tested: usize,
+    /// Of those, the ones whose jittered copies all cage.
+    pub robust: usize,
+    /// Tree nodes that pass the contact test.
+    pub contact_candidates: usize,
+    /// Grasps in the set (spanning subset ∪ contact subset).
+    pub kept: usize,
+    /// Contact grasps in the set.
+    pub contact: usize,
+}
+
+/// A grasp set: hand (tip-frame) poses in the handle frame, and which are contact grasps.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GraspSet {
+    pub grasps: Vec<Pose>,
+    /// Indices into `grasps` of the contact grasps.
+    pub contact: Vec<usize>,
+    pub stats: GraspStats,
+    pub seed: u64,
+    pub options: GraspOptions,
+    /// Hash of the hand and object geometry the set was made for.
+    pub geometry_hash: String,
+    /// The scene it was made from (for messages).
+    pub scene: String,
+}
+
+const FORMAT: &str = "cage-grasps";
+const VERSION: u32 = 1;
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GraspFile {
+    format: String,
+    version: u32,
+    cage_version: String,
+    scene: String,
+    /// "tip frame of <robot> in the frame of handle link <link>".
+    frame: String,
+    quaternion_order: String,
+    geometry_hash: String,
+    seed: u64,
+    options: GraspOptions,
+    stats: GraspStats,
+    /// [x, y, z, qw, qx, qy, qz] per grasp.
+    grasps: Vec<[Real; 7]>,
+    contact: Vec<usize>,
+}
+
+/// A hash of everything a grasp set depends on: the hand's shapes and their placement on the
+/// tip, the object's shapes and kinematics (link poses at the task's start and goal).
+pub fn geometry_hash(scene: &Scene) -> String {
+    let mut h = Sha256::new();
+    let r = &scene.robot;
+    for (k, &l) in r.hand.iter().enumerate() {
+        h.update(format!("hand {} {:?}", r.tree.links[l].name, r.hand_offsets[k]).as_bytes());
+        for c in &r.tree.links[l].colliders {
+            h.update(format!("{:?} {:?}", c.spec.kind, c.spec.origin).as_bytes());
+        }
+    }
+    let o = &scene.object;
+    let mut d = o.data();
+    for rho in [&scene.start, &scene.goal] {
+        o.tree.forward(rho, &Pose::identity(), &mut d.poses);
+        for (l, link) in o.tree.links.iter().enumerate() {
+            h.update(format!("object {} {:?}", link.name, d.poses[l]).as_bytes());
+            for c in &link.colliders {
+                h.update(format!("{:?} {:?}", c.spec.kind, c.spec.origin).as_bytes());
+            }
+        }
+    }
+    h.update(
+        format!(
+            "handle {} joints {:?}",
+            o.tree.links[o.handle].name,
+            o.tree.joint_names()
+        )
+        .as_bytes(),
+    );
+    h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+}
+
+fn stream(seed: u64, a: u64, b: u64) -> Pcg64Mcg {
+    // SplitMix-style mixing of (seed, a, b) into one stream seed.
+    let mut z =
+        seed ^ a.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ b.wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    Pcg64Mcg::seed_from_u64(z ^ (z >> 31))
+}
+
+/// 7-vector (t, q) of a pose, q in the hemisphere of `like` (the double cover).
+fn coords(p: &Pose, like: Option<&[Real; 7]>) -> [Real; 7] {
+    let t = p.translation.vector;
+    let q = p.rotation.quaternion().coords; // x, y, z, w
+    let mut v = [t.x, t.y, t.z, q.w, q.x, q.y, q.z];
+    if let Some(l) = like
+        && v[3] * l[3] + v[4] * l[4] + v[5] * l[5] + v[6] * l[6] < 0.0
+    {
+        for x in &mut v[3..] {
+            *x = -*x;
+        }
+    }
+    v
+}
+
+fn from_coords(v: &[Real; 7]) -> Pose {
+    pose_from_xyz_quat_wxyz([v[0], v[1], v[2]], [v[3], v[4], v[5], v[6]])
+        .expect("nonzero quaternion")
+}
+
+/// The hand, placed at T_rho·g, is free of the object at every interpolated pose from a to b.
+fn edge_free(
+    world: &CollisionWorld,
+    a: &[Real; 7],
+    b: &[Real; 7],
+    rho: &[Real],
+    task: &Pose,
+    opts: &GraspOptions,
+    data: &mut crate::collision::CollisionData,
+) -> bool {
+    let dt = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2) + (b[2] - a[2]).powi(2)).sqrt();
+    let dq = (3..7).map(|i| (b[i] - a[i]).abs()).fold(0.0, Real::max);
+    let n = ((dt / opts.edge_translation).max(dq / opts.edge_rotation))
+        .ceil()
+        .max(1.0) as usize;
+    // The cage test leaves the object displaced: put it back first.
+    world.place_object(rho, data);
+    for i in 1..=n {
+        let s = i as Real / n as Real;
+        let mut v = [0.0; 7];
+        for k in 0..7 {
+            v[k] = a[k] + s * (b[k] - a[k]);
+        }
+        world.place_hand(&(task * from_coords(&v)), data);
+        if world.placed_hand_in_collision(false, data) {
+            return false;
+        }
+    }
+    true
+}
+
+/// One configuration's tree: the caging nodes, root first.
+fn grow(
+    world: &CollisionWorld,
+    seed_grasp: &Pose,
+    rho: &[Real],
+    opts: &GraspOptions,
+    rng: &mut Pcg64Mcg,
+    progress: &dyn Progress,
+) -> (Vec<[Real; 7]>, usize) {
+    let mut data = world.data();
+    world.place_object(rho, &mut data);
+    let task = data.object_poses()[world.object.handle];
+    let root = coords(seed_grasp, None);
+    let mut nodes: Vec<[Real; 7]> = vec![root];
+    let mut explored = 0;
+    let w = opts.rotation_weight;
+    let dist = |a: &[Real; 7], b: &[Real; 7]| {
+        let dt: Real = (0..3).map(|i| (a[i] - b[i]).powi(2)).sum();
+        let dq1: Real = (3..7).map(|i| (a[i] - b[i]).powi(2)).sum();
+        let dq2: Real = (3..7).map(|i| (a[i] + b[i]).powi(2)).sum();
+        dt + w * dq1.min(dq2)
+    };
+    let mut rng_cage = rng.clone();
+    while nodes.len() < opts.nodes && explored < opts.max_iterations {
+        explored += 1;
+        let (parent, mut cand) = if rng.random_bool(opts.perturb_probability) {
+            let p = rng.random_range(0..nodes.len());
+            let mut c = nodes[p];
+            for x in c.iter_mut() {
+                *x += rng.random_range(-opts.step..=opts.step);
+            }
+            (p, c)
+        } else {
+            let mut s = [0.0; 7];
+            for i in 0..3 {
+                s[i] = root[i] + rng.random_range(-opts.region..=opts.region);
+            }
+            for x in s[3..].iter_mut() {
+                *x = rng.random_range(-1.0..=1.0);
+            }
+            let (p, _) = nodes
+                .iter()
+                .enumerate()
+                .fold((0, Real::INFINITY), |best, (i, n)| {
+                    let d = dist(n, &s);
+                    if d < best.1 { (i, d) } else { best }
+                });
+            let from = nodes[p];
+            // The sample's quaternion in the parent's hemisphere, then one step towards it.
+            let dotq: Real = (3..7).map(|i| s[i] * from[i]).sum();
+            if dotq < 0.0 {
+                for x in s[3..].iter_mut() {
+                    *x = -*x;
+                }
+            }
+            let len = (0..7)
+                .map(|i| (s[i] - from[i]).powi(2))
+                .sum::<Real>()
+                .sqrt()
+                .max(1e-12);
+            let mut c = from;
+            for i in 0..7 {
+                c[i] += (s[i] - from[i]) * (opts.step / len).min(1.0);
+            }
+            (p, c)
+        };
+        let n =
+            (cand[3] * cand[3] + cand[4] * cand[4] + cand[5] * cand[5] + cand[6] * cand[6]).sqrt();
+        if n < 1e-9 {
+            continue;
+        }
+        for x in cand[3..].iter_mut() {
+            *x /= n;
+        }
+        if !edge_free(world, &nodes[parent], &cand, rho, &task, opts, &mut data) {
+            continue;
+        }
+        if !cages(
+            world,
+            &from_coords(&cand),
+            rho,
+            &opts.cage,
+            &mut rng_cage,
+            &mut data,
+        ) {
+            continue;
+        }
+        nodes.push(cand);
+        progress.advance(1);
+    }
+    (nodes, explored)
+}
+
+/// Farthest-point (k-center) selection of up to `k` of `candidates` (indices into `items`),
+/// starting from `first`. `admit` is asked, lazily, whether the point about to be chosen may
+/// be (the robustness test): a refused point is dropped and the next farthest is taken. This
+/// equals k-center over the admitted points while testing only the points it reaches.
+fn k_center(
+    items: &[Pose],
+    candidates: &[usize],
+    k: usize,
+    first: usize,
+    w: Real,
+    admit: &mut dyn FnMut(usize) -> bool,
+) -> Vec<usize> {
+    let mut alive: Vec<bool> = vec![true; candidates.len()];
+    let mut chosen = Vec::new();
+    let mut d: Vec<Real> = vec![Real::INFINITY; candidates.len()];
+    // Start from `first` when it is a candidate, else from the first candidate.
+    let mut next = candidates
+        .iter()
+        .position(|&i| i == first)
+        .or(if candidates.is_empty() { None } else { Some(0) });
+    while chosen.len() < k {
+        let Some(j) = next else { break };
+        alive[j] = false;
+        let pick = candidates[j];
+        if admit(pick) {
+            chosen.push(pick);
+            for (m, &i) in candidates.iter().enumerate() {
+                if alive[m] {
+                    d[m] = d[m].min(pose_distance_sq(&items[i], &items[pick], w));
+                }
+            }
+        }
+        next = None;
+        let mut best = if chosen.is_empty() {
+            Real::NEG_INFINITY
+        } else {
+            0.0
+        };
+        for (m, &x) in d.iter().enumerate() {
+            if alive[m] && x > best {
+                best = x;
+                next = Some(m);
+            }
+        }
+        // Points that coincide with chosen ones (distance 0) add nothing.
+    }
+    chosen
+}
+
+impl GraspSet {
+    /// Grows a grasp set for `scene` from its seed grasp. Errors if the seed grasp collides
+    /// with the handle or does not cage it (with the clearance or the escape direction).
+    /// Runs in the current rayon pool (`ThreadPool::install` to choose the thread count).
+    pub fn generate(
+        scene: &Scene,
+        opts: &GraspOptions,
+        seed: u64,
+        progress: &dyn Progress,
+    ) -> Result<GraspSet> {
+        opts.validate()?;
+        let world = &*scene.world;
+        let c = opts.configurations;
+        let rhos: Vec<Vec<Real>> = (0..c)
+            .map(|i| {
+                let f = (i as Real + 0.5) / c as Real;
+                scene
+                    .start
+                    .iter()
+                    .zip(&scene.goal)
+                    .map(|(s, g)| s + f * (g - s))
+                    .collect()
+            })
+            .collect();
+        // The seed must be free and cage at every configuration explored.
+        for rho in &rhos {
+            let mut data = world.data();
+            let v = cage_test(
+                world,
+                &scene.seed_grasp,
+                rho,
+                &opts.cage,
+                &mut stream(seed, 99, 0),
+                &mut data,
+            );
+            if v.starts_in_collision {
+                let mut d = scene.object.data();
+                let tip = scene.grasp_in_world(&scene.seed_grasp, rho, &mut d);
+                let (gap, h, o) = world.hand_clearance(&tip, rho, &mut data);
+                return Err(Error::Invalid {
+                    what: format!("{}: seed_grasp", scene.path.display()),
+                    message: format!(
+                        "the hand collides with the object at rho = {rho:?}: `{h}` is {:.4} m into `{o}`",
+                        -gap
+                    ),
+                });
+            }
+            if let Some(dir) = v.escaped {
+                return Err(Error::Invalid {
+                    what: format!("{}: seed_grasp", scene.path.display()),
+                    message: format!(
+                        "does not cage the handle at rho = {rho:?}: the object escapes along {dir:?} (no contact within {} of displacement); close the hand around the handle",
+                        opts.cage.bound
+                    ),
+                });
+            }
+        }
+        progress.start("growing trees", (c * opts.nodes) as u64);
+        let trees: Vec<(Vec<[Real; 7]>, usize)> = (0..c)
+            .into_par_iter()
+            .map(|i| {
+                grow(
+                    world,
+                    &scene.seed_grasp,
+                    &rhos[i],
+                    opts,
+                    &mut stream(seed, i as u64, 0),
+                    progress,
+                )
+            })
+            .collect();
+        let total: usize = trees.iter().map(|t| t.0.len()).sum();
+        // Every caging node in the task frame, with its configuration and contact flag (the
+        // contact test is cheap: run it on all, in parallel).
+        let mut nodes: Vec<(Pose, usize, usize)> = Vec::with_capacity(total);
+        let mut stats = GraspStats::default();
+        for (i, (tree, explored)) in trees.iter().enumerate() {
+            stats.explored += explored;
+            stats.caging += tree.len();
+            nodes.extend(tree.iter().enumerate().map(|(n, v)| (from_coords(v), i, n)));
+        }
+        let contact_flags: Vec<bool> = nodes
+            .par_iter()
+            .map_init(
+                || world.data(),
+                |data, (g, i, _)| contact_test(world, g, &rhos[*i], &opts.contact, data),
+            )
+            .collect();
+        stats.contact_candidates = contact_flags.iter().filter(|c| **c).count();
+        // Robustness is tested lazily, as the farthest-point selection reaches each node; each
+        // node's test has its own RNG stream, so the answer does not depend on the order.
+        progress.start("robustness tests", (opts.size + opts.contact_size) as u64);
+        let mut data = world.data();
+        let mut verdicts: Vec<Option<bool>> = vec![None; nodes.len()];
+        let mut tested = 0usize;
+        let mut admit = |n: usize| -> bool {
+            *verdicts[n].get_or_insert_with(|| {
+                tested += 1;
+                progress.advance(1);
+                let (g, i, k) = &nodes[n];
+                robust_test(
+                    world,
+                    g,
+                    &rhos[*i],
+                    &opts.cage,
+                    &opts.robust,
+                    &mut stream(seed, *i as u64, *k as u64 + 1),
+                    &mut data,
+                )
+            })
+        };
+        let poses: Vec<Pose> = nodes.iter().map(|(p, _, _)| *p).collect();
+        let every: Vec<usize> = (0..poses.len()).collect();
+        let contacts: Vec<usize> = (0..poses.len()).filter(|&i| contact_flags[i]).collect();
+        let mut chosen = k_center(
+            &poses,
+            &every,
+            opts.size,
+            0,
+            opts.rotation_weight,
+            &mut admit,
+        );
+        let chosen_contact = k_center(
+            &poses,
+            &contacts,
+            opts.contact_size,
+            contacts.first().copied().unwrap_or(0),
+            opts.rotation_weight,
+            &mut admit,
+        );
+        stats.robust_tested = tested;
+        stats.robust = verdicts.iter().filter(|v| **v == Some(true)).count();
+        for &i in &chosen_contact {
+            if !chosen.contains(&i) {
+                chosen.push(i);
+            }
+        }
+        let all: Vec<(Pose, bool)> = nodes
+            .iter()
+            .zip(&contact_flags)
+            .map(|((p, _, _), c)| (*p, *c))
+            .collect();
+        let grasps: Vec<Pose> = chosen.iter().map(|&i| poses[i]).collect();
+        let contact: Vec<usize> = chosen
+            .iter()
+            .enumerate()
+            .filter(|(_, i)| all[**i].1)
+            .map(|(k, _)| k)
+            .collect();
+        stats.kept = grasps.len();
+        stats.contact = contact.len();
+        Ok(GraspSet {
+            grasps,
+            contact,
+            stats,
+            seed,
+            options: opts.clone(),
+            geometry_hash: geometry_hash(scene),
+            scene: scene.name.clone(),
+        })
+    }
+
+    /// Where a scene's grasp set is cached by default: `<scene file stem>.grasps.json` beside it.
+    pub fn cache_path(scene: &Scene) -> PathBuf {
+        let stem = scene
+            .path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| scene.name.clone());
+        scene.path.with_file_name(format!("{stem}.grasps.json"))
+    }
+
+    /// The JSON text of the set (deterministic: byte-identical for equal sets).
+    pub fn to_json(&self, scene: &Scene) -> String {
+        let f = GraspFile {
+            format: FORMAT.into(),
+            version: VERSION,
+            cage_version: env!("CARGO_PKG_VERSION").into(),
+            scene: self.scene.clone(),
+            frame: format!(
+                "tip frame `{}` of `{}` in the frame of handle link `{}`",
+                scene.robot.tree.links[scene.robot.tip].name,
+                scene.robot.tree.name,
+                scene.object.tree.links[scene.object.handle].name
+            ),
+            quaternion_order: "wxyz".into(),
+            geometry_hash: self.geometry_hash.clone(),
+            seed: self.seed,
+            options: self.options.clone(),
+            stats: self.stats.clone(),
+            grasps: self
+                .grasps
+                .iter()
+                .map(|g| {
+                    let t = g.translation.vector;
+                    let q = quat_wxyz(g);
+                    [t.x, t.y, t.z, q[0], q[1], q[2], q[3]]
+                })
+                .collect(),
+            contact: self.contact.clone(),
+        };
+        serde_json::to_string_pretty(&f).expect("serializable") + "\n"
+    }
+
+    /// Writes the set to `path`.
+    pub fn save(&self, scene: &Scene, path: &Path) -> Result<()> {
+        std::fs::write(path, self.to_json(scene)).map_err(|e| Error::io(path, e))
+    }
+
+    /// Reads a set and refuses one made for other geometry (or another format version).
+    pub fn load(scene: &Scene, path: &Path) -> Result<GraspSet> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let file = path.display().to_string();
+        let f: GraspFile = serde_json::from_str(&text).map_err(|e| Error::Scene {
+            file: file.clone(),
+            message: format!("not a grasp file: {e}"),
+        })?;
+        let bad = |message: String| Error::Invalid {
+            what: format!("grasp file {file}"),
+            message,
+        };
+        if f.format != FORMAT || f.version != VERSION {
+            return Err(bad(format!(
+                "format `{}` version {} (this cage reads `{FORMAT}` version {VERSION})",
+                f.format, f.version
+            )));
+        }
+        if f.quaternion_order != "wxyz" {
+            return Err(bad(format!(
+                "quaternion order `{}`; expected `wxyz`",
+                f.quaternion_order
+            )));
+        }
+        let want = geometry_hash(scene);
+        if f.geometry_hash != want {
+            return Err(bad(format!(
+                "made for other hand or object geometry (scene `{}`, hash {}…; this scene's is {}…): regenerate it with `cage grasps {}`",
+                f.scene,
+                &f.geometry_hash[..12.min(f.geometry_hash.len())],
+                &want[..12],
+                scene.path.display()
+            )));
+        }
+        let grasps = f
+            .grasps
+            .iter()
+            .enumerate()
+            .map(|(i, g)| {
+                crate::error::check_finite(&file, &format!("grasps[{i}]"), g)?;
+                pose_from_xyz_quat_wxyz([g[0], g[1], g[2]], [g[3], g[4], g[5], g[6]])
+                    .map_err(|e| bad(format!("grasps[{i}]: {e}")))
+            })
+            .collect::<Result<Vec<_>>>()?;
+        if let Some(&i) = f.contact.iter().find(|&&i| i >= grasps.len()) {
+            return Err(bad(format!(
+                "contact index {i} beyond the {} grasps",
+                grasps.len()
+            )));
+        }
+        Ok(GraspSet {
+            grasps,
+            contact: f.contact,
+            stats: f.stats,
+            seed: f.seed,
+            options: f.options,
+            geometry_hash: f.geometry_hash,
+            scene: f.scene,
+        })
+    }
+
+    /// Whether this set was made with these options and seed (for cache reuse).
+    pub fn made_with(&self, opts: &GraspOptions, seed: u64) -> bool {
+        &self.options == opts && self.seed == seed
+    }
+}
