@@ -267,3 +267,55 @@ fn ik_finds_the_seed_grasp_and_reports_unreachable_poses() {
         String::from_utf8_lossy(&m.stderr)
     );
 }
+
+#[test]
+fn grasps_writes_reuses_and_refuses_to_overwrite() {
+    let out = tmp("puma.grasps.json");
+    let img = tmp("puma.grasps.png");
+    std::fs::remove_file(&out).ok();
+    std::fs::remove_file(&img).ok();
+    let args = |extra: &[&str]| {
+        let mut c = cage();
+        c.arg("grasps")
+            .arg(scene("puma-cupboard"))
+            .arg("-o")
+            .arg(&out)
+            .args(["--seed", "2", "--size", "50", "--contact-size", "20", "-q"])
+            .args(extra);
+        c
+    };
+    let first = args(&["--image", img.to_str().unwrap()]).output().unwrap();
+    assert_eq!(
+        first.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
+    let text = String::from_utf8_lossy(&first.stdout);
+    assert!(
+        text.contains("explored") && text.contains("contact"),
+        "{text}"
+    );
+    assert_eq!(&std::fs::read(&img).unwrap()[1..4], b"PNG");
+    let bytes = std::fs::read(&out).unwrap();
+    // The same request reuses the file; a different seed is refused without --force.
+    let again = args(&["--format", "json"]).output().unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&again.stdout).unwrap();
+    assert_eq!(v["reused"], true);
+    let mut other = cage();
+    other
+        .arg("grasps")
+        .arg(scene("puma-cupboard"))
+        .arg("-o")
+        .arg(&out)
+        .args(["--seed", "3", "--size", "50", "--contact-size", "20", "-q"]);
+    let refused = other.output().unwrap();
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("--force"));
+    assert_eq!(std::fs::read(&out).unwrap(), bytes, "the file was changed");
+    // One thread gives the same bytes.
+    std::fs::remove_file(&out).ok();
+    let one = args(&["--threads", "1"]).output().unwrap();
+    assert_eq!(one.status.code(), Some(0));
+    assert_eq!(std::fs::read(&out).unwrap(), bytes);
+}

@@ -168,7 +168,8 @@ fn first_contact(
             *m = r + d * u;
         }
         world.place_object(moved, data);
-        if world.placed_hand_in_collision(false, data) {
+        // The hand started free of the whole object; only moving links can touch it now.
+        if world.placed_hand_hits_moving_object(data) {
             return Some(d);
         }
     }
@@ -355,7 +356,7 @@ pub fn contact_test(
             *m = rho[j] + s * opts.epsilon;
         }
         world.place_object(&moved, data);
-        if !world.placed_hand_in_collision(false, data) {
+        if !world.placed_hand_hits_moving_object(data) {
             return false;
         }
     }

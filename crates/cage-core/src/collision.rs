@@ -237,6 +237,8 @@ pub struct CollisionWorld {
     object_local: Vec<Option<Aabb>>,
     /// Obstacles are static: their world AABBs are computed once.
     obstacle_aabbs: Vec<Aabb>,
+    /// Object links (with geometry) that move with the actuated joints.
+    object_moving: Vec<usize>,
     self_pairs: Vec<(usize, usize)>,
     env_pairs: Vec<(usize, usize)>,
     object_pairs: Vec<(usize, usize)>,
@@ -417,7 +419,18 @@ impl CollisionWorld {
                 }
             }
         }
+        let object_moving: Vec<usize> = (0..object.tree.links.len())
+            .filter(|&l| {
+                !object.tree.links[l].colliders.is_empty()
+                    && object
+                        .tree
+                        .active
+                        .iter()
+                        .any(|j| object.tree.is_ancestor(j.link, l))
+            })
+            .collect();
         Ok(CollisionWorld {
+            object_moving,
             robot,
             object,
             obstacles,
@@ -639,6 +652,19 @@ impl CollisionWorld {
                 || (with_environment
                     && (0..self.obstacles.len())
                         .any(|e| placed_hit(body, self.obstacle_body(e), m)))
+        })
+    }
+
+    /// As [`CollisionWorld::placed_hand_in_collision`] without obstacles, against only the
+    /// object links that move with its joints: what can newly touch a still hand while the
+    /// object moves (the caging tests' inner loop).
+    pub fn placed_hand_hits_moving_object(&self, data: &CollisionData) -> bool {
+        let m = self.margin;
+        self.robot.hand.iter().any(|&a| {
+            let body = self.robot_body(data, a);
+            self.object_moving
+                .iter()
+                .any(|&b| placed_hit(body, self.object_body(data, b), m))
         })
     }
 

@@ -136,6 +136,11 @@ pub struct GraspSet {
     pub grasps: Vec<Pose>,
     /// Indices into `grasps` of the contact grasps.
     pub contact: Vec<usize>,
+    /// The object configurations the trees were grown at.
+    pub configurations: Vec<Vec<Real>>,
+    /// Per grasp, (configuration index, node index in that tree): where it was grown and
+    /// which RNG stream ([`robust_stream`]) its robustness test drew from.
+    pub origins: Vec<(usize, usize)>,
     pub stats: GraspStats,
     pub seed: u64,
     pub options: GraspOptions,
@@ -162,9 +167,12 @@ struct GraspFile {
     seed: u64,
     options: GraspOptions,
     stats: GraspStats,
+    configurations: Vec<Vec<Real>>,
     /// [x, y, z, qw, qx, qy, qz] per grasp.
     grasps: Vec<[Real; 7]>,
     contact: Vec<usize>,
+    /// [configuration, node] per grasp.
+    origins: Vec<(usize, usize)>,
 }
 
 /// A hash of everything a grasp set depends on: the hand's shapes and their placement on the
@@ -198,6 +206,12 @@ pub fn geometry_hash(scene: &Scene) -> String {
         .as_bytes(),
     );
     h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// The RNG stream of node `node` of the tree at configuration `configuration` for `seed`
+/// (what its robustness test drew from during generation).
+pub fn robust_stream(seed: u64, configuration: usize, node: usize) -> Pcg64Mcg {
+    stream(seed, configuration as u64, node as u64 + 1)
 }
 
 fn stream(seed: u64, a: u64, b: u64) -> Pcg64Mcg {
@@ -551,11 +565,15 @@ impl GraspSet {
             .filter(|(_, i)| all[**i].1)
             .map(|(k, _)| k)
             .collect();
+        let origins: Vec<(usize, usize)> =
+            chosen.iter().map(|&i| (nodes[i].1, nodes[i].2)).collect();
         stats.kept = grasps.len();
         stats.contact = contact.len();
         Ok(GraspSet {
             grasps,
             contact,
+            configurations: rhos,
+            origins,
             stats,
             seed,
             options: opts.clone(),
@@ -602,6 +620,8 @@ impl GraspSet {
                 })
                 .collect(),
             contact: self.contact.clone(),
+            configurations: self.configurations.clone(),
+            origins: self.origins.clone(),
         };
         serde_json::to_string_pretty(&f).expect("serializable") + "\n"
     }
@@ -661,9 +681,21 @@ impl GraspSet {
                 grasps.len()
             )));
         }
+        if f.origins.len() != grasps.len()
+            || f.origins.iter().any(|(c, _)| *c >= f.configurations.len())
+        {
+            return Err(bad(format!(
+                "{} origins for {} grasps and {} configurations",
+                f.origins.len(),
+                grasps.len(),
+                f.configurations.len()
+            )));
+        }
         Ok(GraspSet {
             grasps,
             contact: f.contact,
+            configurations: f.configurations,
+            origins: f.origins,
             stats: f.stats,
             seed: f.seed,
             options: f.options,

@@ -9,6 +9,7 @@ use std::sync::Arc;
 
 use cage_core::collision::{CollisionData, Group};
 use cage_core::geometry::ShapeKind;
+use cage_core::grasp::{GraspSet, NoProgress};
 use cage_core::ik::{Ik, IkOptions, IkReport, IkSolver, IkWorkspace, Solutions, SolverKind};
 use cage_core::math::{Pose, pose_from_matrix, pose_to_matrix};
 use cage_core::model::{KinData, LoadOptions, RobotModel, RobotOptions};
@@ -732,6 +733,83 @@ impl PyScene {
         )
     }
 
+    /// The cage test of a grasp (4x4 tip pose in the handle frame) at `rho` (default: start):
+    /// a dict {caged, starts_in_collision, escaped, directions: [{direction, blocked_at}], extent}.
+    #[pyo3(signature = (grasp, rho=None))]
+    fn cage_test<'py>(
+        &self,
+        py: Python<'py>,
+        grasp: PyReadonlyArray2<'py, f64>,
+        rho: Option<PyReadonlyArray1<'py, f64>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let g = pose_arg(py, &grasp, "grasp")?;
+        let rho = self.rho_or_start(py, rho)?;
+        let sc = self.scene.clone();
+        let opts = sc.spec.grasps.cage.clone();
+        let v = py.detach(|| {
+            let mut d = sc.world.data();
+            cage_core::caging::cage_test(
+                &sc.world,
+                &g,
+                &rho,
+                &opts,
+                &mut rand_pcg::Pcg64Mcg::new(0xcafe),
+                &mut d,
+            )
+        });
+        py.import("json")?.call_method1(
+            "loads",
+            (serde_json::to_string(&v).map_err(|e| PyException::new_err(e.to_string()))?,),
+        )
+    }
+
+    /// The robustness test: `copies` jittered copies of the grasp all cage (scene's [grasps] options).
+    #[pyo3(signature = (grasp, rho=None, seed=0))]
+    fn robust_test(
+        &self,
+        py: Python<'_>,
+        grasp: PyReadonlyArray2<'_, f64>,
+        rho: Option<PyReadonlyArray1<'_, f64>>,
+        seed: u64,
+    ) -> PyResult<bool> {
+        let g = pose_arg(py, &grasp, "grasp")?;
+        let rho = self.rho_or_start(py, rho)?;
+        let sc = self.scene.clone();
+        Ok(py.detach(|| {
+            let mut d = sc.world.data();
+            let o = &sc.spec.grasps;
+            cage_core::caging::robust_test(
+                &sc.world,
+                &g,
+                &rho,
+                &o.cage,
+                &o.robust,
+                &mut rand_pcg::Pcg64Mcg::new(seed as u128),
+                &mut d,
+            )
+        }))
+    }
+
+    /// The contact test: every ±ε displacement of the object touches the hand.
+    #[pyo3(signature = (grasp, rho=None))]
+    fn contact_test(
+        &self,
+        py: Python<'_>,
+        grasp: PyReadonlyArray2<'_, f64>,
+        rho: Option<PyReadonlyArray1<'_, f64>>,
+    ) -> PyResult<bool> {
+        let g = pose_arg(py, &grasp, "grasp")?;
+        let rho = self.rho_or_start(py, rho)?;
+        let mut d = self.scene.world.data();
+        Ok(cage_core::caging::contact_test(
+            &self.scene.world,
+            &g,
+            &rho,
+            &self.scene.spec.grasps.contact,
+            &mut d,
+        ))
+    }
+
     /// The seed grasp's tip pose in the world at `rho` (default: start), 4x4.
     #[pyo3(signature = (rho=None))]
     fn seed_grasp_in_world<'py>(
@@ -1017,6 +1095,133 @@ impl PyScene {
     }
 }
 
+/// A grasp set: hand (tip-frame) poses in the handle frame, and which are contact grasps.
+#[pyclass(name = "GraspSet", module = "cage", frozen)]
+struct PyGraspSet {
+    set: GraspSet,
+    scene: Arc<Scene>,
+}
+
+#[pymethods]
+impl PyGraspSet {
+    /// Grow the scene's grasp set from its seed grasp (GIL released; `threads` workers, default
+    /// all cores). The same seed gives the same set whatever the thread count.
+    #[staticmethod]
+    #[pyo3(signature = (scene, seed=0, size=None, contact_size=None, threads=None))]
+    fn generate(
+        py: Python<'_>,
+        scene: &PyScene,
+        seed: u64,
+        size: Option<usize>,
+        contact_size: Option<usize>,
+        threads: Option<usize>,
+    ) -> PyResult<Self> {
+        let sc = scene.scene.clone();
+        let mut opts = sc.spec.grasps.clone();
+        if let Some(n) = size {
+            opts.size = n;
+        }
+        if let Some(n) = contact_size {
+            opts.contact_size = n;
+        }
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads.unwrap_or(0))
+            .build()
+            .map_err(|e| PyException::new_err(e.to_string()))?;
+        let set = py
+            .detach(|| pool.install(|| GraspSet::generate(&sc, &opts, seed, &NoProgress)))
+            .py(py)?;
+        Ok(PyGraspSet { set, scene: sc })
+    }
+
+    /// Read a grasp file made for this scene's geometry (refused otherwise, with the reason).
+    #[staticmethod]
+    fn load(py: Python<'_>, scene: &PyScene, path: PathBuf) -> PyResult<Self> {
+        let set = GraspSet::load(&scene.scene, &path).py(py)?;
+        Ok(PyGraspSet {
+            set,
+            scene: scene.scene.clone(),
+        })
+    }
+
+    /// Write the set (versioned JSON, quaternions w, x, y, z).
+    fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        self.set.save(&self.scene, &path).py(py)
+    }
+
+    /// The grasps as an (N, 4, 4) array of tip poses in the handle frame.
+    #[getter]
+    fn poses<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray3<f64>> {
+        let n = self.set.grasps.len();
+        let mut out = Array3::zeros((n, 4, 4));
+        for (i, g) in self.set.grasps.iter().enumerate() {
+            out.slice_mut(numpy::ndarray::s![i, .., ..])
+                .assign(&matrix_array(g));
+        }
+        out.into_pyarray(py)
+    }
+
+    /// Indices of the contact grasps.
+    #[getter]
+    fn contact<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
+        Array1::from(
+            self.set
+                .contact
+                .iter()
+                .map(|&i| i as i64)
+                .collect::<Vec<_>>(),
+        )
+        .into_pyarray(py)
+    }
+
+    /// Counts from generation (explored, caging, robust_tested, robust, contact_candidates, kept, contact).
+    #[getter]
+    fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        py.import("json")?.call_method1(
+            "loads",
+            (serde_json::to_string(&self.set.stats)
+                .map_err(|e| PyException::new_err(e.to_string()))?,),
+        )
+    }
+
+    #[getter]
+    fn seed(&self) -> u64 {
+        self.set.seed
+    }
+
+    /// The object configurations the trees were grown at, as a (C, k) array.
+    #[getter]
+    fn configurations<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let c = &self.set.configurations;
+        let k = c.first().map(|r| r.len()).unwrap_or(0);
+        Array2::from_shape_fn((c.len(), k), |(i, j)| c[i][j]).into_pyarray(py)
+    }
+
+    /// Per grasp, (configuration index, node index) where it was grown: an (N, 2) array.
+    #[getter]
+    fn origins<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<i64>> {
+        let o = &self.set.origins;
+        Array2::from_shape_fn((o.len(), 2), |(i, j)| {
+            if j == 0 { o[i].0 as i64 } else { o[i].1 as i64 }
+        })
+        .into_pyarray(py)
+    }
+
+    fn __len__(&self) -> usize {
+        self.set.grasps.len()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "GraspSet(scene={:?}, grasps={}, contact={}, seed={})",
+            self.set.scene,
+            self.set.grasps.len(),
+            self.set.contact.len(),
+            self.set.seed
+        )
+    }
+}
+
 /// Convert a 4x4 pose to (xyz, quaternion w, x, y, z) — the order cage uses everywhere.
 #[pyfunction]
 fn matrix_to_xyz_quat_wxyz(
@@ -1068,6 +1273,7 @@ fn _cage(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyRobot>()?;
     m.add_class::<PyScene>()?;
     m.add_class::<PyIkResult>()?;
+    m.add_class::<PyGraspSet>()?;
     m.add_function(wrap_pyfunction!(matrix_to_xyz_quat_wxyz, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

@@ -14,6 +14,7 @@ Every error raised for bad input derives from :class:`cage.CageError`.
 from ._cage import (
     CageError,
     CageIOError,
+    GraspSet,
     IkResult,
     InvalidValueError,
     MeshError,
@@ -30,6 +31,7 @@ from ._cage import (
 __all__ = [
     "CageError",
     "CageIOError",
+    "GraspSet",
     "IkResult",
     "InvalidValueError",
     "MeshError",

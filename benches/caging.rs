@@ -1,0 +1,70 @@
+//! The cage test on the WAM cabinet handle and full grasp-set generation per scene.
+//! Run: `cargo bench --bench caging`.
+
+use std::hint::black_box;
+use std::path::PathBuf;
+
+use cage::caging::{CageOptions, RobustOptions, cage_test, cages, robust_test};
+use cage::grasp::{GraspSet, NoProgress};
+use cage::scene::{Scene, SceneOptions};
+use criterion::{Criterion, criterion_group, criterion_main};
+use rand::SeedableRng;
+
+fn scene(name: &str) -> Scene {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("assets/scenes")
+        .join(format!("{name}.toml"));
+    Scene::load(p, &SceneOptions::default()).unwrap()
+}
+
+fn caging(c: &mut Criterion) {
+    let s = scene("wam-easy");
+    let mut d = s.world.data();
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(1);
+    let rho = vec![0.785];
+    let o = CageOptions::default();
+    c.bench_function("cage_test/wam-easy/seed", |b| {
+        b.iter(|| black_box(cages(&s.world, &s.seed_grasp, &rho, &o, &mut rng, &mut d)))
+    });
+    c.bench_function("cage_verdict/wam-easy/seed", |b| {
+        b.iter(|| black_box(cage_test(&s.world, &s.seed_grasp, &rho, &o, &mut rng, &mut d).caged))
+    });
+    c.bench_function("robust_test/wam-easy/seed", |b| {
+        b.iter(|| {
+            black_box(robust_test(
+                &s.world,
+                &s.seed_grasp,
+                &rho,
+                &o,
+                &RobustOptions::default(),
+                &mut rng,
+                &mut d,
+            ))
+        })
+    });
+    let mut g = c.benchmark_group("grasp_set");
+    g.sample_size(10);
+    for name in [
+        "wam-easy",
+        "wam-harder",
+        "puma-cupboard",
+        "manus-door",
+        "panda-drawer",
+    ] {
+        let s = scene(name);
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                black_box(
+                    GraspSet::generate(&s, &s.spec.grasps, 7, &NoProgress)
+                        .unwrap()
+                        .grasps
+                        .len(),
+                )
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, caging);
+criterion_main!(benches);
