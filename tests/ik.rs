@@ -276,9 +276,12 @@ fn sample_stays_near_and_varies() {
 
 #[test]
 fn collision_aware_solutions_are_collision_free() {
+    // The Puma straight in front of the cupboard (at the world origin): some branches of the
+    // seed grasp's IK put the arm into the pedestal or the door, some do not.
     let s = scene("puma-cupboard");
+    let base = Pose::identity();
     let mut d = s.object.data();
-    let target = s.base_pose.inverse() * s.grasp_in_world(&s.seed_grasp, &s.start, &mut d);
+    let target = base.inverse() * s.grasp_in_world(&s.seed_grasp, &s.start, &mut d);
     let mut ws = IkWorkspace::new(&s.robot);
     let (mut all, mut free) = (Solutions::new(6), Solutions::new(6));
     s.ik()
@@ -288,7 +291,7 @@ fn collision_aware_solutions_are_collision_free() {
     s.ik().unwrap().solve_all(
         &target,
         &mut ws,
-        &mut collision_free(&s.world, &s.base_pose, &s.start, &mut cd),
+        &mut collision_free(&s.world, &base, &s.start, &mut cd),
         &mut free,
     );
     assert!(
@@ -299,10 +302,10 @@ fn collision_aware_solutions_are_collision_free() {
     );
     let mut cd = s.world.data();
     for q in free.iter() {
-        assert!(!s.world.in_collision(&s.base_pose, q, &s.start, &mut cd));
+        assert!(!s.world.in_collision(&base, q, &s.start, &mut cd));
     }
     for q in all.iter().filter(|q| !free.iter().any(|f| f == *q)) {
-        assert!(s.world.in_collision(&s.base_pose, q, &s.start, &mut cd));
+        assert!(s.world.in_collision(&base, q, &s.start, &mut cd));
     }
 }
 

@@ -82,3 +82,43 @@ fn models_are_shareable_across_threads() {
     assert_send_sync::<cage::collision::CollisionWorld>();
     assert_send_sync::<Scene>();
 }
+
+/// Algorithm 1's feasibility pass at the nominal base: at every step of the task some grasp of
+/// the bundled set (a contact grasp at the goal) has a collision-free IK solution. Holds for
+/// four scenes; the Manus door is feasible this way only to about 60 degrees (see
+/// docs/decisions.md), which the planner work has to take up.
+#[test]
+fn every_step_has_a_reachable_grasp_at_the_nominal_base() {
+    use cage::grasp::GraspSet;
+    use cage::ik::{IkWorkspace, collision_free};
+    for name in ["wam-easy", "wam-harder", "puma-cupboard", "panda-drawer"] {
+        let s = Scene::load(scene_path(name), &SceneOptions::default()).unwrap();
+        let set = GraspSet::load(&s, &GraspSet::cache_path(&s)).unwrap();
+        let ik = s.ik().unwrap();
+        let n = ((s.goal[0] - s.start[0]).abs() / s.spec.task.step).ceil() as usize;
+        let mut ws = IkWorkspace::new(&s.robot);
+        let mut q = vec![0.0; s.robot.dof()];
+        for i in 0..=n {
+            let rho = vec![s.start[0] + (s.goal[0] - s.start[0]) * i as f64 / n as f64];
+            let task = s.object.task_frame(&rho, &mut s.object.data());
+            let mut cd = s.world.data();
+            let mut free = collision_free(&s.world, &s.base_pose, &rho, &mut cd);
+            let found = set
+                .grasps
+                .iter()
+                .enumerate()
+                .filter(|(k, _)| i < n || set.contact.contains(k))
+                .any(|(_, g)| {
+                    let target = s.base_pose.inverse() * task * g;
+                    cage::ik::IkSolver::solve_near(
+                        &**ik, &target, &s.home, &mut ws, &mut free, &mut q,
+                    )
+                    .solved
+                });
+            assert!(
+                found,
+                "{name}: no grasp reachable collision-free at step {i} of {n} (rho = {rho:?})"
+            );
+        }
+    }
+}

@@ -59,18 +59,22 @@ def test_batch_equals_single_and_all_contains_near():
 
 
 def test_scene_level_ik_is_world_frame_and_collision_aware():
-    s = cage.Scene.load(scene_path("puma-cupboard"))
+    # WAM-harder at the start: some arm configurations reaching the seed grasp hit the wall,
+    # the counter or the cabinet, some do not.
+    s = cage.Scene.load(scene_path("wam-harder"))
     target = s.seed_grasp_in_world()
     free = s.ik_all(target, collision_free=True)
     every = s.ik_all(target)
     assert 0 < len(free) < len(every)
     for q in free:
         assert not s.in_collision(q)
+    for q in every[:40]:
+        if not any(np.array_equal(q, f) for f in free):
+            assert s.in_collision(q)
         np.testing.assert_allclose(s.robot.fk(q, s.base_pose)[s.robot.link_names.index(s.robot.tip_link)], target, atol=1e-9)
     near = s.ik_near(target, collision_free=True)
     assert near.solved and not s.in_collision(near.q)
-    wam = cage.Scene.load(scene_path("wam-easy"))
-    assert wam.robot.ik_solver == "analytic" and wam.robot.ik_free_joints == ["wam_joint3"]
+    assert s.robot.ik_solver == "analytic" and s.robot.ik_free_joints == ["wam_joint3"]
 
 
 def test_unreachable_and_bad_input():

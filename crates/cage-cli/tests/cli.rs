@@ -94,8 +94,12 @@ fn colliding_configuration_is_a_negative_result() {
     // colliding pair named.
     let text = std::fs::read_to_string(scene("puma-cupboard")).unwrap();
     let text = text.replace(
-        "base_pose = { xyz = [0.0, 0.0, 0.0] }",
-        "base_pose = { xyz = [0.0, 0.0, 0.0] }\nhome = [0.0, -0.7, 0.0, 0.0, 0.0, 0.0]",
+        "preshape = { claw_finger_left_joint = 0.0 }",
+        "preshape = { claw_finger_left_joint = 0.0 }\nhome = [0.0, -0.7, 0.0, 0.0, 0.0, 0.0]",
+    );
+    assert!(
+        text.contains("home = [0.0, -0.7"),
+        "the scene edit did not apply"
     );
     let dir = scene("puma-cupboard").parent().unwrap().to_path_buf();
     let p = dir.join(format!("tmp-colliding-{}.toml", std::process::id()));
