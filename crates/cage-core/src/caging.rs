@@ -248,7 +248,7 @@ pub fn cage_test(
     }
 }
 
-/// Whether the grasp cages (boolean form of [`cage_test`], with early exit).
+/// Whether the grasp cages: [`cage_test`]'s verdict alone (it stops at the first escape).
 pub fn cages(
     world: &CollisionWorld,
     g: &Pose,
@@ -257,32 +257,7 @@ pub fn cages(
     rng: &mut Pcg64Mcg,
     data: &mut CollisionData,
 ) -> bool {
-    let k = rho.len();
-    if !place(world, g, rho, data) {
-        return false;
-    }
-    let mut moved = vec![0.0; k];
-    let mut d = vec![0.0; k];
-    for j in 0..k {
-        for s in [1.0, -1.0] {
-            d.iter_mut().for_each(|x| *x = 0.0);
-            d[j] = s;
-            if first_contact(world, rho, &d, opts, data, &mut moved).is_none() {
-                return false;
-            }
-        }
-    }
-    if k > 1 {
-        for _ in 0..opts.random_directions {
-            d.iter_mut().for_each(|x| *x = rng.random_range(-1.0..1.0));
-            let n = d.iter().map(|x| x * x).sum::<Real>().sqrt().max(1e-12);
-            d.iter_mut().for_each(|x| *x /= n);
-            if first_contact(world, rho, &d, opts, data, &mut moved).is_none() {
-                return false;
-            }
-        }
-    }
-    true
+    cage_test(world, g, rho, opts, rng, data).caged
 }
 
 /// A jittered copy of `g`: translation ± `translation` per coordinate, each quaternion

@@ -639,6 +639,23 @@ impl PyScene {
         self.scene.object.check_rho(&rho, "rho").py(py)?;
         Ok(rho)
     }
+    /// Checked joints, rho (default: start) and base (default: nominal) for one call.
+    fn q_rho_base(
+        &self,
+        py: Python<'_>,
+        q: &PyReadonlyArray1<'_, f64>,
+        rho: Option<PyReadonlyArray1<'_, f64>>,
+        base: Option<PyReadonlyArray2<'_, f64>>,
+    ) -> PyResult<(Vec<f64>, Vec<f64>, Pose)> {
+        let q = vec_arg(q);
+        self.scene.robot.tree.check_q(&q, "q").py(py)?;
+        Ok((
+            q,
+            self.rho_or_start(py, rho)?,
+            self.base_or_nominal(py, base)?,
+        ))
+    }
+
     fn base_or_nominal(
         &self,
         py: Python<'_>,
@@ -889,10 +906,7 @@ impl PyScene {
         rho: Option<PyReadonlyArray1<'_, f64>>,
         base: Option<PyReadonlyArray2<'_, f64>>,
     ) -> PyResult<bool> {
-        let q = vec_arg(&q);
-        self.scene.robot.tree.check_q(&q, "q").py(py)?;
-        let rho = self.rho_or_start(py, rho)?;
-        let base = self.base_or_nominal(py, base)?;
+        let (q, rho, base) = self.q_rho_base(py, &q, rho, base)?;
         let mut data = self.scene.world.data();
         Ok(self.scene.world.in_collision(&base, &q, &rho, &mut data))
     }
@@ -944,10 +958,7 @@ impl PyScene {
         rho: Option<PyReadonlyArray1<'py, f64>>,
         base: Option<PyReadonlyArray2<'py, f64>>,
     ) -> PyResult<Bound<'py, PyList>> {
-        let q = vec_arg(&q);
-        self.scene.robot.tree.check_q(&q, "q").py(py)?;
-        let rho = self.rho_or_start(py, rho)?;
-        let base = self.base_or_nominal(py, base)?;
+        let (q, rho, base) = self.q_rho_base(py, &q, rho, base)?;
         let mut data = self.scene.world.data();
         let r = self.scene.world.report(&base, &q, &rho, &mut data);
         let list = PyList::empty(py);
@@ -974,10 +985,7 @@ impl PyScene {
         rho: Option<PyReadonlyArray1<'py, f64>>,
         base: Option<PyReadonlyArray2<'py, f64>>,
     ) -> PyResult<Bound<'py, PyList>> {
-        let q = vec_arg(&q);
-        self.scene.robot.tree.check_q(&q, "q").py(py)?;
-        let rho = self.rho_or_start(py, rho)?;
-        let base = self.base_or_nominal(py, base)?;
+        let (q, rho, base) = self.q_rho_base(py, &q, rho, base)?;
         let mut data = self.scene.world.data();
         self.scene.world.place(&base, &q, &rho, &mut data);
         let list = PyList::empty(py);
