@@ -2,7 +2,7 @@
 //!
 //! Modules: [`caging`] (the cage, robustness and contact tests), [`math`] (poses, conventions), [`error`], [`grasp`] (grasp sets: generation, files), [`geometry`] (shapes, meshes,
 //! `package://`), [`model`] (URDF → kinematic trees, robots, FK, Jacobians), [`object`]
-//! (articulated objects), [`ik`] (inverse kinematics), [`collision`] (the collision world and its queries), [`scene`]
+//! (articulated objects), [`planning`] (plans, the validator, plan files), [`ik`] (inverse kinematics), [`collision`] (the collision world and its queries), [`scene`]
 //! (scene files), [`render`] (orthographic pictures).
 pub mod caging;
 pub mod collision;
@@ -13,6 +13,7 @@ pub mod ik;
 pub mod math;
 pub mod model;
 pub mod object;
+pub mod planning;
 pub mod render;
 pub mod scene;
 

@@ -1,0 +1,120 @@
+//! Plan files: versioned JSON (everything needed to replay and re-validate a plan) and CSV
+//! (one row per step, a header naming every column).
+
+use serde::{Deserialize, Serialize};
+
+use super::{Plan, PlanStats, PlanStatus, Step};
+use crate::error::{Error, Result};
+use crate::math::{Real, pose_from_xyz_quat_wxyz, quat_wxyz};
+
+const FORMAT: &str = "cage-plan";
+const VERSION: u32 = 1;
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PlanFile {
+    format: String,
+    version: u32,
+    cage_version: String,
+    planner: String,
+    seed: u64,
+    /// {"status": "solved"} or {"status": "no_solution", "reason": "..."} (also timeout,
+    /// invalid_start).
+    result: PlanStatus,
+    stats: PlanStats,
+    /// The base link's pose in the world: [x, y, z, qw, qx, qy, qz].
+    base: [Real; 7],
+    joint_names: Vec<String>,
+    /// n × dof
+    q: Vec<Vec<Real>>,
+    /// n × k
+    rho: Vec<Vec<Real>>,
+    /// Index into the grasp set, per step.
+    grasp: Vec<usize>,
+}
+
+impl Plan {
+    /// The versioned JSON text.
+    pub fn to_json(&self) -> String {
+        let t = self.base.translation.vector;
+        let q = quat_wxyz(&self.base);
+        let f = PlanFile {
+            format: FORMAT.into(),
+            version: VERSION,
+            cage_version: env!("CARGO_PKG_VERSION").into(),
+            planner: self.planner.clone(),
+            seed: self.seed,
+            result: self.status.clone(),
+            stats: self.stats.clone(),
+            base: [t.x, t.y, t.z, q[0], q[1], q[2], q[3]],
+            joint_names: self.joint_names.clone(),
+            q: self.steps.iter().map(|s| s.q.clone()).collect(),
+            rho: self.steps.iter().map(|s| s.rho.clone()).collect(),
+            grasp: self.steps.iter().map(|s| s.grasp).collect(),
+        };
+        serde_json::to_string_pretty(&f).expect("serializable") + "\n"
+    }
+
+    /// Reads the JSON text of [`Plan::to_json`]; `file` names it in errors.
+    pub fn from_json(text: &str, file: &str) -> Result<Plan> {
+        let f: PlanFile = serde_json::from_str(text).map_err(|e| Error::Scene {
+            file: file.into(),
+            message: format!("not a plan file: {e}"),
+        })?;
+        let bad = |message: String| Error::Invalid {
+            what: format!("plan file {file}"),
+            message,
+        };
+        if f.format != FORMAT || f.version != VERSION {
+            return Err(bad(format!(
+                "format `{}` version {} (this cage reads `{FORMAT}` version {VERSION})",
+                f.format, f.version
+            )));
+        }
+        if f.q.len() != f.rho.len() || f.q.len() != f.grasp.len() {
+            return Err(bad(format!(
+                "{} q rows, {} rho rows, {} grasp indices",
+                f.q.len(),
+                f.rho.len(),
+                f.grasp.len()
+            )));
+        }
+        let b = f.base;
+        let base = pose_from_xyz_quat_wxyz([b[0], b[1], b[2]], [b[3], b[4], b[5], b[6]])
+            .map_err(|e| bad(format!("base: {e}")))?;
+        let steps =
+            f.q.into_iter()
+                .zip(f.rho)
+                .zip(f.grasp)
+                .map(|((q, rho), grasp)| Step { rho, q, grasp })
+                .collect();
+        Ok(Plan {
+            status: f.result,
+            steps,
+            base,
+            joint_names: f.joint_names,
+            planner: f.planner,
+            seed: f.seed,
+            stats: f.stats,
+        })
+    }
+
+    /// CSV: `step, <object joints>, <arm joints>, grasp`, one row per step.
+    pub fn to_csv(&self, object_joints: &[String]) -> String {
+        let mut s = String::from("step");
+        for n in object_joints.iter().chain(&self.joint_names) {
+            s.push(',');
+            s.push_str(n);
+        }
+        s.push_str(",grasp\n");
+        for (i, st) in self.steps.iter().enumerate() {
+            s.push_str(&i.to_string());
+            for v in st.rho.iter().chain(&st.q) {
+                s.push(',');
+                s.push_str(&v.to_string());
+            }
+            s.push_str(&format!(",{}\n", st.grasp));
+        }
+        s
+    }
+}

@@ -1,0 +1,126 @@
+//! Planning with caging grasps: plan types, the independent validator, plan files.
+//!
+//! Entry points: [`Plan`] (steps of object configuration, arm configuration, grasp index),
+//! [`PlanStatus`], [`PlanStats`], [`Termination`] (expansions, time, cancel flag),
+//! [`validate`] with [`ValidationOptions`] → [`Report`], [`Plan::to_json`] /
+//! [`Plan::from_json`] / [`Plan::to_csv`]. The planners themselves (discrete search,
+//! Randomized A*, the fixed-grasp baseline) build on these.
+
+mod file;
+mod validate;
+
+pub use validate::{Failure, FailureKind, Report, ValidationOptions, validate};
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use serde::{Deserialize, Serialize};
+
+use crate::math::{Pose, Real};
+
+/// When a planner stops: after `max_expansions`, after `time_limit`, or when `cancel` is set
+/// (e.g. from a Ctrl-C handler on another thread). Whichever comes first.
+#[derive(Debug, Clone)]
+pub struct Termination {
+    pub max_expansions: Option<usize>,
+    pub time_limit: Option<Duration>,
+    pub cancel: Arc<AtomicBool>,
+    started: Instant,
+}
+
+impl Termination {
+    pub fn new(max_expansions: Option<usize>, time_limit: Option<Duration>) -> Self {
+        Termination {
+            max_expansions,
+            time_limit,
+            cancel: Arc::new(AtomicBool::new(false)),
+            started: Instant::now(),
+        }
+    }
+
+    /// Restarts the clock (call when planning begins).
+    pub fn start(&mut self) {
+        self.started = Instant::now();
+    }
+
+    /// Why to stop now, if at all, given the expansions done so far.
+    pub fn reached(&self, expansions: usize) -> Option<StopReason> {
+        if self.cancel.load(Ordering::Relaxed) {
+            return Some(StopReason::Cancelled);
+        }
+        if self.max_expansions.is_some_and(|m| expansions >= m) {
+            return Some(StopReason::Expansions);
+        }
+        if self.time_limit.is_some_and(|t| self.started.elapsed() >= t) {
+            return Some(StopReason::Time);
+        }
+        None
+    }
+}
+
+/// Which termination condition fired.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopReason {
+    Expansions,
+    Time,
+    Cancelled,
+}
+
+/// A planner's outcome. Failing to find a plan is a status with a reason, not an error.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "status", rename_all = "snake_case")]
+pub enum PlanStatus {
+    Solved,
+    NoSolution { reason: String },
+    Timeout { reason: String },
+    InvalidStart { reason: String },
+}
+
+impl PlanStatus {
+    pub fn is_solved(&self) -> bool {
+        matches!(self, PlanStatus::Solved)
+    }
+}
+
+/// Counters of one planning run.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct PlanStats {
+    pub expansions: usize,
+    pub ik_calls: usize,
+    pub collision_checks: usize,
+    pub seconds: Real,
+}
+
+/// One step of a plan: the object at `rho`, the arm at `q`, the hand at grasp `grasp` of the
+/// grasp set (T_rho · g_grasp = FK(q)).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Step {
+    pub rho: Vec<Real>,
+    pub q: Vec<Real>,
+    pub grasp: usize,
+}
+
+/// A plan: the steps start to goal, with the base pose it was planned for.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    pub status: PlanStatus,
+    pub steps: Vec<Step>,
+    /// Pose of the robot's base link in the world.
+    pub base: Pose,
+    pub joint_names: Vec<String>,
+    pub planner: String,
+    pub seed: u64,
+    pub stats: PlanStats,
+}
+
+impl Plan {
+    /// Number of times the grasp changes along the plan.
+    pub fn grasp_switches(&self) -> usize {
+        self.steps
+            .windows(2)
+            .filter(|w| w[0].grasp != w[1].grasp)
+            .count()
+    }
+}
