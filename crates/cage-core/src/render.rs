@@ -67,6 +67,8 @@ pub struct Layer<'a> {
     pub fill: &'static str,
     pub stroke: &'static str,
     pub opacity: Real,
+    /// The hand drawn alone at a grasp (not part of the placed robot).
+    pub ghost: bool,
 }
 
 /// Colours by group (and the hand and handle, which matter most here).
@@ -429,6 +431,7 @@ pub fn scene_layers<'a>(
                 fill,
                 stroke,
                 opacity,
+                ghost: false,
             }
         })
         .collect();
@@ -443,9 +446,10 @@ pub fn scene_layers<'a>(
                         kind: &c.spec.kind,
                         pose: pose * c.spec.origin,
                     },
-                    fill: GHOST_FILL,
+                    fill: "#2e86de",
                     stroke: "#1b4f8a",
                     opacity: 0.55,
+                    ghost: true,
                 });
             }
         }
@@ -489,7 +493,7 @@ pub fn scene_picture(
         .then(|| scene.grasp_in_world(&scene.seed_grasp, rho, &mut scene.object.data()));
     let mut layers = scene_layers(&scene.world, &data, ghost.as_ref());
     if opts.hand_only {
-        layers.retain(|l| l.shape.group == Group::Object || l.fill == GHOST_FILL);
+        layers.retain(|l| l.shape.group == Group::Object || l.ghost);
     }
     let round = |v: &[Real]| {
         v.iter()
@@ -505,8 +509,6 @@ pub fn scene_picture(
     );
     Ok(render_svg(&layers, &opts.views, &title))
 }
-
-const GHOST_FILL: &str = "#2e86de";
 
 /// A picture of a grasp set around the handle at `rho` (the paper's Figs. 1 and 3): the object
 /// near the handle, each grasp's tip position as a dot (contact grasps green, the others
@@ -525,7 +527,7 @@ pub fn grasp_picture(
     let task = data.object_poses()[scene.object.handle];
     let ghost = task * scene.seed_grasp;
     let mut layers = scene_layers(&scene.world, &data, Some(&ghost));
-    layers.retain(|l| l.shape.group == Group::Object || l.fill == GHOST_FILL);
+    layers.retain(|l| l.shape.group == Group::Object || l.ghost);
     let mut markers: Vec<Marker> = set
         .grasps
         .iter()
