@@ -3,43 +3,43 @@
 <robot name="cupboard">
   <link name="cupboard">
     <collision>
-      <origin xyz="-0.175 0.241 0.3" rpy="0 0 0"/>
+      <origin xyz="-0.175 0.17099999999999999 0.3" rpy="0 0 0"/>
       <geometry><box size="0.35 0.018 0.6"/></geometry>
     </collision>
     <collision>
-      <origin xyz="-0.175 -0.241 0.3" rpy="0 0 0"/>
+      <origin xyz="-0.175 -0.17099999999999999 0.3" rpy="0 0 0"/>
       <geometry><box size="0.35 0.018 0.6"/></geometry>
     </collision>
     <collision>
       <origin xyz="-0.175 0 0.009" rpy="0 0 0"/>
-      <geometry><box size="0.35 0.5 0.018"/></geometry>
+      <geometry><box size="0.35 0.36 0.018"/></geometry>
     </collision>
     <collision>
       <origin xyz="-0.175 0 0.591" rpy="0 0 0"/>
-      <geometry><box size="0.35 0.5 0.018"/></geometry>
+      <geometry><box size="0.35 0.36 0.018"/></geometry>
     </collision>
     <collision>
       <origin xyz="-0.345 0 0.3" rpy="0 0 0"/>
-      <geometry><box size="0.01 0.5 0.6"/></geometry>
+      <geometry><box size="0.01 0.36 0.6"/></geometry>
     </collision>
   </link>
   <joint name="cupboard_hinge" type="revolute">
     <parent link="cupboard"/>
     <child link="cupboard_door"/>
-    <origin xyz="0 -0.25 0" rpy="0 0 0"/>
+    <origin xyz="0 -0.18 0" rpy="0 0 0"/>
     <axis xyz="0 0 -1.0"/>
     <limit lower="0" upper="2.0943951023931953" effort="100" velocity="2"/>
   </joint>
   <link name="cupboard_door">
     <collision>
-      <origin xyz="0.01 0.25 0.3" rpy="0 0 0"/>
-      <geometry><box size="0.02 0.5 0.6"/></geometry>
+      <origin xyz="0.01 0.18 0.3" rpy="0 0 0"/>
+      <geometry><box size="0.02 0.36 0.6"/></geometry>
     </collision>
   </link>
   <joint name="cupboard_handle_joint" type="fixed">
     <parent link="cupboard_door"/>
     <child link="cupboard_handle"/>
-    <origin xyz="0.07 0.44 0.3" rpy="0 0 0"/>
+    <origin xyz="0.07 0.3 0.3" rpy="0 0 0"/>
   </joint>
   <link name="cupboard_handle">
     <collision>

@@ -372,7 +372,7 @@ def door():
 
 def cupboard():
     u = Urdf("cupboard", "Wall cupboard with one door and a vertical bar handle. Frame: x out of the door, z up, origin at the carcass bottom centre; hinge on the -y edge. Handle frame at the bar centre")
-    d, wdt, ht = 0.35, 0.5, 0.6
+    d, wdt, ht = 0.35, 0.36, 0.6
     u.link("cupboard", [
         box((d, 0.018, ht), (-d / 2, wdt / 2 - 0.009, ht / 2)),
         box((d, 0.018, ht), (-d / 2, -wdt / 2 + 0.009, ht / 2)),

@@ -247,6 +247,9 @@ pub struct SceneFile {
     /// Grasp-set generation options (see [`crate::grasp::GraspOptions`]).
     #[serde(default)]
     pub grasps: crate::grasp::GraspOptions,
+    /// Planner options (see [`crate::planning::PlannerOptions`]).
+    #[serde(default)]
+    pub planner: crate::planning::PlannerOptions,
 }
 
 /// Options that come from outside the scene file (CLI flags, Python arguments).
@@ -405,6 +408,9 @@ impl Scene {
         spec.grasps
             .validate()
             .map_err(|e| in_section(e, &file, "grasps"))?;
+        spec.planner
+            .validate(robot.dof())
+            .map_err(|e| in_section(e, &file, "planner"))?;
         let ik = if robot.dof() >= 6 {
             Some(Arc::new(Ik::new(robot.clone(), &spec.ik).map_err(ik_err)?))
         } else {

@@ -283,16 +283,33 @@ impl SphericalWristIk {
             .collect()
     }
 
-    fn best_near(&self, seed: &[Real], sols: &Solutions, out: &mut [Real]) -> bool {
-        let best = sols
-            .iter()
-            .min_by(|a, b| dist2(a, seed).total_cmp(&dist2(b, seed)));
-        if let Some(b) = best {
-            out.copy_from_slice(b);
-            true
-        } else {
-            false
+    /// The accepted solution nearest `seed` (within the near window, if set): candidates
+    /// are tried nearest first, so the filter (a collision check) runs as rarely as possible.
+    fn best_near(
+        &self,
+        seed: &[Real],
+        sols: &Solutions,
+        accept: &mut Accept<'_>,
+        out: &mut [Real],
+    ) -> bool {
+        let limit = self.opts.near_window.map_or(Real::INFINITY, |w| w * w);
+        let mut order: [(Real, usize); 64] = [(0.0, 0); 64];
+        let n = sols.len().min(64);
+        for (i, slot) in order.iter_mut().enumerate().take(n) {
+            *slot = (dist2(sols.get(i), seed), i);
         }
+        let order = &mut order[..n];
+        order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        for &(d, i) in order.iter() {
+            if d > limit {
+                break;
+            }
+            if accept(sols.get(i)) {
+                out.copy_from_slice(sols.get(i));
+                return true;
+            }
+        }
+        false
     }
 
     fn report(
@@ -393,24 +410,30 @@ impl IkSolver for SphericalWristIk {
             // Free joint at the seed's value first, then further out in both directions.
             let j = &self.model.tree.active[f];
             let mut found = false;
-            for k in 0..=((j.upper - j.lower) / self.opts.free_step) as usize {
+            let range = self
+                .opts
+                .near_window
+                .unwrap_or(j.upper - j.lower)
+                .min(j.upper - j.lower);
+            for k in 0..=(range / self.opts.free_step) as usize {
                 for s in [1.0, -1.0] {
                     let v = seed_c[f] + s * k as Real * self.opts.free_step;
                     if v < j.lower || v > j.upper || (k == 0 && s < 0.0) {
                         continue;
                     }
                     q_ref[f] = v;
-                    self.solve_at_free(target, &q_ref, ws, accept, &mut sols);
+                    self.solve_at_free(target, &q_ref, ws, &mut |_| true, &mut sols);
                 }
-                if !sols.is_empty() {
-                    found = self.best_near(&seed_c, &sols, out);
+                if !sols.is_empty() && self.best_near(&seed_c, &sols, accept, out) {
+                    found = true;
                     break;
                 }
+                sols.clear();
             }
             found
         } else {
-            self.solve_at_free(target, &q_ref, ws, accept, &mut sols);
-            self.best_near(&seed_c, &sols, out)
+            self.solve_at_free(target, &q_ref, ws, &mut |_| true, &mut sols);
+            self.best_near(&seed_c, &sols, accept, out)
         };
         ws.scratch = sols;
         if !found && let Some(num) = &self.fallback {
@@ -440,8 +463,8 @@ impl IkSolver for SphericalWristIk {
                 let r = self.opts.sample_radius;
                 q_ref[f] = (near_c[f] + rng.random_range(-r..=r)).clamp(j.lower, j.upper);
             }
-            self.solve_at_free(target, &q_ref, ws, accept, &mut sols);
-            if self.best_near(&near_c, &sols, out) {
+            self.solve_at_free(target, &q_ref, ws, &mut |_| true, &mut sols);
+            if self.best_near(&near_c, &sols, accept, out) {
                 found = true;
                 break;
             }

@@ -65,6 +65,9 @@ pub struct IkOptions {
     pub sample_radius: Real,
     /// [24] Numeric attempts per free-joint value in `solve_all` (6-DOF numeric: 24 × 8).
     pub all_attempts: usize,
+    /// [none: the whole range] How far from the seed (rad) `solve_near` sweeps a free joint;
+    /// the planners set it to their continuity bound, beyond which no answer is of use.
+    pub near_window: Option<Real>,
 }
 
 impl Default for IkOptions {
@@ -80,6 +83,7 @@ impl Default for IkOptions {
             dedup_tolerance: 1e-4,
             sample_radius: 0.25,
             all_attempts: 24,
+            near_window: None,
         }
     }
 }
@@ -116,6 +120,9 @@ impl IkOptions {
             std::f64::consts::PI,
         )?;
         check("max_iterations", self.max_iterations as Real, 1.0, 1e6)?;
+        if let Some(w) = self.near_window {
+            check("near_window", w, 0.0, 100.0)?;
+        }
         Ok(())
     }
 }

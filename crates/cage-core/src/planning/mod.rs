@@ -1,15 +1,66 @@
-//! Planning with caging grasps: plan types, the independent validator, plan files.
+//! Planning with caging grasps: the planners, plan types, the independent validator, plan
+//! files.
 //!
-//! Entry points: [`Plan`] (steps of object configuration, arm configuration, grasp index),
-//! [`PlanStatus`], [`PlanStats`], [`Termination`] (expansions, time, cancel flag),
-//! [`validate`] with [`ValidationOptions`] → [`Report`], [`Plan::to_json`] /
-//! [`Plan::from_json`] / [`Plan::to_csv`]. The planners themselves (discrete search,
-//! Randomized A*, the fixed-grasp baseline) build on these.
+//! Entry points: [`plan`] (one run of a [`PlannerKind`] — discrete search, Randomized A*
+//! or the fixed-grasp baseline — for a [`PlanRequest`] with [`PlannerOptions`]) →
+//! [`Plan`] (the result: [`PlanStatus`], steps of object configuration, arm configuration
+//! and grasp index, [`PlanStats`]); [`Termination`] (expansions, time, cancel flag);
+//! [`validate`] with [`ValidationOptions`] → [`Report`]; [`Plan::to_json`] /
+//! [`Plan::from_json`] / [`Plan::to_csv`].
 
+mod discrete;
 mod file;
+mod fixed;
+mod options;
+mod randomized;
+mod search;
 mod validate;
 
+pub use options::{PlanRequest, PlannerKind, PlannerOptions};
 pub use validate::{Failure, FailureKind, Report, ValidationOptions, validate};
+
+use crate::error::Result;
+use crate::grasp::GraspSet;
+use crate::scene::Scene;
+
+/// Runs one planner. `term` bounds the run (its clock starts here); a request without a
+/// time limit in `term` gets the options' `time_limit`. Bad input (options out of range, a
+/// robot without full-pose IK, an empty grasp set) is an error; failing to find a plan is
+/// the returned plan's status.
+pub fn plan(
+    scene: &Scene,
+    grasps: &GraspSet,
+    req: &PlanRequest,
+    term: &Termination,
+) -> Result<Plan> {
+    let mut term = term.clone();
+    if term.time_limit.is_none() {
+        term.time_limit = req.time_limit();
+    }
+    if term.max_expansions.is_none() {
+        term.max_expansions = req.options.max_expansions;
+    }
+    term.start();
+    match req.planner {
+        PlannerKind::Discrete => discrete::plan_discrete(scene, grasps, req, &term),
+        PlannerKind::Randomized => randomized::plan_randomized(scene, grasps, req, &term),
+        PlannerKind::Fixed => fixed::plan_fixed(scene, grasps, req, &term),
+    }
+}
+
+impl From<&PlannerOptions> for ValidationOptions {
+    /// The validator's bounds matching the planners' (ε1, ε2, the grasp metric's weight, the
+    /// edge resolution).
+    fn from(o: &PlannerOptions) -> Self {
+        ValidationOptions {
+            epsilon1: o.epsilon1,
+            epsilon2: o.epsilon2,
+            rotation_weight: o.rotation_weight,
+            edge_resolution: o.edge_resolution,
+            ..ValidationOptions::default()
+        }
+    }
+}
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};

@@ -1,0 +1,194 @@
+//! The fixed-grasp baseline (the comparison of paper Table II). Entry point: [`plan_fixed`].
+//!
+//! One contact grasp is held rigidly in the task frame for the whole object path. For each
+//! contact grasp in turn: a quick pass that every level has a collision-free IK solution
+//! (goal and start first, where they fail most), then from each IK solution at the start
+//! (clearest of the limits first) a forward chain of nearest IK solutions, each within the
+//! baseline's continuity bound and joined by a free edge. Every contact grasp is tried
+//! before the baseline reports failure.
+
+use std::collections::HashSet;
+
+use super::search::{Search, fmt_rho, q_key};
+use super::{Plan, PlanRequest, PlanStatus, Step, Termination};
+use crate::error::Result;
+use crate::grasp::GraspSet;
+use crate::ik::Solutions;
+use crate::math::Real;
+use crate::scene::Scene;
+
+const MEMO_CELL: Real = 0.02;
+
+/// Plans with one grasp held rigidly.
+pub(crate) fn plan_fixed(
+    scene: &Scene,
+    grasps: &GraspSet,
+    req: &PlanRequest,
+    term: &Termination,
+) -> Result<Plan> {
+    let mut s = Search::new(scene, grasps, req, term)?;
+    if let Some(why) = s.invalid_start() {
+        return Ok(s.finish(PlanStatus::InvalidStart { reason: why }, vec![], req));
+    }
+    let levels = s.levels();
+    let n = levels.len();
+    let dof = s.dof;
+    let home = scene.home.clone();
+    let tasks: Vec<_> = levels.iter().map(|r| s.task(r)).collect();
+    // Levels in the order the reachability pass checks them.
+    let mut check_order: Vec<usize> = vec![n - 1, 0];
+    check_order.extend(1..n - 1);
+    check_order.dedup();
+    let mut q = vec![0.0; dof];
+    let mut chain = vec![0.0; n * dof];
+    let mut roots = Solutions::new(dof);
+    let mut no_ik: Vec<usize> = vec![0; n];
+    let (mut unreachable, mut broken, mut furthest) = (0usize, 0usize, 0usize);
+    let mut seen: HashSet<(u32, u64)> = HashSet::new();
+    let mut var: Vec<Solutions> = vec![Solutions::new(dof); n];
+    for &c in &grasps.contact {
+        if let Some(r) = term.reached(s.stats.expansions) {
+            let st = s.stopped(r, "while trying the contact grasps");
+            return Ok(s.finish(st, vec![], req));
+        }
+        let g = grasps.grasps[c];
+        let mut bad = None;
+        for &i in &check_order {
+            if !s.ik_reach(&(tasks[i] * g), &levels[i], &home, &mut q) {
+                bad = Some(i);
+                break;
+            }
+        }
+        if let Some(i) = bad {
+            unreachable += 1;
+            no_ik[i] += 1;
+            continue;
+        }
+        s.roots(
+            &(tasks[0] * g),
+            &levels[0],
+            req.options.max_roots,
+            &mut roots,
+        );
+        seen.clear();
+        let mut f = Forward {
+            tasks: &tasks,
+            levels: &levels,
+            grasp: g,
+            chain: &mut chain,
+            var: &mut var,
+            seen: &mut seen,
+            furthest: 0,
+        };
+        for k in 0..roots.len() {
+            f.chain[..dof].copy_from_slice(roots.get(k));
+            match f.dfs(&mut s, 0) {
+                Some(Ok(())) => {
+                    let steps = (0..n)
+                        .map(|i| Step {
+                            rho: levels[i].clone(),
+                            q: chain[i * dof..(i + 1) * dof].to_vec(),
+                            grasp: c,
+                        })
+                        .collect();
+                    return Ok(s.finish(PlanStatus::Solved, steps, req));
+                }
+                Some(Err(r)) => {
+                    let st = s.stopped(r, "while trying the contact grasps");
+                    return Ok(s.finish(st, vec![], req));
+                }
+                None => {}
+            }
+        }
+        furthest = furthest.max(f.furthest);
+        broken += 1;
+    }
+    let worst = (0..n)
+        .max_by_key(|&i| (no_ik[i], std::cmp::Reverse(i)))
+        .unwrap_or(0);
+    let mut reason = format!(
+        "no contact grasp held rigidly works: {} of {} have no IK somewhere on the path",
+        unreachable,
+        grasps.contact.len()
+    );
+    if unreachable > 0 {
+        reason += &format!(
+            " (most often at rho = {}, step {} of {})",
+            fmt_rho(&levels[worst]),
+            worst,
+            n - 1
+        );
+    }
+    if broken > 0 {
+        reason += &format!(
+            "; {broken} break continuity or collide (furthest: rho = {}, step {} of {})",
+            fmt_rho(&levels[furthest]),
+            furthest,
+            n - 1
+        );
+    }
+    Ok(s.finish(PlanStatus::NoSolution { reason }, vec![], req))
+}
+
+/// The forward depth-first search of one rigid grasp.
+struct Forward<'r> {
+    tasks: &'r [crate::math::Pose],
+    levels: &'r [Vec<Real>],
+    grasp: crate::math::Pose,
+    chain: &'r mut [Real],
+    var: &'r mut [Solutions],
+    seen: &'r mut HashSet<(u32, u64)>,
+    furthest: usize,
+}
+
+impl Forward<'_> {
+    /// From the chain's configuration at level `i` to the goal: `Some(Ok)` when found,
+    /// `Some(Err)` when the budget stopped it, `None` when this branch fails.
+    fn dfs(
+        &mut self,
+        s: &mut Search<'_>,
+        i: usize,
+    ) -> Option<std::result::Result<(), super::StopReason>> {
+        self.furthest = self.furthest.max(i);
+        let n = self.levels.len();
+        if i + 1 == n {
+            return Some(Ok(()));
+        }
+        let dof = s.dof;
+        if !self.seen.insert((
+            i as u32,
+            q_key(&self.chain[i * dof..(i + 1) * dof], MEMO_CELL),
+        )) {
+            return None;
+        }
+        if let Some(r) = s.term.reached(s.stats.expansions) {
+            return Some(Err(r));
+        }
+        s.stats.expansions += 1;
+        let target = self.tasks[i + 1] * self.grasp;
+        let eps = s.opts.fixed_epsilon2;
+        let mut var = std::mem::take(&mut self.var[i + 1]);
+        s.ik_variants(
+            &target,
+            &self.levels[i + 1],
+            &self.chain[i * dof..(i + 1) * dof],
+            eps,
+            &mut var,
+        );
+        let mut out = None;
+        for v in 0..var.len() {
+            let cur = var.get(v);
+            let prev = &self.chain[i * dof..(i + 1) * dof];
+            if !s.edge_free(prev, &self.levels[i], cur, &self.levels[i + 1]) {
+                continue;
+            }
+            self.chain[(i + 1) * dof..(i + 2) * dof].copy_from_slice(cur);
+            out = self.dfs(s, i + 1);
+            if out.is_some() {
+                break;
+            }
+        }
+        self.var[i + 1] = var;
+        out
+    }
+}

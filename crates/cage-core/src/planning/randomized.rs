@@ -1,0 +1,433 @@
+//! Randomized A* (paper Algorithm 2). Entry point: [`plan_randomized`].
+//!
+//! States are (rho, q) with the grasp that links them. f = g + w·h, g the accumulated edge
+//! length (weighted arm joints plus object), h the object's distance to its goal. Start
+//! states: grasps with a collision-free IK solution at the start, drawn at random. A node is
+//! expanded once into up to `children` children, each from SampleNN: an object move drawn
+//! from {−2r, −r, +r, +2r} per joint (the best of `moves` draws towards the goal; the goal
+//! itself when within 2r, with the contact set), clamped into the object's limits; grasps at
+//! the new configuration drawn without replacement (swap-remove: constant time) among the
+//! `grasp_pool` nearest the current hand pose within ε1; IK near q; ‖Δq‖ < ε2. A child in the
+//! same object configuration closer than `duplicate_radius` to a kept node is rejected.
+//!
+//! Unlike the reference, every edge of the returned path is collision-checked — lazily, when
+//! its node leaves the open list, so children that are never expanded cost no edge checks —
+//! and object values never leave their limits. The object path may be non-monotone; the
+//! goal is reached exactly, with a contact grasp.
+
+use std::cmp::Ordering;
+use std::collections::{BinaryHeap, HashMap};
+
+use rand::Rng;
+use rand::SeedableRng;
+use rand_pcg::Pcg64Mcg;
+
+use super::search::{Search, dist, fmt_rho};
+use super::{Plan, PlanRequest, PlanStatus, Step, Termination};
+use crate::error::Result;
+use crate::grasp::GraspSet;
+use crate::math::{Pose, Real};
+use crate::scene::Scene;
+
+struct Node {
+    rho: Vec<Real>,
+    q: Vec<Real>,
+    grasp: usize,
+    parent: Option<usize>,
+    cost: Real,
+    edge_checked: bool,
+}
+
+#[derive(PartialEq)]
+struct Open {
+    f: Real,
+    id: usize,
+}
+impl Eq for Open {}
+impl Ord for Open {
+    fn cmp(&self, o: &Self) -> Ordering {
+        // A max-heap: the smallest f (then the oldest node) first.
+        o.f.total_cmp(&self.f).then(o.id.cmp(&self.id))
+    }
+}
+impl PartialOrd for Open {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+
+/// One move's grasp pool within one SampleNN call.
+struct Pool {
+    rho: Vec<Real>,
+    grasps: Vec<u32>,
+    built: bool,
+}
+
+struct Astar<'a> {
+    s: Search<'a>,
+    /// Where the search starts (the task's goal: the contact set constrains it most) and
+    /// where it ends (the task's start, any grasp).
+    source: Vec<Real>,
+    target: Vec<Real>,
+    rng: Pcg64Mcg,
+    nodes: Vec<Node>,
+    /// Nodes by object configuration (lattice key), for duplicate rejection.
+    by_rho: HashMap<Vec<i64>, Vec<usize>>,
+    pools: Vec<Pool>,
+    world: Vec<Pose>,
+    scored: Vec<(Real, u32)>,
+    weights: Vec<Real>,
+    best_h: Real,
+    best_rho: Vec<Real>,
+}
+
+/// Plans with Randomized A*.
+pub(crate) fn plan_randomized(
+    scene: &Scene,
+    grasps: &GraspSet,
+    req: &PlanRequest,
+    term: &Termination,
+) -> Result<Plan> {
+    let mut s = Search::new(scene, grasps, req, term)?;
+    if let Some(why) = s.invalid_start() {
+        return Ok(s.finish(PlanStatus::InvalidStart { reason: why }, vec![], req));
+    }
+    let weights = req
+        .options
+        .joint_weights
+        .clone()
+        .unwrap_or_else(|| vec![1.0; s.dof]);
+    let mut a = Astar {
+        s,
+        source: scene.goal.clone(),
+        target: scene.start.clone(),
+        rng: Pcg64Mcg::seed_from_u64(req.seed ^ 0x5eed_a57a),
+        nodes: Vec::new(),
+        by_rho: HashMap::new(),
+        pools: Vec::new(),
+        world: Vec::new(),
+        scored: Vec::new(),
+        weights,
+        best_h: Real::INFINITY,
+        best_rho: scene.goal.clone(),
+    };
+    let (status, goal) = a.run();
+    let steps = match goal {
+        Some(mut i) => {
+            // From the node at the task's start up the parents to a root at the goal: the
+            // path in task order.
+            let mut out = vec![];
+            loop {
+                let n = &a.nodes[i];
+                out.push(Step {
+                    rho: n.rho.clone(),
+                    q: n.q.clone(),
+                    grasp: n.grasp,
+                });
+                match n.parent {
+                    Some(p) => i = p,
+                    None => break,
+                }
+            }
+            out
+        }
+        None => vec![],
+    };
+    Ok(a.s.finish(status, steps, req))
+}
+
+impl Astar<'_> {
+    fn h(&self, rho: &[Real]) -> Real {
+        dist(rho, &self.target)
+    }
+
+    fn at_target(&self, rho: &[Real]) -> bool {
+        rho == self.target.as_slice()
+    }
+
+    fn rho_key(&self, rho: &[Real]) -> Vec<i64> {
+        let r = self.s.opts.move_radius;
+        rho.iter()
+            .zip(&self.source)
+            .map(|(v, s)| ((v - s) / r * 4.0).round() as i64)
+            .collect()
+    }
+
+    fn duplicate(&self, rho: &[Real], q: &[Real]) -> bool {
+        let rad = self.s.opts.duplicate_radius;
+        self.by_rho
+            .get(&self.rho_key(rho))
+            .is_some_and(|ids| ids.iter().any(|&i| dist(&self.nodes[i].q, q) < rad))
+    }
+
+    fn add(&mut self, node: Node, open: &mut BinaryHeap<Open>) {
+        let id = self.nodes.len();
+        let f = node.cost + self.s.opts.heuristic_weight * self.h(&node.rho);
+        self.by_rho
+            .entry(self.rho_key(&node.rho))
+            .or_default()
+            .push(id);
+        self.nodes.push(node);
+        open.push(Open { f, id });
+    }
+
+    fn edge_cost(&self, qa: &[Real], qb: &[Real], ra: &[Real], rb: &[Real]) -> Real {
+        let arm: Real = qa
+            .iter()
+            .zip(qb)
+            .zip(&self.weights)
+            .map(|((x, y), w)| w * (x - y) * (x - y))
+            .sum::<Real>()
+            .sqrt();
+        arm + dist(ra, rb)
+    }
+
+    fn run(&mut self) -> (PlanStatus, Option<usize>) {
+        let mut open = BinaryHeap::new();
+        let source = self.source.clone();
+        let dof = self.s.dof;
+        // Roots: contact grasps at the goal in random order, each with its IK solutions
+        // (clearest of the limits first) — distinct branches, not only the one nearest home.
+        let mut order = self.s.grasps.contact.clone();
+        let mut world = Vec::new();
+        self.s.world_grasps(&source, &mut world);
+        let mut sols = crate::ik::Solutions::new(dof);
+        let per_grasp = self.s.opts.start_states.div_ceil(2).max(1);
+        let mut k = order.len();
+        let mut found = 0;
+        while k > 0 && found < self.s.opts.start_states {
+            if let Some(r) = self.s.term.reached(self.s.stats.expansions) {
+                return (self.s.stopped(r, "while seeding the goal states"), None);
+            }
+            let j = self.rng.random_range(0..k);
+            order.swap(j, k - 1);
+            k -= 1;
+            let g = order[k];
+            self.s.roots(&world[g], &source, per_grasp, &mut sols);
+            for m in 0..sols.len() {
+                if found == self.s.opts.start_states || self.duplicate(&source, sols.get(m)) {
+                    continue;
+                }
+                found += 1;
+                self.add(
+                    Node {
+                        rho: source.clone(),
+                        q: sols.get(m).to_vec(),
+                        grasp: g,
+                        parent: None,
+                        cost: 0.0,
+                        edge_checked: true,
+                    },
+                    &mut open,
+                );
+            }
+        }
+        if found == 0 {
+            return (
+                PlanStatus::NoSolution {
+                    reason: format!(
+                        "no contact grasp has a collision-free IK solution at the goal rho = {}",
+                        fmt_rho(&source)
+                    ),
+                },
+                None,
+            );
+        }
+        let mut child_q = vec![0.0; dof];
+        let mut child_rho = vec![0.0; source.len()];
+        while let Some(Open { id, .. }) = open.pop() {
+            if !self.nodes[id].edge_checked {
+                let p = self.nodes[id].parent.expect("children have parents");
+                // The edge in task order: this node (nearer the start) to its parent.
+                let (a, b) = (&self.nodes[id], &self.nodes[p]);
+                if !self.s.edge_free(&a.q, &a.rho, &b.q, &b.rho) {
+                    continue;
+                }
+                self.nodes[id].edge_checked = true;
+            }
+            let h = self.h(&self.nodes[id].rho);
+            if h < self.best_h {
+                self.best_h = h;
+                self.best_rho = self.nodes[id].rho.clone();
+            }
+            if self.at_target(&self.nodes[id].rho) {
+                return (PlanStatus::Solved, Some(id));
+            }
+            if let Some(r) = self.s.term.reached(self.s.stats.expansions) {
+                return (self.s.stopped(r, &self.progress()), None);
+            }
+            self.s.stats.expansions += 1;
+            'children: for _ in 0..self.s.opts.children {
+                for _ in 0..self.s.opts.child_tries {
+                    let Some(g) = self.sample_nn(id, &mut child_rho, &mut child_q) else {
+                        break 'children;
+                    };
+                    if self.duplicate(&child_rho, &child_q) {
+                        continue;
+                    }
+                    let par = &self.nodes[id];
+                    let cost = par.cost + self.edge_cost(&par.q, &child_q, &par.rho, &child_rho);
+                    self.add(
+                        Node {
+                            rho: child_rho.clone(),
+                            q: child_q.clone(),
+                            grasp: g,
+                            parent: Some(id),
+                            cost,
+                            edge_checked: false,
+                        },
+                        &mut open,
+                    );
+                    break;
+                }
+            }
+        }
+        (
+            PlanStatus::NoSolution {
+                reason: format!(
+                    "search exhausted after {} expansions (every sampled successor failed IK, continuity or collision); {}",
+                    self.s.stats.expansions,
+                    self.progress()
+                ),
+            },
+            None,
+        )
+    }
+
+    fn progress(&self) -> String {
+        format!(
+            "backward from the goal the object got no closer to its start {} than rho = {}",
+            fmt_rho(&self.target),
+            fmt_rho(&self.best_rho)
+        )
+    }
+
+    /// Fills the grasp pool of move `m`: grasps at its rho within ε1 of `hand`, the
+    /// `grasp_pool` nearest.
+    fn build_pool(&mut self, m: usize, hand: &Pose) {
+        let rho = std::mem::take(&mut self.pools[m].rho);
+        let mut world = std::mem::take(&mut self.world);
+        self.s.world_grasps(&rho, &mut world);
+        self.scored.clear();
+        let eps1 = self.s.opts.epsilon1;
+        let push = |k: usize, scored: &mut Vec<(Real, u32)>| {
+            let d = self.s.hand_distance(&world[k], hand);
+            if d < eps1 {
+                scored.push((d, k as u32));
+            }
+        };
+        for k in 0..self.s.grasps.grasps.len() {
+            push(k, &mut self.scored);
+        }
+        let cap = self.s.opts.grasp_pool;
+        if cap > 0 && self.scored.len() > cap {
+            self.scored
+                .select_nth_unstable_by(cap, |a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            self.scored.truncate(cap);
+        }
+        self.scored.sort_by_key(|x| x.1);
+        let p = &mut self.pools[m];
+        p.grasps.clear();
+        p.grasps.extend(self.scored.iter().map(|x| x.1));
+        p.built = true;
+        p.rho = rho;
+        self.world = world;
+    }
+
+    /// SampleNN: a successor of node `id` (writes rho and q, returns the grasp), or `None`
+    /// when every move's grasps are exhausted.
+    fn sample_nn(&mut self, id: usize, rho_out: &mut [Real], q_out: &mut [Real]) -> Option<usize> {
+        let k = self.s.scene.object.dof();
+        let r = self.s.opts.move_radius;
+        let (rho, q, grasp) = {
+            let n = &self.nodes[id];
+            (n.rho.clone(), n.q.clone(), n.grasp)
+        };
+        let task = self.s.task(&rho);
+        let hand = task * self.s.grasps.grasps[grasp];
+        let goal = self.target.clone();
+        let limits: Vec<(Real, Real)> = self
+            .s
+            .scene
+            .object
+            .tree
+            .active
+            .iter()
+            .map(|j| (j.lower, j.upper))
+            .collect();
+        // The distinct moves: the goal when within 2r, then the lattice {−2r, −r, r, 2r}^k.
+        self.pools.clear();
+        let near_goal = rho
+            .iter()
+            .zip(&goal)
+            .all(|(a, b)| (a - b).abs() <= 2.0 * r + 1e-12);
+        if near_goal {
+            self.pools.push(Pool {
+                rho: goal.clone(),
+                grasps: vec![],
+                built: false,
+            });
+        }
+        let steps = [-2.0 * r, -r, r, 2.0 * r];
+        let total = 4usize.pow(k as u32);
+        let first_lattice = self.pools.len();
+        for code in 0..total {
+            let mut c = code;
+            let mut v = rho.clone();
+            for (d, x) in v.iter_mut().enumerate() {
+                *x = (*x + steps[c % 4]).clamp(limits[d].0, limits[d].1);
+                c /= 4;
+            }
+            if v == rho || self.pools.iter().any(|p| p.rho == v) {
+                continue;
+            }
+            self.pools.push(Pool {
+                rho: v,
+                grasps: vec![],
+                built: false,
+            });
+        }
+        let mut exhausted = vec![false; self.pools.len()];
+        loop {
+            // The goal first; else the best of `moves` random draws among the live moves.
+            let m = if near_goal && !exhausted[0] {
+                0
+            } else {
+                let live: Vec<usize> = (first_lattice..self.pools.len())
+                    .filter(|&i| !exhausted[i])
+                    .collect();
+                if live.is_empty() {
+                    return None;
+                }
+                let mut best = live[self.rng.random_range(0..live.len())];
+                for _ in 1..self.s.opts.moves {
+                    let c = live[self.rng.random_range(0..live.len())];
+                    if dist(&self.pools[c].rho, &goal) < dist(&self.pools[best].rho, &goal) {
+                        best = c;
+                    }
+                }
+                best
+            };
+            if !self.pools[m].built {
+                self.build_pool(m, &hand);
+            }
+            let left = self.pools[m].grasps.len();
+            if left == 0 {
+                exhausted[m] = true;
+                continue;
+            }
+            let j = self.rng.random_range(0..left);
+            let g = self.pools[m].grasps.swap_remove(j) as usize;
+            let target = self.s.task(&self.pools[m].rho) * self.s.grasps.grasps[g];
+            let rho_new = self.pools[m].rho.clone();
+            if self
+                .s
+                .ik_sample(&target, &rho_new, &q, &mut self.rng, q_out)
+                && dist(q_out, &q) < self.s.opts.epsilon2
+            {
+                rho_out.copy_from_slice(&rho_new);
+                return Some(g);
+            }
+        }
+    }
+}

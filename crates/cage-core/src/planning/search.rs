@@ -1,0 +1,515 @@
+//! What every planner shares: the problem at one base pose, per-run scratch space, IK calls
+//! that count themselves and reject colliding solutions, edge checks, the start check.
+//!
+//! Entry point (crate-internal): [`Search::new`]. The planners in `discrete`, `randomized`
+//! and `fixed` own one `Search` per run; nothing in it is shared between threads.
+
+use std::collections::HashSet;
+use std::time::Instant;
+
+use rand_pcg::Pcg64Mcg;
+
+use super::{Plan, PlanRequest, PlanStats, PlanStatus, PlannerOptions, Step, Termination};
+use crate::collision::{CollisionData, Group};
+use crate::error::{Error, Result};
+use crate::grasp::GraspSet;
+use crate::ik::{Ik, IkOptions, IkSolver, IkWorkspace, Solutions};
+use crate::math::{Pose, Real, pose_distance_sq};
+use crate::model::KinData;
+use crate::scene::Scene;
+
+/// One planning run's problem and scratch space.
+pub(crate) struct Search<'a> {
+    pub scene: &'a Scene,
+    pub grasps: &'a GraspSet,
+    pub opts: &'a PlannerOptions,
+    pub term: &'a Termination,
+    pub base: Pose,
+    base_inv: Pose,
+    /// The scene's solver (every solution, with restarts).
+    full: &'a Ik,
+    /// The same solver without restarts and with free joints swept only within ε2 of the
+    /// seed: a local solve, failing fast.
+    local: Ik,
+    /// With a few restarts: reaching a grasp from the home configuration.
+    reach: Ik,
+    ws: IkWorkspace,
+    cd: CollisionData,
+    obj: KinData,
+    pub stats: PlanStats,
+    q_buf: Vec<Real>,
+    rho_buf: Vec<Real>,
+    seed_buf: Vec<Real>,
+    sol_buf: Vec<Real>,
+    order: Vec<usize>,
+    started: Instant,
+    pub dof: usize,
+}
+
+impl<'a> Search<'a> {
+    pub fn new(
+        scene: &'a Scene,
+        grasps: &'a GraspSet,
+        req: &'a PlanRequest,
+        term: &'a Termination,
+    ) -> Result<Self> {
+        let full = scene.ik()?;
+        let dof = scene.robot.dof();
+        req.options.validate(dof)?;
+        if grasps.grasps.is_empty() || grasps.contact.is_empty() {
+            return Err(Error::Invalid {
+                what: "grasp set".into(),
+                message: format!(
+                    "has {} grasps and {} contact grasps; planning needs both",
+                    grasps.grasps.len(),
+                    grasps.contact.len()
+                ),
+            });
+        }
+        if let Some(&bad) = grasps.contact.iter().find(|&&c| c >= grasps.grasps.len()) {
+            return Err(Error::Invalid {
+                what: "grasp set".into(),
+                message: format!(
+                    "contact index {bad} is outside the set of {}",
+                    grasps.grasps.len()
+                ),
+            });
+        }
+        let base = req.base.unwrap_or(scene.base_pose);
+        let b = base.to_homogeneous();
+        if b.iter().any(|v| !v.is_finite()) {
+            return Err(Error::Invalid {
+                what: "base pose".into(),
+                message: "has a non-finite value".into(),
+            });
+        }
+        let local_opts = IkOptions {
+            max_restarts: 0,
+            near_window: Some(req.options.epsilon2.max(req.options.fixed_epsilon2)),
+            sample_radius: req.options.null_step.max(1e-3),
+            ..scene.spec.ik.clone()
+        };
+        let local = Ik::new(scene.robot.clone(), &local_opts)?;
+        let reach_opts = IkOptions {
+            max_restarts: 4,
+            ..scene.spec.ik.clone()
+        };
+        let reach = Ik::new(scene.robot.clone(), &reach_opts)?;
+        Ok(Search {
+            scene,
+            grasps,
+            opts: &req.options,
+            term,
+            base,
+            base_inv: base.inverse(),
+            full,
+            local,
+            reach,
+            ws: IkWorkspace::new(&scene.robot),
+            cd: scene.world.data(),
+            obj: scene.object.data(),
+            stats: PlanStats::default(),
+            q_buf: vec![0.0; dof],
+            rho_buf: vec![0.0; scene.object.dof()],
+            seed_buf: Vec::with_capacity(dof),
+            sol_buf: vec![0.0; dof],
+            order: Vec::new(),
+            started: Instant::now(),
+            dof,
+        })
+    }
+
+    /// The object path at the task's fixed step, start to goal (both exact).
+    pub fn levels(&self) -> Vec<Vec<Real>> {
+        let (s, g) = (&self.scene.start, &self.scene.goal);
+        let span = s
+            .iter()
+            .zip(g)
+            .map(|(a, b)| (b - a).abs())
+            .fold(0.0, Real::max);
+        let n = ((span / self.scene.spec.task.step) - 1e-9).ceil().max(1.0) as usize;
+        (0..=n)
+            .map(|i| {
+                if i == n {
+                    return g.clone();
+                }
+                let t = i as Real / n as Real;
+                s.iter().zip(g).map(|(a, b)| a + t * (b - a)).collect()
+            })
+            .collect()
+    }
+
+    /// The handle's task frame at `rho`.
+    pub fn task(&mut self, rho: &[Real]) -> Pose {
+        self.scene.object.task_frame(rho, &mut self.obj)
+    }
+
+    /// World poses of every grasp at `rho`, into `out`.
+    pub fn world_grasps(&mut self, rho: &[Real], out: &mut Vec<Pose>) {
+        let t = self.task(rho);
+        out.clear();
+        out.extend(self.grasps.grasps.iter().map(|g| t * g));
+    }
+
+    /// The grasp metric between two world hand poses.
+    pub fn hand_distance(&self, a: &Pose, b: &Pose) -> Real {
+        pose_distance_sq(a, b, self.opts.rotation_weight)
+    }
+
+    /// The collision-free IK solution nearest `seed` for the world tip pose `target` with
+    /// the object at `rho` (the local solver: fails fast).
+    pub fn ik_near(
+        &mut self,
+        target: &Pose,
+        rho: &[Real],
+        seed: &[Real],
+        out: &mut [Real],
+    ) -> bool {
+        self.stats.ik_calls += 1;
+        let t = self.base_inv * target;
+        let (world, base, cd, n) = (
+            &*self.scene.world,
+            &self.base,
+            &mut self.cd,
+            &mut self.stats.collision_checks,
+        );
+        let mut accept = |q: &[Real]| {
+            *n += 1;
+            !world.in_collision(base, q, rho, cd)
+        };
+        self.local
+            .solve_near(&t, seed, &mut self.ws, &mut accept, out)
+            .solved
+    }
+
+    /// Collision-free IK solutions for `target` near `q` and within `eps` of it in joint
+    /// space: the nearest, and for a redundant arm also those with the free joint moved by
+    /// ±`null_step` (a step along the self-motion), clearest of the limits first, into
+    /// `out`. Returns whether the plain nearest solve found anything at all (a grasp
+    /// without IK near `q`).
+    pub fn ik_variants(
+        &mut self,
+        target: &Pose,
+        rho: &[Real],
+        q: &[Real],
+        eps: Real,
+        out: &mut Solutions,
+    ) -> bool {
+        out.clear();
+        let free = self.local.free_joints().first().copied();
+        let step = self.opts.null_step;
+        let shifts: &[Real] = if free.is_some() && step > 0.0 {
+            &[0.0, 1.0, -1.0]
+        } else {
+            &[0.0]
+        };
+        let mut any = false;
+        let mut seed = std::mem::take(&mut self.seed_buf);
+        let mut sol = std::mem::take(&mut self.sol_buf);
+        for (n, &m) in shifts.iter().enumerate() {
+            seed.clear();
+            seed.extend_from_slice(q);
+            if let Some(f) = free {
+                let j = &self.scene.robot.tree.active[f];
+                seed[f] = (q[f] + m * step).clamp(j.lower, j.upper);
+                if n > 0 && seed[f] == q[f] {
+                    continue;
+                }
+            }
+            if self.ik_near(target, rho, &seed, &mut sol) {
+                any = true;
+                if dist(&sol, q) < eps {
+                    out.push_distinct(&sol, 1e-6);
+                }
+            } else if n == 0 {
+                break;
+            }
+        }
+        self.seed_buf = seed;
+        self.sol_buf = sol;
+        if out.len() > 1 {
+            // Clearest of the limits first (insertion sort: at most three).
+            let mut v: Vec<(Real, usize)> = (0..out.len())
+                .map(|i| (self.limit_penalty(out.get(i)), i))
+                .collect();
+            v.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            if v.iter().enumerate().any(|(k, x)| x.1 != k) {
+                let copy = out.clone();
+                out.clear();
+                for (_, i) in v {
+                    out.push_distinct(copy.get(i), 0.0);
+                }
+            }
+        }
+        any
+    }
+
+    /// A collision-free IK solution for `target`, the one nearest `seed` among those a few
+    /// restarts find (reaching a grasp from afar: the feasibility pass, start states).
+    pub fn ik_reach(
+        &mut self,
+        target: &Pose,
+        rho: &[Real],
+        seed: &[Real],
+        out: &mut [Real],
+    ) -> bool {
+        self.stats.ik_calls += 1;
+        let t = self.base_inv * target;
+        let (world, base, cd, n) = (
+            &*self.scene.world,
+            &self.base,
+            &mut self.cd,
+            &mut self.stats.collision_checks,
+        );
+        let mut accept = |q: &[Real]| {
+            *n += 1;
+            !world.in_collision(base, q, rho, cd)
+        };
+        self.reach
+            .solve_near(&t, seed, &mut self.ws, &mut accept, out)
+            .solved
+    }
+
+    /// A collision-free solution in the null space near `near` (random for a redundant arm).
+    pub fn ik_sample(
+        &mut self,
+        target: &Pose,
+        rho: &[Real],
+        near: &[Real],
+        rng: &mut Pcg64Mcg,
+        out: &mut [Real],
+    ) -> bool {
+        self.stats.ik_calls += 1;
+        let t = self.base_inv * target;
+        let (world, base, cd, n) = (
+            &*self.scene.world,
+            &self.base,
+            &mut self.cd,
+            &mut self.stats.collision_checks,
+        );
+        let mut accept = |q: &[Real]| {
+            *n += 1;
+            !world.in_collision(base, q, rho, cd)
+        };
+        self.local
+            .sample(&t, near, rng, &mut self.ws, &mut accept, out)
+            .solved
+    }
+
+    /// Every collision-free solution (the scene's solver), the ones clear of the joint
+    /// limits first, at most `max` of them.
+    pub fn ik_all(&mut self, target: &Pose, rho: &[Real], max: usize, out: &mut Solutions) {
+        self.stats.ik_calls += 1;
+        let t = self.base_inv * target;
+        let (world, base, cd, n) = (
+            &*self.scene.world,
+            &self.base,
+            &mut self.cd,
+            &mut self.stats.collision_checks,
+        );
+        let mut accept = |q: &[Real]| {
+            *n += 1;
+            !world.in_collision(base, q, rho, cd)
+        };
+        let mut all = Solutions::new(self.dof);
+        self.full.solve_all(&t, &mut self.ws, &mut accept, &mut all);
+        self.order.clear();
+        self.order.extend(0..all.len());
+        let pen: Vec<Real> = (0..all.len())
+            .map(|i| self.limit_penalty(all.get(i)))
+            .collect();
+        self.order
+            .sort_by(|&a, &b| pen[a].total_cmp(&pen[b]).then(a.cmp(&b)));
+        out.clear();
+        for &i in self.order.iter().take(max) {
+            out.push_distinct(all.get(i), 0.0);
+        }
+    }
+
+    /// Root configurations for a grasp: every solution (clearest of the limits first, at
+    /// most `max`) when the closed form gives them (a free joint swept); with a numeric
+    /// solver, whose `solve_all` is a costly many-start search, the solution nearest home
+    /// that a few restarts find, so that the search moves on to other grasps quickly.
+    pub fn roots(&mut self, target: &Pose, rho: &[Real], max: usize, out: &mut Solutions) {
+        if matches!(self.full, Ik::Analytic(_)) {
+            self.ik_all(target, rho, max, out);
+            return;
+        }
+        out.clear();
+        let home = std::mem::take(&mut self.seed_buf);
+        let mut home = home;
+        home.clear();
+        home.extend_from_slice(&self.scene.home);
+        let mut sol = vec![0.0; self.dof];
+        if self.ik_reach(target, rho, &home, &mut sol) {
+            out.push_distinct(&sol, 0.0);
+        }
+        self.seed_buf = home;
+    }
+
+    /// How far into the limit band `q` is, summed over joints (0: clear of every limit).
+    pub fn limit_penalty(&self, q: &[Real]) -> Real {
+        let band = self.opts.limit_band;
+        self.scene
+            .robot
+            .tree
+            .active
+            .iter()
+            .zip(q)
+            .map(|(j, &v)| (band - (v - j.lower).min(j.upper - v)).max(0.0))
+            .sum()
+    }
+
+    /// Whether the straight edge from (qa, rho_a) to (qb, rho_b), arm and object moved
+    /// together, is free at every interior point the validator checks (same points, coarse
+    /// to fine so that a collision is found early). Endpoints are checked by the IK filter.
+    pub fn edge_free(&mut self, qa: &[Real], rho_a: &[Real], qb: &[Real], rho_b: &[Real]) -> bool {
+        let span = qa
+            .iter()
+            .zip(qb)
+            .chain(rho_a.iter().zip(rho_b))
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, Real::max);
+        let n = (span / self.opts.edge_resolution).ceil() as usize;
+        if n < 2 {
+            return true;
+        }
+        let mut stride = 1usize;
+        while stride * 2 < n {
+            stride *= 2;
+        }
+        let mut first = true;
+        loop {
+            let (start, step) = if first {
+                (stride, stride)
+            } else {
+                (stride, 2 * stride)
+            };
+            let mut m = start;
+            while m < n {
+                let t = m as Real / n as Real;
+                for (v, (x, y)) in self.q_buf.iter_mut().zip(qa.iter().zip(qb)) {
+                    *v = x + t * (y - x);
+                }
+                for (v, (x, y)) in self.rho_buf.iter_mut().zip(rho_a.iter().zip(rho_b)) {
+                    *v = x + t * (y - x);
+                }
+                self.stats.collision_checks += 1;
+                if self.scene.world.in_collision(
+                    &self.base,
+                    &self.q_buf,
+                    &self.rho_buf,
+                    &mut self.cd,
+                ) {
+                    return false;
+                }
+                m += step;
+            }
+            first = false;
+            if stride == 1 {
+                return true;
+            }
+            stride /= 2;
+        }
+    }
+
+    /// Why no plan can start here, if the robot's fixed links (those no joint moves) touch
+    /// an obstacle or the object at the start: the colliding pair.
+    pub fn invalid_start(&mut self) -> Option<String> {
+        let tree = &self.scene.robot.tree;
+        let fixed: HashSet<&str> = (0..tree.links.len())
+            .filter(|&l| {
+                let mut k = Some(l);
+                while let Some(i) = k {
+                    if tree.is_moving(i) {
+                        return false;
+                    }
+                    k = tree.links[i].parent;
+                }
+                true
+            })
+            .map(|l| tree.links[l].name.as_str())
+            .collect();
+        let r = self.scene.world.report(
+            &self.base,
+            &self.scene.home,
+            &self.scene.start,
+            &mut self.cd,
+        );
+        r.contacts
+            .iter()
+            .find(|c| c.b_group != Group::Robot && fixed.contains(c.a.as_str()))
+            .map(|c| {
+                format!(
+                    "the robot's base link `{}` is inside {} `{}` ({:.3} m deep)",
+                    c.a,
+                    if c.b_group == Group::Object {
+                        "the object's link"
+                    } else {
+                        "obstacle"
+                    },
+                    c.b,
+                    -c.distance
+                )
+            })
+    }
+
+    /// The stop status for a termination reason, with what was done.
+    pub fn stopped(&self, why: super::StopReason, progress: &str) -> PlanStatus {
+        let what = match why {
+            super::StopReason::Time => format!(
+                "time limit of {:.3} s reached",
+                self.term.time_limit.map_or(0.0, |t| t.as_secs_f64())
+            ),
+            super::StopReason::Expansions => format!(
+                "expansion limit of {} reached",
+                self.term.max_expansions.unwrap_or(0)
+            ),
+            super::StopReason::Cancelled => "cancelled".to_string(),
+        };
+        PlanStatus::Timeout {
+            reason: format!("{what}; {progress}"),
+        }
+    }
+
+    /// The finished plan.
+    pub fn finish(mut self, status: PlanStatus, steps: Vec<Step>, req: &PlanRequest) -> Plan {
+        self.stats.seconds = self.started.elapsed().as_secs_f64();
+        Plan {
+            status,
+            steps,
+            base: self.base,
+            joint_names: self.scene.robot.tree.joint_names(),
+            planner: req.planner.name().to_string(),
+            seed: req.seed,
+            stats: self.stats,
+        }
+    }
+}
+
+/// Euclidean distance between joint vectors.
+pub(crate) fn dist(a: &[Real], b: &[Real]) -> Real {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y) * (x - y))
+        .sum::<Real>()
+        .sqrt()
+}
+
+/// A hash of `q` quantized at `cell` (memo keys of failed search nodes).
+pub(crate) fn q_key(q: &[Real], cell: Real) -> u64 {
+    let mut h: u64 = 0xcbf29ce484222325;
+    for &v in q {
+        let k = (v / cell).round() as i64 as u64;
+        h ^= k;
+        h = h.wrapping_mul(0x100000001b3);
+        h ^= h >> 29;
+    }
+    h
+}
+
+/// "[0.785]"-style text of an object configuration.
+pub(crate) fn fmt_rho(rho: &[Real]) -> String {
+    let v: Vec<String> = rho.iter().map(|x| format!("{x:.3}")).collect();
+    format!("[{}]", v.join(", "))
+}
