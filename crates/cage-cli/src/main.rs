@@ -3,6 +3,8 @@
 //! Exit codes: 0 success, 1 negative result (e.g. the home configuration collides),
 //! 2 bad input. Data goes to stdout (`--format json` for machines), logs to stderr.
 
+mod plan;
+
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -31,20 +33,20 @@ struct Cli {
 
 #[derive(Args)]
 #[command(next_help_heading = "Global options")]
-struct Global {
+pub(crate) struct Global {
     /// Folder searched for `package://NAME/...` mesh URIs (repeatable; also CAGE_PACKAGE_PATH).
     #[arg(long = "package-path", global = true, value_name = "DIR")]
-    package_paths: Vec<PathBuf>,
+    pub package_paths: Vec<PathBuf>,
     /// Output format for results on stdout.
     #[arg(long, global = true, value_enum, default_value_t = Format::Text)]
-    format: Format,
+    pub format: Format,
     /// Print less on stderr.
     #[arg(short, long, global = true)]
-    quiet: bool,
+    pub quiet: bool,
 }
 
 #[derive(Copy, Clone, PartialEq, Eq, ValueEnum)]
-enum Format {
+pub(crate) enum Format {
     Text,
     Json,
 }
@@ -121,6 +123,9 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// Plan the task: load or generate the grasp set, plan, validate the plan, summarize.
+    /// Exit 0 with a valid plan, 1 when none was found (the reason is printed).
+    Plan(plan::PlanArgs),
     /// Draw the scene's collision geometry in orthographic views (SVG or PNG).
     Render {
         scene: PathBuf,
@@ -438,6 +443,10 @@ fn run(cli: &Cli) -> Result<ExitCode> {
             }
             Ok(ExitCode::SUCCESS)
         }
+        Command::Plan(a) => {
+            let s = load(a.scene(), g)?;
+            plan::run(a, &s, g, &mut out)
+        }
         Command::Render {
             scene,
             q,
@@ -475,12 +484,12 @@ fn run(cli: &Cli) -> Result<ExitCode> {
 }
 
 /// The library's progress reports drawn as an indicatif bar on stderr.
-struct Bar {
+pub(crate) struct Bar {
     bar: Option<indicatif::ProgressBar>,
 }
 
 impl Bar {
-    fn new(quiet: bool) -> Self {
+    pub fn new(quiet: bool) -> Self {
         let bar = (!quiet).then(|| {
             let b = indicatif::ProgressBar::new(0);
             b.set_style(
@@ -494,7 +503,7 @@ impl Bar {
         });
         Bar { bar }
     }
-    fn done(&self) {
+    pub fn done(&self) {
         if let Some(b) = &self.bar {
             b.finish_and_clear();
         }

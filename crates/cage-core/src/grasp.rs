@@ -708,4 +708,56 @@ impl GraspSet {
     pub fn made_with(&self, opts: &GraspOptions, seed: u64) -> bool {
         &self.options == opts && self.seed == seed
     }
+
+    /// The scene's grasp set (its `[grasps]` options, `seed`) from the cache file beside the
+    /// scene when that is up to date; else generated — and saved there when no file exists.
+    /// A cache file made for other geometry, options or seed is never overwritten: a fresh
+    /// set is generated in memory and [`GraspSource::Regenerated`] says why (for a warning).
+    pub fn for_scene(
+        scene: &Scene,
+        seed: u64,
+        progress: &dyn Progress,
+    ) -> Result<(GraspSet, GraspSource)> {
+        let path = Self::cache_path(scene);
+        let opts = &scene.spec.grasps;
+        if path.exists() {
+            let reason = match Self::load(scene, &path) {
+                Ok(set) if set.made_with(opts, seed) => {
+                    return Ok((set, GraspSource::Loaded(path)));
+                }
+                Ok(_) => "it was made with other [grasps] options or another seed".to_string(),
+                Err(e) => e.to_string(),
+            };
+            let set = Self::generate(scene, opts, seed, progress)?;
+            return Ok((set, GraspSource::Regenerated { path, reason }));
+        }
+        let set = Self::generate(scene, opts, seed, progress)?;
+        set.save(scene, &path)?;
+        Ok((set, GraspSource::Generated(path)))
+    }
+}
+
+/// Where [`GraspSet::for_scene`] got its set.
+#[derive(Debug, Clone, PartialEq)]
+pub enum GraspSource {
+    /// Read from the up-to-date cache file.
+    Loaded(PathBuf),
+    /// Generated and saved to the (new) cache file.
+    Generated(PathBuf),
+    /// Generated in memory: the cache file exists but does not fit (the reason); it was left
+    /// as it is (`cage grasps SCENE --force` replaces it).
+    Regenerated { path: PathBuf, reason: String },
+}
+
+impl GraspSource {
+    /// A warning for the user, when there is one.
+    pub fn warning(&self) -> Option<String> {
+        match self {
+            GraspSource::Regenerated { path, reason } => Some(format!(
+                "{} does not fit this scene ({reason}); using a freshly generated set and leaving the file as it is (`cage grasps SCENE --force` replaces it)",
+                path.display()
+            )),
+            _ => None,
+        }
+    }
 }

@@ -1,0 +1,218 @@
+//! `cage plan`: load (or generate) the grasp set, plan, validate, summarize, write the plan.
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::atomic::Ordering;
+
+use anyhow::{Context, Result, bail};
+use cage_core::grasp::{GraspSet, GraspSource};
+use cage_core::math::pose_from_xyz_rpy;
+use cage_core::planning::{
+    Plan, PlanRequest, PlanStatus, PlannerKind, Termination, ValidationOptions, plan, validate,
+};
+use cage_core::scene::Scene;
+use clap::Args;
+
+use crate::{Bar, Format, Global};
+
+#[derive(Args)]
+pub struct PlanArgs {
+    /// Scene file (TOML).
+    scene: PathBuf,
+    /// discrete, randomized or fixed (default: the scene's [planner] planner, else discrete).
+    #[arg(long)]
+    planner: Option<String>,
+    /// Grasp set file (default: the cache beside the scene, generated when missing).
+    #[arg(long)]
+    grasps: Option<PathBuf>,
+    /// Seed of the randomized planner.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Time limit, e.g. 5s, 250ms, 2.5 (seconds); 0 for none (default: the scene's, 5 s).
+    #[arg(long)]
+    time_limit: Option<String>,
+    /// Limit on expanded search nodes.
+    #[arg(long)]
+    max_expansions: Option<usize>,
+    /// Base placement: x, y (m) and yaw (rad) in the world; height, roll and pitch stay the
+    /// scene's.
+    #[arg(long, num_args = 3, allow_negative_numbers = true, value_names = ["X", "Y", "YAW"])]
+    base: Option<Vec<f64>>,
+    /// Write the plan: .json (versioned, re-loadable) or .csv (one row per step).
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// Overwrite an existing output file.
+    #[arg(long)]
+    force: bool,
+}
+
+impl PlanArgs {
+    pub fn scene(&self) -> &PathBuf {
+        &self.scene
+    }
+}
+
+/// Parses "5s", "250ms", "1m", or a plain number of seconds.
+fn parse_time(s: &str) -> Result<f64> {
+    let t = s.trim();
+    if let Ok(v) = t.parse::<f64>() {
+        if v.is_finite() && v >= 0.0 {
+            return Ok(v);
+        }
+        bail!("--time-limit {s}: must be a non-negative number of seconds");
+    }
+    humantime::parse_duration(t)
+        .map(|d| d.as_secs_f64())
+        .with_context(|| format!("--time-limit {s}: not a duration (e.g. 5s, 250ms, 2.5)"))
+}
+
+pub fn run(a: &PlanArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Result<ExitCode> {
+    let mut opts = s.spec.planner.clone();
+    let kind = match &a.planner {
+        Some(p) => PlannerKind::parse(p)?,
+        None => opts.planner,
+    };
+    if let Some(t) = &a.time_limit {
+        opts.time_limit = parse_time(t)?;
+    }
+    if let Some(m) = a.max_expansions {
+        opts.max_expansions = Some(m);
+    }
+    if let Some(o) = &a.output {
+        if o.exists() && !a.force {
+            bail!("{} exists; pass --force to overwrite it", o.display());
+        }
+        if !matches!(o.extension().and_then(|e| e.to_str()), Some("json" | "csv")) {
+            bail!("{}: the plan file must end in .json or .csv", o.display());
+        }
+    }
+    let base = match &a.base {
+        Some(v) => {
+            if v.iter().any(|x| !x.is_finite()) {
+                bail!("--base {v:?}: every value must be finite");
+            }
+            let t = s.base_pose.translation.vector;
+            let (r, p, _) = s.base_pose.rotation.euler_angles();
+            Some(pose_from_xyz_rpy([v[0], v[1], t.z], [r, p, v[2]]))
+        }
+        None => None,
+    };
+    let grasps = match &a.grasps {
+        Some(f) => GraspSet::load(s, f)?,
+        None => {
+            let bar = Bar::new(g.quiet);
+            let (set, src) = GraspSet::for_scene(s, 0, &bar)?;
+            bar.done();
+            if let Some(w) = src.warning() {
+                eprintln!("warning: {w}");
+            } else if let GraspSource::Generated(p) = &src
+                && !g.quiet
+            {
+                eprintln!("generated the grasp set: {}", p.display());
+            }
+            set
+        }
+    };
+    let req = PlanRequest {
+        planner: kind,
+        base,
+        seed: a.seed,
+        options: opts.clone(),
+    };
+    let term = Termination::new(None, None);
+    let cancel = term.cancel.clone();
+    // Ctrl-C stops the planner through its cancel flag (a second one ends the process).
+    let _ = ctrlc::set_handler(move || {
+        if cancel.swap(true, Ordering::Relaxed) {
+            std::process::exit(130);
+        }
+    });
+    let p = plan(s, &grasps, &req, &term)?;
+    let report = p
+        .status
+        .is_solved()
+        .then(|| validate(s, &grasps, &p, &ValidationOptions::from(&opts)));
+    if let Some(o) = &a.output {
+        write_plan(&p, &s.object.tree.joint_names(), o)?;
+    }
+    let valid = report.as_ref().is_none_or(|r| r.is_valid());
+    if g.format == Format::Json {
+        let (status, reason) = status_parts(&p.status);
+        let v = serde_json::json!({
+            "scene": s.name,
+            "planner": kind.name(),
+            "status": status,
+            "reason": reason,
+            "steps": p.steps.len(),
+            "grasp_switches": p.grasp_switches(),
+            "stats": p.stats,
+            "grasps": grasps.grasps.len(),
+            "contact_grasps": grasps.contact.len(),
+            "valid": report.as_ref().map(|r| r.is_valid()),
+            "failures": report.as_ref().map(|r| &r.failures),
+            "output": a.output,
+        });
+        writeln!(out, "{}", serde_json::to_string_pretty(&v)?)?;
+    } else {
+        let st = &p.stats;
+        let counts = format!(
+            "{:.1} ms; {} expansions, {} IK calls, {} collision checks",
+            st.seconds * 1e3,
+            st.expansions,
+            st.ik_calls,
+            st.collision_checks
+        );
+        match &p.status {
+            PlanStatus::Solved => writeln!(
+                out,
+                "{kind} on {}: solved, {} steps, {} grasp switches ({counts})",
+                s.name,
+                p.steps.len(),
+                p.grasp_switches()
+            )?,
+            other => {
+                let (status, reason) = status_parts(other);
+                writeln!(out, "{kind} on {}: {status}: {reason} ({counts})", s.name)?
+            }
+        }
+        if let Some(r) = &report {
+            if r.is_valid() {
+                writeln!(
+                    out,
+                    "validated: every step in the grasp set, ends in the contact set, ε1 {} ε2 {}, no collision (edges at {} rad)",
+                    opts.epsilon1, opts.epsilon2, opts.edge_resolution
+                )?;
+            } else {
+                writeln!(out, "INVALID PLAN (a planner bug; please report it): {r}")?;
+            }
+        }
+        if let Some(o) = &a.output
+            && !g.quiet
+        {
+            eprintln!("wrote {}", o.display());
+        }
+    }
+    Ok(if p.status.is_solved() && valid {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
+
+fn status_parts(s: &PlanStatus) -> (&'static str, String) {
+    match s {
+        PlanStatus::Solved => ("solved", String::new()),
+        PlanStatus::NoSolution { reason } => ("no solution", reason.clone()),
+        PlanStatus::Timeout { reason } => ("timeout", reason.clone()),
+        PlanStatus::InvalidStart { reason } => ("invalid start", reason.clone()),
+    }
+}
+
+fn write_plan(p: &Plan, object_joints: &[String], o: &PathBuf) -> Result<()> {
+    let text = match o.extension().and_then(|e| e.to_str()) {
+        Some("csv") => p.to_csv(object_joints),
+        _ => p.to_json(),
+    };
+    std::fs::write(o, text).with_context(|| format!("writing {}", o.display()))
+}
