@@ -7,7 +7,6 @@ use std::sync::atomic::Ordering;
 
 use anyhow::{Context, Result, bail};
 use cage_core::grasp::{GraspSet, GraspSource};
-use cage_core::math::pose_from_xyz_rpy;
 use cage_core::planning::{
     Plan, PlanRequest, PlanStatus, PlannerKind, Termination, ValidationOptions, plan, validate,
 };
@@ -92,9 +91,7 @@ pub fn run(a: &PlanArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Result<
             if v.iter().any(|x| !x.is_finite()) {
                 bail!("--base {v:?}: every value must be finite");
             }
-            let t = s.base_pose.translation.vector;
-            let (r, p, _) = s.base_pose.rotation.euler_angles();
-            Some(pose_from_xyz_rpy([v[0], v[1], t.z], [r, p, v[2]]))
+            Some(s.placed_base(v[0], v[1], v[2]))
         }
         None => None,
     };

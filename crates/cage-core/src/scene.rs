@@ -445,6 +445,14 @@ impl Scene {
         })
     }
 
+    /// A base placement: the robot's base at world `x`, `y` (m) turned to `yaw` (rad) about
+    /// world z, keeping the nominal base's height, roll and pitch.
+    pub fn placed_base(&self, x: Real, y: Real, yaw: Real) -> Pose {
+        let z = self.base_pose.translation.vector.z;
+        let (r, p, _) = self.base_pose.rotation.euler_angles();
+        crate::math::pose_from_xyz_rpy([x, y, z], [r, p, yaw])
+    }
+
     /// The world pose of a grasp `g` (tip frame in the handle frame) at object configuration `rho`.
     pub fn grasp_in_world(&self, g: &Pose, rho: &[Real], data: &mut KinData) -> Pose {
         self.object.task_frame(rho, data) * g

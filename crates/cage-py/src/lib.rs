@@ -2,7 +2,9 @@
 //!
 //! Inputs are copied out of numpy arrays into core types, the work runs with the GIL
 //! released, results come back as new numpy arrays. Core errors map to a tree of Python
-//! exceptions rooted at `cage.CageError` (see `exception_for`).
+//! exceptions rooted at `cage.CageError` (see `exception_for`). Planning is in `plan`.
+
+mod plan;
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -37,7 +39,7 @@ const EXCEPTIONS: &[(&str, &str, Option<&str>)] = &[
     ("value", "InvalidValueError", Some("ValueError")),
 ];
 
-fn exception_for(py: Python<'_>, e: &cage_core::Error) -> PyErr {
+pub(crate) fn exception_for(py: Python<'_>, e: &cage_core::Error) -> PyErr {
     let module = match py.import("cage._cage") {
         Ok(m) => m,
         Err(err) => return err,
@@ -56,7 +58,7 @@ fn exception_for(py: Python<'_>, e: &cage_core::Error) -> PyErr {
     }
 }
 
-trait IntoPy<T> {
+pub(crate) trait IntoPy<T> {
     fn py(self, py: Python<'_>) -> PyResult<T>;
 }
 
@@ -66,12 +68,16 @@ impl<T> IntoPy<T> for cage_core::Result<T> {
     }
 }
 
-fn matrix_array(p: &Pose) -> Array2<f64> {
+pub(crate) fn matrix_array(p: &Pose) -> Array2<f64> {
     let m = pose_to_matrix(p);
     Array2::from_shape_fn((4, 4), |(r, c)| m[r][c])
 }
 
-fn pose_arg(py: Python<'_>, a: &PyReadonlyArray2<'_, f64>, what: &str) -> PyResult<Pose> {
+pub(crate) fn pose_arg(
+    py: Python<'_>,
+    a: &PyReadonlyArray2<'_, f64>,
+    what: &str,
+) -> PyResult<Pose> {
     let v = a.as_array();
     if v.shape() != [4, 4] {
         return Err(exception_for(
@@ -623,8 +629,8 @@ impl PyRobot {
 
 /// A scene: robot, articulated object, obstacles and a task, loaded from a TOML file.
 #[pyclass(name = "Scene", module = "cage", frozen)]
-struct PyScene {
-    scene: Arc<Scene>,
+pub(crate) struct PyScene {
+    pub(crate) scene: Arc<Scene>,
 }
 
 impl PyScene {
@@ -1105,9 +1111,9 @@ impl PyScene {
 
 /// A grasp set: hand (tip-frame) poses in the handle frame, and which are contact grasps.
 #[pyclass(name = "GraspSet", module = "cage", frozen)]
-struct PyGraspSet {
-    set: GraspSet,
-    scene: Arc<Scene>,
+pub(crate) struct PyGraspSet {
+    pub(crate) set: GraspSet,
+    pub(crate) scene: Arc<Scene>,
 }
 
 #[pymethods]
@@ -1282,6 +1288,8 @@ fn _cage(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyScene>()?;
     m.add_class::<PyIkResult>()?;
     m.add_class::<PyGraspSet>()?;
+    m.add_class::<plan::PyPlan>()?;
+    m.add_function(wrap_pyfunction!(plan::plan, m)?)?;
     m.add_function(wrap_pyfunction!(matrix_to_xyz_quat_wxyz, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

@@ -186,6 +186,9 @@ impl Astar<'_> {
         let mut open = BinaryHeap::new();
         let source = self.source.clone();
         let dof = self.s.dof;
+        if let Some(st) = self.lattice_pass() {
+            return (st, None);
+        }
         // Roots: contact grasps at the goal in random order, each with its IK solutions
         // (clearest of the limits first) — distinct branches, not only the one nearest home.
         let mut order = self.s.grasps.contact.clone();
@@ -292,6 +295,52 @@ impl Astar<'_> {
             },
             None,
         )
+    }
+
+    /// For a one-joint object every path from the goal to the start visits the lattice of
+    /// moves (spacing r) at least every other point: two neighbouring points where no
+    /// grasp has a collision-free IK solution make the task impossible, found here at once.
+    fn lattice_pass(&mut self) -> Option<PlanStatus> {
+        if self.source.len() != 1 {
+            return None;
+        }
+        let (s, t, r) = (self.source[0], self.target[0], self.s.opts.move_radius);
+        let m = ((t - s).abs() / r - 1e-9).ceil().max(0.0) as usize;
+        let home = self.s.scene.home.clone();
+        let mut q = vec![0.0; self.s.dof];
+        let mut world = Vec::new();
+        let mut prev_ok = true;
+        let mut last_g = 0usize;
+        let n = self.s.grasps.grasps.len();
+        for i in 0..=m {
+            if let Some(why) = self.s.term.reached(self.s.stats.expansions) {
+                return Some(self.s.stopped(why, "during the reachability pass"));
+            }
+            let rho = if i == m {
+                vec![t]
+            } else {
+                vec![s + (t - s).signum() * r * i as Real]
+            };
+            self.s.world_grasps(&rho, &mut world);
+            let mut ok = false;
+            for g in std::iter::once(last_g).chain((0..n).filter(|&g| g != last_g)) {
+                if self.s.ik_reach(&world[g], &rho, &home, &mut q) {
+                    ok = true;
+                    last_g = g;
+                    break;
+                }
+            }
+            if !ok && (!prev_ok || i == 0 || i == m) {
+                return Some(PlanStatus::NoSolution {
+                    reason: format!(
+                        "no grasp has a collision-free IK solution near rho = {}: the object cannot be moved past it",
+                        fmt_rho(&rho)
+                    ),
+                });
+            }
+            prev_ok = ok;
+        }
+        None
     }
 
     fn progress(&self) -> String {

@@ -7,6 +7,13 @@ Load a scene, query kinematics and collisions with numpy arrays::
     poses = scene.robot.fk(scene.home)            # (links, 4, 4)
     scene.in_collision(scene.home)                # bool
 
+Plan the task (grasp set loaded from the cache beside the scene, or generated)::
+
+    result = cage.plan(scene, planner="discrete", time_limit=2.0)
+    result.status, result.reason                  # "solved", ""
+    result.q, result.rho, result.grasp_index      # (n, dof), (n, k), (n,) arrays
+    result.save("plan.json")
+
 Poses are 4x4 homogeneous matrices; where a quaternion appears it is in
 **w, x, y, z** order (pybullet and ROS use x, y, z, w).
 Every error raised for bad input derives from :class:`cage.CageError`.
@@ -19,6 +26,7 @@ from ._cage import (
     InvalidValueError,
     MeshError,
     ModelError,
+    Plan,
     RobotModel,
     Scene,
     SceneError,
@@ -26,6 +34,7 @@ from ._cage import (
     UrdfError,
     __version__,
     matrix_to_xyz_quat_wxyz,
+    plan,
 )
 
 __all__ = [
@@ -36,6 +45,7 @@ __all__ = [
     "InvalidValueError",
     "MeshError",
     "ModelError",
+    "Plan",
     "RobotModel",
     "Scene",
     "SceneError",
@@ -43,4 +53,5 @@ __all__ = [
     "UrdfError",
     "__version__",
     "matrix_to_xyz_quat_wxyz",
+    "plan",
 ]

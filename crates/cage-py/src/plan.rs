@@ -1,0 +1,372 @@
+//! `cage.plan(...)` and the `cage.Plan` result: planning with the GIL released, Ctrl-C
+//! through the planner's cancel flag, plans as numpy arrays, validation, plan files.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::Ordering;
+use std::time::Duration;
+
+use cage_core::grasp::{GraspSet, NoProgress};
+use cage_core::planning::{
+    Plan, PlanRequest, PlanStatus, PlannerKind, PlannerOptions, Termination, ValidationOptions,
+    validate,
+};
+use cage_core::scene::Scene;
+use numpy::ndarray::{Array1, Array2};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::exceptions::PyException;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::{IntoPy, PyGraspSet, PyScene, exception_for, matrix_array, pose_arg};
+
+fn invalid(py: Python<'_>, what: &str, message: String) -> PyErr {
+    exception_for(
+        py,
+        &cage_core::Error::Invalid {
+            what: what.into(),
+            message,
+        },
+    )
+}
+
+fn json_value<'py>(py: Python<'py>, v: &impl serde::Serialize) -> PyResult<Bound<'py, PyAny>> {
+    let text = serde_json::to_string(v).map_err(|e| PyException::new_err(e.to_string()))?;
+    py.import("json")?.call_method1("loads", (text,))
+}
+
+/// A planning result: status and reason, the path as arrays, counters; `save` writes it.
+#[pyclass(name = "Plan", module = "cage", frozen)]
+pub(crate) struct PyPlan {
+    plan: Plan,
+    scene: Arc<Scene>,
+    grasps: Option<Arc<GraspSet>>,
+    /// The validator's failures (empty: valid); `None` when not validated.
+    failures: Option<Vec<cage_core::planning::Failure>>,
+    /// The bounds the plan was made with.
+    bounds: ValidationOptions,
+}
+
+#[pymethods]
+impl PyPlan {
+    /// "solved", "no_solution", "timeout" or "invalid_start".
+    #[getter]
+    fn status(&self) -> &'static str {
+        match self.plan.status {
+            PlanStatus::Solved => "solved",
+            PlanStatus::NoSolution { .. } => "no_solution",
+            PlanStatus::Timeout { .. } => "timeout",
+            PlanStatus::InvalidStart { .. } => "invalid_start",
+        }
+    }
+
+    /// Why no plan was found ("" when solved).
+    #[getter]
+    fn reason(&self) -> String {
+        match &self.plan.status {
+            PlanStatus::Solved => String::new(),
+            PlanStatus::NoSolution { reason }
+            | PlanStatus::Timeout { reason }
+            | PlanStatus::InvalidStart { reason } => reason.clone(),
+        }
+    }
+
+    #[getter]
+    fn solved(&self) -> bool {
+        self.plan.status.is_solved()
+    }
+
+    /// Arm configurations, an (n, dof) array (empty when not solved).
+    #[getter]
+    fn q<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let s = &self.plan.steps;
+        let d = self.scene.robot.dof();
+        Array2::from_shape_fn((s.len(), d), |(i, j)| s[i].q[j]).into_pyarray(py)
+    }
+
+    /// Object configurations, an (n, k) array.
+    #[getter]
+    fn rho<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let s = &self.plan.steps;
+        let k = self.scene.object.dof();
+        Array2::from_shape_fn((s.len(), k), |(i, j)| s[i].rho[j]).into_pyarray(py)
+    }
+
+    /// Index into the grasp set per step, an (n,) array.
+    #[getter]
+    fn grasp_index<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
+        Array1::from_iter(self.plan.steps.iter().map(|s| s.grasp as i64)).into_pyarray(py)
+    }
+
+    #[getter]
+    fn grasp_switches(&self) -> usize {
+        self.plan.grasp_switches()
+    }
+
+    /// Counters: expansions, ik_calls, collision_checks, seconds.
+    #[getter]
+    fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        json_value(py, &self.plan.stats)
+    }
+
+    #[getter]
+    fn planner(&self) -> String {
+        self.plan.planner.clone()
+    }
+
+    #[getter]
+    fn seed(&self) -> u64 {
+        self.plan.seed
+    }
+
+    #[getter]
+    fn joint_names(&self) -> Vec<String> {
+        self.plan.joint_names.clone()
+    }
+
+    /// The robot base's world pose the plan is for (4x4).
+    #[getter]
+    fn base<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        matrix_array(&self.plan.base).into_pyarray(py)
+    }
+
+    /// Whether the independent validator accepted the plan (`None` if not validated).
+    #[getter]
+    fn valid(&self) -> Option<bool> {
+        self.failures.as_ref().map(|f| f.is_empty())
+    }
+
+    /// The validator's failed checks, as dicts with step, kind and detail.
+    #[getter]
+    fn failures<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        json_value(py, &self.failures.clone().unwrap_or_default())
+    }
+
+    /// Re-check every constraint of the plan against `grasps` (default: the set it was
+    /// planned with); returns the failed checks (empty list: valid).
+    #[pyo3(signature = (grasps=None))]
+    fn validate<'py>(
+        &self,
+        py: Python<'py>,
+        grasps: Option<&PyGraspSet>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let set: &GraspSet = match (grasps, &self.grasps) {
+            (Some(g), _) => &g.set,
+            (None, Some(g)) => g,
+            (None, None) => {
+                return Err(invalid(
+                    py,
+                    "grasps",
+                    "this plan was loaded from a file: pass the grasp set it indexes".into(),
+                ));
+            }
+        };
+        let r = py.detach(|| validate(&self.scene, set, &self.plan, &self.bounds));
+        json_value(py, &r.failures)
+    }
+
+    /// Write the plan: `.json` (versioned, re-loadable with `Plan.load`) or `.csv`.
+    #[pyo3(signature = (path, overwrite=false))]
+    fn save(&self, py: Python<'_>, path: PathBuf, overwrite: bool) -> PyResult<()> {
+        if path.exists() && !overwrite {
+            return Err(invalid(
+                py,
+                "path",
+                format!("{} exists; pass overwrite=True", path.display()),
+            ));
+        }
+        let text = match path.extension().and_then(|e| e.to_str()) {
+            Some("json") => self.plan.to_json(),
+            Some("csv") => self.plan.to_csv(&self.scene.object.tree.joint_names()),
+            _ => {
+                return Err(invalid(
+                    py,
+                    "path",
+                    format!("{}: must end in .json or .csv", path.display()),
+                ));
+            }
+        };
+        std::fs::write(&path, text)
+            .map_err(|e| cage_core::Error::Io {
+                path: path.clone(),
+                source: e,
+            })
+            .py(py)
+    }
+
+    /// Read a plan file written by `save` (or `cage plan -o`) for `scene`.
+    #[staticmethod]
+    fn load(py: Python<'_>, scene: &PyScene, path: PathBuf) -> PyResult<Self> {
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| cage_core::Error::Io {
+                path: path.clone(),
+                source: e,
+            })
+            .py(py)?;
+        let plan = Plan::from_json(&text, &path.display().to_string()).py(py)?;
+        Ok(PyPlan {
+            plan,
+            scene: scene.scene.clone(),
+            grasps: None,
+            failures: None,
+            bounds: ValidationOptions::from(&scene.scene.spec.planner),
+        })
+    }
+
+    fn __len__(&self) -> usize {
+        self.plan.steps.len()
+    }
+
+    fn __repr__(&self) -> String {
+        let r = self.reason();
+        format!(
+            "Plan(planner={:?}, status={:?}, steps={}, grasp_switches={}, seconds={:.4}{})",
+            self.plan.planner,
+            self.status(),
+            self.plan.steps.len(),
+            self.plan.grasp_switches(),
+            self.plan.stats.seconds,
+            if r.is_empty() {
+                String::new()
+            } else {
+                format!(", reason={r:?}")
+            }
+        )
+    }
+}
+
+/// The base argument: a 4x4 pose, or (x, y, yaw) with the scene's height, roll and pitch.
+fn base_arg(py: Python<'_>, scene: &Scene, base: &Bound<'_, PyAny>) -> PyResult<cage_core::Pose> {
+    if let Ok(m) = base.extract::<PyReadonlyArray2<'_, f64>>() {
+        return pose_arg(py, &m, "base");
+    }
+    let v: Vec<f64> = match base.extract::<PyReadonlyArray1<'_, f64>>() {
+        Ok(a) => a.as_array().iter().copied().collect(),
+        Err(_) => base
+            .extract::<Vec<f64>>()
+            .map_err(|_| invalid(py, "base", "expected a 4x4 pose or (x, y, yaw)".into()))?,
+    };
+    if v.len() != 3 || v.iter().any(|x| !x.is_finite()) {
+        return Err(invalid(
+            py,
+            "base",
+            format!("expected (x, y, yaw) of finite numbers, got {v:?}"),
+        ));
+    }
+    Ok(scene.placed_base(v[0], v[1], v[2]))
+}
+
+/// Plan the scene's task. `grasps`: a GraspSet (default: the cache beside the scene, or a
+/// freshly generated set). `planner`: "discrete", "randomized" or "fixed" (default: the
+/// scene's). `time_limit` in seconds (default: the scene's, 5 s; 0: none). `base`: a 4x4
+/// pose or (x, y, yaw). `options`: a dict of [planner] options. Runs with the GIL released;
+/// Ctrl-C cancels it (KeyboardInterrupt is raised). Solved plans are validated.
+#[pyfunction]
+#[pyo3(signature = (scene, grasps=None, planner=None, seed=0, time_limit=None, base=None, max_expansions=None, options=None, validate=true))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn plan(
+    py: Python<'_>,
+    scene: &PyScene,
+    grasps: Option<&PyGraspSet>,
+    planner: Option<&str>,
+    seed: u64,
+    time_limit: Option<f64>,
+    base: Option<&Bound<'_, PyAny>>,
+    max_expansions: Option<usize>,
+    options: Option<&Bound<'_, PyDict>>,
+    validate: bool,
+) -> PyResult<PyPlan> {
+    let sc = scene.scene.clone();
+    let mut opts: PlannerOptions = sc.spec.planner.clone();
+    if let Some(d) = options {
+        // Merged over the scene's options, checked like a [planner] section.
+        let json = py
+            .import("json")?
+            .call_method1("dumps", (d,))?
+            .extract::<String>()?;
+        let mut base_v =
+            serde_json::to_value(&opts).map_err(|e| PyException::new_err(e.to_string()))?;
+        let add: serde_json::Value =
+            serde_json::from_str(&json).map_err(|e| PyException::new_err(e.to_string()))?;
+        if let (Some(b), Some(a)) = (base_v.as_object_mut(), add.as_object()) {
+            for (k, v) in a {
+                b.insert(k.clone(), v.clone());
+            }
+        }
+        opts = serde_json::from_value(base_v).map_err(|e| invalid(py, "options", e.to_string()))?;
+    }
+    if let Some(t) = time_limit {
+        if !t.is_finite() || t < 0.0 {
+            return Err(invalid(
+                py,
+                "time_limit",
+                format!("{t}: must be a non-negative number of seconds"),
+            ));
+        }
+        opts.time_limit = t;
+    }
+    if let Some(m) = max_expansions {
+        opts.max_expansions = Some(m);
+    }
+    let kind = match planner {
+        Some(p) => PlannerKind::parse(p).py(py)?,
+        None => opts.planner,
+    };
+    let base = base.map(|b| base_arg(py, &sc, b)).transpose()?;
+    let set: Arc<GraspSet> = match grasps {
+        Some(g) => Arc::new(g.set.clone()),
+        None => {
+            let (set, src) = py
+                .detach(|| GraspSet::for_scene(&sc, 0, &NoProgress))
+                .py(py)?;
+            if let Some(w) = src.warning() {
+                py.import("warnings")?.call_method1("warn", (w,))?;
+            }
+            Arc::new(set)
+        }
+    };
+    let req = PlanRequest {
+        planner: kind,
+        base,
+        seed,
+        options: opts.clone(),
+    };
+    let term = Termination::new(None, None);
+    let cancel = term.cancel.clone();
+    let (tx, rx) = std::sync::mpsc::channel();
+    // Behind a mutex only so that the GIL-free closures below may borrow it.
+    let rx = std::sync::Mutex::new(rx);
+    let recv = |t: Duration| rx.lock().expect("not poisoned").recv_timeout(t);
+    let result = std::thread::scope(|s| {
+        let (sc2, set2, req2, term2) = (&sc, &set, &req, &term);
+        s.spawn(move || {
+            let _ = tx.send(cage_core::planning::plan(sc2, set2, req2, term2));
+        });
+        loop {
+            match py.detach(|| recv(Duration::from_millis(25))) {
+                Ok(r) => return Ok(r),
+                Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
+                    if let Err(e) = py.check_signals() {
+                        cancel.store(true, Ordering::Relaxed);
+                        let _ = py.detach(|| recv(Duration::from_secs(3600)));
+                        return Err(e);
+                    }
+                }
+                Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
+                    return Err(PyException::new_err("the planner thread panicked"));
+                }
+            }
+        }
+    })?;
+    let p = result.py(py)?;
+    let bounds = ValidationOptions::from(&opts);
+    let failures = (validate && p.status.is_solved())
+        .then(|| py.detach(|| cage_core::planning::validate(&sc, &set, &p, &bounds).failures));
+    Ok(PyPlan {
+        plan: p,
+        scene: sc,
+        grasps: Some(set),
+        failures,
+        bounds,
+    })
+}

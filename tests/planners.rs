@@ -1,0 +1,293 @@
+//! The planners end to end on the bundled scenes: every plan checked by the independent
+//! validator; the paper's point (placements where a rigid grasp fails and a caging grasp
+//! succeeds); impossible tasks end with a reason; same seed, same plan; bad input.
+
+mod common;
+
+use std::path::PathBuf;
+
+use cage::grasp::GraspSet;
+use cage::planning::{
+    FailureKind, Plan, PlanRequest, PlanStatus, PlannerKind, Termination, ValidationOptions, plan,
+    validate,
+};
+use cage::scene::{Scene, SceneOptions};
+use common::{SCENES, scene_path};
+use rayon::prelude::*;
+
+fn scene(name: &str) -> (Scene, GraspSet) {
+    let s = Scene::load(scene_path(name), &SceneOptions::default()).unwrap();
+    let g = GraspSet::load(&s, &GraspSet::cache_path(&s)).unwrap();
+    (s, g)
+}
+
+fn run(s: &Scene, g: &GraspSet, kind: PlannerKind, base: Option<(f64, f64, f64)>) -> Plan {
+    let mut req = PlanRequest::new(kind, &s.spec.planner);
+    req.base = base.map(|(x, y, w)| s.placed_base(x, y, w));
+    req.options.time_limit = 30.0;
+    plan(s, g, &req, &Termination::new(None, None)).unwrap()
+}
+
+/// Solved, and the validator (with the planner's bounds) finds nothing wrong.
+fn assert_valid(s: &Scene, g: &GraspSet, p: &Plan, what: &str) {
+    assert!(p.status.is_solved(), "{what}: {:?}", p.status);
+    let r = validate(s, g, p, &ValidationOptions::from(&s.spec.planner));
+    assert!(r.is_valid(), "{what}: {r}");
+    assert_eq!(p.steps.first().unwrap().rho, s.start, "{what}");
+    assert_eq!(p.steps.last().unwrap().rho, s.goal, "{what}");
+    assert!(g.contact.contains(&p.steps.last().unwrap().grasp), "{what}");
+}
+
+#[test]
+fn relaxed_planners_solve_every_scene_at_its_nominal_base() {
+    for name in SCENES {
+        let (s, g) = scene(name);
+        for kind in [PlannerKind::Discrete, PlannerKind::Randomized] {
+            let p = run(&s, &g, kind, None);
+            assert_valid(&s, &g, &p, &format!("{name} {kind}"));
+            assert!(p.stats.ik_calls > 0 && p.stats.collision_checks > 0);
+        }
+        // The baseline holds one grasp; when it solves, its plan is valid too.
+        let p = run(&s, &g, PlannerKind::Fixed, None);
+        if p.status.is_solved() {
+            assert_valid(&s, &g, &p, &format!("{name} fixed"));
+            assert_eq!(
+                p.grasp_switches(),
+                0,
+                "{name}: a rigid grasp never switches"
+            );
+        }
+    }
+}
+
+#[test]
+fn caging_succeeds_where_a_rigid_grasp_fails() {
+    // The Manus at its nominal base, and the Puma 0.1 m back from its own.
+    let cases: Vec<(&str, Option<(f64, f64, f64)>)> = vec![
+        ("manus-door", None),
+        ("puma-cupboard", Some((0.0, 0.6, 0.0))),
+    ];
+    for (name, base) in cases {
+        let (s, g) = scene(name);
+        let fixed = run(&s, &g, PlannerKind::Fixed, base);
+        match &fixed.status {
+            PlanStatus::NoSolution { reason } => {
+                assert!(reason.contains("no contact grasp held rigidly"), "{reason}")
+            }
+            other => panic!("{name}: the rigid baseline should fail here: {other:?}"),
+        }
+        for kind in [PlannerKind::Discrete, PlannerKind::Randomized] {
+            let p = run(&s, &g, kind, base);
+            assert_valid(&s, &g, &p, &format!("{name} {kind}"));
+            assert!(p.grasp_switches() > 0, "{name} {kind}: the hand must slide");
+        }
+    }
+}
+
+#[test]
+fn a_goal_out_of_reach_is_no_solution_with_the_step_named() {
+    let (s, g) = scene("panda-drawer");
+    // Base 3 m from the drawer: nothing is reachable.
+    for kind in PlannerKind::ALL {
+        let p = run(&s, &g, kind, Some((-3.0, 0.0, 0.0)));
+        match &p.status {
+            PlanStatus::NoSolution { reason } => {
+                assert!(reason.contains("rho"), "{kind}: {reason}")
+            }
+            other => panic!("{kind}: {other:?}"),
+        }
+        assert!(p.steps.is_empty());
+    }
+}
+
+/// The scene file with extra TOML appended, written beside the bundled scenes' folder
+/// structure (absolute URDF paths) in a temporary folder.
+fn scene_with(name: &str, extra: &str, tag: &str) -> Scene {
+    let src = scene_path(name);
+    let dir = std::env::temp_dir().join(format!("cage-planners-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let assets: PathBuf = src.parent().unwrap().parent().unwrap().to_path_buf();
+    let text = std::fs::read_to_string(&src)
+        .unwrap()
+        .replace("\"../", &format!("\"{}/", assets.display()));
+    // Obstacles must come before the tables that follow them: insert after [object].
+    let text = text.replacen("[task]", &format!("{extra}\n[task]"), 1);
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(&path, text).unwrap();
+    let s = Scene::load(&path, &SceneOptions::default()).unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    s
+}
+
+#[test]
+fn a_blocked_door_is_no_solution_within_bounded_time() {
+    // A post where the Manus door's lever passes at about 25 degrees.
+    let (s0, g) = scene("manus-door");
+    let mut obj = s0.object.data();
+    let handle = s0.object.task_frame(&[0.45], &mut obj).translation.vector;
+    let extra = format!(
+        "[[obstacles]]\nname = \"post\"\nbox = [0.12, 0.12, 2.0]\npose = {{ xyz = [{}, {}, 1.0] }}\n",
+        handle.x, handle.y
+    );
+    let s = scene_with("manus-door", &extra, "blocked");
+    let g = GraspSet {
+        geometry_hash: cage::grasp::geometry_hash(&s),
+        ..g
+    };
+    for kind in PlannerKind::ALL {
+        let p = run(&s, &g, kind, None);
+        match &p.status {
+            PlanStatus::NoSolution { reason } => assert!(!reason.is_empty()),
+            other => panic!("{kind}: {other:?}"),
+        }
+        assert!(
+            p.stats.seconds < 25.0,
+            "{kind}: ended by its own reasoning, not the 30 s limit"
+        );
+    }
+}
+
+#[test]
+fn a_base_inside_an_obstacle_is_an_invalid_start_naming_the_pair() {
+    let (s, g) = scene("puma-cupboard");
+    // The Puma's pedestal in the counter.
+    for kind in PlannerKind::ALL {
+        let p = run(&s, &g, kind, Some((0.95, 0.0, 0.0)));
+        match &p.status {
+            PlanStatus::InvalidStart { reason } => {
+                assert!(
+                    reason.contains("puma_base") && reason.contains("counter"),
+                    "{reason}"
+                )
+            }
+            other => panic!("{kind}: {other:?}"),
+        }
+    }
+}
+
+#[test]
+fn same_seed_same_plan_on_one_and_two_threads() {
+    let (s, g) = scene("manus-door");
+    let seeds: Vec<u64> = (0..4).collect();
+    let once = |seed: u64| {
+        let mut req = PlanRequest::new(PlannerKind::Randomized, &s.spec.planner);
+        req.seed = seed;
+        req.options.time_limit = 0.0;
+        req.options.max_expansions = Some(5000);
+        plan(&s, &g, &req, &Termination::new(None, None)).unwrap()
+    };
+    let serial: Vec<Plan> = seeds.iter().map(|&k| once(k)).collect();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let parallel: Vec<Plan> = pool.install(|| seeds.par_iter().map(|&k| once(k)).collect());
+    for (a, b) in serial.iter().zip(&parallel) {
+        assert!(a.status.is_solved());
+        assert_eq!(a.steps, b.steps);
+        assert_eq!(a.stats.expansions, b.stats.expansions);
+        assert_eq!(a.stats.ik_calls, b.stats.ik_calls);
+    }
+    // Different seeds explore differently.
+    assert!(
+        serial.windows(2).any(|w| w[0].steps != w[1].steps),
+        "the seed changes the randomized search"
+    );
+    // The discrete planner has no randomness at all.
+    let d1 = run(&s, &g, PlannerKind::Discrete, None);
+    let d2 = run(&s, &g, PlannerKind::Discrete, None);
+    assert_eq!(d1.steps, d2.steps);
+}
+
+#[test]
+fn a_planned_path_tampered_with_fails_validation_at_that_step() {
+    let (s, g) = scene("puma-cupboard");
+    let p = run(&s, &g, PlannerKind::Discrete, None);
+    assert_valid(&s, &g, &p, "puma discrete");
+    let o = ValidationOptions::from(&s.spec.planner);
+    let mut t = p.clone();
+    t.steps[10].grasp = (t.steps[10].grasp + 1) % g.grasps.len();
+    let r = validate(&s, &g, &t, &o);
+    assert!(
+        r.failures
+            .iter()
+            .any(|f| f.step == 10 && f.kind == FailureKind::OffGraspSet),
+        "{r}"
+    );
+    // The arm teleported: step 20 given step 30's configuration.
+    let mut t = p.clone();
+    t.steps[20].q = t.steps[30].q.clone();
+    let r = validate(&s, &g, &t, &o);
+    let at = |k: usize| -> Vec<FailureKind> {
+        r.failures
+            .iter()
+            .filter(|f| f.step == k)
+            .map(|f| f.kind)
+            .collect()
+    };
+    assert!(at(20).contains(&FailureKind::OffGraspSet), "{r}");
+    assert!(at(20).contains(&FailureKind::JointJump), "{r}");
+    assert!(at(21).contains(&FailureKind::JointJump), "{r}");
+    assert!(
+        r.failures.iter().all(|f| f.step == 20 || f.step == 21),
+        "nothing else: {r}"
+    );
+}
+
+#[test]
+fn plans_round_trip_through_their_files() {
+    let (s, g) = scene("panda-drawer");
+    let p = run(&s, &g, PlannerKind::Randomized, None);
+    let back = Plan::from_json(&p.to_json(), "mem").unwrap();
+    assert_eq!(back, p);
+    assert!(validate(&s, &g, &back, &ValidationOptions::default()).is_valid());
+    let csv = p.to_csv(&s.object.tree.joint_names());
+    assert_eq!(csv.lines().count(), p.steps.len() + 1);
+}
+
+#[test]
+fn bad_input_is_an_error_naming_what_is_wrong() {
+    // A grasp file for other geometry is refused.
+    let (wam, _) = scene("wam-easy");
+    let panda = Scene::load(scene_path("panda-drawer"), &SceneOptions::default()).unwrap();
+    let e = GraspSet::load(&wam, &GraspSet::cache_path(&panda)).unwrap_err();
+    assert!(
+        e.to_string().contains("other hand or object geometry"),
+        "{e}"
+    );
+    // Options out of range, and a non-finite base.
+    let (s, g) = scene("panda-drawer");
+    let mut req = PlanRequest::new(PlannerKind::Discrete, &s.spec.planner);
+    req.options.epsilon2 = -1.0;
+    let e = plan(&s, &g, &req, &Termination::new(None, None)).unwrap_err();
+    assert!(e.to_string().contains("epsilon2"), "{e}");
+    let mut req = PlanRequest::new(PlannerKind::Discrete, &s.spec.planner);
+    req.base = Some(s.placed_base(f64::NAN, 0.0, 0.0));
+    let e = plan(&s, &g, &req, &Termination::new(None, None)).unwrap_err();
+    assert!(e.to_string().contains("base"), "{e}");
+    assert!(
+        PlannerKind::parse("rrt")
+            .unwrap_err()
+            .to_string()
+            .contains("rrt")
+    );
+}
+
+#[test]
+fn a_cancelled_or_exhausted_budget_is_a_timeout() {
+    let (s, g) = scene("wam-easy");
+    let term = Termination::new(None, None);
+    term.cancel
+        .store(true, std::sync::atomic::Ordering::Relaxed);
+    let req = PlanRequest::new(PlannerKind::Randomized, &s.spec.planner);
+    let p = plan(&s, &g, &req, &term).unwrap();
+    assert!(matches!(&p.status, PlanStatus::Timeout { reason } if reason.contains("cancelled")));
+    let mut req = PlanRequest::new(PlannerKind::Discrete, &s.spec.planner);
+    req.options.max_expansions = Some(3);
+    let p = plan(&s, &g, &req, &Termination::new(None, None)).unwrap();
+    assert!(
+        matches!(&p.status, PlanStatus::Timeout { reason } if reason.contains("expansion limit of 3")),
+        "{:?}",
+        p.status
+    );
+}

@@ -1,0 +1,124 @@
+"""cage.plan from Python: results as numpy arrays, validation, files, errors, Ctrl-C."""
+import signal
+import threading
+
+import numpy as np
+import pytest
+
+import cage
+from conftest import scene_path
+
+
+@pytest.fixture(scope="module")
+def manus():
+    s = cage.Scene.load(scene_path("manus-door"))
+    return s, cage.GraspSet.load(s, scene_path("manus-door").with_suffix(".grasps.json"))
+
+
+@pytest.mark.parametrize("planner", ["discrete", "randomized"])
+def test_relaxed_planners_solve_and_validate(manus, planner):
+    s, g = manus
+    r = cage.plan(s, g, planner=planner, seed=3)
+    assert r.status == "solved" and r.solved and r.reason == ""
+    assert r.valid is True and r.failures == []
+    n = len(r)
+    assert r.q.shape == (n, 6) and r.q.dtype == np.float64
+    assert r.rho.shape == (n, 1)
+    assert r.rho[0, 0] == s.start[0] and r.rho[-1, 0] == s.goal[0]
+    assert r.grasp_index.shape == (n,)
+    assert int(r.grasp_index[-1]) in set(g.contact.tolist())
+    assert r.joint_names == s.robot.joint_names
+    assert set(r.stats) == {"expansions", "ik_calls", "collision_checks", "seconds"}
+    # Every step's hand is where its grasp puts it (checked here without the validator).
+    for q, rho, k in zip(r.q, r.rho, r.grasp_index):
+        hand = s.robot.tip_pose(q, base=s.base_pose)
+        want = s.task_frame(rho) @ g.poses[k]
+        assert np.allclose(hand, want, atol=1e-6)
+    assert r.validate() == []
+
+
+def test_the_rigid_baseline_fails_where_caging_succeeds(manus):
+    s, g = manus
+    r = cage.plan(s, g, planner="fixed")
+    assert r.status == "no_solution"
+    assert "held rigidly" in r.reason
+    assert r.q.shape == (0, 6) and r.valid is None
+
+
+def test_same_seed_same_plan(manus):
+    s, g = manus
+    a = cage.plan(s, g, planner="randomized", seed=7)
+    b = cage.plan(s, g, planner="randomized", seed=7)
+    assert np.array_equal(a.q, b.q) and np.array_equal(a.grasp_index, b.grasp_index)
+
+
+def test_base_as_xyyaw_or_matrix(manus):
+    s, g = manus
+    t = s.base_pose
+    yaw = np.arctan2(t[1, 0], t[0, 0])
+    a = cage.plan(s, g, base=(t[0, 3], t[1, 3], yaw))
+    b = cage.plan(s, g, base=t)
+    assert a.solved and b.solved
+    assert np.allclose(a.base, b.base)
+    far = cage.plan(s, g, base=(5.0, 5.0, 0.0))
+    assert far.status == "no_solution" and "rho" in far.reason
+
+
+def test_save_and_load(manus, tmp_path):
+    s, g = manus
+    r = cage.plan(s, g)
+    f = tmp_path / "plan.json"
+    r.save(f)
+    with pytest.raises(cage.InvalidValueError, match="exists"):
+        r.save(f)
+    back = cage.Plan.load(s, f)
+    assert np.array_equal(back.q, r.q) and back.status == "solved"
+    assert back.validate(g) == []
+    with pytest.raises(cage.InvalidValueError, match="grasp set"):
+        back.validate()
+    r.save(tmp_path / "plan.csv")
+    head = (tmp_path / "plan.csv").read_text().splitlines()[0]
+    assert head.split(",")[:2] == ["step", "door_hinge"]
+    with pytest.raises(cage.InvalidValueError, match="json or .csv"):
+        r.save(tmp_path / "plan.txt")
+
+
+def test_bad_arguments_raise(manus):
+    s, g = manus
+    with pytest.raises(cage.InvalidValueError, match="not a planner"):
+        cage.plan(s, g, planner="rrt")
+    with pytest.raises(ValueError, match="time_limit"):
+        cage.plan(s, g, time_limit=-1.0)
+    with pytest.raises(cage.InvalidValueError, match="base"):
+        cage.plan(s, g, base=(1.0, 2.0))
+    with pytest.raises(cage.InvalidValueError, match="epsilon2"):
+        cage.plan(s, g, options={"epsilon2": -1.0})
+    with pytest.raises(cage.InvalidValueError, match="unknown field"):
+        cage.plan(s, g, options={"epsilon_2": 0.3})
+
+
+def test_options_and_budget(manus):
+    s, g = manus
+    r = cage.plan(s, g, max_expansions=2)
+    assert r.status == "timeout" and "expansion limit of 2" in r.reason
+    r = cage.plan(s, g, options={"max_children": 4, "null_step": 0.0})
+    assert r.solved and r.valid
+
+
+def test_ctrl_c_cancels_a_long_plan():
+    # An exhaustive discrete search that runs for seconds (the Puma straight in front of the
+    # cupboard, where the arm would have to change elbow branch): a SIGINT 0.3 s in must
+    # come out of cage.plan as KeyboardInterrupt (a plan that returned would reach the fail).
+    s = cage.Scene.load(scene_path("puma-cupboard"))
+    g = cage.GraspSet.load(s, scene_path("puma-cupboard").with_suffix(".grasps.json"))
+    timer = threading.Timer(0.3, lambda: signal.raise_signal(signal.SIGINT))
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            r = cage.plan(
+                s, g, planner="discrete", time_limit=120.0,
+                base=(-0.15, 0.3, -0.3), options={"max_children": 1000},
+            )
+            pytest.fail(f"no interrupt: {r!r}")
+    finally:
+        timer.cancel()
