@@ -21,7 +21,10 @@ fn scene(name: &str) -> (Scene, GraspSet) {
     (s, g)
 }
 
-fn run(s: &Scene, g: &GraspSet, kind: PlannerKind, base: Option<(f64, f64, f64)>) -> Plan {
+/// A base placement: world x, y and yaw.
+type Xyw = (f64, f64, f64);
+
+fn run(s: &Scene, g: &GraspSet, kind: PlannerKind, base: Option<Xyw>) -> Plan {
     let mut req = PlanRequest::new(kind, &s.spec.planner);
     req.base = base.map(|(x, y, w)| s.placed_base(x, y, w));
     req.options.time_limit = 30.0;
@@ -63,7 +66,7 @@ fn relaxed_planners_solve_every_scene_at_its_nominal_base() {
 #[test]
 fn caging_succeeds_where_a_rigid_grasp_fails() {
     // The Manus at its nominal base, and the Puma 0.1 m back from its own.
-    let cases: Vec<(&str, Option<(f64, f64, f64)>)> = vec![
+    let cases: Vec<(&str, Option<Xyw>)> = vec![
         ("manus-door", None),
         ("puma-cupboard", Some((0.0, 0.6, 0.0))),
     ];
