@@ -283,8 +283,8 @@ impl Discrete<'_> {
             if self.unreachable[p][k] {
                 continue;
             }
-            let d = self.s.hand_distance(w, &hand);
-            if d < eps1 {
+            if self.s.hand_distance(w, &hand) < eps1 {
+                let d = self.s.hand_distance(w, &hand);
                 cands.push((d, k as u32));
             }
         }

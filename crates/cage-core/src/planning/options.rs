@@ -103,6 +103,9 @@ pub struct PlannerOptions {
     /// [0.05] Randomized: a child closer than this (state distance) to a kept node is a
     /// duplicate.
     pub duplicate_radius: Real,
+    /// [0.25] Randomized, redundant arms: how often a sample first tries a self-motion step
+    /// (the object still, the free joint moved) instead of an object move.
+    pub self_motion: Real,
     /// [8] Randomized: start states (grasps with IK at the start) seeded into the open list.
     pub start_states: usize,
     /// [none: all 1] Randomized: joint weights of the arm's edge cost.
@@ -131,6 +134,7 @@ impl Default for PlannerOptions {
             child_tries: 2,
             grasp_pool: 16,
             duplicate_radius: 0.05,
+            self_motion: 0.25,
             start_states: 8,
             joint_weights: None,
         }
@@ -170,6 +174,7 @@ impl PlannerOptions {
         check("child_tries", self.child_tries as Real, 1.0, 1000.0)?;
         check("grasp_pool", self.grasp_pool as Real, 0.0, 1e9)?;
         check("duplicate_radius", self.duplicate_radius, 0.0, 10.0)?;
+        check("self_motion", self.self_motion, 0.0, 1.0)?;
         check("start_states", self.start_states as Real, 1.0, 1e6)?;
         if let Some(w) = &self.joint_weights {
             if w.len() != dof {

@@ -352,16 +352,19 @@ impl Astar<'_> {
     }
 
     /// Fills the grasp pool of move `m`: grasps at its rho within ε1 of `hand`, the
-    /// `grasp_pool` nearest.
-    fn build_pool(&mut self, m: usize, hand: &Pose) {
+    /// `grasp_pool` nearest to the current grasp `grasp` carried along by the object (in the
+    /// handle frame: the hand sliding a little on the handle rather than staying put in the
+    /// world while the handle moves into it).
+    fn build_pool(&mut self, m: usize, hand: &Pose, grasp: usize) {
         let rho = std::mem::take(&mut self.pools[m].rho);
         let mut world = std::mem::take(&mut self.world);
         self.s.world_grasps(&rho, &mut world);
         self.scored.clear();
         let eps1 = self.s.opts.epsilon1;
+        let carried = self.s.grasps.grasps[grasp];
         let push = |k: usize, scored: &mut Vec<(Real, u32)>| {
-            let d = self.s.hand_distance(&world[k], hand);
-            if d < eps1 {
+            if self.s.hand_distance(&world[k], hand) < eps1 {
+                let d = self.s.hand_distance(&self.s.grasps.grasps[k], &carried);
                 scored.push((d, k as u32));
             }
         };
@@ -436,15 +439,32 @@ impl Astar<'_> {
                 built: false,
             });
         }
+        // A redundant arm may also stay: the object still, the arm moving along its
+        // self-motion (so that the elbow can get out of the way of a door swinging into it).
+        let stay = self.s.redundant().then(|| {
+            self.pools.push(Pool {
+                rho: rho.clone(),
+                grasps: vec![],
+                built: false,
+            });
+            self.pools.len() - 1
+        });
+        let lattice_end = stay.unwrap_or(self.pools.len());
         let mut exhausted = vec![false; self.pools.len()];
         loop {
-            // The goal first; else the best of `moves` random draws among the live moves.
+            // The goal first; else, now and then or when nothing else is left, a self-motion
+            // step; else the best of `moves` random draws among the live moves.
+            let live: Vec<usize> = (first_lattice..lattice_end)
+                .filter(|&i| !exhausted[i])
+                .collect();
+            let stay_live = stay.filter(|&i| !exhausted[i]);
             let m = if near_goal && !exhausted[0] {
                 0
+            } else if let Some(i) = stay_live
+                .filter(|_| live.is_empty() || self.rng.random_bool(self.s.opts.self_motion))
+            {
+                i
             } else {
-                let live: Vec<usize> = (first_lattice..self.pools.len())
-                    .filter(|&i| !exhausted[i])
-                    .collect();
                 if live.is_empty() {
                     return None;
                 }
@@ -458,7 +478,7 @@ impl Astar<'_> {
                 best
             };
             if !self.pools[m].built {
-                self.build_pool(m, &hand);
+                self.build_pool(m, &hand, grasp);
             }
             let left = self.pools[m].grasps.len();
             if left == 0 {
@@ -469,11 +489,14 @@ impl Astar<'_> {
             let g = self.pools[m].grasps.swap_remove(j) as usize;
             let target = self.s.task(&self.pools[m].rho) * self.s.grasps.grasps[g];
             let rho_new = self.pools[m].rho.clone();
-            if self
-                .s
-                .ik_sample(&target, &rho_new, &q, &mut self.rng, q_out)
-                && dist(q_out, &q) < self.s.opts.epsilon2
-            {
+            let ok = if Some(m) == stay {
+                self.s
+                    .ik_self_motion(&target, &rho_new, &q, &mut self.rng, q_out)
+            } else {
+                self.s
+                    .ik_sample(&target, &rho_new, &q, &mut self.rng, q_out)
+            };
+            if ok && dist(q_out, &q) < self.s.opts.epsilon2 {
                 rho_out.copy_from_slice(&rho_new);
                 return Some(g);
             }

@@ -296,6 +296,35 @@ impl<'a> Search<'a> {
             .solved
     }
 
+    /// Whether the arm has a free joint (a self-motion).
+    pub fn redundant(&self) -> bool {
+        !self.local.free_joints().is_empty()
+    }
+
+    /// A step along the self-motion: the free joint moved at random by up to 3/4 of ε2 from
+    /// `q`, the other joints solved nearest `q` for `target`.
+    pub fn ik_self_motion(
+        &mut self,
+        target: &Pose,
+        rho: &[Real],
+        q: &[Real],
+        rng: &mut Pcg64Mcg,
+        out: &mut [Real],
+    ) -> bool {
+        let Some(&f) = self.local.free_joints().first() else {
+            return false;
+        };
+        let mut seed = std::mem::take(&mut self.seed_buf);
+        seed.clear();
+        seed.extend_from_slice(q);
+        let j = &self.scene.robot.tree.active[f];
+        let w = 0.75 * self.opts.epsilon2;
+        seed[f] = (q[f] + rand::Rng::random_range(rng, -w..=w)).clamp(j.lower, j.upper);
+        let ok = self.ik_near(target, rho, &seed, out);
+        self.seed_buf = seed;
+        ok
+    }
+
     /// Every collision-free solution (the scene's solver), the ones clear of the joint
     /// limits first, at most `max` of them.
     pub fn ik_all(&mut self, target: &Pose, rho: &[Real], max: usize, out: &mut Solutions) {
