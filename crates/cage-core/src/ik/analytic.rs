@@ -83,7 +83,7 @@ impl SphericalWristIk {
     /// The solver, or the reason the arm does not have this structure.
     pub fn new(model: Arc<RobotModel>, opts: IkOptions, free: Vec<usize>) -> Result<Self, String> {
         let solved = Self::structure(&model, &free)?;
-        let fallback = (!free.is_empty())
+        let fallback = (!free.is_empty() && opts.numeric_fallback)
             .then(|| super::NumericIk::new(model.clone(), opts.clone(), free.clone()));
         Ok(SphericalWristIk {
             model,
@@ -456,7 +456,7 @@ impl IkSolver for SphericalWristIk {
         let mut sols = std::mem::take(&mut ws.scratch);
         let mut q_ref = vec![0.0; self.model.dof()];
         let mut found = false;
-        for _ in 0..16 {
+        for _ in 0..self.opts.sample_tries.max(1) {
             sols.clear();
             if let Some(&f) = self.free.first() {
                 let j = &self.model.tree.active[f];

@@ -68,6 +68,11 @@ pub struct IkOptions {
     /// [none: the whole range] How far from the seed (rad) `solve_near` sweeps a free joint;
     /// the planners set it to their continuity bound, beyond which no answer is of use.
     pub near_window: Option<Real>,
+    /// [true] A closed-form solver with a swept free joint falls back to the numeric solver
+    /// when the sweep finds nothing (a self-motion range narrower than `free_step`).
+    pub numeric_fallback: bool,
+    /// [16] Free-joint values `sample` draws before it gives up (closed form).
+    pub sample_tries: usize,
 }
 
 impl Default for IkOptions {
@@ -84,6 +89,8 @@ impl Default for IkOptions {
             sample_radius: 0.25,
             all_attempts: 24,
             near_window: None,
+            numeric_fallback: true,
+            sample_tries: 16,
         }
     }
 }

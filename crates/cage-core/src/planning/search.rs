@@ -87,6 +87,7 @@ impl<'a> Search<'a> {
             max_restarts: 0,
             near_window: Some(req.options.epsilon2.max(req.options.fixed_epsilon2)),
             sample_radius: req.options.null_step.max(1e-3),
+            sample_tries: 4,
             ..scene.spec.ik.clone()
         };
         let local = Ik::new(scene.robot.clone(), &local_opts)?;
