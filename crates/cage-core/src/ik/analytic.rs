@@ -283,7 +283,7 @@ impl SphericalWristIk {
             .collect()
     }
 
-    /// The accepted solution nearest `seed` (within the near window, if set): candidates
+    /// The accepted solution nearest `seed` (within `near_limit`, if set): candidates
     /// are tried nearest first, so the filter (a collision check) runs as rarely as possible.
     fn best_near(
         &self,
@@ -292,7 +292,7 @@ impl SphericalWristIk {
         accept: &mut Accept<'_>,
         out: &mut [Real],
     ) -> bool {
-        let limit = self.opts.near_window.map_or(Real::INFINITY, |w| w * w);
+        let limit = self.opts.near_limit.map_or(Real::INFINITY, |w| w * w);
         let mut order: [(Real, usize); 64] = [(0.0, 0); 64];
         let n = sols.len().min(64);
         for (i, slot) in order.iter_mut().enumerate().take(n) {

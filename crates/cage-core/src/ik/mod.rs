@@ -65,9 +65,11 @@ pub struct IkOptions {
     pub sample_radius: Real,
     /// [24] Numeric attempts per free-joint value in `solve_all` (6-DOF numeric: 24 × 8).
     pub all_attempts: usize,
-    /// [none: the whole range] How far from the seed (rad) `solve_near` sweeps a free joint;
-    /// the planners set it to their continuity bound, beyond which no answer is of use.
+    /// [none: the whole range] How far from the seed (rad) `solve_near` sweeps a free joint.
     pub near_window: Option<Real>,
+    /// [none] The largest distance ‖q − seed‖ of a solution `solve_near` and `sample` return
+    /// (the planners set it to their continuity bound, beyond which no answer is of use).
+    pub near_limit: Option<Real>,
     /// [true] A closed-form solver with a swept free joint falls back to the numeric solver
     /// when the sweep finds nothing (a self-motion range narrower than `free_step`).
     pub numeric_fallback: bool,
@@ -89,6 +91,7 @@ impl Default for IkOptions {
             sample_radius: 0.25,
             all_attempts: 24,
             near_window: None,
+            near_limit: None,
             numeric_fallback: true,
             sample_tries: 16,
         }
@@ -129,6 +132,9 @@ impl IkOptions {
         check("max_iterations", self.max_iterations as Real, 1.0, 1e6)?;
         if let Some(w) = self.near_window {
             check("near_window", w, 0.0, 100.0)?;
+        }
+        if let Some(w) = self.near_limit {
+            check("near_limit", w, 0.0, 100.0)?;
         }
         Ok(())
     }

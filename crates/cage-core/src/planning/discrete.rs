@@ -43,7 +43,7 @@ struct Discrete<'a> {
     path_q: Vec<Real>,
     /// Per level: the candidate list and the candidate arm configuration (scratch).
     cands: Vec<Vec<(Real, u32)>>,
-    var: Vec<Solutions>,
+    cand_q: Vec<Real>,
     /// The lowest level the search reached (progress for the failure reason).
     lowest: usize,
     /// Expansions left for the current root.
@@ -71,7 +71,7 @@ pub(crate) fn plan_discrete(
         path_g: vec![0; n],
         path_q: vec![0.0; n * dof],
         cands: vec![Vec::with_capacity(m); n],
-        var: vec![Solutions::new(dof); n],
+        cand_q: vec![0.0; n * dof],
         lowest: n - 1,
         levels,
         left: 0,
@@ -290,21 +290,26 @@ impl Discrete<'_> {
         }
         cands.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         let mut out = Outcome::Failed;
-        let mut var = std::mem::take(&mut self.var[p]);
         let tried = cands.len().min(self.s.opts.max_children);
+        let variants = self.s.variants();
         'grasps: for &(_, k) in &cands[..tried] {
             let k = k as usize;
             let target = self.world[p][k];
-            let q = &self.path_q[j * dof..(j + 1) * dof];
-            if !self
-                .s
-                .ik_variants(&target, &self.levels[p], q, self.s.opts.epsilon2, &mut var)
-            {
-                // Nothing near q (not proof that the grasp has no IK at this level).
-                continue;
-            }
-            for v in 0..var.len() {
-                let cq = var.get(v);
+            for v in 0..variants {
+                let (q, cq) = (
+                    &self.path_q[j * dof..(j + 1) * dof],
+                    &mut self.cand_q[p * dof..(p + 1) * dof],
+                );
+                match self
+                    .s
+                    .ik_variant(&target, &self.levels[p], q, v, self.s.opts.epsilon2, cq)
+                {
+                    // Nothing near q (not proof that the grasp has no IK at this level).
+                    None => continue 'grasps,
+                    Some(false) => continue,
+                    Some(true) => {}
+                }
+                let cq = &self.cand_q[p * dof..(p + 1) * dof];
                 if self
                     .failed
                     .contains(&(p as u32, k as u32, q_key(cq, MEMO_CELL)))
@@ -315,7 +320,8 @@ impl Discrete<'_> {
                 if !self.s.edge_free(cq, &self.levels[p], q, &self.levels[j]) {
                     continue;
                 }
-                self.path_q[p * dof..(p + 1) * dof].copy_from_slice(cq);
+                self.path_q[p * dof..(p + 1) * dof]
+                    .copy_from_slice(&self.cand_q[p * dof..(p + 1) * dof]);
                 self.path_g[p] = k;
                 match self.dfs(p) {
                     Outcome::Failed => {}
@@ -326,7 +332,6 @@ impl Discrete<'_> {
                 }
             }
         }
-        self.var[p] = var;
         self.cands[p] = cands;
         if matches!(out, Outcome::Failed) {
             self.failed.insert(key);

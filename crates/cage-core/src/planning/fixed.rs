@@ -45,7 +45,6 @@ pub(crate) fn plan_fixed(
     let mut no_ik: Vec<usize> = vec![0; n];
     let (mut unreachable, mut broken, mut furthest) = (0usize, 0usize, 0usize);
     let mut seen: HashSet<(u32, u64)> = HashSet::new();
-    let mut var: Vec<Solutions> = vec![Solutions::new(dof); n];
     for &c in &grasps.contact {
         if let Some(r) = term.reached(s.stats.expansions) {
             let st = s.stopped(r, "while trying the contact grasps");
@@ -76,7 +75,6 @@ pub(crate) fn plan_fixed(
             levels: &levels,
             grasp: g,
             chain: &mut chain,
-            var: &mut var,
             seen: &mut seen,
             furthest: 0,
         };
@@ -136,7 +134,6 @@ struct Forward<'r> {
     levels: &'r [Vec<Real>],
     grasp: crate::math::Pose,
     chain: &'r mut [Real],
-    var: &'r mut [Solutions],
     seen: &'r mut HashSet<(u32, u64)>,
     furthest: usize,
 }
@@ -167,28 +164,25 @@ impl Forward<'_> {
         s.stats.expansions += 1;
         let target = self.tasks[i + 1] * self.grasp;
         let eps = s.opts.fixed_epsilon2;
-        let mut var = std::mem::take(&mut self.var[i + 1]);
-        s.ik_variants(
-            &target,
-            &self.levels[i + 1],
-            &self.chain[i * dof..(i + 1) * dof],
-            eps,
-            &mut var,
-        );
         let mut out = None;
-        for v in 0..var.len() {
-            let cur = var.get(v);
-            let prev = &self.chain[i * dof..(i + 1) * dof];
-            if !s.edge_free(prev, &self.levels[i], cur, &self.levels[i + 1]) {
-                continue;
+        for v in 0..s.variants() {
+            {
+                let (done, rest) = self.chain.split_at_mut((i + 1) * dof);
+                let (prev, cur) = (&done[i * dof..], &mut rest[..dof]);
+                match s.ik_variant(&target, &self.levels[i + 1], prev, v, eps, cur) {
+                    None => break,
+                    Some(false) => continue,
+                    Some(true) => {}
+                }
+                if !s.edge_free(prev, &self.levels[i], cur, &self.levels[i + 1]) {
+                    continue;
+                }
             }
-            self.chain[(i + 1) * dof..(i + 2) * dof].copy_from_slice(cur);
             out = self.dfs(s, i + 1);
             if out.is_some() {
                 break;
             }
         }
-        self.var[i + 1] = var;
         out
     }
 }

@@ -40,7 +40,6 @@ pub(crate) struct Search<'a> {
     q_buf: Vec<Real>,
     rho_buf: Vec<Real>,
     seed_buf: Vec<Real>,
-    sol_buf: Vec<Real>,
     order: Vec<usize>,
     started: Instant,
     pub dof: usize,
@@ -86,6 +85,7 @@ impl<'a> Search<'a> {
         let local_opts = IkOptions {
             max_restarts: 0,
             near_window: Some(req.options.epsilon2.max(req.options.fixed_epsilon2)),
+            near_limit: Some(req.options.epsilon2.max(req.options.fixed_epsilon2)),
             sample_radius: req.options.null_step.max(1e-3),
             sample_tries: 4,
             ..scene.spec.ik.clone()
@@ -113,7 +113,6 @@ impl<'a> Search<'a> {
             q_buf: vec![0.0; dof],
             rho_buf: vec![0.0; scene.object.dof()],
             seed_buf: Vec::with_capacity(dof),
-            sol_buf: vec![0.0; dof],
             order: Vec::new(),
             started: Instant::now(),
             dof,
@@ -183,66 +182,49 @@ impl<'a> Search<'a> {
             .solved
     }
 
-    /// Collision-free IK solutions for `target` near `q` and within `eps` of it in joint
-    /// space: the nearest, and for a redundant arm also those with the free joint moved by
-    /// ±`null_step` (a step along the self-motion), clearest of the limits first, into
-    /// `out`. Returns whether the plain nearest solve found anything at all (a grasp
-    /// without IK near `q`).
-    pub fn ik_variants(
+    /// How many children [`Search::ik_variant`] offers per grasp: the nearest solution, and
+    /// for a redundant arm two steps along the self-motion.
+    pub fn variants(&self) -> usize {
+        if self.redundant() && self.opts.null_step > 0.0 {
+            3
+        } else {
+            1
+        }
+    }
+
+    /// Child `n` of a grasp (see [`Search::variants`]), computed lazily so that a search
+    /// that succeeds with the nearest solution pays for one solve: `n = 0` the
+    /// collision-free solution nearest `q`, `n = 1, 2` the free joint moved by ±`null_step`
+    /// first. `Some(true)`: `out` holds a solution within `eps` of `q`; `Some(false)`: this
+    /// child failed; `None`: the nearest solve found nothing, so no child will.
+    pub fn ik_variant(
         &mut self,
         target: &Pose,
         rho: &[Real],
         q: &[Real],
+        n: usize,
         eps: Real,
-        out: &mut Solutions,
-    ) -> bool {
-        out.clear();
-        let free = self.local.free_joints().first().copied();
-        let step = self.opts.null_step;
-        let shifts: &[Real] = if free.is_some() && step > 0.0 {
-            &[0.0, 1.0, -1.0]
-        } else {
-            &[0.0]
-        };
-        let mut any = false;
+        out: &mut [Real],
+    ) -> Option<bool> {
         let mut seed = std::mem::take(&mut self.seed_buf);
-        let mut sol = std::mem::take(&mut self.sol_buf);
-        for (n, &m) in shifts.iter().enumerate() {
-            seed.clear();
-            seed.extend_from_slice(q);
-            if let Some(f) = free {
-                let j = &self.scene.robot.tree.active[f];
-                seed[f] = (q[f] + m * step).clamp(j.lower, j.upper);
-                if n > 0 && seed[f] == q[f] {
-                    continue;
-                }
-            }
-            if self.ik_near(target, rho, &seed, &mut sol) {
-                any = true;
-                if dist(&sol, q) < eps {
-                    out.push_distinct(&sol, 1e-6);
-                }
-            } else if n == 0 {
-                break;
+        seed.clear();
+        seed.extend_from_slice(q);
+        if n > 0 {
+            let f = *self.local.free_joints().first()?;
+            let j = &self.scene.robot.tree.active[f];
+            let m = if n == 1 { 1.0 } else { -1.0 };
+            seed[f] = (q[f] + m * self.opts.null_step).clamp(j.lower, j.upper);
+            if seed[f] == q[f] {
+                self.seed_buf = seed;
+                return Some(false);
             }
         }
+        let found = self.ik_near(target, rho, &seed, out);
         self.seed_buf = seed;
-        self.sol_buf = sol;
-        if out.len() > 1 {
-            // Clearest of the limits first (insertion sort: at most three).
-            let mut v: Vec<(Real, usize)> = (0..out.len())
-                .map(|i| (self.limit_penalty(out.get(i)), i))
-                .collect();
-            v.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            if v.iter().enumerate().any(|(k, x)| x.1 != k) {
-                let copy = out.clone();
-                out.clear();
-                for (_, i) in v {
-                    out.push_distinct(copy.get(i), 0.0);
-                }
-            }
+        if !found {
+            return if n == 0 { None } else { Some(false) };
         }
-        any
+        Some(dist(out, q) < eps)
     }
 
     /// A collision-free IK solution for `target`, the one nearest `seed` among those a few
