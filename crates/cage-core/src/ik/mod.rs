@@ -287,7 +287,7 @@ pub fn collision_free<'a>(
 
 /// The solver chosen for a robot: closed form when possible (and asked), else numeric.
 pub enum Ik {
-    Analytic(SphericalWristIk),
+    Analytic(Box<SphericalWristIk>),
     Numeric(NumericIk),
 }
 
@@ -319,7 +319,7 @@ impl Ik {
                 let free =
                     free.unwrap_or_else(|| analytic::choose_free(&model).unwrap_or_default());
                 SphericalWristIk::new(model.clone(), opts.clone(), free)
-                    .map(Ik::Analytic)
+                    .map(|s| Ik::Analytic(Box::new(s)))
                     .map_err(|why| Error::Model {
                         file: model.tree.source.clone(),
                         element: "chain",
@@ -332,7 +332,7 @@ impl Ik {
                 if let Some(f) = chosen
                     && let Ok(s) = SphericalWristIk::new(model.clone(), opts.clone(), f)
                 {
-                    return Ok(Ik::Analytic(s));
+                    return Ok(Ik::Analytic(Box::new(s)));
                 }
                 Ok(Ik::Numeric(NumericIk::new(
                     model.clone(),
@@ -361,7 +361,7 @@ impl Ik {
 
     fn inner(&self) -> &dyn IkSolver {
         match self {
-            Ik::Analytic(s) => s,
+            Ik::Analytic(s) => s.as_ref(),
             Ik::Numeric(s) => s,
         }
     }
