@@ -103,7 +103,7 @@ pub struct PlannerOptions {
     /// [0.05] Randomized: a child closer than this (state distance) to a kept node is a
     /// duplicate.
     pub duplicate_radius: Real,
-    /// [0.25] Randomized, redundant arms: how often a sample first tries a self-motion step
+    /// [0.25] Randomized, redundant arms with a closed form: how often a sample first tries a self-motion step
     /// (the object still, the free joint moved) instead of an object move.
     pub self_motion: Real,
     /// [8] Randomized: start states (grasps with IK at the start) seeded into the open list.

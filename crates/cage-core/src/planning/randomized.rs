@@ -441,7 +441,7 @@ impl Astar<'_> {
         }
         // A redundant arm may also stay: the object still, the arm moving along its
         // self-motion (so that the elbow can get out of the way of a door swinging into it).
-        let stay = self.s.redundant().then(|| {
+        let stay = self.s.explicit_self_motion().then(|| {
             self.pools.push(Pool {
                 rho: rho.clone(),
                 grasps: vec![],

@@ -284,6 +284,13 @@ impl<'a> Search<'a> {
         !self.local.free_joints().is_empty()
     }
 
+    /// Whether explicit self-motion steps help: a redundant arm whose closed form holds the
+    /// free joint where the seed has it. A numeric solver moves every joint from its seed
+    /// already, and extra steps only cost it time (the Panda: median 5 → 26 ms, no gain).
+    pub fn explicit_self_motion(&self) -> bool {
+        self.redundant() && matches!(self.local, Ik::Analytic(_))
+    }
+
     /// A step along the self-motion: the free joint moved at random by up to 3/4 of ε2 from
     /// `q`, the other joints solved nearest `q` for `target`.
     pub fn ik_self_motion(
