@@ -3,6 +3,7 @@
 //! Exit codes: 0 success, 1 negative result (e.g. the home configuration collides),
 //! 2 bad input. Data goes to stdout (`--format json` for machines), logs to stderr.
 
+mod experiment;
 mod plan;
 
 use std::io::Write;
@@ -126,6 +127,11 @@ enum Command {
     /// Plan the task: load or generate the grasp set, plan, validate the plan, summarize.
     /// Exit 0 with a valid plan, 1 when none was found (the reason is printed).
     Plan(plan::PlanArgs),
+    /// Run the planners over many base placements: records (streamed, resumable), Tables I
+    /// and II, feasibility maps and time distributions, in an output folder.
+    Experiment(experiment::ExperimentArgs),
+    /// Where should the robot stand? Feasible base placements, the most robust first.
+    Place(experiment::PlaceArgs),
     /// Draw the scene's collision geometry in orthographic views (SVG or PNG).
     Render {
         scene: PathBuf,
@@ -442,6 +448,14 @@ fn run(cli: &Cli) -> Result<ExitCode> {
                 }
             }
             Ok(ExitCode::SUCCESS)
+        }
+        Command::Experiment(a) => {
+            let s = load(a.scene(), g)?;
+            experiment::run_experiment(a, &s, g, &mut out)
+        }
+        Command::Place(a) => {
+            let s = load(a.scene(), g)?;
+            experiment::run_place(a, &s, g, &mut out)
         }
         Command::Plan(a) => {
             let s = load(a.scene(), g)?;

@@ -53,7 +53,7 @@ impl PlanArgs {
 }
 
 /// Parses "5s", "250ms", "1m", or a plain number of seconds.
-fn parse_time(s: &str) -> Result<f64> {
+pub fn parse_time(s: &str) -> Result<f64> {
     let t = s.trim();
     if let Ok(v) = t.parse::<f64>() {
         if v.is_finite() && v >= 0.0 {

@@ -323,3 +323,184 @@ fn grasps_writes_reuses_and_refuses_to_overwrite() {
     assert_eq!(one.status.code(), Some(0));
     assert_eq!(std::fs::read(&out).unwrap(), bytes);
 }
+
+#[test]
+fn plan_validates_writes_and_reports_failures() {
+    let out = cage()
+        .args(["plan", "--format", "json"])
+        .arg(scene("manus-door"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["status"], "solved");
+    assert_eq!(v["valid"], true);
+    // The rigid baseline fails here: exit 1 with the reason.
+    let out = cage()
+        .args(["plan", "--planner", "fixed"])
+        .arg(scene("manus-door"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("held rigidly"));
+    // A plan file, never overwritten silently; CSV with a header.
+    let f = tmp("plan.csv");
+    let _ = std::fs::remove_file(&f);
+    let run = |extra: &[&str]| {
+        cage()
+            .arg("plan")
+            .arg(scene("panda-drawer"))
+            .arg("-o")
+            .arg(&f)
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    assert_eq!(run(&[]).status.code(), Some(0));
+    assert!(
+        std::fs::read_to_string(&f)
+            .unwrap()
+            .starts_with("step,drawer_slide,panda_joint1")
+    );
+    let again = run(&[]);
+    assert_eq!(again.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&again.stderr).contains("--force"));
+    assert_eq!(run(&["--force"]).status.code(), Some(0));
+    // Bad input: an unknown planner, a bad time.
+    for bad in [&["--planner", "rrt"][..], &["--time-limit", "soon"][..]] {
+        let out = cage()
+            .arg("plan")
+            .arg(scene("panda-drawer"))
+            .args(bad)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{bad:?}");
+    }
+}
+
+#[test]
+fn experiment_writes_tables_figures_resumes_and_refuses_other_experiments() {
+    let dir = tmp("exp-manus");
+    let _ = std::fs::remove_dir_all(&dir);
+    let run = |extra: &[&str]| {
+        cage()
+            .arg("experiment")
+            .arg(scene("manus-door"))
+            .args([
+                "--grid",
+                "3",
+                "3",
+                "2",
+                "--max-expansions",
+                "400",
+                "--time-limit",
+                "0",
+                "-q",
+            ])
+            .arg("-o")
+            .arg(&dir)
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let first = run(&[]);
+    assert_eq!(
+        first.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
+    let text = String::from_utf8_lossy(&first.stdout);
+    assert!(
+        text.contains("Table I") && text.contains("Table II"),
+        "{text}"
+    );
+    for f in [
+        "experiment.json",
+        "records.jsonl",
+        "summary.md",
+        "feasibility.png",
+        "feasibility.svg",
+        "times.png",
+    ] {
+        assert!(dir.join(f).exists(), "{f}");
+    }
+    let records = std::fs::read_to_string(dir.join("records.jsonl")).unwrap();
+    assert_eq!(records.lines().count(), 18 * 3);
+    // Again: refused without --resume; with it, nothing is redone and the records stay.
+    assert_eq!(run(&[]).status.code(), Some(2));
+    // Simulate an interruption: drop the last trial's records and cut a line in half.
+    let lines: Vec<&str> = records.lines().collect();
+    let kept = lines[..lines.len() - 4].join("\n") + "\n" + &lines[lines.len() - 4][..20];
+    std::fs::write(dir.join("records.jsonl"), kept).unwrap();
+    assert_eq!(run(&["--resume"]).status.code(), Some(0));
+    let strip = |t: &str| -> Vec<serde_json::Value> {
+        let mut v: Vec<serde_json::Value> = t
+            .lines()
+            .map(|l| {
+                let mut x: serde_json::Value = serde_json::from_str(l).unwrap();
+                x["seconds"] = 0.into();
+                x
+            })
+            .collect();
+        v.sort_by_key(|x| (x["trial"].as_u64(), x["planner"].as_str().map(String::from)));
+        v
+    };
+    let resumed = std::fs::read_to_string(dir.join("records.jsonl")).unwrap();
+    assert_eq!(strip(&resumed), strip(&records), "resumed = uninterrupted");
+    // A different experiment in the same folder: refused, then replaced with --force.
+    let other = |extra: &[&str]| {
+        cage()
+            .arg("experiment")
+            .arg(scene("manus-door"))
+            .args(["--grid", "2", "2", "1", "--seed", "5", "-q"])
+            .arg("-o")
+            .arg(&dir)
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let o = other(&[]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("different experiment"));
+    assert_eq!(other(&["--force"]).status.code(), Some(0));
+    // Bad input.
+    for bad in [&["--trials", "0"][..], &["--planners", "discrete,rrt"][..]] {
+        let out = cage()
+            .arg("experiment")
+            .arg(scene("manus-door"))
+            .args(bad)
+            .arg("-o")
+            .arg(tmp("exp-bad"))
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{bad:?}");
+    }
+}
+
+#[test]
+fn place_ranks_feasible_placements() {
+    let out = cage()
+        .args([
+            "place", "--grid", "4", "4", "2", "--top", "3", "--format", "json",
+        ])
+        .arg(scene("manus-door"))
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: Vec<serde_json::Value> = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(!v.is_empty() && v.len() <= 3);
+    let c: Vec<f64> = v
+        .iter()
+        .map(|r| r["clearance"].as_f64().unwrap_or(f64::INFINITY))
+        .collect();
+    assert!(
+        c.windows(2).all(|w| w[0] >= w[1]),
+        "most robust first: {c:?}"
+    );
+}

@@ -214,7 +214,7 @@ pub fn robust_stream(seed: u64, configuration: usize, node: usize) -> Pcg64Mcg {
     stream(seed, configuration as u64, node as u64 + 1)
 }
 
-fn stream(seed: u64, a: u64, b: u64) -> Pcg64Mcg {
+pub(crate) fn stream(seed: u64, a: u64, b: u64) -> Pcg64Mcg {
     // SplitMix-style mixing of (seed, a, b) into one stream seed.
     let mut z =
         seed ^ a.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ b.wrapping_mul(0xBF58_476D_1CE4_E5B9);

@@ -7,6 +7,8 @@
 pub mod caging;
 pub mod collision;
 pub mod error;
+pub mod experiment;
+pub mod figures;
 pub mod geometry;
 pub mod grasp;
 pub mod ik;

@@ -352,7 +352,22 @@ pub fn write_image(svg: &str, path: &Path) -> Result<()> {
         Some("svg") => std::fs::write(path, svg).map_err(|e| Error::io(path, e)),
         Some("png") => {
             let mut opt = resvg::usvg::Options::default();
-            opt.fontdb_mut().load_system_fonts();
+            let db = opt.fontdb_mut();
+            db.load_system_fonts();
+            // The generic "sans-serif" maps to Arial, often absent: map it to a sans face
+            // that is installed.
+            let family = db
+                .faces()
+                .flat_map(|f| f.families.iter().map(|(n, _)| n.clone()))
+                .find(|n| n.contains("Sans") && !n.contains("Mono"))
+                .or_else(|| {
+                    db.faces()
+                        .next()
+                        .and_then(|f| f.families.first().map(|x| x.0.clone()))
+                });
+            if let Some(f) = family {
+                db.set_sans_serif_family(f);
+            }
             let tree = resvg::usvg::Tree::from_str(svg, &opt).map_err(|e| Error::Invalid {
                 what: "svg".into(),
                 message: e.to_string(),

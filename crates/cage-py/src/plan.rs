@@ -370,3 +370,154 @@ pub(crate) fn plan(
         bounds,
     })
 }
+
+/// The experiment options from Python arguments.
+#[allow(clippy::too_many_arguments)]
+fn experiment_options(
+    py: Python<'_>,
+    trials: usize,
+    grid: Option<(usize, usize, usize)>,
+    planners: Option<Vec<String>>,
+    seed: u64,
+    time_limit: f64,
+    max_expansions: Option<usize>,
+    default_planners: &[PlannerKind],
+) -> PyResult<cage_core::experiment::ExperimentOptions> {
+    use cage_core::experiment::{ExperimentOptions, Sampling};
+    let mut o = ExperimentOptions {
+        trials,
+        seed,
+        time_limit,
+        max_expansions,
+        planners: default_planners.to_vec(),
+        ..ExperimentOptions::default()
+    };
+    if let Some((a, b, c)) = grid {
+        o.sampling = Sampling::Grid;
+        o.grid = [a, b, c];
+    }
+    if let Some(p) = planners {
+        o.planners = p
+            .iter()
+            .map(|s| PlannerKind::parse(s))
+            .collect::<cage_core::Result<Vec<_>>>()
+            .py(py)?;
+    }
+    o.validate().py(py)?;
+    Ok(o)
+}
+
+fn run_trials(
+    py: Python<'_>,
+    scene: &PyScene,
+    grasps: Option<&PyGraspSet>,
+    o: &cage_core::experiment::ExperimentOptions,
+) -> PyResult<(Arc<GraspSet>, Vec<cage_core::experiment::Record>)> {
+    let sc = scene.scene.clone();
+    let set: Arc<GraspSet> = match grasps {
+        Some(g) => Arc::new(g.set.clone()),
+        None => Arc::new(
+            py.detach(|| GraspSet::for_scene(&sc, 0, &NoProgress))
+                .py(py)?
+                .0,
+        ),
+    };
+    let recs = py
+        .detach(|| {
+            cage_core::experiment::run(
+                &sc,
+                &set,
+                o,
+                &sc.spec.planner,
+                &std::collections::HashSet::new(),
+                &|_| {},
+                &NoProgress,
+            )
+        })
+        .py(py)?;
+    Ok((set, recs))
+}
+
+/// Run the planners over many base placements of the scene's `[placement]` region (random
+/// `trials`, or a `grid` of (nx, ny, nyaw)), in parallel with the GIL released. Returns
+/// `(records, summary)`: the records as a pandas DataFrame when pandas is installed, else a
+/// list of dicts; the summary a dict with Tables I and II (and `markdown`).
+#[pyfunction]
+#[pyo3(signature = (scene, grasps=None, trials=200, grid=None, planners=None, seed=0, time_limit=2.0, max_expansions=None))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn experiment<'py>(
+    py: Python<'py>,
+    scene: &PyScene,
+    grasps: Option<&PyGraspSet>,
+    trials: usize,
+    grid: Option<(usize, usize, usize)>,
+    planners: Option<Vec<String>>,
+    seed: u64,
+    time_limit: f64,
+    max_expansions: Option<usize>,
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    let o = experiment_options(
+        py,
+        trials,
+        grid,
+        planners,
+        seed,
+        time_limit,
+        max_expansions,
+        &PlannerKind::ALL,
+    )?;
+    let (set, recs) = run_trials(py, scene, grasps, &o)?;
+    let summary = cage_core::experiment::Summary::new(&scene.scene, &set, &recs);
+    let list = json_value(py, &recs)?;
+    let records = match py.import("pandas") {
+        Ok(pd) => pd.call_method1("DataFrame", (list,))?,
+        Err(_) => list,
+    };
+    let s = json_value(py, &summary)?;
+    s.set_item("markdown", summary.to_markdown())?;
+    Ok((records, s))
+}
+
+/// Where should the robot stand? Runs the relaxed planners over a grid of placements (or
+/// takes `records` from `experiment`) and returns the feasible placements, the most robust
+/// first: dicts with x, y, yaw, clearance (to the nearest infeasible placement, yaw counted
+/// as `yaw_scale` m/rad), the fastest planner there and its time.
+#[pyfunction]
+#[pyo3(signature = (scene, grasps=None, top=5, grid=(9, 9, 5), planners=None, seed=0, time_limit=1.0, yaw_scale=0.3))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn place<'py>(
+    py: Python<'py>,
+    scene: &PyScene,
+    grasps: Option<&PyGraspSet>,
+    top: usize,
+    grid: (usize, usize, usize),
+    planners: Option<Vec<String>>,
+    seed: u64,
+    time_limit: f64,
+    yaw_scale: f64,
+) -> PyResult<Bound<'py, PyAny>> {
+    let o = experiment_options(
+        py,
+        1,
+        Some(grid),
+        planners,
+        seed,
+        time_limit,
+        None,
+        &[PlannerKind::Discrete, PlannerKind::Randomized],
+    )?;
+    let (_, recs) = run_trials(py, scene, grasps, &o)?;
+    let ranked = cage_core::experiment::rank_placements(&recs, yaw_scale);
+    let out: Vec<serde_json::Value> = ranked
+        .iter()
+        .take(top)
+        .map(|r| {
+            serde_json::json!({
+                "x": r.placement.x, "y": r.placement.y, "yaw": r.placement.yaw,
+                "clearance": if r.clearance.is_finite() { Some(r.clearance) } else { None },
+                "planner": r.planner.name(), "seconds": r.seconds,
+            })
+        })
+        .collect();
+    json_value(py, &out)
+}

@@ -17,6 +17,7 @@ mod search;
 mod validate;
 
 pub use options::{PlanRequest, PlannerKind, PlannerOptions};
+pub use search::start_blocked;
 pub use validate::{Failure, FailureKind, Report, ValidationOptions, validate};
 
 use crate::error::Result;
@@ -46,6 +47,11 @@ pub fn plan(
         PlannerKind::Randomized => randomized::plan_randomized(scene, grasps, req, &term),
         PlannerKind::Fixed => fixed::plan_fixed(scene, grasps, req, &term),
     }
+}
+
+/// Euclidean distance between two arm configurations (the continuity metric of Eq. 13).
+pub fn joint_distance(a: &[crate::math::Real], b: &[crate::math::Real]) -> crate::math::Real {
+    search::dist(a, b)
 }
 
 impl From<&PlannerOptions> for ValidationOptions {

@@ -9,7 +9,9 @@ use crate::error::{Error, Result};
 use crate::math::{Pose, Real};
 
 /// Which planner to run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Default, Serialize, Deserialize,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum PlannerKind {
     /// Paper Algorithm 1: the object path at a fixed step, depth-first search backward from

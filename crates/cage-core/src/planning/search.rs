@@ -432,45 +432,9 @@ impl<'a> Search<'a> {
         }
     }
 
-    /// Why no plan can start here, if the robot's fixed links (those no joint moves) touch
-    /// an obstacle or the object at the start: the colliding pair.
+    /// Why no plan can start here (see [`start_blocked`]).
     pub fn invalid_start(&mut self) -> Option<String> {
-        let tree = &self.scene.robot.tree;
-        let fixed: HashSet<&str> = (0..tree.links.len())
-            .filter(|&l| {
-                let mut k = Some(l);
-                while let Some(i) = k {
-                    if tree.is_moving(i) {
-                        return false;
-                    }
-                    k = tree.links[i].parent;
-                }
-                true
-            })
-            .map(|l| tree.links[l].name.as_str())
-            .collect();
-        let r = self.scene.world.report(
-            &self.base,
-            &self.scene.home,
-            &self.scene.start,
-            &mut self.cd,
-        );
-        r.contacts
-            .iter()
-            .find(|c| c.b_group != Group::Robot && fixed.contains(c.a.as_str()))
-            .map(|c| {
-                format!(
-                    "the robot's base link `{}` is inside {} `{}` ({:.3} m deep)",
-                    c.a,
-                    if c.b_group == Group::Object {
-                        "the object's link"
-                    } else {
-                        "obstacle"
-                    },
-                    c.b,
-                    -c.distance
-                )
-            })
+        start_blocked(self.scene, &self.base, &mut self.cd)
     }
 
     /// The stop status for a termination reason, with what was done.
@@ -531,4 +495,40 @@ pub(crate) fn q_key(q: &[Real], cell: Real) -> u64 {
 pub(crate) fn fmt_rho(rho: &[Real]) -> String {
     let v: Vec<String> = rho.iter().map(|x| format!("{x:.3}")).collect();
     format!("[{}]", v.join(", "))
+}
+
+/// Why no plan can start with the base at `base`, if the robot's fixed links (those no joint
+/// moves) touch an obstacle or the object at the start: the colliding pair.
+pub fn start_blocked(scene: &Scene, base: &Pose, cd: &mut CollisionData) -> Option<String> {
+    let tree = &scene.robot.tree;
+    let fixed: HashSet<&str> = (0..tree.links.len())
+        .filter(|&l| {
+            let mut k = Some(l);
+            while let Some(i) = k {
+                if tree.is_moving(i) {
+                    return false;
+                }
+                k = tree.links[i].parent;
+            }
+            true
+        })
+        .map(|l| tree.links[l].name.as_str())
+        .collect();
+    let r = scene.world.report(base, &scene.home, &scene.start, cd);
+    r.contacts
+        .iter()
+        .find(|c| c.b_group != Group::Robot && fixed.contains(c.a.as_str()))
+        .map(|c| {
+            format!(
+                "the robot's base link `{}` is inside {} `{}` ({:.3} m deep)",
+                c.a,
+                if c.b_group == Group::Object {
+                    "the object's link"
+                } else {
+                    "obstacle"
+                },
+                c.b,
+                -c.distance
+            )
+        })
 }

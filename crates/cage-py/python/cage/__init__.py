@@ -33,7 +33,9 @@ from ._cage import (
     UnknownNameError,
     UrdfError,
     __version__,
+    experiment,
     matrix_to_xyz_quat_wxyz,
+    place,
     plan,
 )
 
@@ -52,6 +54,8 @@ __all__ = [
     "UnknownNameError",
     "UrdfError",
     "__version__",
+    "experiment",
     "matrix_to_xyz_quat_wxyz",
+    "place",
     "plan",
 ]

@@ -178,3 +178,25 @@ def plan(
     options: Optional[dict[str, Any]] = None,
     validate: bool = True,
 ) -> Plan: ...
+
+def experiment(
+    scene: Scene,
+    grasps: Optional[GraspSet] = None,
+    trials: int = 200,
+    grid: Optional[tuple[int, int, int]] = None,
+    planners: Optional[Sequence[str]] = None,
+    seed: int = 0,
+    time_limit: float = 2.0,
+    max_expansions: Optional[int] = None,
+) -> tuple[Any, dict[str, Any]]: ...
+
+def place(
+    scene: Scene,
+    grasps: Optional[GraspSet] = None,
+    top: int = 5,
+    grid: tuple[int, int, int] = (9, 9, 5),
+    planners: Optional[Sequence[str]] = None,
+    seed: int = 0,
+    time_limit: float = 1.0,
+    yaw_scale: float = 0.3,
+) -> list[dict[str, Any]]: ...

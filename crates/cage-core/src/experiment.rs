@@ -1,0 +1,548 @@
+//! Experiments over base placements (paper Section VI): many placements × planners, in
+//! parallel, deterministic per trial; records; Tables I and II; the ranking of placements.
+//!
+//! Entry points: [`ExperimentOptions`] → [`placements`] (random or grid over the scene's
+//! `[placement]` region) → [`run`] (trials in parallel with rayon, each record handed to a
+//! sink as its trial finishes, finished trials skipped for a resume) → [`Record`]s →
+//! [`Summary::new`] (Table I and II) and [`rank_placements`] (where to stand).
+//!
+//! A trial's seed is derived from (experiment seed, trial index), so the records do not
+//! depend on the thread count; wall-clock times naturally do, and so does any outcome decided
+//! by a time limit (use `max_expansions` for bit-identical runs).
+
+use std::collections::{BTreeMap, HashSet};
+
+use rand::Rng;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::grasp::{GraspSet, Progress};
+use crate::math::Real;
+use crate::planning::{
+    PlanRequest, PlanStatus, PlannerKind, PlannerOptions, Termination, ValidationOptions, plan,
+    validate,
+};
+use crate::scene::Scene;
+
+/// How placements are drawn from the region.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Sampling {
+    /// Uniform random (x, y, yaw), one stream per trial.
+    Random,
+    /// A regular grid of `grid` points along (x, y, yaw), the region's edges included.
+    Grid,
+}
+
+/// What an experiment runs. Defaults in brackets.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ExperimentOptions {
+    /// [200] Placements (random sampling); the grid's size is its own.
+    pub trials: usize,
+    /// [random]
+    pub sampling: Sampling,
+    /// [10, 10, 3] Grid points along x, y and yaw (grid sampling).
+    pub grid: [usize; 3],
+    /// [all three] Planners run on every placement.
+    pub planners: Vec<PlannerKind>,
+    /// [0]
+    pub seed: u64,
+    /// [2.0] Time limit per planner per trial (s); 0 for none.
+    pub time_limit: Real,
+    /// [none] Expansion limit per planner per trial (deterministic budgets).
+    pub max_expansions: Option<usize>,
+}
+
+impl Default for ExperimentOptions {
+    fn default() -> Self {
+        ExperimentOptions {
+            trials: 200,
+            sampling: Sampling::Random,
+            grid: [10, 10, 3],
+            planners: PlannerKind::ALL.to_vec(),
+            seed: 0,
+            time_limit: 2.0,
+            max_expansions: None,
+        }
+    }
+}
+
+impl ExperimentOptions {
+    /// Refuses empty experiments and out-of-range values.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |what: &str, message: String| {
+            Err(Error::Invalid {
+                what: format!("experiment {what}"),
+                message,
+            })
+        };
+        match self.sampling {
+            Sampling::Random if self.trials == 0 => {
+                return bad("trials", "must be at least 1".into());
+            }
+            Sampling::Grid if self.grid.contains(&0) => {
+                return bad(
+                    "grid",
+                    format!("{:?}: every count must be at least 1", self.grid),
+                );
+            }
+            _ => {}
+        }
+        if self.planners.is_empty() {
+            return bad("planners", "name at least one planner".into());
+        }
+        if !self.time_limit.is_finite() || self.time_limit < 0.0 {
+            return bad(
+                "time_limit",
+                format!(
+                    "{}: must be a non-negative number of seconds",
+                    self.time_limit
+                ),
+            );
+        }
+        Ok(())
+    }
+
+    /// The number of trials these options make.
+    pub fn count(&self) -> usize {
+        match self.sampling {
+            Sampling::Random => self.trials,
+            Sampling::Grid => self.grid.iter().product(),
+        }
+    }
+}
+
+/// One robot placement: the base at world (x, y), turned to yaw.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Placement {
+    pub trial: usize,
+    pub x: Real,
+    pub y: Real,
+    pub yaw: Real,
+}
+
+/// The placements of an experiment, in trial order: the scene's `[placement]` region (offsets
+/// from the nominal base) sampled at random (a stream per trial) or on a grid.
+pub fn placements(scene: &Scene, opts: &ExperimentOptions) -> Vec<Placement> {
+    let r = &scene.spec.placement;
+    let t = scene.base_pose.translation.vector;
+    let yaw0 = scene.base_pose.rotation.euler_angles().2;
+    let at = |trial, dx: Real, dy: Real, dw: Real| Placement {
+        trial,
+        x: t.x + dx,
+        y: t.y + dy,
+        yaw: yaw0 + dw,
+    };
+    match opts.sampling {
+        Sampling::Random => (0..opts.trials)
+            .map(|i| {
+                let mut rng = crate::grasp::stream(opts.seed, 0x5eed_91ace, i as u64);
+                let u = |rng: &mut rand_pcg::Pcg64Mcg, lo: Real, hi: Real| {
+                    if hi > lo {
+                        rng.random_range(lo..=hi)
+                    } else {
+                        lo
+                    }
+                };
+                let dx = u(&mut rng, r.x[0], r.x[1]);
+                let dy = u(&mut rng, r.y[0], r.y[1]);
+                let dw = u(&mut rng, r.yaw[0], r.yaw[1]);
+                at(i, dx, dy, dw)
+            })
+            .collect(),
+        Sampling::Grid => {
+            let lerp = |lo: Real, hi: Real, i: usize, n: usize| {
+                if n == 1 {
+                    0.5 * (lo + hi)
+                } else {
+                    lo + (hi - lo) * i as Real / (n - 1) as Real
+                }
+            };
+            let [nx, ny, nw] = opts.grid;
+            let mut out = Vec::with_capacity(nx * ny * nw);
+            for iw in 0..nw {
+                for iy in 0..ny {
+                    for ix in 0..nx {
+                        let k = out.len();
+                        out.push(at(
+                            k,
+                            lerp(r.x[0], r.x[1], ix, nx),
+                            lerp(r.y[0], r.y[1], iy, ny),
+                            lerp(r.yaw[0], r.yaw[1], iw, nw),
+                        ));
+                    }
+                }
+            }
+            out
+        }
+    }
+}
+
+/// One planner's outcome at one placement.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Record {
+    pub trial: usize,
+    pub x: Real,
+    pub y: Real,
+    pub yaw: Real,
+    pub planner: PlannerKind,
+    /// "solved", "no_solution", "timeout" or "invalid_start".
+    pub status: String,
+    pub reason: String,
+    pub seconds: Real,
+    pub steps: usize,
+    /// Arm path length in joint space (rad, summed over steps).
+    pub path_length: Real,
+    pub grasp_switches: usize,
+    pub expansions: usize,
+    pub ik_calls: usize,
+    pub collision_checks: usize,
+}
+
+impl Record {
+    pub fn solved(&self) -> bool {
+        self.status == "solved"
+    }
+
+    /// The record without its wall-clock time (what must not depend on threads).
+    pub fn without_time(&self) -> Record {
+        Record {
+            seconds: 0.0,
+            ..self.clone()
+        }
+    }
+}
+
+fn status_parts(s: &PlanStatus) -> (&'static str, String) {
+    match s {
+        PlanStatus::Solved => ("solved", String::new()),
+        PlanStatus::NoSolution { reason } => ("no_solution", reason.clone()),
+        PlanStatus::Timeout { reason } => ("timeout", reason.clone()),
+        PlanStatus::InvalidStart { reason } => ("invalid_start", reason.clone()),
+    }
+}
+
+/// Runs every planner at one placement (with the trial's own seed); solved plans are
+/// validated, and a plan the validator rejects is recorded as a failure saying so.
+pub fn run_trial(
+    scene: &Scene,
+    grasps: &GraspSet,
+    p: &Placement,
+    opts: &ExperimentOptions,
+    planner_opts: &PlannerOptions,
+) -> Result<Vec<Record>> {
+    let seed = crate::grasp::stream(opts.seed, 0x7121a1, p.trial as u64).random::<u64>();
+    let mut out = Vec::with_capacity(opts.planners.len());
+    for &kind in &opts.planners {
+        let mut o = planner_opts.clone();
+        o.time_limit = opts.time_limit;
+        o.max_expansions = opts.max_expansions;
+        let req = PlanRequest {
+            planner: kind,
+            base: Some(scene.placed_base(p.x, p.y, p.yaw)),
+            seed,
+            options: o,
+        };
+        let plan_ = plan(scene, grasps, &req, &Termination::new(None, None))?;
+        let (mut status, mut reason) = status_parts(&plan_.status);
+        let mut reason = std::mem::take(&mut reason);
+        if plan_.status.is_solved() {
+            let r = validate(
+                scene,
+                grasps,
+                &plan_,
+                &ValidationOptions::from(&req.options),
+            );
+            if !r.is_valid() {
+                status = "no_solution";
+                reason = format!("the plan failed validation (a planner bug): {r}");
+            }
+        }
+        let path_length = plan_
+            .steps
+            .windows(2)
+            .map(|w| crate::planning::joint_distance(&w[0].q, &w[1].q))
+            .sum();
+        out.push(Record {
+            trial: p.trial,
+            x: p.x,
+            y: p.y,
+            yaw: p.yaw,
+            planner: kind,
+            status: status.into(),
+            reason,
+            seconds: plan_.stats.seconds,
+            steps: plan_.steps.len(),
+            path_length,
+            grasp_switches: plan_.grasp_switches(),
+            expansions: plan_.stats.expansions,
+            ik_calls: plan_.stats.ik_calls,
+            collision_checks: plan_.stats.collision_checks,
+        });
+    }
+    Ok(out)
+}
+
+/// Runs the trials not in `done`, in parallel (the current rayon pool). `sink` gets each
+/// trial's records as the trial finishes (any order); the returned records are in trial
+/// order. `progress` counts trials.
+pub fn run(
+    scene: &Scene,
+    grasps: &GraspSet,
+    opts: &ExperimentOptions,
+    planner_opts: &PlannerOptions,
+    done: &HashSet<usize>,
+    sink: &(dyn Fn(&[Record]) + Sync),
+    progress: &dyn Progress,
+) -> Result<Vec<Record>> {
+    opts.validate()?;
+    planner_opts.validate(scene.robot.dof())?;
+    let all = placements(scene, opts);
+    let mut cd = scene.world.data();
+    let blocked: Vec<String> = all
+        .iter()
+        .filter_map(|p| {
+            crate::planning::start_blocked(scene, &scene.placed_base(p.x, p.y, p.yaw), &mut cd)
+        })
+        .collect();
+    if blocked.len() == all.len() {
+        return Err(Error::Invalid {
+            what: format!("placement region of {}", scene.path.display()),
+            message: format!(
+                "every one of the {} placements puts the robot inside something (e.g. {}); move the nominal base or the [placement] region",
+                all.len(),
+                blocked[0]
+            ),
+        });
+    }
+    let todo: Vec<Placement> = all
+        .into_iter()
+        .filter(|p| !done.contains(&p.trial))
+        .collect();
+    progress.start("trials", todo.len() as u64);
+    let mut recs: Vec<Vec<Record>> = todo
+        .par_iter()
+        .map(|p| {
+            let r = run_trial(scene, grasps, p, opts, planner_opts)?;
+            sink(&r);
+            progress.advance(1);
+            Ok(r)
+        })
+        .collect::<Result<_>>()?;
+    recs.sort_by_key(|r| r.first().map_or(0, |x| x.trial));
+    Ok(recs.into_iter().flatten().collect())
+}
+
+/// Table I and II figures of one planner.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PlannerSummary {
+    pub planner: PlannerKind,
+    pub trials: usize,
+    pub successes: usize,
+    pub success_mean_s: Option<Real>,
+    pub success_median_s: Option<Real>,
+    pub failure_mean_s: Option<Real>,
+    pub failure_median_s: Option<Real>,
+    /// Table II: (successes − fixed successes) / fixed successes, in percent; `None` for the
+    /// fixed baseline itself, when it was not run, or when it never succeeded.
+    pub increase_over_fixed_percent: Option<Real>,
+}
+
+/// The summary of an experiment.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    pub scene: String,
+    pub trials: usize,
+    pub grasps: usize,
+    pub contact_grasps: usize,
+    pub planners: Vec<PlannerSummary>,
+}
+
+fn mean_median(v: &mut [Real]) -> (Option<Real>, Option<Real>) {
+    if v.is_empty() {
+        return (None, None);
+    }
+    v.sort_by(|a, b| a.total_cmp(b));
+    let n = v.len();
+    let med = if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    };
+    (Some(v.iter().sum::<Real>() / n as Real), Some(med))
+}
+
+/// The paper's Table I (mean s, successes / failures) and Table II (percent) for a scene.
+fn paper_figures(scene: &str, planner: PlannerKind) -> Option<(Real, Real, Real)> {
+    let t = match (scene, planner) {
+        ("manus-door", PlannerKind::Discrete) => (0.235, 0.234, 441.0),
+        ("manus-door", PlannerKind::Randomized) => (0.143, 0.23, 503.0),
+        ("puma-cupboard", PlannerKind::Discrete) => (1.49, 0.043, 130.0),
+        ("puma-cupboard", PlannerKind::Randomized) => (1.83, 0.028, 126.0),
+        ("wam-easy", PlannerKind::Discrete) => (10.5, 8.43, 13.0),
+        ("wam-easy", PlannerKind::Randomized) => (10.5, 37.4, 24.0),
+        ("wam-harder", PlannerKind::Discrete) => (0.116, 0.021, 163.0),
+        ("wam-harder", PlannerKind::Randomized) => (0.209, 0.029, 162.0),
+        _ => return None,
+    };
+    Some(t)
+}
+
+impl Summary {
+    pub fn new(scene: &Scene, grasps: &GraspSet, records: &[Record]) -> Summary {
+        let mut by: BTreeMap<PlannerKind, Vec<&Record>> = BTreeMap::new();
+        for r in records {
+            by.entry(r.planner).or_default().push(r);
+        }
+        let fixed = by
+            .get(&PlannerKind::Fixed)
+            .map(|v| v.iter().filter(|r| r.solved()).count());
+        let trials = records
+            .iter()
+            .map(|r| r.trial)
+            .collect::<HashSet<_>>()
+            .len();
+        let planners = PlannerKind::ALL
+            .iter()
+            .filter_map(|k| by.get(k).map(|v| (*k, v)))
+            .map(|(k, v)| {
+                let mut ok: Vec<Real> =
+                    v.iter().filter(|r| r.solved()).map(|r| r.seconds).collect();
+                let mut bad: Vec<Real> = v
+                    .iter()
+                    .filter(|r| !r.solved())
+                    .map(|r| r.seconds)
+                    .collect();
+                let successes = ok.len();
+                let (sm, smed) = mean_median(&mut ok);
+                let (fm, fmed) = mean_median(&mut bad);
+                let increase = match (k, fixed) {
+                    (PlannerKind::Fixed, _) | (_, None) | (_, Some(0)) => None,
+                    (_, Some(f)) => Some(100.0 * (successes as Real - f as Real) / f as Real),
+                };
+                PlannerSummary {
+                    planner: k,
+                    trials: v.len(),
+                    successes,
+                    success_mean_s: sm,
+                    success_median_s: smed,
+                    failure_mean_s: fm,
+                    failure_median_s: fmed,
+                    increase_over_fixed_percent: increase,
+                }
+            })
+            .collect();
+        Summary {
+            scene: scene.name.clone(),
+            trials,
+            grasps: grasps.grasps.len(),
+            contact_grasps: grasps.contact.len(),
+            planners,
+        }
+    }
+
+    /// Tables I and II as Markdown, the paper's figures beside ours where it has them.
+    pub fn to_markdown(&self) -> String {
+        let ms = |v: Option<Real>| v.map_or("—".to_string(), |s| format!("{:.1}", s * 1e3));
+        let mut s = format!(
+            "# Experiment: {}\n\n{} placements; grasp set {} grasps, contact set {}.\n\n",
+            self.scene, self.trials, self.grasps, self.contact_grasps
+        );
+        s += "## Table I: planning time (ms)\n\n";
+        s += "| planner | successes | success mean | success median | failures | failure mean | failure median | paper mean success / failure (s, 2008) |\n";
+        s += "|---|---|---|---|---|---|---|---|\n";
+        for p in &self.planners {
+            let paper = paper_figures(&self.scene, p.planner)
+                .map_or("—".to_string(), |(a, b, _)| format!("{a} / {b}"));
+            s += &format!(
+                "| {} | {} of {} | {} | {} | {} | {} | {} | {} |\n",
+                p.planner,
+                p.successes,
+                p.trials,
+                ms(p.success_mean_s),
+                ms(p.success_median_s),
+                p.trials - p.successes,
+                ms(p.failure_mean_s),
+                ms(p.failure_median_s),
+                paper
+            );
+        }
+        s += "\n## Table II: feasibility increase over the fixed grasp\n\n";
+        s += "| planner | ours | paper |\n|---|---|---|\n";
+        for p in self
+            .planners
+            .iter()
+            .filter(|p| p.planner != PlannerKind::Fixed)
+        {
+            let ours = match p.increase_over_fixed_percent {
+                Some(v) => format!("{v:+.0}%"),
+                None => "undefined (the fixed grasp never succeeded, or was not run)".into(),
+            };
+            let paper = paper_figures(&self.scene, p.planner)
+                .map_or("—".to_string(), |(_, _, t)| format!("+{t:.0}%"));
+            s += &format!("| {} | {} | {} |\n", p.planner, ours, paper);
+        }
+        s
+    }
+}
+
+/// A feasible placement, ranked for a mobile base to drive to.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RankedPlacement {
+    pub placement: Placement,
+    /// Distance (m, with yaw scaled by `yaw_scale` m/rad) to the nearest placement where no
+    /// planner succeeded; infinite when every placement succeeded.
+    pub clearance: Real,
+    /// The fastest successful planner's time there (s), and which.
+    pub seconds: Real,
+    pub planner: PlannerKind,
+}
+
+/// Ranks the placements where any planner succeeded: farthest from the nearest infeasible
+/// placement first (robust to where the base actually stops), then fastest.
+pub fn rank_placements(records: &[Record], yaw_scale: Real) -> Vec<RankedPlacement> {
+    let mut by: BTreeMap<usize, Vec<&Record>> = BTreeMap::new();
+    for r in records {
+        by.entry(r.trial).or_default().push(r);
+    }
+    let (mut ok, mut bad) = (Vec::new(), Vec::new());
+    for (t, v) in &by {
+        let p = Placement {
+            trial: *t,
+            x: v[0].x,
+            y: v[0].y,
+            yaw: v[0].yaw,
+        };
+        match v
+            .iter()
+            .filter(|r| r.solved())
+            .min_by(|a, b| a.seconds.total_cmp(&b.seconds))
+        {
+            Some(best) => ok.push((p, best.seconds, best.planner)),
+            None => bad.push(p),
+        }
+    }
+    let d = |a: &Placement, b: &Placement| {
+        let dw = (a.yaw - b.yaw + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+            - std::f64::consts::PI;
+        ((a.x - b.x).powi(2) + (a.y - b.y).powi(2) + (yaw_scale * dw).powi(2)).sqrt()
+    };
+    let mut out: Vec<RankedPlacement> = ok
+        .into_iter()
+        .map(|(p, s, k)| RankedPlacement {
+            clearance: bad.iter().map(|b| d(&p, b)).fold(Real::INFINITY, Real::min),
+            placement: p,
+            seconds: s,
+            planner: k,
+        })
+        .collect();
+    out.sort_by(|a, b| {
+        b.clearance
+            .total_cmp(&a.clearance)
+            .then(a.seconds.total_cmp(&b.seconds))
+            .then(a.placement.trial.cmp(&b.placement.trial))
+    });
+    out
+}

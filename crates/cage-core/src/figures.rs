@@ -1,0 +1,276 @@
+//! Experiment figures drawn with plotters (SVG; PNG through [`crate::render::write_image`]).
+//!
+//! Entry points: [`feasibility_map`] (paper Fig. 6: base positions coloured by outcome, one
+//! panel per planner, the object and the nominal base marked) and [`time_histogram`] (the
+//! distribution of planning times per planner). Text uses a system sans-serif font, found
+//! once through fontdb; without one the figures are refused with a clear error.
+
+use std::sync::OnceLock;
+
+use plotters::prelude::*;
+
+use crate::error::{Error, Result};
+use crate::experiment::Record;
+use crate::math::Real;
+use crate::planning::PlannerKind;
+use crate::scene::Scene;
+
+const FONT: &str = "sans-serif";
+
+fn ensure_font() -> Result<()> {
+    static FONT_OK: OnceLock<std::result::Result<(), String>> = OnceLock::new();
+    FONT_OK
+        .get_or_init(|| {
+            let mut db = resvg::usvg::fontdb::Database::new();
+            db.load_system_fonts();
+            let q = resvg::usvg::fontdb::Query {
+                families: &[resvg::usvg::fontdb::Family::SansSerif],
+                ..Default::default()
+            };
+            let id = db
+                .query(&q)
+                .or_else(|| db.faces().next().map(|f| f.id))
+                .ok_or("no system font found for the figures' text")?;
+            let data = db
+                .with_face_data(id, |d, _| d.to_vec())
+                .ok_or("the system font could not be read")?;
+            let bytes: &'static [u8] = Box::leak(data.into_boxed_slice());
+            plotters::style::register_font(FONT, FontStyle::Normal, bytes)
+                .map_err(|_| "the system font is not a usable TrueType font".to_string())
+        })
+        .clone()
+        .map_err(|m| Error::Invalid {
+            what: "figure".into(),
+            message: m,
+        })
+}
+
+fn draw_err<E: std::fmt::Debug>(e: E) -> Error {
+    Error::Invalid {
+        what: "figure".into(),
+        message: format!("{e:?}"),
+    }
+}
+
+/// Outcome colours: solved, failed, base inside something.
+const SOLVED: RGBColor = RGBColor(30, 140, 60);
+const FAILED: RGBColor = RGBColor(210, 70, 60);
+const BLOCKED: RGBColor = RGBColor(160, 160, 160);
+
+/// Paper Fig. 6: one panel per planner, each placement a dot at its (x, y) coloured by the
+/// outcome (a tick shows the yaw), the handle's path (start to goal) and the nominal base.
+pub fn feasibility_map(
+    scene: &Scene,
+    records: &[Record],
+    planners: &[PlannerKind],
+) -> Result<String> {
+    ensure_font()?;
+    let (mut x0, mut x1, mut y0, mut y1) = (Real::MAX, Real::MIN, Real::MAX, Real::MIN);
+    let mut grow = |x: Real, y: Real| {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    };
+    for r in records {
+        grow(r.x, r.y);
+    }
+    let mut kin = scene.object.data();
+    let handle: Vec<(Real, Real)> = (0..=20)
+        .map(|i| {
+            let t = i as Real / 20.0;
+            let rho: Vec<Real> = scene
+                .start
+                .iter()
+                .zip(&scene.goal)
+                .map(|(a, b)| a + t * (b - a))
+                .collect();
+            let p = scene.object.task_frame(&rho, &mut kin).translation.vector;
+            (p.x, p.y)
+        })
+        .collect();
+    for &(x, y) in &handle {
+        grow(x, y);
+    }
+    let b = scene.base_pose.translation.vector;
+    grow(b.x, b.y);
+    // Square cells, a margin around everything.
+    let span = (x1 - x0).max(y1 - y0).max(0.2) * 1.1;
+    let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+    let (xr, yr) = (
+        cx - span / 2.0..cx + span / 2.0,
+        cy - span / 2.0..cy + span / 2.0,
+    );
+    let panel = 460u32;
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (panel * planners.len() as u32, panel + 40))
+            .into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err)?;
+        let (title, body) = root.split_vertically(40);
+        title
+            .titled(
+                &format!(
+                    "{}: feasible base placements (green solved, red failed, grey blocked)",
+                    scene.name
+                ),
+                (FONT, 16),
+            )
+            .map_err(draw_err)?;
+        let areas = body.split_evenly((1, planners.len()));
+        for (area, kind) in areas.iter().zip(planners) {
+            let mine: Vec<&Record> = records.iter().filter(|r| r.planner == *kind).collect();
+            let ok = mine.iter().filter(|r| r.solved()).count();
+            let mut chart = ChartBuilder::on(area)
+                .caption(format!("{kind}: {ok} of {}", mine.len()), (FONT, 15))
+                .margin(8)
+                .x_label_area_size(30)
+                .y_label_area_size(40)
+                .build_cartesian_2d(xr.clone(), yr.clone())
+                .map_err(draw_err)?;
+            chart
+                .configure_mesh()
+                .x_desc("x (m)")
+                .y_desc("y (m)")
+                .label_style((FONT, 11))
+                .light_line_style(WHITE.mix(0.0))
+                .draw()
+                .map_err(draw_err)?;
+            let tick = span / 60.0;
+            // Failures first, so that a position where some yaw succeeds shows green.
+            let mut mine = mine;
+            mine.sort_by_key(|r| (r.solved(), r.trial));
+            for r in &mine {
+                let c = if r.solved() {
+                    SOLVED
+                } else if r.status == "invalid_start" {
+                    BLOCKED
+                } else {
+                    FAILED
+                };
+                chart
+                    .draw_series(std::iter::once(Circle::new((r.x, r.y), 3, c.filled())))
+                    .map_err(draw_err)?;
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        vec![
+                            (r.x, r.y),
+                            (r.x + tick * r.yaw.cos(), r.y + tick * r.yaw.sin()),
+                        ],
+                        c.stroke_width(1),
+                    )))
+                    .map_err(draw_err)?;
+            }
+            chart
+                .draw_series(LineSeries::new(handle.clone(), BLUE.stroke_width(3)))
+                .map_err(draw_err)?
+                .label("handle path")
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], BLUE.stroke_width(3)));
+            chart
+                .draw_series(std::iter::once(Cross::new(
+                    (b.x, b.y),
+                    6,
+                    BLACK.stroke_width(2),
+                )))
+                .map_err(draw_err)?
+                .label("nominal base")
+                .legend(|(x, y)| Cross::new((x + 7, y), 5, BLACK.stroke_width(2)));
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::LowerLeft)
+                .label_font((FONT, 11))
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK.mix(0.3))
+                .draw()
+                .map_err(draw_err)?;
+        }
+        root.present().map_err(draw_err)?;
+    }
+    Ok(svg)
+}
+
+/// The distribution of planning times per planner (log10 of ms), successes and failures.
+pub fn time_histogram(records: &[Record], planners: &[PlannerKind]) -> Result<String> {
+    ensure_font()?;
+    let lg = |s: Real| (s * 1e3).max(1e-3).log10();
+    let (lo, hi) = records
+        .iter()
+        .map(|r| lg(r.seconds))
+        .fold((Real::MAX, Real::MIN), |(a, b), v| (a.min(v), b.max(v)));
+    let (lo, hi) = if lo > hi {
+        (-1.0, 3.0)
+    } else {
+        (lo.floor(), hi.ceil().max(lo.floor() + 1.0))
+    };
+    let bins = 24usize;
+    let w = (hi - lo) / bins as Real;
+    let count = |kind: PlannerKind, solved: bool| -> Vec<usize> {
+        let mut c = vec![0; bins];
+        for r in records
+            .iter()
+            .filter(|r| r.planner == kind && r.solved() == solved)
+        {
+            let k = (((lg(r.seconds) - lo) / w) as usize).min(bins - 1);
+            c[k] += 1;
+        }
+        c
+    };
+    let top = planners
+        .iter()
+        .flat_map(|&k| [count(k, true), count(k, false)])
+        .flatten()
+        .max()
+        .unwrap_or(1)
+        .max(1);
+    let panel = 420u32;
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (panel * planners.len() as u32, 320))
+            .into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err)?;
+        for (area, &kind) in root.split_evenly((1, planners.len())).iter().zip(planners) {
+            let mut chart = ChartBuilder::on(area)
+                .caption(format!("{kind}: planning time"), (FONT, 15))
+                .margin(8)
+                .x_label_area_size(34)
+                .y_label_area_size(40)
+                .build_cartesian_2d(lo..hi, 0usize..top + 1)
+                .map_err(draw_err)?;
+            chart
+                .configure_mesh()
+                .x_desc("log10 time (ms)")
+                .y_desc("placements")
+                .label_style((FONT, 11))
+                .draw()
+                .map_err(draw_err)?;
+            for (solved, c) in [(true, SOLVED), (false, FAILED)] {
+                let counts = count(kind, solved);
+                chart
+                    .draw_series(counts.iter().enumerate().filter(|(_, n)| **n > 0).map(
+                        |(i, n)| {
+                            let x = lo + w * i as Real;
+                            let (a, b) = if solved {
+                                (x, x + w / 2.0)
+                            } else {
+                                (x + w / 2.0, x + w)
+                            };
+                            Rectangle::new([(a, 0), (b, *n)], c.mix(0.8).filled())
+                        },
+                    ))
+                    .map_err(draw_err)?
+                    .label(if solved { "solved" } else { "failed" })
+                    .legend(move |(x, y)| {
+                        Rectangle::new([(x, y - 4), (x + 10, y + 4)], c.filled())
+                    });
+            }
+            chart
+                .configure_series_labels()
+                .label_font((FONT, 11))
+                .background_style(WHITE.mix(0.8))
+                .draw()
+                .map_err(draw_err)?;
+        }
+        root.present().map_err(draw_err)?;
+    }
+    Ok(svg)
+}

@@ -1,0 +1,241 @@
+//! Experiments over base placements: the paper's qualitative result on our models, the same
+//! records on 1 and 2 threads, resuming, the tables, the ranking, bad input.
+
+mod common;
+
+use std::collections::HashSet;
+
+use cage::experiment::{
+    ExperimentOptions, Record, Sampling, Summary, placements, rank_placements, run,
+};
+use cage::grasp::{GraspSet, NoProgress};
+use cage::planning::PlannerKind;
+use cage::scene::{PlacementSpec, Scene, SceneOptions};
+use common::{SCENES, scene_path};
+
+fn scene(name: &str) -> (Scene, GraspSet) {
+    let s = Scene::load(scene_path(name), &SceneOptions::default()).unwrap();
+    let g = GraspSet::load(&s, &GraspSet::cache_path(&s)).unwrap();
+    (s, g)
+}
+
+/// A grid run with an expansion budget (no time limit): outcomes do not depend on timing.
+fn grid(n: [usize; 3], budget: usize) -> ExperimentOptions {
+    ExperimentOptions {
+        sampling: Sampling::Grid,
+        grid: n,
+        time_limit: 0.0,
+        max_expansions: Some(budget),
+        ..ExperimentOptions::default()
+    }
+}
+
+fn go(s: &Scene, g: &GraspSet, o: &ExperimentOptions, done: &HashSet<usize>) -> Vec<Record> {
+    run(s, g, o, &s.spec.planner, done, &|_| {}, &NoProgress).unwrap()
+}
+
+fn successes(r: &[Record], k: PlannerKind) -> HashSet<usize> {
+    r.iter()
+        .filter(|x| x.planner == k && x.solved())
+        .map(|x| x.trial)
+        .collect()
+}
+
+#[test]
+fn relaxed_grasps_reach_at_least_the_rigid_region_and_more_on_manus_and_puma() {
+    for name in SCENES {
+        let (s, g) = scene(name);
+        let recs = go(&s, &g, &grid([4, 4, 2], 600), &HashSet::new());
+        let fixed = successes(&recs, PlannerKind::Fixed);
+        let relaxed: HashSet<usize> = successes(&recs, PlannerKind::Discrete)
+            .union(&successes(&recs, PlannerKind::Randomized))
+            .copied()
+            .collect();
+        eprintln!(
+            "{name}: relaxed {} of 32 placements, fixed {}",
+            relaxed.len(),
+            fixed.len()
+        );
+        assert!(
+            relaxed.len() >= fixed.len(),
+            "{name}: relaxed {} placements, fixed {}",
+            relaxed.len(),
+            fixed.len()
+        );
+        if name == "manus-door" || name == "puma-cupboard" {
+            assert!(
+                relaxed.len() > fixed.len(),
+                "{name}: relaxed {} placements, fixed {}",
+                relaxed.len(),
+                fixed.len()
+            );
+        }
+    }
+}
+
+#[test]
+fn same_seed_same_records_on_one_and_two_threads() {
+    let (s, g) = scene("manus-door");
+    let o = ExperimentOptions {
+        trials: 24,
+        time_limit: 0.0,
+        max_expansions: Some(500),
+        seed: 9,
+        ..ExperimentOptions::default()
+    };
+    let on = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let r = pool.install(|| go(&s, &g, &o, &HashSet::new()));
+        r.iter().map(Record::without_time).collect::<Vec<_>>()
+    };
+    let (a, b) = (on(1), on(2));
+    assert_eq!(a.len(), 24 * 3);
+    assert_eq!(a, b);
+    let sa = Summary::new(&s, &g, &go(&s, &g, &o, &HashSet::new()));
+    assert_eq!(
+        sa.planners.iter().map(|p| p.successes).collect::<Vec<_>>(),
+        PlannerKind::ALL
+            .iter()
+            .map(|k| a.iter().filter(|r| r.planner == *k && r.solved()).count())
+            .collect::<Vec<_>>()
+    );
+    // Another seed draws other placements.
+    let o2 = ExperimentOptions {
+        seed: 10,
+        ..o.clone()
+    };
+    assert_ne!(placements(&s, &o), placements(&s, &o2));
+}
+
+#[test]
+fn a_resumed_run_gives_the_records_of_an_uninterrupted_one() {
+    let (s, g) = scene("puma-cupboard");
+    let o = grid([3, 3, 2], 400);
+    let full: Vec<Record> = go(&s, &g, &o, &HashSet::new());
+    // "Interrupted" after the first 7 trials: the rest run later.
+    let done: HashSet<usize> = (0..7).collect();
+    let first: Vec<Record> = full
+        .iter()
+        .filter(|r| done.contains(&r.trial))
+        .cloned()
+        .collect();
+    let rest = go(&s, &g, &o, &done);
+    assert!(rest.iter().all(|r| !done.contains(&r.trial)));
+    let mut joined: Vec<Record> = first.into_iter().chain(rest).collect();
+    joined.sort_by_key(|r| (r.trial, r.planner));
+    let strip = |v: &[Record]| v.iter().map(Record::without_time).collect::<Vec<_>>();
+    assert_eq!(strip(&joined), strip(&full));
+}
+
+fn rec(trial: usize, x: f64, planner: PlannerKind, ok: bool, seconds: f64) -> Record {
+    Record {
+        trial,
+        x,
+        y: 0.0,
+        yaw: 0.0,
+        planner,
+        status: if ok { "solved" } else { "no_solution" }.into(),
+        reason: String::new(),
+        seconds,
+        steps: 0,
+        path_length: 0.0,
+        grasp_switches: 0,
+        expansions: 0,
+        ik_calls: 0,
+        collision_checks: 0,
+    }
+}
+
+#[test]
+fn tables_and_ranking_on_known_records() {
+    let (s, g) = scene("manus-door");
+    use PlannerKind::*;
+    // Five placements along x; discrete solves 4, fixed 2.
+    let mut r = vec![];
+    for (t, (d, f)) in [
+        (true, true),
+        (true, false),
+        (true, true),
+        (true, false),
+        (false, false),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        r.push(rec(t, t as f64, Discrete, d, 0.01 * (t + 1) as f64));
+        r.push(rec(t, t as f64, Fixed, f, 0.002));
+    }
+    let sm = Summary::new(&s, &g, &r);
+    let d = sm.planners.iter().find(|p| p.planner == Discrete).unwrap();
+    assert_eq!((d.trials, d.successes), (5, 4));
+    assert_eq!(d.increase_over_fixed_percent, Some(100.0));
+    assert!((d.success_mean_s.unwrap() - 0.025).abs() < 1e-12);
+    assert!((d.success_median_s.unwrap() - 0.025).abs() < 1e-12);
+    assert_eq!(d.failure_median_s, Some(0.05));
+    let md = sm.to_markdown();
+    assert!(md.contains("+100%") && md.contains("+441%"), "{md}");
+    // The placement farthest from the infeasible one (x = 4) ranks first.
+    let ranked = rank_placements(&r, 0.3);
+    let xs: Vec<f64> = ranked.iter().map(|p| p.placement.x).collect();
+    assert_eq!(xs, vec![0.0, 1.0, 2.0, 3.0]);
+    assert!((ranked[0].clearance - 4.0).abs() < 1e-12);
+    assert_eq!(ranked[0].planner, Fixed, "the fastest planner there");
+}
+
+#[test]
+fn bad_experiments_are_refused_with_the_reason() {
+    let (mut s, g) = scene("puma-cupboard");
+    let zero = ExperimentOptions {
+        trials: 0,
+        ..ExperimentOptions::default()
+    };
+    let e = run(
+        &s,
+        &g,
+        &zero,
+        &s.spec.planner,
+        &HashSet::new(),
+        &|_| {},
+        &NoProgress,
+    );
+    assert!(e.unwrap_err().to_string().contains("at least 1"));
+    let none = ExperimentOptions {
+        planners: vec![],
+        ..ExperimentOptions::default()
+    };
+    let e = run(
+        &s,
+        &g,
+        &none,
+        &s.spec.planner,
+        &HashSet::new(),
+        &|_| {},
+        &NoProgress,
+    );
+    assert!(e.unwrap_err().to_string().contains("planner"));
+    // A region entirely inside the counter.
+    s.base_pose = s.placed_base(0.95, 0.0, 0.0);
+    s.spec.placement = PlacementSpec {
+        x: [-0.05, 0.05],
+        y: [-0.05, 0.05],
+        yaw: [0.0, 0.0],
+    };
+    let e = run(
+        &s,
+        &g,
+        &grid([2, 2, 1], 10),
+        &s.spec.planner,
+        &HashSet::new(),
+        &|_| {},
+        &NoProgress,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("every one of the 4 placements") && e.contains("counter"),
+        "{e}"
+    );
+}
