@@ -122,3 +122,35 @@ def test_ctrl_c_cancels_a_long_plan():
             pytest.fail(f"no interrupt: {r!r}")
     finally:
         timer.cancel()
+
+
+def test_experiment_and_place(manus):
+    s, g = manus
+    records, summary = cage.experiment(s, g, grid=(3, 3, 2), time_limit=0.0,
+                                       max_expansions=400, seed=1)
+    rows = records.to_dict("records") if hasattr(records, "to_dict") else records
+    assert len(rows) == 18 * 3
+    assert {r["planner"] for r in rows} == {"discrete", "randomized", "fixed"}
+    assert set(rows[0]) >= {"trial", "x", "y", "yaw", "status", "reason", "seconds",
+                            "path_length", "grasp_switches", "ik_calls", "collision_checks"}
+    d = next(p for p in summary["planners"] if p["planner"] == "discrete")
+    assert d["successes"] == sum(r["status"] == "solved" for r in rows if r["planner"] == "discrete")
+    assert "Table II" in summary["markdown"]
+    again, _ = cage.experiment(s, g, grid=(3, 3, 2), time_limit=0.0, max_expansions=400, seed=1)
+    rows2 = again.to_dict("records") if hasattr(again, "to_dict") else again
+    strip = lambda rs: [{k: v for k, v in r.items() if k != "seconds"} for r in rs]
+    assert strip(rows) == strip(rows2)
+    best = cage.place(s, g, grid=(4, 4, 2), top=3)
+    assert 1 <= len(best) <= 3
+    c = [b["clearance"] if b["clearance"] is not None else float("inf") for b in best]
+    assert c == sorted(c, reverse=True)
+    # Where place says to stand, planning works (with some planner and seed: the trial there
+    # used its own seed).
+    base = (best[0]["x"], best[0]["y"], best[0]["yaw"])
+    tries = [cage.plan(s, g, base=base, planner=p, seed=k)
+             for p in ("discrete", "randomized") for k in range(4)]
+    assert any(r.solved and r.valid for r in tries)
+    with pytest.raises(cage.InvalidValueError, match="at least 1"):
+        cage.experiment(s, g, trials=0)
+    with pytest.raises(cage.InvalidValueError, match="not a planner"):
+        cage.experiment(s, g, planners=["rrt"])
