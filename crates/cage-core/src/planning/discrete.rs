@@ -6,8 +6,11 @@
 //! contact grasp at the goal (clearest of the joint limits first). A node's children are the
 //! grasps at the previous level whose world hand pose lies within ε1 of the node's, nearest
 //! first; each is solved by IK near the node's arm configuration, kept if within ε2 in
-//! joint space and if the edge (arm and object interpolated together) is free. Failed nodes
-//! (level, grasp, arm configuration) and grasps without IK at a level are memoized.
+//! joint space and if the edge (arm and object interpolated together) is free; a redundant
+//! arm also gets the free joint moved by ±`null_step`, tried only when the nearest fails.
+//! Roots take turns in rounds of bounded search (4n expansions each, ×4 per round) so that
+//! one bad root cannot hold the search. Proven failures (level, grasp, arm configuration)
+//! and grasps without IK at a level (found by the feasibility pass) are memoized.
 
 use std::collections::HashSet;
 

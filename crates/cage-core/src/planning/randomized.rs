@@ -1,19 +1,28 @@
 //! Randomized A* (paper Algorithm 2). Entry point: [`plan_randomized`].
 //!
-//! States are (rho, q) with the grasp that links them. f = g + w·h, g the accumulated edge
-//! length (weighted arm joints plus object), h the object's distance to its goal. Start
-//! states: grasps with a collision-free IK solution at the start, drawn at random. A node is
-//! expanded once into up to `children` children, each from SampleNN: an object move drawn
-//! from {−2r, −r, +r, +2r} per joint (the best of `moves` draws towards the goal; the goal
-//! itself when within 2r, with the contact set), clamped into the object's limits; grasps at
-//! the new configuration drawn without replacement (swap-remove: constant time) among the
-//! `grasp_pool` nearest the current hand pose within ε1; IK near q; ‖Δq‖ < ε2. A child in the
-//! same object configuration closer than `duplicate_radius` to a kept node is rejected.
+//! The search runs backward, from the tightly constrained end of the task (a contact grasp
+//! at exactly rho_goal) to the loose one (any grasp at rho_start); the returned path reads
+//! the parent chain from the start node, in task order. States are (rho, q) with the grasp
+//! that links them; f = g + w·h, g the accumulated edge length (weighted arm joints plus
+//! object), h the object's distance to rho_start. Roots: IK solutions of contact grasps at
+//! the goal, drawn at random. For a one-joint object a lattice pass first checks that no two
+//! neighbouring object configurations (spacing r) lack a grasp with IK, else the task is
+//! impossible and the planner says where.
 //!
-//! Unlike the reference, every edge of the returned path is collision-checked — lazily, when
-//! its node leaves the open list, so children that are never expanded cost no edge checks —
-//! and object values never leave their limits. The object path may be non-monotone; the
-//! goal is reached exactly, with a contact grasp.
+//! A node is expanded once into up to `children` children, each from SampleNN:
+//! - an object move drawn from {−2r, −r, +r, +2r} per joint (the best of `moves` draws
+//!   towards the target; the target itself when within 2r), clamped into the object's
+//!   limits; for a redundant arm with a closed form, now and then (`self_motion`) a step
+//!   along the self-motion with the object still;
+//! - grasps at the new configuration drawn without replacement (swap-remove: constant time)
+//!   among the `grasp_pool` nearest the current grasp (handle frame) whose world pose lies
+//!   within ε1 of the current hand; IK near q; ‖Δq‖ < ε2.
+//!
+//! A child in the same object configuration closer than `duplicate_radius` to a kept node is
+//! rejected. Unlike the reference, every edge of the returned path is collision-checked —
+//! lazily, when its node leaves the open list, so children that are never expanded cost no
+//! edge checks — and object values never leave their limits. The object path may be
+//! non-monotone.
 
 use std::cmp::Ordering;
 use std::collections::{BinaryHeap, HashMap};
