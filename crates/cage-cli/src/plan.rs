@@ -135,7 +135,7 @@ pub fn run(a: &PlanArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Result<
     }
     let valid = report.as_ref().is_none_or(|r| r.is_valid());
     if g.format == Format::Json {
-        let (status, reason) = status_parts(&p.status);
+        let (status, reason) = (p.status.name().replace('_', " "), p.status.reason());
         let v = serde_json::json!({
             "scene": s.name,
             "planner": kind.name(),
@@ -168,10 +168,13 @@ pub fn run(a: &PlanArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Result<
                 p.steps.len(),
                 p.grasp_switches()
             )?,
-            other => {
-                let (status, reason) = status_parts(other);
-                writeln!(out, "{kind} on {}: {status}: {reason} ({counts})", s.name)?
-            }
+            other => writeln!(
+                out,
+                "{kind} on {}: {}: {} ({counts})",
+                s.name,
+                other.name().replace('_', " "),
+                other.reason()
+            )?,
         }
         if let Some(r) = &report {
             if r.is_valid() {
@@ -195,15 +198,6 @@ pub fn run(a: &PlanArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Result<
     } else {
         ExitCode::from(1)
     })
-}
-
-fn status_parts(s: &PlanStatus) -> (&'static str, String) {
-    match s {
-        PlanStatus::Solved => ("solved", String::new()),
-        PlanStatus::NoSolution { reason } => ("no solution", reason.clone()),
-        PlanStatus::Timeout { reason } => ("timeout", reason.clone()),
-        PlanStatus::InvalidStart { reason } => ("invalid start", reason.clone()),
-    }
 }
 
 fn write_plan(p: &Plan, object_joints: &[String], o: &PathBuf) -> Result<()> {

@@ -20,8 +20,7 @@ use crate::error::{Error, Result};
 use crate::grasp::{GraspSet, Progress};
 use crate::math::Real;
 use crate::planning::{
-    PlanRequest, PlanStatus, PlannerKind, PlannerOptions, Termination, ValidationOptions, plan,
-    validate,
+    PlanRequest, PlannerKind, PlannerOptions, Termination, ValidationOptions, plan, validate,
 };
 use crate::scene::Scene;
 
@@ -215,15 +214,6 @@ impl Record {
     }
 }
 
-fn status_parts(s: &PlanStatus) -> (&'static str, String) {
-    match s {
-        PlanStatus::Solved => ("solved", String::new()),
-        PlanStatus::NoSolution { reason } => ("no_solution", reason.clone()),
-        PlanStatus::Timeout { reason } => ("timeout", reason.clone()),
-        PlanStatus::InvalidStart { reason } => ("invalid_start", reason.clone()),
-    }
-}
-
 /// Runs every planner at one placement (with the trial's own seed); solved plans are
 /// validated, and a plan the validator rejects is recorded as a failure saying so.
 pub fn run_trial(
@@ -246,8 +236,8 @@ pub fn run_trial(
             options: o,
         };
         let plan_ = plan(scene, grasps, &req, &Termination::new(None, None))?;
-        let (mut status, mut reason) = status_parts(&plan_.status);
-        let mut reason = std::mem::take(&mut reason);
+        let mut status = plan_.status.name();
+        let mut reason = plan_.status.reason().to_string();
         if plan_.status.is_solved() {
             let r = validate(
                 scene,

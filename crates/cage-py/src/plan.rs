@@ -8,8 +8,7 @@ use std::time::Duration;
 
 use cage_core::grasp::{GraspSet, NoProgress};
 use cage_core::planning::{
-    Plan, PlanRequest, PlanStatus, PlannerKind, PlannerOptions, Termination, ValidationOptions,
-    validate,
+    Plan, PlanRequest, PlannerKind, PlannerOptions, Termination, ValidationOptions, validate,
 };
 use cage_core::scene::Scene;
 use numpy::ndarray::{Array1, Array2};
@@ -52,23 +51,13 @@ impl PyPlan {
     /// "solved", "no_solution", "timeout" or "invalid_start".
     #[getter]
     fn status(&self) -> &'static str {
-        match self.plan.status {
-            PlanStatus::Solved => "solved",
-            PlanStatus::NoSolution { .. } => "no_solution",
-            PlanStatus::Timeout { .. } => "timeout",
-            PlanStatus::InvalidStart { .. } => "invalid_start",
-        }
+        self.plan.status.name()
     }
 
     /// Why no plan was found ("" when solved).
     #[getter]
     fn reason(&self) -> String {
-        match &self.plan.status {
-            PlanStatus::Solved => String::new(),
-            PlanStatus::NoSolution { reason }
-            | PlanStatus::Timeout { reason }
-            | PlanStatus::InvalidStart { reason } => reason.clone(),
-        }
+        self.plan.status.reason().to_string()
     }
 
     #[getter]

@@ -139,6 +139,26 @@ impl PlanStatus {
     pub fn is_solved(&self) -> bool {
         matches!(self, PlanStatus::Solved)
     }
+
+    /// "solved", "no_solution", "timeout" or "invalid_start" (as in plan files).
+    pub fn name(&self) -> &'static str {
+        match self {
+            PlanStatus::Solved => "solved",
+            PlanStatus::NoSolution { .. } => "no_solution",
+            PlanStatus::Timeout { .. } => "timeout",
+            PlanStatus::InvalidStart { .. } => "invalid_start",
+        }
+    }
+
+    /// Why no plan was found ("" when solved).
+    pub fn reason(&self) -> &str {
+        match self {
+            PlanStatus::Solved => "",
+            PlanStatus::NoSolution { reason }
+            | PlanStatus::Timeout { reason }
+            | PlanStatus::InvalidStart { reason } => reason,
+        }
+    }
 }
 
 /// Counters of one planning run.

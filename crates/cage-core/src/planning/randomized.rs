@@ -85,6 +85,8 @@ struct Astar<'a> {
     pools: Vec<Pool>,
     world: Vec<Pose>,
     scored: Vec<(Real, u32)>,
+    /// Scratch: the live lattice moves of a sample.
+    live: Vec<usize>,
     weights: Vec<Real>,
     best_h: Real,
     best_rho: Vec<Real>,
@@ -116,6 +118,7 @@ pub(crate) fn plan_randomized(
         pools: Vec::new(),
         world: Vec::new(),
         scored: Vec::new(),
+        live: Vec::new(),
         weights,
         best_h: Real::INFINITY,
         best_rho: scene.goal.clone(),
@@ -463,9 +466,9 @@ impl Astar<'_> {
         loop {
             // The goal first; else, now and then or when nothing else is left, a self-motion
             // step; else the best of `moves` random draws among the live moves.
-            let live: Vec<usize> = (first_lattice..lattice_end)
-                .filter(|&i| !exhausted[i])
-                .collect();
+            let mut live = std::mem::take(&mut self.live);
+            live.clear();
+            live.extend((first_lattice..lattice_end).filter(|&i| !exhausted[i]));
             let stay_live = stay.filter(|&i| !exhausted[i]);
             let m = if near_goal && !exhausted[0] {
                 0
@@ -475,6 +478,7 @@ impl Astar<'_> {
                 i
             } else {
                 if live.is_empty() {
+                    self.live = live;
                     return None;
                 }
                 let mut best = live[self.rng.random_range(0..live.len())];
@@ -486,6 +490,7 @@ impl Astar<'_> {
                 }
                 best
             };
+            self.live = live;
             if !self.pools[m].built {
                 self.build_pool(m, &hand, grasp);
             }
@@ -497,16 +502,15 @@ impl Astar<'_> {
             let j = self.rng.random_range(0..left);
             let g = self.pools[m].grasps.swap_remove(j) as usize;
             let target = self.s.task(&self.pools[m].rho) * self.s.grasps.grasps[g];
-            let rho_new = self.pools[m].rho.clone();
+            let rho_new = &self.pools[m].rho;
             let ok = if Some(m) == stay {
                 self.s
-                    .ik_self_motion(&target, &rho_new, &q, &mut self.rng, q_out)
+                    .ik_self_motion(&target, rho_new, &q, &mut self.rng, q_out)
             } else {
-                self.s
-                    .ik_sample(&target, &rho_new, &q, &mut self.rng, q_out)
+                self.s.ik_sample(&target, rho_new, &q, &mut self.rng, q_out)
             };
             if ok && dist(q_out, &q) < self.s.opts.epsilon2 {
-                rho_out.copy_from_slice(&rho_new);
+                rho_out.copy_from_slice(rho_new);
                 return Some(g);
             }
         }

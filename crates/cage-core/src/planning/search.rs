@@ -13,10 +13,18 @@ use super::{Plan, PlanRequest, PlanStats, PlanStatus, PlannerOptions, Step, Term
 use crate::collision::{CollisionData, Group};
 use crate::error::{Error, Result};
 use crate::grasp::GraspSet;
-use crate::ik::{Ik, IkOptions, IkSolver, IkWorkspace, Solutions};
+use crate::ik::{Accept, Ik, IkOptions, IkSolver, IkWorkspace, Solutions};
 use crate::math::{Pose, Real, pose_distance_sq};
 use crate::model::KinData;
 use crate::scene::Scene;
+
+/// Which of a run's solvers an IK call uses.
+#[derive(Clone, Copy)]
+enum Solver {
+    Local,
+    Reach,
+    Full,
+}
 
 /// One planning run's problem and scratch space.
 pub(crate) struct Search<'a> {
@@ -156,17 +164,23 @@ impl<'a> Search<'a> {
         pose_distance_sq(a, b, self.opts.rotation_weight)
     }
 
-    /// The collision-free IK solution nearest `seed` for the world tip pose `target` with
-    /// the object at `rho` (the local solver: fails fast).
-    pub fn ik_near(
+    /// Runs `call` on one of the solvers with the base-frame target and the filter that
+    /// rejects colliding solutions (counting IK calls and collision checks): the one place
+    /// the planners' IK calls are made.
+    fn solve<R>(
         &mut self,
+        which: Solver,
         target: &Pose,
         rho: &[Real],
-        seed: &[Real],
-        out: &mut [Real],
-    ) -> bool {
+        call: impl FnOnce(&Ik, &Pose, &mut IkWorkspace, &mut Accept<'_>) -> R,
+    ) -> R {
         self.stats.ik_calls += 1;
         let t = self.base_inv * target;
+        let ik = match which {
+            Solver::Local => &self.local,
+            Solver::Reach => &self.reach,
+            Solver::Full => self.full,
+        };
         let (world, base, cd, n) = (
             &*self.scene.world,
             &self.base,
@@ -177,9 +191,21 @@ impl<'a> Search<'a> {
             *n += 1;
             !world.in_collision(base, q, rho, cd)
         };
-        self.local
-            .solve_near(&t, seed, &mut self.ws, &mut accept, out)
-            .solved
+        call(ik, &t, &mut self.ws, &mut accept)
+    }
+
+    /// The collision-free IK solution nearest `seed` for the world tip pose `target` with
+    /// the object at `rho` (the local solver: fails fast).
+    pub fn ik_near(
+        &mut self,
+        target: &Pose,
+        rho: &[Real],
+        seed: &[Real],
+        out: &mut [Real],
+    ) -> bool {
+        self.solve(Solver::Local, target, rho, |ik, t, ws, accept| {
+            ik.solve_near(t, seed, ws, accept, out).solved
+        })
     }
 
     /// How many children [`Search::ik_variant`] offers per grasp: the nearest solution, and
@@ -236,21 +262,9 @@ impl<'a> Search<'a> {
         seed: &[Real],
         out: &mut [Real],
     ) -> bool {
-        self.stats.ik_calls += 1;
-        let t = self.base_inv * target;
-        let (world, base, cd, n) = (
-            &*self.scene.world,
-            &self.base,
-            &mut self.cd,
-            &mut self.stats.collision_checks,
-        );
-        let mut accept = |q: &[Real]| {
-            *n += 1;
-            !world.in_collision(base, q, rho, cd)
-        };
-        self.reach
-            .solve_near(&t, seed, &mut self.ws, &mut accept, out)
-            .solved
+        self.solve(Solver::Reach, target, rho, |ik, t, ws, accept| {
+            ik.solve_near(t, seed, ws, accept, out).solved
+        })
     }
 
     /// A collision-free solution in the null space near `near` (random for a redundant arm).
@@ -262,21 +276,9 @@ impl<'a> Search<'a> {
         rng: &mut Pcg64Mcg,
         out: &mut [Real],
     ) -> bool {
-        self.stats.ik_calls += 1;
-        let t = self.base_inv * target;
-        let (world, base, cd, n) = (
-            &*self.scene.world,
-            &self.base,
-            &mut self.cd,
-            &mut self.stats.collision_checks,
-        );
-        let mut accept = |q: &[Real]| {
-            *n += 1;
-            !world.in_collision(base, q, rho, cd)
-        };
-        self.local
-            .sample(&t, near, rng, &mut self.ws, &mut accept, out)
-            .solved
+        self.solve(Solver::Local, target, rho, |ik, t, ws, accept| {
+            ik.sample(t, near, rng, ws, accept, out).solved
+        })
     }
 
     /// Whether the arm has a free joint (a self-motion).
@@ -318,20 +320,10 @@ impl<'a> Search<'a> {
     /// Every collision-free solution (the scene's solver), the ones clear of the joint
     /// limits first, at most `max` of them.
     pub fn ik_all(&mut self, target: &Pose, rho: &[Real], max: usize, out: &mut Solutions) {
-        self.stats.ik_calls += 1;
-        let t = self.base_inv * target;
-        let (world, base, cd, n) = (
-            &*self.scene.world,
-            &self.base,
-            &mut self.cd,
-            &mut self.stats.collision_checks,
-        );
-        let mut accept = |q: &[Real]| {
-            *n += 1;
-            !world.in_collision(base, q, rho, cd)
-        };
         let mut all = Solutions::new(self.dof);
-        self.full.solve_all(&t, &mut self.ws, &mut accept, &mut all);
+        self.solve(Solver::Full, target, rho, |ik, t, ws, accept| {
+            ik.solve_all(t, ws, accept, &mut all)
+        });
         self.order.clear();
         self.order.extend(0..all.len());
         let pen: Vec<Real> = (0..all.len())
