@@ -3,14 +3,16 @@
 
 use std::collections::HashSet;
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::Mutex;
 
-use anyhow::{Context, Result, bail};
-use cage_core::experiment::{ExperimentOptions, Record, Sampling, Summary, rank_placements, run};
+use anyhow::Result;
+use cage_core::experiment::{
+    ExperimentOptions, RecordStore, Sampling, Summary, identity, rank_placements, read_records,
+    run, run_stored,
+};
 use cage_core::figures::{feasibility_map, time_histogram};
-use cage_core::grasp::{GraspSet, geometry_hash};
+use cage_core::grasp::GraspSet;
 use cage_core::planning::PlannerKind;
 use cage_core::render::write_image;
 use cage_core::scene::Scene;
@@ -48,10 +50,12 @@ pub struct TrialArgs {
 impl TrialArgs {
     fn options(
         &self,
+        scene: &Scene,
         default_planners: &[PlannerKind],
         default_trials: usize,
     ) -> Result<ExperimentOptions> {
         let mut o = ExperimentOptions {
+            region: scene.placement.clone(),
             planners: default_planners.to_vec(),
             trials: default_trials,
             ..ExperimentOptions::default()
@@ -127,142 +131,39 @@ impl PlaceArgs {
     }
 }
 
-const FILES: [&str; 6] = [
-    "experiment.json",
-    "records.jsonl",
-    "summary.md",
-    "feasibility.svg",
-    "feasibility.png",
-    "times.png",
-];
-
-fn identity(s: &Scene, g: &GraspSet, o: &ExperimentOptions) -> serde_json::Value {
-    serde_json::json!({
-        "format": "cage-experiment",
-        "version": 1,
-        "scene": s.name,
-        "scene_file": s.path,
-        "geometry_hash": geometry_hash(s),
-        "grasp_seed": g.seed,
-        "grasps": g.grasps.len(),
-        "contact_grasps": g.contact.len(),
-        "base": cage_core::scene::PoseSpec::from_pose(&s.base_pose),
-        "placement": s.spec.placement,
-        "planner_options": s.spec.planner,
-        "experiment": o,
-    })
-}
-
-/// Reads the finished trials' records (a trial is finished when every planner has one); a
-/// last line cut short by an interruption is dropped.
-fn read_records(path: &Path, planners: usize) -> Result<Vec<Record>> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let mut recs: Vec<Record> = Vec::new();
-    let lines: Vec<&str> = text.lines().collect();
-    for (i, l) in lines.iter().enumerate() {
-        match serde_json::from_str::<Record>(l) {
-            Ok(r) => recs.push(r),
-            Err(_) if i + 1 == lines.len() => {}
-            Err(e) => bail!("{}: line {}: not a record: {e}", path.display(), i + 1),
-        }
-    }
-    let mut per: std::collections::HashMap<usize, usize> = Default::default();
-    for r in &recs {
-        *per.entry(r.trial).or_default() += 1;
-    }
-    recs.retain(|r| per[&r.trial] == planners);
-    Ok(recs)
-}
-
-fn sorted(mut recs: Vec<Record>) -> Vec<Record> {
-    recs.sort_by_key(|r| (r.trial, r.planner));
-    recs
-}
-
 pub fn run_experiment(
     a: &ExperimentArgs,
     s: &Scene,
     g: &Global,
     out: &mut impl Write,
 ) -> Result<ExitCode> {
-    let opts = a.trials.options(&PlannerKind::ALL, 200)?;
+    let opts = a.trials.options(s, &PlannerKind::ALL, 200)?;
     let grasps = load_grasps(s, g)?;
     let dir = a
         .output
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("experiment-{}", s.name)));
-    let id = identity(s, &grasps, &opts);
-    let id_path = dir.join("experiment.json");
-    let rec_path = dir.join("records.jsonl");
-    let mut done_recs: Vec<Record> = Vec::new();
-    if id_path.exists() {
-        let old: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&id_path)?)
-            .with_context(|| format!("{} is not an experiment file", id_path.display()))?;
-        if old != id && !a.force {
-            bail!(
-                "{} holds a different experiment (scene, grasp set, options or seed differ); pass --force to replace it, or -o another folder",
-                dir.display()
-            );
-        }
-        if old == id && !a.force {
-            if !a.resume {
-                bail!(
-                    "{} already holds this experiment; pass --resume to continue it or --force to start over",
-                    dir.display()
-                );
-            }
-            if rec_path.exists() {
-                done_recs = read_records(&rec_path, opts.planners.len())?;
-            }
-        }
-    } else if !a.force
-        && let Some(f) = FILES.iter().map(|f| dir.join(f)).find(|p| p.exists())
-    {
-        bail!("{} exists; pass --force to overwrite it", f.display());
-    }
-    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    std::fs::write(&id_path, serde_json::to_string_pretty(&id)? + "\n")?;
-    // Finished trials are kept, a cut-off line is dropped: rewrite, then append.
-    {
-        let mut f = std::fs::File::create(&rec_path)?;
-        for r in &done_recs {
-            writeln!(f, "{}", serde_json::to_string(r)?)?;
-        }
-    }
-    let done: HashSet<usize> = done_recs.iter().map(|r| r.trial).collect();
-    if !done.is_empty() && !g.quiet {
+    let id = identity(&s.problem, &s.path.display().to_string(), &grasps, &opts, &s.planner);
+    let store = RecordStore::open(&dir, &id, opts.planners.len(), a.resume, a.force)
+        .map_err(|e| anyhow::anyhow!("{e} (--resume, --force, or -o another folder)"))?;
+    if !store.done().is_empty() && !g.quiet {
         eprintln!(
             "resuming: {} of {} trials already done",
-            done.len(),
+            store.done().len() / opts.planners.len(),
             opts.count()
         );
     }
-    let file = Mutex::new(
-        std::fs::OpenOptions::new()
-            .append(true)
-            .open(&rec_path)
-            .with_context(|| format!("opening {}", rec_path.display()))?,
-    );
-    let sink = |recs: &[Record]| {
-        let mut f = file.lock().expect("not poisoned");
-        for r in recs {
-            let _ = writeln!(f, "{}", serde_json::to_string(r).expect("serializable"));
-        }
-        let _ = f.flush();
-    };
     let bar = Bar::new(g.quiet);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.trials.threads.unwrap_or(0))
         .build()?;
     let t0 = std::time::Instant::now();
-    let new = pool.install(|| run(s, &grasps, &opts, &s.spec.planner, &done, &sink, &bar))?;
+    let all = pool.install(|| run_stored(s, &grasps, &opts, &s.planner, &store, &bar))?;
     bar.done();
     let secs = t0.elapsed().as_secs_f64();
-    let all = sorted(done_recs.into_iter().chain(new).collect());
     let summary = Summary::new(s, &grasps, &all);
     let md = summary.to_markdown();
-    std::fs::write(dir.join("summary.md"), &md)?;
+    cage_core::io::write_atomic(&dir.join("summary.md"), md.as_bytes())?;
     for (name, fig) in [
         ("feasibility", feasibility_map(s, &all, &opts.planners)),
         ("times", time_histogram(&all, &opts.planners)),
@@ -292,7 +193,7 @@ pub fn run_experiment(
 
 fn load_grasps(s: &Scene, g: &Global) -> Result<GraspSet> {
     let bar = Bar::new(g.quiet);
-    let (set, src) = GraspSet::for_scene(s, 0, &bar)?;
+    let (set, src) = s.grasp_set(0, false, &bar)?;
     bar.done();
     if let Some(w) = src.warning() {
         eprintln!("warning: {w}");
@@ -313,7 +214,7 @@ pub fn run_place(a: &PlaceArgs, s: &Scene, g: &Global, out: &mut impl Write) -> 
         None => {
             let mut o = a
                 .trials
-                .options(&[PlannerKind::Discrete, PlannerKind::Randomized], 200)?;
+                .options(s, &[PlannerKind::Discrete, PlannerKind::Randomized], 200)?;
             if a.trials.grid.is_none() && a.trials.trials.is_none() {
                 o.sampling = Sampling::Grid;
                 o.grid = [9, 9, 5];
@@ -331,9 +232,9 @@ pub fn run_place(a: &PlaceArgs, s: &Scene, g: &Global, out: &mut impl Write) -> 
                     s,
                     &grasps,
                     &o,
-                    &s.spec.planner,
+                    &s.planner,
                     &HashSet::new(),
-                    &|_| {},
+                    &|_| Ok(()),
                     &bar,
                 )
             })?;

@@ -11,7 +11,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
-use cage_core::grasp::{GraspSet, Progress};
+use cage_core::grasp::{CacheState, GraspSet, Progress};
 use cage_core::ik::{IkSolver, IkWorkspace, Solutions};
 use cage_core::math::{pose_to_matrix, quat_wxyz};
 use cage_core::render::{PictureOptions, View, grasp_picture, scene_picture, write_image};
@@ -212,6 +212,7 @@ fn run(cli: &Cli) -> Result<ExitCode> {
             }
             Ok(
                 if r.home.in_collision
+                    || r.task.collision.is_some()
                     || r.seed_grasp.clearance < 0.0
                     || r.seed_grasp.reach_q.is_none()
                 {
@@ -367,45 +368,45 @@ fn run(cli: &Cli) -> Result<ExitCode> {
             force,
         } => {
             let s = load(scene, g)?;
-            let mut opts = s.spec.grasps.clone();
+            let mut opts = s.grasps.clone();
             if let Some(n) = size {
                 opts.size = *n;
             }
             if let Some(n) = contact_size {
                 opts.contact_size = *n;
             }
-            let path = output.clone().unwrap_or_else(|| GraspSet::cache_path(&s));
-            let existing = path.exists().then(|| GraspSet::load(&s, &path));
-            let reuse = match &existing {
-                Some(Ok(set)) if set.made_with(&opts, *seed) && !force => true,
-                Some(_) if !force => bail!(
-                    "{} exists and was made {}; pass --force to regenerate it, or -o to write elsewhere",
-                    path.display(),
-                    match &existing {
-                        Some(Err(e)) => format!("for something else ({e})"),
-                        _ => "with other options or another seed".to_string(),
-                    }
-                ),
-                _ => false,
-            };
+            let path = output.clone().unwrap_or_else(|| s.grasp_cache_path());
+            let state = GraspSet::cache_state(&s, &opts, *seed, &path);
+            if let CacheState::Stale(reason) = &state
+                && !force
+            {
+                bail!(
+                    "{} exists and does not fit ({reason}); pass --force to regenerate it, or -o to write elsewhere",
+                    path.display()
+                );
+            }
             let t0 = std::time::Instant::now();
-            let set = if reuse {
-                if !g.quiet {
-                    eprintln!(
-                        "{} is up to date (same geometry, options and seed)",
-                        path.display()
-                    );
+            let (set, reuse) = match state {
+                CacheState::Fits(set) if !force => {
+                    if !g.quiet {
+                        eprintln!(
+                            "{} is up to date (same geometry, options and seed)",
+                            path.display()
+                        );
+                    }
+                    (*set, true)
                 }
-                existing.expect("exists").expect("loaded")
-            } else {
-                let bar = Bar::new(g.quiet);
-                let pool = rayon::ThreadPoolBuilder::new()
-                    .num_threads(threads.unwrap_or(0))
-                    .build()?;
-                let set = pool.install(|| GraspSet::generate(&s, &opts, *seed, &bar))?;
-                bar.done();
-                set.save(&s, &path)?;
-                set
+                _ => {
+                    let bar = Bar::new(g.quiet);
+                    let pool = rayon::ThreadPoolBuilder::new()
+                        .num_threads(threads.unwrap_or(0))
+                        .build()?;
+                    let (set, _) = pool.install(|| {
+                        GraspSet::cached(&s, &s.seed_grasp, &opts, *seed, &path, true, &bar)
+                    })?;
+                    bar.done();
+                    (set, false)
+                }
             };
             let secs = t0.elapsed().as_secs_f64();
             let st = &set.stats;
@@ -442,7 +443,7 @@ fn run(cli: &Cli) -> Result<ExitCode> {
                     .zip(&s.goal)
                     .map(|(a, b)| (a + b) / 2.0)
                     .collect();
-                write_image(&grasp_picture(&s, &set, &mid, &views)?, img)?;
+                write_image(&grasp_picture(&s, &s.seed_grasp, &set, &mid, &views)?, img)?;
                 if !g.quiet {
                     eprintln!("wrote {}", img.display());
                 }
@@ -484,7 +485,7 @@ fn run(cli: &Cli) -> Result<ExitCode> {
                 &rho,
                 &PictureOptions {
                     views,
-                    seed: *seed,
+                    ghost: seed.then_some(s.seed_grasp),
                     hand_only: *hand_only,
                 },
             )?;
@@ -586,6 +587,14 @@ fn print_check(out: &mut impl Write, r: &CheckReport) -> std::io::Result<()> {
         "task: rho {:?} -> {:?}, step {}",
         r.task.start, r.task.goal, r.task.step
     )?;
+    match &r.task.collision {
+        Some(c) => writeln!(out, "task: INVALID: {c}")?,
+        None => writeln!(
+            out,
+            "task: the object moves freely ({} object–obstacle pairs checked along the path)",
+            r.task.object_environment_pairs_checked
+        )?,
+    }
     let c = &r.collision;
     writeln!(
         out,

@@ -67,7 +67,7 @@ pub fn parse_time(s: &str) -> Result<f64> {
 }
 
 pub fn run(a: &PlanArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Result<ExitCode> {
-    let mut opts = s.spec.planner.clone();
+    let mut opts = s.planner.clone();
     let kind = match &a.planner {
         Some(p) => PlannerKind::parse(p)?,
         None => opts.planner,
@@ -99,7 +99,7 @@ pub fn run(a: &PlanArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Result<
         Some(f) => GraspSet::load(s, f)?,
         None => {
             let bar = Bar::new(g.quiet);
-            let (set, src) = GraspSet::for_scene(s, 0, &bar)?;
+            let (set, src) = s.grasp_set(0, false, &bar)?;
             bar.done();
             if let Some(w) = src.warning() {
                 eprintln!("warning: {w}");
@@ -115,7 +115,7 @@ pub fn run(a: &PlanArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Result<
         planner: kind,
         base,
         seed: a.seed,
-        options: opts.clone(),
+        settings: opts.clone(),
     };
     let term = Termination::new(None, None);
     let cancel = term.cancel.clone();
@@ -181,7 +181,7 @@ pub fn run(a: &PlanArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Result<
                 writeln!(
                     out,
                     "validated: every step in the grasp set, ends in the contact set, ε1 {} ε2 {}, no collision (edges at {} rad)",
-                    opts.epsilon1, opts.epsilon2, opts.edge_resolution
+                    opts.bounds.epsilon1, opts.bounds.epsilon2, opts.bounds.edge_resolution
                 )?;
             } else {
                 writeln!(out, "INVALID PLAN (a planner bug; please report it): {r}")?;
@@ -201,9 +201,5 @@ pub fn run(a: &PlanArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Result<
 }
 
 fn write_plan(p: &Plan, object_joints: &[String], o: &PathBuf) -> Result<()> {
-    let text = match o.extension().and_then(|e| e.to_str()) {
-        Some("csv") => p.to_csv(object_joints),
-        _ => p.to_json(),
-    };
-    std::fs::write(o, text).with_context(|| format!("writing {}", o.display()))
+    Ok(p.save(o, object_joints)?)
 }

@@ -13,7 +13,7 @@ use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 
 use crate::collision::{CollisionData, CollisionWorld};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::math::{Pose, Real};
 
 /// Options of the cage test. Defaults in brackets (the reference's).
@@ -106,17 +106,7 @@ impl ContactOptions {
 }
 
 pub(crate) fn range(name: &str, v: Real, lo: Real, hi: Real) -> Result<()> {
-    if v.is_finite() && v >= lo && v <= hi {
-        Ok(())
-    } else {
-        Err(Error::OutOfRange {
-            file: "<grasp options>".into(),
-            element: name.into(),
-            value: v,
-            lower: lo,
-            upper: hi,
-        })
-    }
+    crate::error::check_range("<grasp options>", name, v, lo, hi)
 }
 
 /// One tested direction of the object's configuration space.

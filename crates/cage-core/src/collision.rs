@@ -37,6 +37,86 @@ pub struct Obstacle {
     pub colliders: Vec<Collider>,
 }
 
+impl Obstacle {
+    /// One shape at `pose` (`name` is used in messages and in `[collision] allowed`).
+    pub fn shape(name: impl Into<String>, pose: Pose, kind: ShapeKind) -> Result<Self> {
+        let name = name.into();
+        let c = Collider::new(
+            crate::geometry::ShapeSpec {
+                kind,
+                origin: Pose::identity(),
+            },
+            &format!("obstacle `{name}`"),
+        )?;
+        Ok(Obstacle {
+            name,
+            pose,
+            colliders: vec![c],
+        })
+    }
+
+    /// A box of full sizes `size` (x, y, z) centred on `pose`.
+    pub fn cuboid(name: impl Into<String>, pose: Pose, size: [Real; 3]) -> Result<Self> {
+        Self::shape(
+            name,
+            pose,
+            ShapeKind::Box {
+                half_extents: [size[0] / 2.0, size[1] / 2.0, size[2] / 2.0],
+            },
+        )
+    }
+
+    /// A mesh file (STL, OBJ, COLLADA) scaled by `scale`, as its convex hull or as triangles.
+    pub fn mesh_file(
+        name: impl Into<String>,
+        pose: Pose,
+        path: &std::path::Path,
+        scale: [Real; 3],
+        mode: crate::geometry::MeshMode,
+    ) -> Result<Self> {
+        let name = name.into();
+        let kind = crate::geometry::mesh_shape(path, scale, mode).map_err(|message| Error::Mesh {
+            file: path.display().to_string(),
+            link: format!("obstacle `{name}`"),
+            mesh: path.display().to_string(),
+            message,
+        })?;
+        Self::shape(name, pose, kind)
+    }
+
+    /// Every link with geometry of a URDF file (its joints at zero), the root at `pose`:
+    /// one obstacle per link, named `name/link`.
+    pub fn urdf_file(
+        name: &str,
+        pose: Pose,
+        path: &std::path::Path,
+        load: &crate::model::LoadOptions,
+    ) -> Result<Vec<Self>> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let tree = KinematicTree::from_urdf_str(
+            &text,
+            &path.display().to_string(),
+            path.parent(),
+            &crate::model::ActiveSet::Named(vec![]),
+            None,
+            load,
+        )?;
+        let mut poses = vec![Pose::identity(); tree.links.len()];
+        tree.forward(&[], &pose, &mut poses);
+        Ok(tree
+            .links
+            .iter()
+            .zip(&poses)
+            .filter(|(l, _)| !l.colliders.is_empty())
+            .map(|(l, p)| Obstacle {
+                name: format!("{name}/{}", l.name),
+                pose: *p,
+                colliders: l.colliders.clone(),
+            })
+            .collect())
+    }
+}
+
 /// Which part of the world a body belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -242,6 +322,8 @@ pub struct CollisionWorld {
     self_pairs: Vec<(usize, usize)>,
     env_pairs: Vec<(usize, usize)>,
     object_pairs: Vec<(usize, usize)>,
+    /// (moving object link, obstacle): the object must not swing or slide into the scene.
+    object_env_pairs: Vec<(usize, usize)>,
     allowed: Vec<AllowedPair>,
 }
 
@@ -254,15 +336,7 @@ impl CollisionWorld {
         obstacles: Vec<Obstacle>,
         opts: &CollisionOptions,
     ) -> Result<Self> {
-        if !(opts.margin.is_finite() && opts.margin >= 0.0) {
-            return Err(Error::OutOfRange {
-                file: "<collision options>".into(),
-                element: "margin".into(),
-                value: opts.margin,
-                lower: 0.0,
-                upper: f64::INFINITY,
-            });
-        }
+        crate::error::check_range("<collision options>", "margin", opts.margin, 0.0, 1.0)?;
         let rt = &robot.tree;
         let robot_local = link_aabbs(rt);
         let object_local = link_aabbs(&object.tree);
@@ -285,7 +359,16 @@ impl CollisionWorld {
         let mut user_self: BTreeSet<(usize, usize)> = BTreeSet::new();
         let mut user_env: BTreeSet<(usize, usize)> = BTreeSet::new();
         let mut user_obj: BTreeSet<(usize, usize)> = BTreeSet::new();
+        let mut user_obj_env: BTreeSet<(usize, usize)> = BTreeSet::new();
         for (a, b) in &opts.allowed {
+            // [object link, obstacle]: a part of the object allowed to touch an obstacle.
+            if rt.link_index(a).is_err()
+                && let Ok(oa) = object.tree.link_index(a)
+                && let Some(e) = obstacles.iter().position(|o| &o.name == b)
+            {
+                user_obj_env.insert((oa, e));
+                continue;
+            }
             let ra = rt.link_index(a).map_err(|_| Error::UnknownName {
                 file: "<allowed_collisions>".into(),
                 kind: "robot link",
@@ -429,8 +512,14 @@ impl CollisionWorld {
                         .any(|j| object.tree.is_ancestor(j.link, l))
             })
             .collect();
+        let object_env_pairs: Vec<(usize, usize)> = object_moving
+            .iter()
+            .flat_map(|&l| (0..obstacles.len()).map(move |e| (l, e)))
+            .filter(|&(l, e)| !obstacles[e].colliders.is_empty() && !user_obj_env.contains(&(l, e)))
+            .collect();
         Ok(CollisionWorld {
             object_moving,
+            object_env_pairs,
             robot,
             object,
             obstacles,
@@ -460,6 +549,11 @@ impl CollisionWorld {
     /// The allowed-collision matrix (robot self pairs never checked), with reasons.
     pub fn allowed(&self) -> &[AllowedPair] {
         &self.allowed
+    }
+
+    /// Number of (moving object link, obstacle) pairs checked along the task.
+    pub fn object_environment_pairs(&self) -> usize {
+        self.object_env_pairs.len()
     }
 
     /// Numbers of (self, environment, object) link pairs checked.
@@ -611,6 +705,37 @@ impl CollisionWorld {
         }
         contacts.sort_by(|x, y| x.distance.total_cmp(&y.distance));
         CollisionReport { contacts }
+    }
+
+    /// The object's moving links against the obstacles with the object at `rho`: every
+    /// colliding pair (a = object link, b = obstacle), deepest first. Empty when the object
+    /// moves freely there. The robot plays no part.
+    pub fn object_report(&self, rho: &[Real], data: &mut CollisionData) -> Vec<Contact> {
+        self.place_object(rho, data);
+        let m = self.margin;
+        let mut contacts: Vec<Contact> = self
+            .object_env_pairs
+            .iter()
+            .filter(|&&(l, e)| placed_hit(self.object_body(data, l), self.obstacle_body(e), m))
+            .map(|&(l, e)| Contact {
+                a: self.object.tree.links[l].name.clone(),
+                a_group: Group::Object,
+                b: self.obstacles[e].name.clone(),
+                b_group: Group::Environment,
+                distance: placed_distance(self.object_body(data, l), self.obstacle_body(e)).min(m),
+            })
+            .collect();
+        contacts.sort_by(|x, y| x.distance.total_cmp(&y.distance));
+        contacts
+    }
+
+    /// Whether the object at `rho` touches an obstacle (see [`CollisionWorld::object_report`]).
+    pub fn object_in_collision(&self, rho: &[Real], data: &mut CollisionData) -> bool {
+        self.place_object(rho, data);
+        let m = self.margin;
+        self.object_env_pairs
+            .iter()
+            .any(|&(l, e)| placed_hit(self.object_body(data, l), self.obstacle_body(e), m))
     }
 
     /// Places the hand alone with its tip frame at `tip_world` (the arm is not moved: its

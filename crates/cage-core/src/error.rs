@@ -85,6 +85,12 @@ pub enum Error {
         expected: usize,
         got: usize,
     },
+    /// A grasp file that is not a grasp file, or one made for other geometry or format.
+    #[error("{file}: grasp file: {message}")]
+    GraspFile { file: String, message: String },
+    /// A plan or trajectory file that is not one, or does not fit the problem.
+    #[error("{file}: plan file: {message}")]
+    PlanFile { file: String, message: String },
     /// Anything else about an argument (a pose that is not rigid, an empty list, ...).
     #[error("{what}: {message}")]
     Invalid { what: String, message: String },
@@ -123,6 +129,8 @@ impl Error {
             Error::Model { .. } => "model",
             Error::NonFinite { .. } | Error::OutOfRange { .. } | Error::Dimension { .. } => "value",
             Error::Invalid { .. } => "value",
+            Error::GraspFile { .. } => "grasp_file",
+            Error::PlanFile { .. } => "plan_file",
         }
     }
 
@@ -151,6 +159,34 @@ pub(crate) fn check_finite(file: &str, element: &str, values: &[f64]) -> Result<
         }
     }
     Ok(())
+}
+
+/// The one range check: `value` finite and within `[lower, upper]`, or an error naming
+/// `file` (a file, or `<... options>` for values built in code) and `element`.
+pub fn check_range(file: &str, element: &str, value: f64, lower: f64, upper: f64) -> Result<()> {
+    if value.is_finite() && value >= lower && value <= upper {
+        Ok(())
+    } else {
+        Err(Error::OutOfRange {
+            file: file.to_string(),
+            element: element.to_string(),
+            value,
+            lower,
+            upper,
+        })
+    }
+}
+
+/// The error for a robot whose chain is too short for full-pose (6-D) inverse kinematics.
+pub fn needs_six_joints(source: &str, robot: &str, dof: usize) -> Error {
+    Error::Model {
+        file: source.to_string(),
+        element: "chain",
+        name: robot.to_string(),
+        message: format!(
+            "has {dof} planned joints; inverse kinematics for a full 6-D pose needs at least 6"
+        ),
+    }
 }
 
 /// Checks that every value of an argument array is finite (for bindings).

@@ -13,7 +13,7 @@ use crate::error::{Error, Result};
 use crate::experiment::Record;
 use crate::math::Real;
 use crate::planning::PlannerKind;
-use crate::scene::Scene;
+use crate::problem::Problem;
 
 const FONT: &str = "sans-serif";
 
@@ -60,11 +60,12 @@ const BLOCKED: RGBColor = RGBColor(160, 160, 160);
 /// Paper Fig. 6: one panel per planner, each placement a dot at its (x, y) coloured by the
 /// outcome (a tick shows the yaw), the handle's path (start to goal) and the nominal base.
 pub fn feasibility_map(
-    scene: &Scene,
+    problem: &Problem,
     records: &[Record],
     planners: &[PlannerKind],
 ) -> Result<String> {
     ensure_font()?;
+    let scene = problem;
     let (mut x0, mut x1, mut y0, mut y1) = (Real::MAX, Real::MIN, Real::MAX, Real::MIN);
     let mut grow = |x: Real, y: Real| {
         x0 = x0.min(x);

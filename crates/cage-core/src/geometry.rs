@@ -208,6 +208,28 @@ pub fn resolve_uri(
 /// Vertices and triangles (indices into the vertices).
 pub type TriangleSoup = (Vec<[Real; 3]>, Vec<[u32; 3]>);
 
+/// The collision shape of a mesh file: checked to exist, loaded, scaled, and kept as its
+/// convex hull or as triangles. The one mesh → shape path (URDF links and obstacles).
+pub fn mesh_shape(path: &Path, scale: [Real; 3], mode: MeshMode) -> std::result::Result<ShapeKind, String> {
+    if !path.is_file() {
+        return Err(format!("file {} does not exist", path.display()));
+    }
+    let (vertices, faces) = load_mesh(path, scale)?;
+    Ok(match mode {
+        MeshMode::ConvexHull => {
+            let (v, f) = convex_hull(&vertices)?;
+            ShapeKind::Convex {
+                vertices: v.into(),
+                faces: f.into(),
+            }
+        }
+        MeshMode::Trimesh => ShapeKind::Trimesh {
+            vertices: vertices.into(),
+            faces: faces.into(),
+        },
+    })
+}
+
 /// Loads a mesh file (STL, OBJ, COLLADA) as vertices and triangles, scaled.
 pub fn load_mesh(path: &Path, scale: [Real; 3]) -> std::result::Result<TriangleSoup, String> {
     let loader = mesh_loader::Loader::default();

@@ -2,10 +2,12 @@
 //! seed grasp, and the contact subset that holds the object at its goal.
 //!
 //! Entry points: [`GraspSet::generate`] (RRT over hand poses at several object
-//! configurations, the cage and robustness tests, union, farthest-point subsets),
-//! [`GraspSet::save`] / [`GraspSet::load`] (versioned JSON with a geometry hash, so a stale
-//! file is refused), [`GraspSet::cache_path`], [`GraspOptions`] (every default documented),
-//! [`Progress`] (how long-running work reports).
+//! configurations around a seed grasp, the cage and robustness tests, union,
+//! farthest-point subsets), [`GraspSet::save`] / [`GraspSet::load`] (versioned JSON with a
+//! geometry hash, so a stale file is refused), [`GraspSet::cached`] (the one cache policy:
+//! reuse an up-to-date file, never overwrite one that does not fit unless forced),
+//! [`GraspOptions`] (every default documented), [`Progress`] (how long-running work
+//! reports).
 //!
 //! Determinism: each configuration's tree runs on its own RNG stream derived from
 //! (seed, configuration), and each node's robustness test on one derived from (seed,
@@ -13,7 +15,7 @@
 
 use std::path::{Path, PathBuf};
 
-use rand::{Rng, SeedableRng};
+use rand::Rng;
 use rand_pcg::Pcg64Mcg;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -25,7 +27,8 @@ use crate::caging::{
 use crate::collision::CollisionWorld;
 use crate::error::{Error, Result};
 use crate::math::{Pose, Real, pose_distance_sq, pose_from_xyz_quat_wxyz, quat_wxyz};
-use crate::scene::Scene;
+use crate::problem::Problem;
+use crate::rng::{Stream, stream};
 
 /// Options of grasp-set generation. Defaults in brackets.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -177,18 +180,18 @@ struct GraspFile {
 
 /// A hash of everything a grasp set depends on: the hand's shapes and their placement on the
 /// tip, the object's shapes and kinematics (link poses at the task's start and goal).
-pub fn geometry_hash(scene: &Scene) -> String {
+pub fn geometry_hash(problem: &Problem) -> String {
     let mut h = Sha256::new();
-    let r = &scene.robot;
+    let r = &problem.robot;
     for (k, &l) in r.hand.iter().enumerate() {
         h.update(format!("hand {} {:?}", r.tree.links[l].name, r.hand_offsets[k]).as_bytes());
         for c in &r.tree.links[l].colliders {
             h.update(format!("{:?} {:?}", c.spec.kind, c.spec.origin).as_bytes());
         }
     }
-    let o = &scene.object;
+    let o = &problem.object;
     let mut d = o.data();
-    for rho in [&scene.start, &scene.goal] {
+    for rho in [&problem.start, &problem.goal] {
         o.tree.forward(rho, &Pose::identity(), &mut d.poses);
         for (l, link) in o.tree.links.iter().enumerate() {
             h.update(format!("object {} {:?}", link.name, d.poses[l]).as_bytes());
@@ -211,16 +214,13 @@ pub fn geometry_hash(scene: &Scene) -> String {
 /// The RNG stream of node `node` of the tree at configuration `configuration` for `seed`
 /// (what its robustness test drew from during generation).
 pub fn robust_stream(seed: u64, configuration: usize, node: usize) -> Pcg64Mcg {
-    stream(seed, configuration as u64, node as u64 + 1)
-}
-
-pub(crate) fn stream(seed: u64, a: u64, b: u64) -> Pcg64Mcg {
-    // SplitMix-style mixing of (seed, a, b) into one stream seed.
-    let mut z =
-        seed ^ a.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ b.wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    Pcg64Mcg::seed_from_u64(z ^ (z >> 31))
+    stream(
+        seed,
+        Stream::RobustTest {
+            configuration,
+            node,
+        },
+    )
 }
 
 /// 7-vector (t, q) of a pose, q in the hemisphere of `like` (the double cover).
@@ -417,46 +417,48 @@ fn k_center(
 }
 
 impl GraspSet {
-    /// Grows a grasp set for `scene` from its seed grasp. Errors if the seed grasp collides
-    /// with the handle or does not cage it (with the clearance or the escape direction).
-    /// Runs in the current rayon pool (`ThreadPool::install` to choose the thread count).
+    /// Grows a grasp set for `problem` from `seed_grasp` (tip frame in the handle frame).
+    /// Errors if the seed grasp collides with the handle or does not cage it (with the
+    /// clearance or the escape direction). Runs in the current rayon pool
+    /// (`ThreadPool::install` to choose the thread count).
     pub fn generate(
-        scene: &Scene,
+        problem: &Problem,
+        seed_grasp: &Pose,
         opts: &GraspOptions,
         seed: u64,
         progress: &dyn Progress,
     ) -> Result<GraspSet> {
         opts.validate()?;
-        let world = &*scene.world;
+        let world = &*problem.world;
         let c = opts.configurations;
         let rhos: Vec<Vec<Real>> = (0..c)
             .map(|i| {
                 let f = (i as Real + 0.5) / c as Real;
-                scene
+                problem
                     .start
                     .iter()
-                    .zip(&scene.goal)
+                    .zip(&problem.goal)
                     .map(|(s, g)| s + f * (g - s))
                     .collect()
             })
             .collect();
         // The seed must be free and cage at every configuration explored.
-        for rho in &rhos {
+        for (ci, rho) in rhos.iter().enumerate() {
             let mut data = world.data();
             let v = cage_test(
                 world,
-                &scene.seed_grasp,
+                seed_grasp,
                 rho,
                 &opts.cage,
-                &mut stream(seed, 99, 0),
+                &mut stream(seed, Stream::SeedCheck { configuration: ci }),
                 &mut data,
             );
             if v.starts_in_collision {
-                let mut d = scene.object.data();
-                let tip = scene.grasp_in_world(&scene.seed_grasp, rho, &mut d);
+                let mut d = problem.object.data();
+                let tip = problem.grasp_in_world(seed_grasp, rho, &mut d);
                 let (gap, h, o) = world.hand_clearance(&tip, rho, &mut data);
                 return Err(Error::Invalid {
-                    what: format!("{}: seed_grasp", scene.path.display()),
+                    what: "seed_grasp".into(),
                     message: format!(
                         "the hand collides with the object at rho = {rho:?}: `{h}` is {:.4} m into `{o}`",
                         -gap
@@ -465,7 +467,7 @@ impl GraspSet {
             }
             if let Some(dir) = v.escaped {
                 return Err(Error::Invalid {
-                    what: format!("{}: seed_grasp", scene.path.display()),
+                    what: "seed_grasp".into(),
                     message: format!(
                         "does not cage the handle at rho = {rho:?}: the object escapes along {dir:?} (no contact within {} of displacement); close the hand around the handle",
                         opts.cage.bound
@@ -479,10 +481,10 @@ impl GraspSet {
             .map(|i| {
                 grow(
                     world,
-                    &scene.seed_grasp,
+                    seed_grasp,
                     &rhos[i],
                     opts,
-                    &mut stream(seed, i as u64, 0),
+                    &mut stream(seed, Stream::GraspTree { configuration: i }),
                     progress,
                 )
             })
@@ -522,7 +524,7 @@ impl GraspSet {
                     &rhos[*i],
                     &opts.cage,
                     &opts.robust,
-                    &mut stream(seed, *i as u64, *k as u64 + 1),
+                    &mut robust_stream(seed, *i, *k),
                     &mut data,
                 )
             })
@@ -577,23 +579,13 @@ impl GraspSet {
             stats,
             seed,
             options: opts.clone(),
-            geometry_hash: geometry_hash(scene),
-            scene: scene.name.clone(),
+            geometry_hash: geometry_hash(problem),
+            scene: problem.name.clone(),
         })
     }
 
-    /// Where a scene's grasp set is cached by default: `<scene file stem>.grasps.json` beside it.
-    pub fn cache_path(scene: &Scene) -> PathBuf {
-        let stem = scene
-            .path
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| scene.name.clone());
-        scene.path.with_file_name(format!("{stem}.grasps.json"))
-    }
-
     /// The JSON text of the set (deterministic: byte-identical for equal sets).
-    pub fn to_json(&self, scene: &Scene) -> String {
+    pub fn to_json(&self, problem: &Problem) -> String {
         let f = GraspFile {
             format: FORMAT.into(),
             version: VERSION,
@@ -601,9 +593,9 @@ impl GraspSet {
             scene: self.scene.clone(),
             frame: format!(
                 "tip frame `{}` of `{}` in the frame of handle link `{}`",
-                scene.robot.tree.links[scene.robot.tip].name,
-                scene.robot.tree.name,
-                scene.object.tree.links[scene.object.handle].name
+                problem.robot.tree.links[problem.robot.tip].name,
+                problem.robot.tree.name,
+                problem.object.tree.links[problem.object.handle].name
             ),
             quaternion_order: "wxyz".into(),
             geometry_hash: self.geometry_hash.clone(),
@@ -626,23 +618,21 @@ impl GraspSet {
         serde_json::to_string_pretty(&f).expect("serializable") + "\n"
     }
 
-    /// Writes the set to `path`.
-    pub fn save(&self, scene: &Scene, path: &Path) -> Result<()> {
-        std::fs::write(path, self.to_json(scene)).map_err(|e| Error::io(path, e))
+    /// Writes the set to `path` (atomically: a crash never leaves half a file).
+    pub fn save(&self, problem: &Problem, path: &Path) -> Result<()> {
+        crate::io::write_atomic(path, self.to_json(problem).as_bytes())
     }
 
     /// Reads a set and refuses one made for other geometry (or another format version).
-    pub fn load(scene: &Scene, path: &Path) -> Result<GraspSet> {
+    pub fn load(problem: &Problem, path: &Path) -> Result<GraspSet> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
         let file = path.display().to_string();
-        let f: GraspFile = serde_json::from_str(&text).map_err(|e| Error::Scene {
+        let bad = |message: String| Error::GraspFile {
             file: file.clone(),
-            message: format!("not a grasp file: {e}"),
-        })?;
-        let bad = |message: String| Error::Invalid {
-            what: format!("grasp file {file}"),
             message,
         };
+        let f: GraspFile =
+            serde_json::from_str(&text).map_err(|e| bad(format!("not a grasp file: {e}")))?;
         if f.format != FORMAT || f.version != VERSION {
             return Err(bad(format!(
                 "format `{}` version {} (this cage reads `{FORMAT}` version {VERSION})",
@@ -655,14 +645,13 @@ impl GraspSet {
                 f.quaternion_order
             )));
         }
-        let want = geometry_hash(scene);
+        let want = geometry_hash(problem);
         if f.geometry_hash != want {
             return Err(bad(format!(
-                "made for other hand or object geometry (scene `{}`, hash {}…; this scene's is {}…): regenerate it with `cage grasps {}`",
+                "made for other hand or object geometry (problem `{}`, hash {}…; this problem's is {}…): generate a new set",
                 f.scene,
                 &f.geometry_hash[..12.min(f.geometry_hash.len())],
                 &want[..12],
-                scene.path.display()
             )));
         }
         let grasps = f
@@ -709,35 +698,64 @@ impl GraspSet {
         &self.options == opts && self.seed == seed
     }
 
-    /// The scene's grasp set (its `[grasps]` options, `seed`) from the cache file beside the
-    /// scene when that is up to date; else generated — and saved there when no file exists.
-    /// A cache file made for other geometry, options or seed is never overwritten: a fresh
-    /// set is generated in memory and [`GraspSource::Regenerated`] says why (for a warning).
-    pub fn for_scene(
-        scene: &Scene,
+    /// Whether the file at `path` holds a set for this geometry, `opts` and `seed`.
+    pub fn cache_state(problem: &Problem, opts: &GraspOptions, seed: u64, path: &Path) -> CacheState {
+        if !path.exists() {
+            return CacheState::Missing;
+        }
+        match Self::load(problem, path) {
+            Ok(set) if set.made_with(opts, seed) => CacheState::Fits(Box::new(set)),
+            Ok(_) => CacheState::Stale(
+                "it was made with other [grasps] options or another seed".to_string(),
+            ),
+            Err(e) => CacheState::Stale(e.to_string()),
+        }
+    }
+
+    /// The one grasp-cache policy (used by `cage plan`, `cage grasps` and Python): the set
+    /// in `path` when it fits (this geometry, `opts` and `seed`) and `force` is off; else a
+    /// set generated from `seed_grasp`, saved to `path` when no file is there or `force` is
+    /// on. A file that does not fit is never overwritten without `force`: the fresh set is
+    /// returned with [`GraspSource::Regenerated`] saying why (for a warning).
+    #[allow(clippy::too_many_arguments)]
+    pub fn cached(
+        problem: &Problem,
+        seed_grasp: &Pose,
+        opts: &GraspOptions,
         seed: u64,
+        path: &Path,
+        force: bool,
         progress: &dyn Progress,
     ) -> Result<(GraspSet, GraspSource)> {
-        let path = Self::cache_path(scene);
-        let opts = &scene.spec.grasps;
-        if path.exists() {
-            let reason = match Self::load(scene, &path) {
-                Ok(set) if set.made_with(opts, seed) => {
-                    return Ok((set, GraspSource::Loaded(path)));
+        let path = path.to_path_buf();
+        if !force {
+            match Self::cache_state(problem, opts, seed, &path) {
+                CacheState::Fits(set) => return Ok((*set, GraspSource::Loaded(path))),
+                CacheState::Stale(reason) => {
+                    let set = Self::generate(problem, seed_grasp, opts, seed, progress)?;
+                    return Ok((set, GraspSource::Regenerated { path, reason }));
                 }
-                Ok(_) => "it was made with other [grasps] options or another seed".to_string(),
-                Err(e) => e.to_string(),
-            };
-            let set = Self::generate(scene, opts, seed, progress)?;
-            return Ok((set, GraspSource::Regenerated { path, reason }));
+                CacheState::Missing => {}
+            }
         }
-        let set = Self::generate(scene, opts, seed, progress)?;
-        set.save(scene, &path)?;
+        let set = Self::generate(problem, seed_grasp, opts, seed, progress)?;
+        set.save(problem, &path)?;
         Ok((set, GraspSource::Generated(path)))
     }
 }
 
-/// Where [`GraspSet::for_scene`] got its set.
+/// What a grasp cache file holds (see [`GraspSet::cache_state`]).
+#[derive(Debug, Clone, PartialEq)]
+pub enum CacheState {
+    /// No file.
+    Missing,
+    /// A set made for this geometry, these options and this seed.
+    Fits(Box<GraspSet>),
+    /// A file that does not fit, and why.
+    Stale(String),
+}
+
+/// Where [`GraspSet::cached`] got its set.
 #[derive(Debug, Clone, PartialEq)]
 pub enum GraspSource {
     /// Read from the up-to-date cache file.
@@ -754,7 +772,7 @@ impl GraspSource {
     pub fn warning(&self) -> Option<String> {
         match self {
             GraspSource::Regenerated { path, reason } => Some(format!(
-                "{} does not fit this scene ({reason}); using a freshly generated set and leaving the file as it is (`cage grasps SCENE --force` replaces it)",
+                "{} does not fit this problem ({reason}); using a freshly generated set and leaving the file as it is (generate with force to replace it)",
                 path.display()
             )),
             _ => None,

@@ -1,24 +1,37 @@
 //! cage-core: robot models, kinematics, collision and caging-grasp planning.
 //!
-//! Modules: [`caging`] (the cage, robustness and contact tests), [`math`] (poses, conventions), [`error`], [`grasp`] (grasp sets: generation, files), [`geometry`] (shapes, meshes,
-//! `package://`), [`model`] (URDF → kinematic trees, robots, FK, Jacobians), [`object`]
-//! (articulated objects), [`planning`] (plans, the validator, plan files), [`ik`] (inverse kinematics), [`collision`] (the collision world and its queries), [`scene`]
-//! (scene files), [`render`] (orthographic pictures).
+//! Modules, in dependency order (see `docs/architecture.md`): [`math`] (poses,
+//! conventions), [`error`], [`rng`] (named random streams), [`io`] (atomic file writes),
+//! [`geometry`] (shapes, meshes, `package://`), [`model`] (URDF → kinematic trees, robots,
+//! FK, Jacobians), [`object`] (articulated objects), [`collision`] (the collision world and
+//! its queries), [`ik`] (inverse kinematics), [`problem`] (robot + object + obstacles +
+//! task: what every algorithm takes), [`caging`] (the cage, robustness and contact
+//! tests), [`grasp`] (grasp sets: generation, files, the cache policy), [`planning`] (the
+//! planners, plans, the validator, plan files), [`experiment`] (many base placements,
+//! Tables I/II, records). At the edge: [`scene`] (scene files → a problem and settings),
+//! and with the `render` feature (default) [`render`] (orthographic pictures) and
+//! [`figures`] (feasibility maps, time histograms).
 pub mod caging;
 pub mod collision;
 pub mod error;
 pub mod experiment;
+#[cfg(feature = "render")]
 pub mod figures;
 pub mod geometry;
 pub mod grasp;
 pub mod ik;
+pub mod io;
 pub mod math;
 pub mod model;
 pub mod object;
 pub mod planning;
+pub mod problem;
+#[cfg(feature = "render")]
 pub mod render;
+pub mod rng;
 pub mod scene;
 
 pub use error::{Error, Result};
 pub use math::{Pose, Real};
 pub use model::{KinData, KinematicTree, RobotModel, RobotOptions};
+pub use problem::Problem;

@@ -18,7 +18,7 @@ use nalgebra::{Matrix6xX, Translation3, Unit, UnitQuaternion};
 
 use crate::error::{Error, Result, check_finite};
 use crate::geometry::{
-    Collider, MeshMode, ShapeKind, ShapeSpec, convex_hull, load_mesh, resolve_uri,
+    Collider, MeshMode, ShapeKind, ShapeSpec, mesh_shape, resolve_uri,
 };
 use crate::math::{Pose, Real, Vec3, pose_from_xyz_rpy};
 
@@ -795,29 +795,12 @@ fn shape_spec(
                     searched,
                 },
             )?;
-            let mesh_err = |message: String| Error::Mesh {
+            mesh_shape(&path, scale, opts.mesh_mode).map_err(|message| Error::Mesh {
                 file: source.to_string(),
                 link: link.to_string(),
                 mesh: filename.clone(),
                 message,
-            };
-            if !path.is_file() {
-                return Err(mesh_err(format!("file {} does not exist", path.display())));
-            }
-            let (vertices, faces) = load_mesh(&path, scale).map_err(mesh_err)?;
-            match opts.mesh_mode {
-                MeshMode::ConvexHull => {
-                    let (v, f) = convex_hull(&vertices).map_err(mesh_err)?;
-                    ShapeKind::Convex {
-                        vertices: v.into(),
-                        faces: f.into(),
-                    }
-                }
-                MeshMode::Trimesh => ShapeKind::Trimesh {
-                    vertices: vertices.into(),
-                    faces: faces.into(),
-                },
-            }
+            })?
         }
     };
     Ok(ShapeSpec { kind, origin })
@@ -830,7 +813,9 @@ pub struct RobotOptions {
     pub base_link: String,
     /// Last link of the arm chain: its frame is the hand frame that grasps are expressed in.
     pub tip_link: String,
-    /// Links that make up the hand. Default: the tip link and every link below it.
+    /// Links that make up the hand. Default: every link rigidly attached to the tip after the
+    /// last planned joint (the tip's siblings and parents up to that joint's link, exclusive,
+    /// and everything below them).
     pub hand_links: Option<Vec<String>>,
     /// Frozen joint values (the hand's preshape), package paths, mesh mode.
     pub load: LoadOptions,
@@ -905,9 +890,18 @@ impl RobotModel {
         )?;
         let tip = tree.link_index(&opts.tip_link)?;
         let hand: Vec<usize> = match &opts.hand_links {
-            None => (0..tree.links.len())
-                .filter(|&l| tree.is_ancestor(tip, l))
-                .collect(),
+            // Every link rigid with the tip after the last planned joint: the tip's body
+            // without the link that joint moves (the wrist flange), or, when the tip is that
+            // link, the tip and everything below it. Hand joints are frozen, so the body's
+            // descendants are in it too.
+            None => {
+                let body = tree.rigid_group(tip);
+                (0..tree.links.len())
+                    .filter(|&l| {
+                        tree.rigid_group(l) == body && (Some(l) != body || body == Some(tip))
+                    })
+                    .collect()
+            }
             Some(names) => {
                 let mut v = Vec::new();
                 for n in names {

@@ -349,7 +349,7 @@ pub fn write_image(svg: &str, path: &Path) -> Result<()> {
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
     match ext.as_deref() {
-        Some("svg") => std::fs::write(path, svg).map_err(|e| Error::io(path, e)),
+        Some("svg") => crate::io::write_atomic(path, svg.as_bytes()),
         Some("png") => {
             let mut opt = resvg::usvg::Options::default();
             let db = opt.fontdb_mut();
@@ -387,7 +387,7 @@ pub fn write_image(svg: &str, path: &Path) -> Result<()> {
                 what: "png".into(),
                 message: e.to_string(),
             })?;
-            std::fs::write(path, png).map_err(|e| Error::io(path, e))
+            crate::io::write_atomic(path, &png)
         }
         _ => Err(Error::Invalid {
             what: format!("image file {}", path.display()),
@@ -476,8 +476,9 @@ pub fn scene_layers<'a>(
 #[derive(Debug, Clone)]
 pub struct PictureOptions {
     pub views: Vec<View>,
-    /// Also draw the hand alone at the seed grasp (translucent blue).
-    pub seed: bool,
+    /// Also draw the hand alone at this grasp (tip frame in the handle frame; translucent
+    /// blue), e.g. the seed grasp.
+    pub ghost: Option<crate::math::Pose>,
     /// Draw only the object and the seed-grasp hand.
     pub hand_only: bool,
 }
@@ -486,26 +487,27 @@ impl Default for PictureOptions {
     fn default() -> Self {
         PictureOptions {
             views: vec![View::Front, View::Side, View::Top],
-            seed: false,
+            ghost: None,
             hand_only: false,
         }
     }
 }
 
-/// An SVG picture of a scene with the robot at `q` (nominal base) and the object at `rho`.
+/// An SVG picture of a problem with the robot at `q` (nominal base) and the object at `rho`.
 pub fn scene_picture(
-    scene: &crate::scene::Scene,
+    problem: &crate::problem::Problem,
     q: &[Real],
     rho: &[Real],
     opts: &PictureOptions,
 ) -> Result<String> {
+    let scene = problem;
     scene.robot.tree.check_q(q, "q")?;
     scene.object.check_rho(rho, "rho")?;
     let mut data = scene.world.data();
     scene.world.place(&scene.base_pose, q, rho, &mut data);
     let ghost = opts
-        .seed
-        .then(|| scene.grasp_in_world(&scene.seed_grasp, rho, &mut scene.object.data()));
+        .ghost
+        .map(|g| scene.grasp_in_world(&g, rho, &mut scene.object.data()));
     let mut layers = scene_layers(&scene.world, &data, ghost.as_ref());
     if opts.hand_only {
         layers.retain(|l| l.shape.group == Group::Object || l.ghost);
@@ -527,20 +529,22 @@ pub fn scene_picture(
 
 /// A picture of a grasp set around the handle at `rho` (the paper's Figs. 1 and 3): the object
 /// near the handle, each grasp's tip position as a dot (contact grasps green, the others
-/// blue), and the hand at the seed grasp, translucent.
+/// blue), and the hand at `seed_grasp`, translucent.
 pub fn grasp_picture(
-    scene: &crate::scene::Scene,
+    problem: &crate::problem::Problem,
+    seed_grasp: &crate::math::Pose,
     set: &crate::grasp::GraspSet,
     rho: &[Real],
     views: &[View],
 ) -> Result<String> {
+    let scene = problem;
     scene.object.check_rho(rho, "rho")?;
     let mut data = scene.world.data();
     scene
         .world
         .place(&scene.base_pose, &scene.home, rho, &mut data);
     let task = data.object_poses()[scene.object.handle];
-    let ghost = task * scene.seed_grasp;
+    let ghost = task * seed_grasp;
     let mut layers = scene_layers(&scene.world, &data, Some(&ghost));
     layers.retain(|l| l.shape.group == Group::Object || l.ghost);
     let mut markers: Vec<Marker> = set

@@ -1,23 +1,29 @@
-//! Scene files: one task for one robot, as TOML.
+//! Scene files: one task for one robot, as TOML — the loader at the edge.
 //!
-//! Entry points: [`Scene::load`] (read, resolve paths relative to the file, build models and
-//! the collision world), [`SceneFile`] (the serde schema, `deny_unknown_fields`),
-//! [`Scene::check`] (the summary behind `cage check`). Every field and its default is
-//! documented in `docs/scene-format.md`.
+//! Entry points: [`Scene::load`] (read, resolve paths relative to the file, build the
+//! [`Problem`] and read the settings of every algorithm), [`SceneFile`] (the serde schema,
+//! `deny_unknown_fields`), [`Scene::check`] (the summary behind `cage check`),
+//! [`Scene::grasp_set`] (the grasp set cached beside the file). A [`Scene`] is a
+//! [`Problem`] (it dereferences to one) plus the seed grasp and the settings; nothing in
+//! the algorithms imports this module. Every field and its default is documented in
+//! `docs/scene-format.md`.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
-use crate::collision::{AllowedPair, CollisionOptions, CollisionWorld, Contact, Obstacle};
+use crate::collision::{AllowedPair, CollisionOptions, Contact, Obstacle};
 use crate::error::{Error, Result, check_finite};
-use crate::geometry::{Collider, MeshMode, ShapeKind, ShapeSpec, convex_hull, load_mesh};
-use crate::ik::{Ik, IkOptions, IkSolver, IkWorkspace, collision_free};
+use crate::experiment::PlacementRegion;
+use crate::geometry::{MeshMode, ShapeKind};
+use crate::grasp::{GraspOptions, GraspSet, GraspSource, Progress};
+use crate::ik::{IkOptions, IkSolver, IkWorkspace, collision_free};
 use crate::math::{Pose, Real, pose_from_xyz_quat_wxyz, pose_from_xyz_rpy, quat_wxyz};
-use crate::model::{ActiveSet, KinData, KinematicTree, LoadOptions, RobotModel, RobotOptions};
+use crate::model::{KinematicTree, LoadOptions, RobotModel, RobotOptions};
 use crate::object::ArticulatedObject;
+use crate::planning::{MOVED_KEYS, PlannerSettings};
+use crate::problem::{Problem, TaskCollision};
 
 /// A pose as written in a scene: `xyz` plus either `rpy` (URDF convention) or `quat_wxyz`.
 #[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
@@ -156,36 +162,6 @@ pub struct SeedGraspSpec {
     pub pose: PoseSpec,
 }
 
-/// `[placement]`: the region of base placements for experiments, as offsets from the
-/// nominal base pose: x and y in the world (m), yaw about world z (rad).
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct PlacementSpec {
-    #[serde(default = "default_xy")]
-    pub x: [Real; 2],
-    #[serde(default = "default_xy")]
-    pub y: [Real; 2],
-    #[serde(default = "default_yaw")]
-    pub yaw: [Real; 2],
-}
-
-fn default_xy() -> [Real; 2] {
-    [-0.25, 0.25]
-}
-fn default_yaw() -> [Real; 2] {
-    [-0.5, 0.5]
-}
-
-impl Default for PlacementSpec {
-    fn default() -> Self {
-        PlacementSpec {
-            x: default_xy(),
-            y: default_xy(),
-            yaw: default_yaw(),
-        }
-    }
-}
-
 /// `[collision]`: collision options.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -238,18 +214,19 @@ pub struct SceneFile {
     pub task: TaskSpec,
     pub seed_grasp: SeedGraspSpec,
     #[serde(default)]
-    pub placement: PlacementSpec,
+    pub placement: PlacementRegion,
     #[serde(default)]
     pub collision: CollisionSpec,
     /// Inverse kinematics options (see [`IkOptions`]).
     #[serde(default)]
     pub ik: IkOptions,
-    /// Grasp-set generation options (see [`crate::grasp::GraspOptions`]).
+    /// Grasp-set generation options (see [`GraspOptions`]).
     #[serde(default)]
-    pub grasps: crate::grasp::GraspOptions,
-    /// Planner options (see [`crate::planning::PlannerOptions`]).
+    pub grasps: GraspOptions,
+    /// Planner settings (see [`PlannerSettings`]): `[planner]` and its `[planner.discrete]`,
+    /// `[planner.randomized]`, `[planner.fixed]` tables.
     #[serde(default)]
-    pub planner: crate::planning::PlannerOptions,
+    pub planner: PlannerSettings,
 }
 
 /// Options that come from outside the scene file (CLI flags, Python arguments).
@@ -259,26 +236,31 @@ pub struct SceneOptions {
     pub package_paths: Vec<PathBuf>,
 }
 
-/// A loaded scene: models, the collision world and the task.
+/// A loaded scene: the [`Problem`] it describes, the seed grasp and the settings of every
+/// algorithm. Dereferences to its problem, so `&scene` is accepted wherever a `&Problem` is.
 #[derive(Debug, Clone)]
 pub struct Scene {
     pub name: String,
     /// The scene file.
     pub path: PathBuf,
+    /// The file as parsed.
     pub spec: SceneFile,
-    pub robot: Arc<RobotModel>,
-    pub object: Arc<ArticulatedObject>,
-    pub world: Arc<CollisionWorld>,
-    /// Nominal base pose.
-    pub base_pose: Pose,
-    pub home: Vec<Real>,
-    pub start: Vec<Real>,
-    pub goal: Vec<Real>,
+    pub problem: Problem,
     /// The seed grasp: tip frame in the handle frame.
     pub seed_grasp: Pose,
-    /// The IK solver chosen for the robot (`[ik]`); `None` for arms with fewer than 6
-    /// planned joints (see [`Scene::ik`]).
-    ik: Option<Arc<Ik>>,
+    /// `[grasps]`.
+    pub grasps: GraspOptions,
+    /// `[planner]`.
+    pub planner: PlannerSettings,
+    /// `[placement]`.
+    pub placement: PlacementRegion,
+}
+
+impl std::ops::Deref for Scene {
+    type Target = Problem;
+    fn deref(&self) -> &Problem {
+        &self.problem
+    }
 }
 
 impl Scene {
@@ -287,10 +269,7 @@ impl Scene {
         let path = path.as_ref();
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
         let file = path.display().to_string();
-        let spec: SceneFile = toml::from_str(&text).map_err(|e| Error::Scene {
-            file: file.clone(),
-            message: e.to_string(),
-        })?;
+        let spec = parse_scene(&text, &file)?;
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         let name = spec.name.clone().unwrap_or_else(|| {
             path.file_stem()
@@ -338,57 +317,27 @@ impl Scene {
         for (i, o) in spec.obstacles.iter().enumerate() {
             obstacles.extend(build_obstacle(o, i, &file, dir, &load(HashMap::new()))?);
         }
-        let mut names = std::collections::HashSet::new();
-        for o in &spec.obstacles {
-            if !names.insert(o.name.as_str()) {
-                return Err(Error::Scene {
-                    file: file.clone(),
-                    message: format!("obstacles: name `{}` is used twice", o.name),
-                });
-            }
-        }
-        let home = match &spec.robot.home {
-            Some(h) => {
-                robot.tree.check_q(h, "robot.home")?;
-                h.clone()
-            }
-            None => robot
-                .tree
-                .limits()
-                .iter()
-                .map(|(lo, hi)| 0.0_f64.clamp(*lo, *hi))
-                .collect(),
-        };
-        object.check_rho(&spec.task.start, "task.start")?;
-        object.check_rho(&spec.task.goal, "task.goal")?;
-        if !(spec.task.step.is_finite() && spec.task.step > 0.0) {
-            return Err(Error::OutOfRange {
-                file: file.clone(),
-                element: "task.step".into(),
-                value: spec.task.step,
-                lower: 1e-6,
-                upper: f64::INFINITY,
-            });
-        }
         let seed_grasp = spec.seed_grasp.pose.to_pose(&file, "seed_grasp")?;
-        for (axis, r) in [
-            ("x", spec.placement.x),
-            ("y", spec.placement.y),
-            ("yaw", spec.placement.yaw),
-        ] {
-            check_finite(&file, &format!("placement.{axis}"), &r)?;
-            if r[0] > r[1] {
-                return Err(Error::Scene {
-                    file: file.clone(),
-                    message: format!("placement.{axis}: lower {} exceeds upper {}", r[0], r[1]),
-                });
-            }
-        }
-        let world = CollisionWorld::new(
-            Arc::new(robot.clone()),
-            Arc::new(object.clone()),
-            obstacles,
-            &CollisionOptions {
+        spec.placement
+            .validate()
+            .map_err(|e| in_section(e, &file, "placement"))?;
+        spec.ik.validate().map_err(|e| in_section(e, &file, "ik"))?;
+        spec.grasps
+            .validate()
+            .map_err(|e| in_section(e, &file, "grasps"))?;
+        spec.planner
+            .validate(robot.dof())
+            .map_err(|e| in_section(e, &file, "planner"))?;
+        let mut builder = Problem::builder(name.clone())
+            .robot(robot, base_pose)
+            .object(object)
+            .obstacles(obstacles)
+            .task(
+                spec.task.start.clone(),
+                spec.task.goal.clone(),
+                spec.task.step,
+            )
+            .collision(CollisionOptions {
                 margin: spec.collision.margin,
                 allowed: spec
                     .collision
@@ -397,65 +346,51 @@ impl Scene {
                     .map(|[a, b]| (a.clone(), b.clone()))
                     .collect(),
                 acm_samples: spec.collision.acm_samples,
-            },
-        )
-        .map_err(|e| in_section(e, &file, "collision"))?;
-        let robot = world.robot.clone();
-        let object = world.object.clone();
-        // [ik] values are checked for every arm; the solver exists for arms of 6+ joints.
-        let ik_err = |e: Error| in_section(e, &file, "ik");
-        spec.ik.validate().map_err(ik_err)?;
-        spec.grasps
-            .validate()
-            .map_err(|e| in_section(e, &file, "grasps"))?;
-        spec.planner
-            .validate(robot.dof())
-            .map_err(|e| in_section(e, &file, "planner"))?;
-        let ik = if robot.dof() >= 6 {
-            Some(Arc::new(Ik::new(robot.clone(), &spec.ik).map_err(ik_err)?))
-        } else {
-            None
-        };
+            })
+            .ik(spec.ik.clone());
+        if let Some(h) = &spec.robot.home {
+            builder = builder.home(h.clone());
+        }
+        let problem = builder.build().map_err(|e| problem_error(e, &file))?;
         Ok(Scene {
-            ik,
             name,
             path,
-            start: spec.task.start.clone(),
-            goal: spec.task.goal.clone(),
-            spec,
-            robot,
-            object,
-            world: Arc::new(world),
-            base_pose,
-            home,
             seed_grasp,
+            grasps: spec.grasps.clone(),
+            planner: spec.planner.clone(),
+            placement: spec.placement.clone(),
+            spec,
+            problem,
         })
     }
 
-    /// The IK solver, or an error when the arm is too short for full-pose IK.
-    pub fn ik(&self) -> Result<&Arc<Ik>> {
-        self.ik.as_ref().ok_or_else(|| Error::Model {
-            file: self.robot.tree.source.clone(),
-            element: "chain",
-            name: self.robot.tree.name.clone(),
-            message: format!(
-                "has {} planned joints; inverse kinematics for a full 6-D pose needs at least 6",
-                self.robot.dof()
-            ),
-        })
+    /// Where the scene's grasp set is cached: `<scene file stem>.grasps.json` beside it.
+    pub fn grasp_cache_path(&self) -> PathBuf {
+        let stem = self
+            .path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| self.name.clone());
+        self.path.with_file_name(format!("{stem}.grasps.json"))
     }
 
-    /// A base placement: the robot's base at world `x`, `y` (m) turned to `yaw` (rad) about
-    /// world z, keeping the nominal base's height, roll and pitch.
-    pub fn placed_base(&self, x: Real, y: Real, yaw: Real) -> Pose {
-        let z = self.base_pose.translation.vector.z;
-        let (r, p, _) = self.base_pose.rotation.euler_angles();
-        crate::math::pose_from_xyz_rpy([x, y, z], [r, p, yaw])
-    }
-
-    /// The world pose of a grasp `g` (tip frame in the handle frame) at object configuration `rho`.
-    pub fn grasp_in_world(&self, g: &Pose, rho: &[Real], data: &mut KinData) -> Pose {
-        self.object.task_frame(rho, data) * g
+    /// The scene's grasp set (its seed grasp and `[grasps]` options, `seed`) under the one
+    /// cache policy ([`GraspSet::cached`]) at [`Scene::grasp_cache_path`].
+    pub fn grasp_set(
+        &self,
+        seed: u64,
+        force: bool,
+        progress: &dyn Progress,
+    ) -> Result<(GraspSet, GraspSource)> {
+        GraspSet::cached(
+            &self.problem,
+            &self.seed_grasp,
+            &self.grasps,
+            seed,
+            &self.grasp_cache_path(),
+            force,
+            progress,
+        )
     }
 
     /// The summary behind `cage check`.
@@ -477,14 +412,14 @@ impl Scene {
             .first()
             .map(|j| data.robot_poses()[j.link].translation.vector)
             .unwrap_or_default();
-        let reach = chain_length(&self.robot);
+        let reach = self.chain_length();
         let reach_q = {
             let base_target = self.base_pose.inverse() * target;
             let mut ws = IkWorkspace::new(&self.robot);
             let mut out = vec![0.0; self.robot.dof()];
             let mut cd = self.world.data();
             let mut accept = collision_free(&self.world, &self.base_pose, &self.start, &mut cd);
-            self.ik.as_ref().and_then(|ik| {
+            self.ik().ok().and_then(|ik| {
                 ik.solve_near(&base_target, &self.home, &mut ws, &mut accept, &mut out)
                     .solved
                     .then_some(out)
@@ -548,7 +483,9 @@ impl Scene {
             task: TaskSummary {
                 start: self.start.clone(),
                 goal: self.goal.clone(),
-                step: self.spec.task.step,
+                step: self.step,
+                object_environment_pairs_checked: self.world.object_environment_pairs(),
+                collision: self.task_collision().cloned(),
             },
             collision: CollisionSummary {
                 margin: self.world.margin,
@@ -571,15 +508,9 @@ impl Scene {
                 hits_environment: seed_hits_env,
                 distance_from_first_joint: (t - first).norm(),
                 chain_length: reach,
-                ik_solver: self
-                    .ik
-                    .as_ref()
-                    .map(|ik| ik.kind())
-                    .unwrap_or("none")
-                    .into(),
+                ik_solver: self.ik().map(|ik| ik.kind()).unwrap_or("none").into(),
                 ik_free_joints: self
-                    .ik
-                    .as_ref()
+                    .ik()
                     .map(|ik| {
                         ik.free_joints()
                             .iter()
@@ -622,25 +553,58 @@ fn in_section(e: Error, file: &str, section: &str) -> Error {
     }
 }
 
-/// An upper bound on the arm's reach: the sum of distances between successive joint origins
-/// along the chain, from the first planned joint to the tip.
-pub fn chain_length(robot: &RobotModel) -> Real {
-    let mut data = robot.data();
-    let q: Vec<Real> = robot
-        .tree
-        .limits()
-        .iter()
-        .map(|(lo, hi)| 0.0_f64.clamp(*lo, *hi))
-        .collect();
-    robot.forward_kinematics(&q, &Pose::identity(), &mut data);
-    let mut pts: Vec<_> = robot
-        .tree
-        .active
-        .iter()
-        .map(|j| data.poses[j.link].translation.vector)
-        .collect();
-    pts.push(data.poses[robot.tip].translation.vector);
-    pts.windows(2).map(|w| (w[1] - w[0]).norm()).sum()
+/// Names the scene file and section in an error of [`crate::problem::ProblemBuilder::build`].
+fn problem_error(e: Error, file: &str) -> Error {
+    let section = match &e {
+        Error::UnknownName { file: f, .. } if f == "<allowed_collisions>" => Some("collision"),
+        Error::OutOfRange { file: f, .. } if f == "<collision options>" => Some("collision"),
+        Error::OutOfRange { file: f, .. } if f == "<ik options>" => Some("ik"),
+        _ => None,
+    };
+    match (section, e) {
+        (Some(s), e) => in_section(e, file, s),
+        (
+            None,
+            Error::OutOfRange {
+                file: f,
+                element,
+                value,
+                lower,
+                upper,
+            },
+        ) if f == "<problem>" => Error::OutOfRange {
+            file: file.to_string(),
+            element,
+            value,
+            lower,
+            upper,
+        },
+        (None, Error::Invalid { what, message }) if what == "obstacles" => Error::Scene {
+            file: file.to_string(),
+            message: format!("obstacles: {message}"),
+        },
+        (None, e) => e,
+    }
+}
+
+/// Parses scene TOML; `[planner]` keys that moved to a sub-table are refused with their
+/// new place.
+fn parse_scene(text: &str, file: &str) -> Result<SceneFile> {
+    let scene_err = |message: String| Error::Scene {
+        file: file.into(),
+        message,
+    };
+    let value: toml::Table = toml::from_str(text).map_err(|e| scene_err(e.to_string()))?;
+    if let Some(toml::Value::Table(p)) = value.get("planner") {
+        for (old, new) in MOVED_KEYS {
+            if p.contains_key(old) {
+                return Err(scene_err(format!(
+                    "[planner] `{old}` has moved: write it as {new}"
+                )));
+            }
+        }
+    }
+    toml::from_str(text).map_err(|e| scene_err(e.to_string()))
 }
 
 fn build_obstacle(
@@ -670,85 +634,46 @@ fn build_obstacle(
             ),
         });
     }
-    let single = |kind: ShapeKind| -> Result<Vec<Obstacle>> {
-        let c = Collider::new(
-            ShapeSpec {
-                kind,
-                origin: Pose::identity(),
-            },
-            &format!("{file}: {element}"),
-        )?;
-        Ok(vec![Obstacle {
-            name: o.name.clone(),
-            pose,
-            colliders: vec![c],
-        }])
+    let named = |e: Error| match e {
+        Error::Invalid { message, .. } => Error::Invalid {
+            what: format!("{file}: {element}"),
+            message,
+        },
+        Error::NonFinite { element: el, value, .. } => Error::NonFinite {
+            file: file.into(),
+            element: format!("{element}.{el}"),
+            value,
+        },
+        other => other,
     };
+    let single = |kind: ShapeKind| Obstacle::shape(o.name.clone(), pose, kind).map(|o| vec![o]);
     if let Some(b) = o.box_size {
-        return single(ShapeKind::Box {
-            half_extents: [b[0] / 2.0, b[1] / 2.0, b[2] / 2.0],
-        });
+        return Obstacle::cuboid(o.name.clone(), pose, b)
+            .map(|o| vec![o])
+            .map_err(named);
     }
     if let Some(c) = &o.cylinder {
         return single(ShapeKind::Cylinder {
             radius: c.radius,
             length: c.length,
-        });
+        })
+        .map_err(named);
     }
     if let Some(r) = o.sphere {
-        return single(ShapeKind::Sphere { radius: r });
+        return single(ShapeKind::Sphere { radius: r }).map_err(named);
     }
     if let Some(m) = &o.mesh {
-        let path = dir.join(m);
-        let scale = o.scale.unwrap_or([1.0; 3]);
-        let mesh_err = |message: String| Error::Mesh {
-            file: file.into(),
-            link: element.clone(),
-            mesh: m.display().to_string(),
-            message,
-        };
-        if !path.is_file() {
-            return Err(mesh_err(format!("file {} does not exist", path.display())));
-        }
-        let (v, f) = load_mesh(&path, scale).map_err(mesh_err)?;
-        return match load.mesh_mode {
-            MeshMode::ConvexHull => {
-                let (v, f) = convex_hull(&v).map_err(mesh_err)?;
-                single(ShapeKind::Convex {
-                    vertices: v.into(),
-                    faces: f.into(),
-                })
-            }
-            MeshMode::Trimesh => single(ShapeKind::Trimesh {
-                vertices: v.into(),
-                faces: f.into(),
-            }),
-        };
+        let kind = crate::geometry::mesh_shape(&dir.join(m), o.scale.unwrap_or([1.0; 3]), load.mesh_mode)
+            .map_err(|message| Error::Mesh {
+                file: file.into(),
+                link: element.clone(),
+                mesh: m.display().to_string(),
+                message,
+            })?;
+        return single(kind).map_err(named);
     }
     let urdf = o.urdf.as_ref().expect("one kind given");
-    let path = dir.join(urdf);
-    let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
-    let tree = KinematicTree::from_urdf_str(
-        &text,
-        &path.display().to_string(),
-        path.parent(),
-        &ActiveSet::Named(vec![]),
-        None,
-        load,
-    )?;
-    let mut poses = vec![Pose::identity(); tree.links.len()];
-    tree.forward(&[], &pose, &mut poses);
-    Ok(tree
-        .links
-        .iter()
-        .zip(&poses)
-        .filter(|(l, _)| !l.colliders.is_empty())
-        .map(|(l, p)| Obstacle {
-            name: format!("{}/{}", o.name, l.name),
-            pose: *p,
-            colliders: l.colliders.clone(),
-        })
-        .collect())
+    Obstacle::urdf_file(&o.name, pose, &dir.join(urdf), load)
 }
 
 /// One joint in a summary.
@@ -790,6 +715,10 @@ pub struct TaskSummary {
     pub start: Vec<Real>,
     pub goal: Vec<Real>,
     pub step: Real,
+    /// (moving object link, obstacle) pairs checked along the task.
+    pub object_environment_pairs_checked: usize,
+    /// Where the object itself runs into an obstacle along the task (none: it moves freely).
+    pub collision: Option<TaskCollision>,
 }
 
 #[derive(Debug, Clone, Serialize)]

@@ -102,17 +102,7 @@ impl IkOptions {
     /// Refuses out-of-range values, naming the allowed range.
     pub fn validate(&self) -> Result<()> {
         let check = |name: &str, v: Real, lo: Real, hi: Real| {
-            if v.is_finite() && v >= lo && v <= hi {
-                Ok(())
-            } else {
-                Err(Error::OutOfRange {
-                    file: "<ik options>".into(),
-                    element: name.into(),
-                    value: v,
-                    lower: lo,
-                    upper: hi,
-                })
-            }
+            crate::error::check_range("<ik options>", name, v, lo, hi)
         };
         check("position_tolerance", self.position_tolerance, 1e-12, 1e-2)?;
         check(
@@ -296,15 +286,11 @@ impl Ik {
     pub fn new(model: Arc<RobotModel>, opts: &IkOptions) -> Result<Self> {
         opts.validate()?;
         if model.dof() < 6 {
-            return Err(Error::Model {
-                file: model.tree.source.clone(),
-                element: "chain",
-                name: model.tree.name.clone(),
-                message: format!(
-                    "has {} planned joints; a full 6-D pose needs at least 6",
-                    model.dof()
-                ),
-            });
+            return Err(crate::error::needs_six_joints(
+                &model.tree.source,
+                &model.tree.name,
+                model.dof(),
+            ));
         }
         let free = free_joint_indices(&model, opts)?;
         // Numeric default for a redundant arm: the third joint onwards (dof - 6 of them).

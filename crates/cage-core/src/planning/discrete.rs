@@ -20,7 +20,7 @@ use crate::error::Result;
 use crate::grasp::GraspSet;
 use crate::ik::Solutions;
 use crate::math::{Pose, Real};
-use crate::scene::Scene;
+use crate::problem::Problem;
 
 /// Memo cell of arm configurations (rad).
 const MEMO_CELL: Real = 0.2;
@@ -55,14 +55,14 @@ struct Discrete<'a> {
 
 /// Plans with the discrete depth-first search.
 pub(crate) fn plan_discrete(
-    scene: &Scene,
+    problem: &Problem,
     grasps: &GraspSet,
     req: &PlanRequest,
     term: &Termination,
 ) -> Result<super::Plan> {
-    let mut s = Search::new(scene, grasps, req, term)?;
-    if let Some(why) = s.invalid_start() {
-        return Ok(s.finish(PlanStatus::InvalidStart { reason: why }, vec![], req));
+    let mut s = Search::new(problem, grasps, req, term)?;
+    if let Some(status) = s.unplannable() {
+        return Ok(s.finish(status, vec![], req));
     }
     let levels = s.levels();
     let (n, m, dof) = (levels.len(), grasps.grasps.len(), s.dof);
@@ -108,7 +108,7 @@ impl Discrete<'_> {
         let n = self.levels.len();
         let last = n - 1;
         let dof = self.s.dof;
-        let home = self.s.scene.home.clone();
+        let home = self.s.problem.home.clone();
         let mut q = vec![0.0; dof];
         // Feasibility pass: one grasp with IK per level, the previous level's grasp first.
         let mut prev = 0usize;
@@ -206,7 +206,7 @@ impl Discrete<'_> {
                     let rho = self.levels[last].clone();
                     let mut sols = Solutions::new(dof);
                     self.s
-                        .roots(&target, &rho, self.s.opts.max_roots, &mut sols);
+                        .roots(&target, &rho, self.s.opts.discrete.max_roots, &mut sols);
                     if sols.is_empty() {
                         self.unreachable[last][c] = true;
                         continue;
@@ -279,7 +279,7 @@ impl Discrete<'_> {
         let p = j - 1;
         self.ensure_world(p);
         let hand = self.world[j][g];
-        let eps1 = self.s.opts.epsilon1;
+        let eps1 = self.s.opts.bounds.epsilon1;
         let mut cands = std::mem::take(&mut self.cands[p]);
         cands.clear();
         for (k, w) in self.world[p].iter().enumerate() {
@@ -293,7 +293,7 @@ impl Discrete<'_> {
         }
         cands.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         let mut out = Outcome::Failed;
-        let tried = cands.len().min(self.s.opts.max_children);
+        let tried = cands.len().min(self.s.opts.discrete.max_children);
         let variants = self.s.variants();
         'grasps: for &(_, k) in &cands[..tried] {
             let k = k as usize;
@@ -305,7 +305,7 @@ impl Discrete<'_> {
                 );
                 match self
                     .s
-                    .ik_variant(&target, &self.levels[p], q, v, self.s.opts.epsilon2, cq)
+                    .ik_variant(&target, &self.levels[p], q, v, self.s.opts.bounds.epsilon2, cq)
                 {
                     // Nothing near q (not proof that the grasp has no IK at this level).
                     None => continue 'grasps,

@@ -57,14 +57,12 @@ impl Plan {
 
     /// Reads the JSON text of [`Plan::to_json`]; `file` names it in errors.
     pub fn from_json(text: &str, file: &str) -> Result<Plan> {
-        let f: PlanFile = serde_json::from_str(text).map_err(|e| Error::Scene {
+        let bad = |message: String| Error::PlanFile {
             file: file.into(),
-            message: format!("not a plan file: {e}"),
-        })?;
-        let bad = |message: String| Error::Invalid {
-            what: format!("plan file {file}"),
             message,
         };
+        let f: PlanFile =
+            serde_json::from_str(text).map_err(|e| bad(format!("not a plan file: {e}")))?;
         if f.format != FORMAT || f.version != VERSION {
             return Err(bad(format!(
                 "format `{}` version {} (this cage reads `{FORMAT}` version {VERSION})",
@@ -97,6 +95,26 @@ impl Plan {
             seed: f.seed,
             stats: f.stats,
         })
+    }
+
+    /// Writes the plan to `path`, atomically: CSV when the name ends in `.csv` (with the
+    /// object's joint names as columns), else JSON.
+    pub fn save(&self, path: &std::path::Path, object_joints: &[String]) -> Result<()> {
+        let csv = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
+        let text = if csv {
+            self.to_csv(object_joints)
+        } else {
+            self.to_json()
+        };
+        crate::io::write_atomic(path, text.as_bytes())
+    }
+
+    /// Reads a plan file written by [`Plan::save`] (JSON).
+    pub fn load(path: &std::path::Path) -> Result<Plan> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        Plan::from_json(&text, &path.display().to_string())
     }
 
     /// CSV: `step, <object joints>, <arm joints>, grasp`, one row per step.

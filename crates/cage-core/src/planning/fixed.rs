@@ -15,25 +15,25 @@ use crate::error::Result;
 use crate::grasp::GraspSet;
 use crate::ik::Solutions;
 use crate::math::Real;
-use crate::scene::Scene;
+use crate::problem::Problem;
 
 const MEMO_CELL: Real = 0.02;
 
 /// Plans with one grasp held rigidly.
 pub(crate) fn plan_fixed(
-    scene: &Scene,
+    problem: &Problem,
     grasps: &GraspSet,
     req: &PlanRequest,
     term: &Termination,
 ) -> Result<Plan> {
-    let mut s = Search::new(scene, grasps, req, term)?;
-    if let Some(why) = s.invalid_start() {
-        return Ok(s.finish(PlanStatus::InvalidStart { reason: why }, vec![], req));
+    let mut s = Search::new(problem, grasps, req, term)?;
+    if let Some(status) = s.unplannable() {
+        return Ok(s.finish(status, vec![], req));
     }
     let levels = s.levels();
     let n = levels.len();
     let dof = s.dof;
-    let home = scene.home.clone();
+    let home = problem.home.clone();
     let tasks: Vec<_> = levels.iter().map(|r| s.task(r)).collect();
     // Levels in the order the reachability pass checks them.
     let mut check_order: Vec<usize> = vec![n - 1, 0];
@@ -66,7 +66,7 @@ pub(crate) fn plan_fixed(
         s.roots(
             &(tasks[0] * g),
             &levels[0],
-            req.options.max_roots,
+            req.settings.fixed.max_roots,
             &mut roots,
         );
         seen.clear();
@@ -163,7 +163,7 @@ impl Forward<'_> {
         }
         s.stats.expansions += 1;
         let target = self.tasks[i + 1] * self.grasp;
-        let eps = s.opts.fixed_epsilon2;
+        let eps = s.opts.fixed.epsilon2;
         let mut out = None;
         for v in 0..s.variants() {
             {

@@ -2,7 +2,8 @@
 //! files.
 //!
 //! Entry points: [`plan`] (one run of a [`PlannerKind`] — discrete search, Randomized A*
-//! or the fixed-grasp baseline — for a [`PlanRequest`] with [`PlannerOptions`]) →
+//! or the fixed-grasp baseline — for a [`Problem`] and a [`PlanRequest`] with
+//! [`PlannerSettings`]) →
 //! [`Plan`] (the result: [`PlanStatus`], steps of object configuration, arm configuration
 //! and grasp index, [`PlanStats`]); [`Termination`] (expansions, time, cancel flag);
 //! [`validate`] with [`ValidationOptions`] → [`Report`]; [`Plan::to_json`] /
@@ -16,20 +17,25 @@ mod randomized;
 mod search;
 mod validate;
 
-pub use options::{PlanRequest, PlannerKind, PlannerOptions};
+pub use options::{
+    Bounds, DiscreteSettings, FixedSettings, MOVED_KEYS, PlanRequest, PlannerKind,
+    PlannerSettings, RandomizedSettings,
+};
+pub(crate) use search::fmt_rho;
 pub use search::start_blocked;
 pub use validate::{Failure, FailureKind, Report, ValidationOptions, validate};
 
 use crate::error::Result;
 use crate::grasp::GraspSet;
-use crate::scene::Scene;
+use crate::problem::Problem;
 
 /// Runs one planner. `term` bounds the run (its clock starts here); a request without a
-/// time limit in `term` gets the options' `time_limit`. Bad input (options out of range, a
+/// time limit in `term` gets the settings' `time_limit`. Bad input (settings out of range, a
 /// robot without full-pose IK, an empty grasp set) is an error; failing to find a plan is
-/// the returned plan's status.
+/// the returned plan's status (an object that runs into an obstacle along the task is
+/// [`PlanStatus::InvalidTask`]).
 pub fn plan(
-    scene: &Scene,
+    problem: &Problem,
     grasps: &GraspSet,
     req: &PlanRequest,
     term: &Termination,
@@ -39,13 +45,13 @@ pub fn plan(
         term.time_limit = req.time_limit();
     }
     if term.max_expansions.is_none() {
-        term.max_expansions = req.options.max_expansions;
+        term.max_expansions = req.settings.max_expansions;
     }
     term.start();
     match req.planner {
-        PlannerKind::Discrete => discrete::plan_discrete(scene, grasps, req, &term),
-        PlannerKind::Randomized => randomized::plan_randomized(scene, grasps, req, &term),
-        PlannerKind::Fixed => fixed::plan_fixed(scene, grasps, req, &term),
+        PlannerKind::Discrete => discrete::plan_discrete(problem, grasps, req, &term),
+        PlannerKind::Randomized => randomized::plan_randomized(problem, grasps, req, &term),
+        PlannerKind::Fixed => fixed::plan_fixed(problem, grasps, req, &term),
     }
 }
 
@@ -54,17 +60,24 @@ pub fn joint_distance(a: &[crate::math::Real], b: &[crate::math::Real]) -> crate
     search::dist(a, b)
 }
 
-impl From<&PlannerOptions> for ValidationOptions {
+impl From<&Bounds> for ValidationOptions {
     /// The validator's bounds matching the planners' (ε1, ε2, the grasp metric's weight, the
     /// edge resolution).
-    fn from(o: &PlannerOptions) -> Self {
+    fn from(b: &Bounds) -> Self {
         ValidationOptions {
-            epsilon1: o.epsilon1,
-            epsilon2: o.epsilon2,
-            rotation_weight: o.rotation_weight,
-            edge_resolution: o.edge_resolution,
+            epsilon1: b.epsilon1,
+            epsilon2: b.epsilon2,
+            rotation_weight: b.rotation_weight,
+            edge_resolution: b.edge_resolution,
             ..ValidationOptions::default()
         }
+    }
+}
+
+impl From<&PlannerSettings> for ValidationOptions {
+    /// The shared bounds of the settings (see `From<&Bounds>`).
+    fn from(s: &PlannerSettings) -> Self {
+        ValidationOptions::from(&s.bounds)
     }
 }
 
@@ -133,6 +146,8 @@ pub enum PlanStatus {
     NoSolution { reason: String },
     Timeout { reason: String },
     InvalidStart { reason: String },
+    /// The task itself cannot be done: the object runs into an obstacle along its path.
+    InvalidTask { reason: String },
 }
 
 impl PlanStatus {
@@ -140,13 +155,14 @@ impl PlanStatus {
         matches!(self, PlanStatus::Solved)
     }
 
-    /// "solved", "no_solution", "timeout" or "invalid_start" (as in plan files).
+    /// "solved", "no_solution", "timeout", "invalid_start" or "invalid_task" (as in plan files).
     pub fn name(&self) -> &'static str {
         match self {
             PlanStatus::Solved => "solved",
             PlanStatus::NoSolution { .. } => "no_solution",
             PlanStatus::Timeout { .. } => "timeout",
             PlanStatus::InvalidStart { .. } => "invalid_start",
+            PlanStatus::InvalidTask { .. } => "invalid_task",
         }
     }
 
@@ -156,7 +172,8 @@ impl PlanStatus {
             PlanStatus::Solved => "",
             PlanStatus::NoSolution { reason }
             | PlanStatus::Timeout { reason }
-            | PlanStatus::InvalidStart { reason } => reason,
+            | PlanStatus::InvalidStart { reason }
+            | PlanStatus::InvalidTask { reason } => reason,
         }
     }
 }

@@ -1,5 +1,7 @@
-//! Planner choice and options (the scene's `[planner]` section), and the request that
-//! [`super::plan`] takes.
+//! Planner choice and settings: [`Bounds`] shared by every planner and the validator, one
+//! settings struct per planner ([`DiscreteSettings`], [`RandomizedSettings`],
+//! [`FixedSettings`]), all in [`PlannerSettings`] (the scene's `[planner]` section and its
+//! sub-tables), and the [`PlanRequest`] that [`super::plan`] takes.
 
 use std::time::Duration;
 
@@ -59,17 +61,10 @@ impl std::fmt::Display for PlannerKind {
     }
 }
 
-/// Options of the planners. Defaults in brackets; the reference implementation's values
-/// where it had one.
+/// The bounds every planner and the validator share. Defaults in brackets.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
-pub struct PlannerOptions {
-    /// [discrete] The planner `cage plan` runs when none is named.
-    pub planner: PlannerKind,
-    /// [5.0] Time limit of one planning run (s).
-    pub time_limit: Real,
-    /// [none] Limit on expanded search nodes (all planners).
-    pub max_expansions: Option<usize>,
+pub struct Bounds {
     /// [0.2] ε1: bound on the grasp metric between successive world hand poses (Eq. 12).
     pub epsilon1: Real,
     /// [0.4] ε2: bound on ‖Δq‖ between successive arm configurations (Eq. 13).
@@ -78,57 +73,117 @@ pub struct PlannerOptions {
     pub rotation_weight: Real,
     /// [0.01] Largest joint (or object) change between collision checks along an edge.
     pub edge_resolution: Real,
-    /// [0.3] Joints closer than this to a limit (rad) make an IK solution a later choice.
-    pub limit_band: Real,
-    /// [32] Discrete and fixed: IK solutions tried as roots per grasp, best clearance first.
-    pub max_roots: usize,
-    /// [12] Discrete: candidate grasps tried per search node, nearest first.
-    pub max_children: usize,
-    /// [0.1] Redundant arms, discrete and fixed: besides the nearest IK solution, try the free
-    /// joint moved by ± this much (rad; 0: only the nearest).
-    pub null_step: Real,
-    /// [0.2] Fixed baseline: bound on ‖Δq‖ between successive steps (the reference's).
-    pub fixed_epsilon2: Real,
-    /// [0.04] Randomized: r, object moves are drawn from {−2r, −r, +r, +2r} per joint.
-    pub move_radius: Real,
-    /// [3] Randomized: random moves drawn per sample, the one nearest the goal kept.
-    pub moves: usize,
-    /// [100] Randomized: w in f = g + w·h.
-    pub heuristic_weight: Real,
-    /// [5] Randomized: children sampled per expanded node.
-    pub children: usize,
-    /// [2] Randomized: sampling attempts per child.
-    pub child_tries: usize,
-    /// [16] Randomized: grasps nearest the current hand pose that a sample draws from
-    /// (without replacement); 0 draws from the whole set.
-    pub grasp_pool: usize,
-    /// [0.05] Randomized: a child closer than this (state distance) to a kept node is a
-    /// duplicate.
-    pub duplicate_radius: Real,
-    /// [0.25] Randomized, redundant arms with a closed form: how often a sample first tries a self-motion step
-    /// (the object still, the free joint moved) instead of an object move.
-    pub self_motion: Real,
-    /// [8] Randomized: start states (grasps with IK at the start) seeded into the open list.
-    pub start_states: usize,
-    /// [none: all 1] Randomized: joint weights of the arm's edge cost.
-    pub joint_weights: Option<Vec<Real>>,
 }
 
-impl Default for PlannerOptions {
+impl Default for Bounds {
     fn default() -> Self {
-        PlannerOptions {
-            planner: PlannerKind::Discrete,
-            time_limit: 5.0,
-            max_expansions: None,
+        Bounds {
             epsilon1: 0.2,
             epsilon2: 0.4,
             rotation_weight: 0.4,
             edge_resolution: 0.01,
-            limit_band: 0.3,
+        }
+    }
+}
+
+impl Bounds {
+    /// Refuses out-of-range values, naming the allowed range.
+    pub fn validate(&self) -> Result<()> {
+        check("epsilon1", self.epsilon1, 1e-6, 10.0)?;
+        check("epsilon2", self.epsilon2, 1e-6, 10.0)?;
+        check("rotation_weight", self.rotation_weight, 0.0, 100.0)?;
+        check("edge_resolution", self.edge_resolution, 1e-4, 0.5)
+    }
+}
+
+fn check(name: &str, v: Real, lo: Real, hi: Real) -> Result<()> {
+    crate::error::check_range("<planner settings>", name, v, lo, hi)
+}
+
+/// Settings of the discrete planner (paper Algorithm 1), `[planner.discrete]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DiscreteSettings {
+    /// [32] IK solutions tried as roots per contact grasp, clearest of the limits first.
+    pub max_roots: usize,
+    /// [12] Candidate grasps tried per search node, nearest first.
+    pub max_children: usize,
+}
+
+impl Default for DiscreteSettings {
+    fn default() -> Self {
+        DiscreteSettings {
             max_roots: 32,
             max_children: 12,
-            null_step: 0.1,
-            fixed_epsilon2: 0.2,
+        }
+    }
+}
+
+impl DiscreteSettings {
+    pub fn validate(&self) -> Result<()> {
+        check("discrete.max_roots", self.max_roots as Real, 1.0, 1e6)?;
+        check("discrete.max_children", self.max_children as Real, 1.0, 1e6)
+    }
+}
+
+/// Settings of the fixed-grasp baseline, `[planner.fixed]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FixedSettings {
+    /// [0.2] Bound on ‖Δq‖ between successive steps: the rigid grasp's own ε2 (the
+    /// reference implementation's), used instead of the shared one.
+    pub epsilon2: Real,
+    /// [32] IK solutions tried as roots per grasp.
+    pub max_roots: usize,
+}
+
+impl Default for FixedSettings {
+    fn default() -> Self {
+        FixedSettings {
+            epsilon2: 0.2,
+            max_roots: 32,
+        }
+    }
+}
+
+impl FixedSettings {
+    pub fn validate(&self) -> Result<()> {
+        check("fixed.epsilon2", self.epsilon2, 1e-6, 10.0)?;
+        check("fixed.max_roots", self.max_roots as Real, 1.0, 1e6)
+    }
+}
+
+/// Settings of Randomized A* (paper Algorithm 2), `[planner.randomized]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RandomizedSettings {
+    /// [0.04] r: object moves are drawn from {−2r, −r, +r, +2r} per joint.
+    pub move_radius: Real,
+    /// [3] Random moves drawn per sample, the one nearest the goal kept.
+    pub moves: usize,
+    /// [100] w in f = g + w·h.
+    pub heuristic_weight: Real,
+    /// [5] Children sampled per expanded node.
+    pub children: usize,
+    /// [2] Sampling attempts per child.
+    pub child_tries: usize,
+    /// [16] Grasps nearest the current hand pose that a sample draws from (without
+    /// replacement); 0 draws from the whole set.
+    pub grasp_pool: usize,
+    /// [0.05] A child closer than this (state distance) to a kept node is a duplicate.
+    pub duplicate_radius: Real,
+    /// [0.25] Redundant arms with a closed form: how often a sample first tries a
+    /// self-motion step (the object still, the free joint moved) instead of an object move.
+    pub self_motion: Real,
+    /// [8] Start states (grasps with IK at the start) seeded into the open list.
+    pub start_states: usize,
+    /// [none: all 1] Joint weights of the arm's edge cost.
+    pub joint_weights: Option<Vec<Real>>,
+}
+
+impl Default for RandomizedSettings {
+    fn default() -> Self {
+        RandomizedSettings {
             move_radius: 0.04,
             moves: 3,
             heuristic_weight: 100.0,
@@ -143,79 +198,210 @@ impl Default for PlannerOptions {
     }
 }
 
-impl PlannerOptions {
-    /// Refuses out-of-range values, naming the allowed range.
+impl RandomizedSettings {
     pub fn validate(&self, dof: usize) -> Result<()> {
-        let check = |name: &str, v: Real, lo: Real, hi: Real| {
-            if v.is_finite() && v >= lo && v <= hi {
-                Ok(())
-            } else {
-                Err(Error::OutOfRange {
-                    file: "<planner options>".into(),
-                    element: name.into(),
-                    value: v,
-                    lower: lo,
-                    upper: hi,
-                })
-            }
-        };
-        check("time_limit", self.time_limit, 0.0, 1e6)?;
-        check("epsilon1", self.epsilon1, 1e-6, 10.0)?;
-        check("epsilon2", self.epsilon2, 1e-6, 10.0)?;
-        check("rotation_weight", self.rotation_weight, 0.0, 100.0)?;
-        check("edge_resolution", self.edge_resolution, 1e-4, 0.5)?;
-        check("limit_band", self.limit_band, 0.0, 3.2)?;
-        check("max_roots", self.max_roots as Real, 1.0, 1e6)?;
-        check("max_children", self.max_children as Real, 1.0, 1e6)?;
-        check("null_step", self.null_step, 0.0, 1.0)?;
-        check("fixed_epsilon2", self.fixed_epsilon2, 1e-6, 10.0)?;
-        check("move_radius", self.move_radius, 1e-4, 1.0)?;
-        check("moves", self.moves as Real, 1.0, 1000.0)?;
-        check("heuristic_weight", self.heuristic_weight, 0.0, 1e9)?;
-        check("children", self.children as Real, 1.0, 1000.0)?;
-        check("child_tries", self.child_tries as Real, 1.0, 1000.0)?;
-        check("grasp_pool", self.grasp_pool as Real, 0.0, 1e9)?;
-        check("duplicate_radius", self.duplicate_radius, 0.0, 10.0)?;
-        check("self_motion", self.self_motion, 0.0, 1.0)?;
-        check("start_states", self.start_states as Real, 1.0, 1e6)?;
+        check("randomized.move_radius", self.move_radius, 1e-4, 1.0)?;
+        check("randomized.moves", self.moves as Real, 1.0, 1000.0)?;
+        check("randomized.heuristic_weight", self.heuristic_weight, 0.0, 1e9)?;
+        check("randomized.children", self.children as Real, 1.0, 1000.0)?;
+        check("randomized.child_tries", self.child_tries as Real, 1.0, 1000.0)?;
+        check("randomized.grasp_pool", self.grasp_pool as Real, 0.0, 1e9)?;
+        check("randomized.duplicate_radius", self.duplicate_radius, 0.0, 10.0)?;
+        check("randomized.self_motion", self.self_motion, 0.0, 1.0)?;
+        check("randomized.start_states", self.start_states as Real, 1.0, 1e6)?;
         if let Some(w) = &self.joint_weights {
             if w.len() != dof {
                 return Err(Error::Invalid {
-                    what: "planner.joint_weights".into(),
+                    what: "planner.randomized.joint_weights".into(),
                     message: format!("has {} values; the robot has {dof} planned joints", w.len()),
                 });
             }
             for &x in w {
-                check("joint_weights", x, 0.0, 1e6)?;
+                check("randomized.joint_weights", x, 0.0, 1e6)?;
             }
         }
         Ok(())
     }
 }
 
-/// One planning run: which planner, where the robot stands, the seed, the options.
+/// Everything the planners are configured with: the scene's `[planner]` section and its
+/// `[planner.discrete]`, `[planner.randomized]`, `[planner.fixed]` tables. Defaults in
+/// brackets; the reference implementation's values where it had one.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(from = "PlannerSection", into = "PlannerSection")]
+pub struct PlannerSettings {
+    /// [discrete] The planner `cage plan` runs when none is named.
+    pub planner: PlannerKind,
+    /// [5.0] Time limit of one planning run (s; 0: none).
+    pub time_limit: Real,
+    /// [none] Limit on expanded search nodes.
+    pub max_expansions: Option<usize>,
+    /// [0.3] Joints closer than this to a limit (rad) make an IK solution a later choice.
+    pub limit_band: Real,
+    /// [0.1] Redundant arms: besides the nearest IK solution, the free joint moved by ± this
+    /// much (rad; 0: only the nearest), and the radius of null-space samples.
+    pub null_step: Real,
+    /// ε1, ε2, the grasp metric's weight, the edge resolution (keys of `[planner]` itself).
+    pub bounds: Bounds,
+    pub discrete: DiscreteSettings,
+    pub randomized: RandomizedSettings,
+    pub fixed: FixedSettings,
+}
+
+impl Default for PlannerSettings {
+    fn default() -> Self {
+        PlannerSection::default().into()
+    }
+}
+
+/// `[planner]` as written: the bounds are keys of the section itself (serde cannot flatten
+/// a struct and refuse unknown keys at once).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+struct PlannerSection {
+    planner: PlannerKind,
+    time_limit: Real,
+    max_expansions: Option<usize>,
+    limit_band: Real,
+    null_step: Real,
+    epsilon1: Real,
+    epsilon2: Real,
+    rotation_weight: Real,
+    edge_resolution: Real,
+    discrete: DiscreteSettings,
+    randomized: RandomizedSettings,
+    fixed: FixedSettings,
+}
+
+impl Default for PlannerSection {
+    fn default() -> Self {
+        let b = Bounds::default();
+        PlannerSection {
+            planner: PlannerKind::Discrete,
+            time_limit: 5.0,
+            max_expansions: None,
+            limit_band: 0.3,
+            null_step: 0.1,
+            epsilon1: b.epsilon1,
+            epsilon2: b.epsilon2,
+            rotation_weight: b.rotation_weight,
+            edge_resolution: b.edge_resolution,
+            discrete: DiscreteSettings::default(),
+            randomized: RandomizedSettings::default(),
+            fixed: FixedSettings::default(),
+        }
+    }
+}
+
+impl From<PlannerSection> for PlannerSettings {
+    fn from(s: PlannerSection) -> Self {
+        PlannerSettings {
+            planner: s.planner,
+            time_limit: s.time_limit,
+            max_expansions: s.max_expansions,
+            limit_band: s.limit_band,
+            null_step: s.null_step,
+            bounds: Bounds {
+                epsilon1: s.epsilon1,
+                epsilon2: s.epsilon2,
+                rotation_weight: s.rotation_weight,
+                edge_resolution: s.edge_resolution,
+            },
+            discrete: s.discrete,
+            randomized: s.randomized,
+            fixed: s.fixed,
+        }
+    }
+}
+
+impl From<PlannerSettings> for PlannerSection {
+    fn from(s: PlannerSettings) -> Self {
+        PlannerSection {
+            planner: s.planner,
+            time_limit: s.time_limit,
+            max_expansions: s.max_expansions,
+            limit_band: s.limit_band,
+            null_step: s.null_step,
+            epsilon1: s.bounds.epsilon1,
+            epsilon2: s.bounds.epsilon2,
+            rotation_weight: s.bounds.rotation_weight,
+            edge_resolution: s.bounds.edge_resolution,
+            discrete: s.discrete,
+            randomized: s.randomized,
+            fixed: s.fixed,
+        }
+    }
+}
+
+/// `[planner]` keys of format 1 that moved, with their new place.
+pub const MOVED_KEYS: [(&str, &str); 13] = [
+    ("max_roots", "[planner.discrete] max_roots (and [planner.fixed] max_roots)"),
+    ("max_children", "[planner.discrete] max_children"),
+    ("fixed_epsilon2", "[planner.fixed] epsilon2"),
+    ("move_radius", "[planner.randomized] move_radius"),
+    ("moves", "[planner.randomized] moves"),
+    ("heuristic_weight", "[planner.randomized] heuristic_weight"),
+    ("children", "[planner.randomized] children"),
+    ("child_tries", "[planner.randomized] child_tries"),
+    ("grasp_pool", "[planner.randomized] grasp_pool"),
+    ("duplicate_radius", "[planner.randomized] duplicate_radius"),
+    ("self_motion", "[planner.randomized] self_motion"),
+    ("start_states", "[planner.randomized] start_states"),
+    ("joint_weights", "[planner.randomized] joint_weights"),
+];
+
+impl PlannerSettings {
+    /// Refuses out-of-range values, naming the allowed range.
+    pub fn validate(&self, dof: usize) -> Result<()> {
+        check("time_limit", self.time_limit, 0.0, 1e6)?;
+        check("limit_band", self.limit_band, 0.0, 3.2)?;
+        check("null_step", self.null_step, 0.0, 1.0)?;
+        if let Some(m) = self.max_expansions {
+            check("max_expansions", m as Real, 1.0, 1e12)?;
+        }
+        self.bounds.validate()?;
+        self.discrete.validate()?;
+        self.randomized.validate(dof)?;
+        self.fixed.validate()
+    }
+
+    /// The time limit as a duration (`None` when 0: no limit).
+    pub fn time_limit(&self) -> Option<Duration> {
+        (self.time_limit > 0.0).then(|| Duration::from_secs_f64(self.time_limit))
+    }
+
+    /// ε2 of a planner: the fixed baseline's own, the shared bound for the others.
+    pub fn epsilon2(&self, planner: PlannerKind) -> Real {
+        match planner {
+            PlannerKind::Fixed => self.fixed.epsilon2,
+            _ => self.bounds.epsilon2,
+        }
+    }
+}
+
+/// One planning run: which planner, where the robot stands, the seed, the settings.
 #[derive(Debug, Clone)]
 pub struct PlanRequest {
     pub planner: PlannerKind,
-    /// The base link's world pose; `None`: the scene's.
+    /// The base link's world pose; `None`: the problem's.
     pub base: Option<Pose>,
     pub seed: u64,
-    pub options: PlannerOptions,
+    pub settings: PlannerSettings,
 }
 
 impl PlanRequest {
-    /// A request for `planner` with the given options, at the scene's base, seed 0.
-    pub fn new(planner: PlannerKind, options: &PlannerOptions) -> Self {
+    /// A request for `planner` with the given settings, at the problem's base, seed 0.
+    pub fn new(planner: PlannerKind, settings: &PlannerSettings) -> Self {
         PlanRequest {
             planner,
             base: None,
             seed: 0,
-            options: options.clone(),
+            settings: settings.clone(),
         }
     }
 
     /// The time limit as a duration (`None` when 0: no limit).
     pub fn time_limit(&self) -> Option<Duration> {
-        (self.options.time_limit > 0.0).then(|| Duration::from_secs_f64(self.options.time_limit))
+        self.settings.time_limit()
     }
 }

@@ -36,7 +36,7 @@ use super::{Plan, PlanRequest, PlanStatus, Step, Termination};
 use crate::error::Result;
 use crate::grasp::GraspSet;
 use crate::math::{Pose, Real};
-use crate::scene::Scene;
+use crate::problem::Problem;
 
 struct Node {
     rho: Vec<Real>,
@@ -94,24 +94,25 @@ struct Astar<'a> {
 
 /// Plans with Randomized A*.
 pub(crate) fn plan_randomized(
-    scene: &Scene,
+    problem: &Problem,
     grasps: &GraspSet,
     req: &PlanRequest,
     term: &Termination,
 ) -> Result<Plan> {
-    let mut s = Search::new(scene, grasps, req, term)?;
-    if let Some(why) = s.invalid_start() {
-        return Ok(s.finish(PlanStatus::InvalidStart { reason: why }, vec![], req));
+    let mut s = Search::new(problem, grasps, req, term)?;
+    if let Some(status) = s.unplannable() {
+        return Ok(s.finish(status, vec![], req));
     }
     let weights = req
-        .options
+        .settings
+        .randomized
         .joint_weights
         .clone()
         .unwrap_or_else(|| vec![1.0; s.dof]);
     let mut a = Astar {
         s,
-        source: scene.goal.clone(),
-        target: scene.start.clone(),
+        source: problem.goal.clone(),
+        target: problem.start.clone(),
         rng: Pcg64Mcg::seed_from_u64(req.seed ^ 0x5eed_a57a),
         nodes: Vec::new(),
         by_rho: HashMap::new(),
@@ -121,7 +122,7 @@ pub(crate) fn plan_randomized(
         live: Vec::new(),
         weights,
         best_h: Real::INFINITY,
-        best_rho: scene.goal.clone(),
+        best_rho: problem.goal.clone(),
     };
     let (status, goal) = a.run();
     let steps = match goal {
@@ -158,7 +159,7 @@ impl Astar<'_> {
     }
 
     fn rho_key(&self, rho: &[Real]) -> Vec<i64> {
-        let r = self.s.opts.move_radius;
+        let r = self.s.opts.randomized.move_radius;
         rho.iter()
             .zip(&self.source)
             .map(|(v, s)| ((v - s) / r * 4.0).round() as i64)
@@ -166,7 +167,7 @@ impl Astar<'_> {
     }
 
     fn duplicate(&self, rho: &[Real], q: &[Real]) -> bool {
-        let rad = self.s.opts.duplicate_radius;
+        let rad = self.s.opts.randomized.duplicate_radius;
         self.by_rho
             .get(&self.rho_key(rho))
             .is_some_and(|ids| ids.iter().any(|&i| dist(&self.nodes[i].q, q) < rad))
@@ -174,7 +175,7 @@ impl Astar<'_> {
 
     fn add(&mut self, node: Node, open: &mut BinaryHeap<Open>) {
         let id = self.nodes.len();
-        let f = node.cost + self.s.opts.heuristic_weight * self.h(&node.rho);
+        let f = node.cost + self.s.opts.randomized.heuristic_weight * self.h(&node.rho);
         self.by_rho
             .entry(self.rho_key(&node.rho))
             .or_default()
@@ -207,10 +208,10 @@ impl Astar<'_> {
         let mut world = Vec::new();
         self.s.world_grasps(&source, &mut world);
         let mut sols = crate::ik::Solutions::new(dof);
-        let per_grasp = self.s.opts.start_states.div_ceil(2).max(1);
+        let per_grasp = self.s.opts.randomized.start_states.div_ceil(2).max(1);
         let mut k = order.len();
         let mut found = 0;
-        while k > 0 && found < self.s.opts.start_states {
+        while k > 0 && found < self.s.opts.randomized.start_states {
             if let Some(r) = self.s.term.reached(self.s.stats.expansions) {
                 return (self.s.stopped(r, "while seeding the goal states"), None);
             }
@@ -220,7 +221,7 @@ impl Astar<'_> {
             let g = order[k];
             self.s.roots(&world[g], &source, per_grasp, &mut sols);
             for m in 0..sols.len() {
-                if found == self.s.opts.start_states || self.duplicate(&source, sols.get(m)) {
+                if found == self.s.opts.randomized.start_states || self.duplicate(&source, sols.get(m)) {
                     continue;
                 }
                 found += 1;
@@ -272,8 +273,8 @@ impl Astar<'_> {
                 return (self.s.stopped(r, &self.progress()), None);
             }
             self.s.stats.expansions += 1;
-            'children: for _ in 0..self.s.opts.children {
-                for _ in 0..self.s.opts.child_tries {
+            'children: for _ in 0..self.s.opts.randomized.children {
+                for _ in 0..self.s.opts.randomized.child_tries {
                     let Some(g) = self.sample_nn(id, &mut child_rho, &mut child_q) else {
                         break 'children;
                     };
@@ -316,9 +317,9 @@ impl Astar<'_> {
         if self.source.len() != 1 {
             return None;
         }
-        let (s, t, r) = (self.source[0], self.target[0], self.s.opts.move_radius);
+        let (s, t, r) = (self.source[0], self.target[0], self.s.opts.randomized.move_radius);
         let m = ((t - s).abs() / r - 1e-9).ceil().max(0.0) as usize;
-        let home = self.s.scene.home.clone();
+        let home = self.s.problem.home.clone();
         let mut q = vec![0.0; self.s.dof];
         let mut world = Vec::new();
         let mut prev_ok = true;
@@ -372,7 +373,7 @@ impl Astar<'_> {
         let mut world = std::mem::take(&mut self.world);
         self.s.world_grasps(&rho, &mut world);
         self.scored.clear();
-        let eps1 = self.s.opts.epsilon1;
+        let eps1 = self.s.opts.bounds.epsilon1;
         let carried = self.s.grasps.grasps[grasp];
         let push = |k: usize, scored: &mut Vec<(Real, u32)>| {
             if self.s.hand_distance(&world[k], hand) < eps1 {
@@ -383,7 +384,7 @@ impl Astar<'_> {
         for k in 0..self.s.grasps.grasps.len() {
             push(k, &mut self.scored);
         }
-        let cap = self.s.opts.grasp_pool;
+        let cap = self.s.opts.randomized.grasp_pool;
         if cap > 0 && self.scored.len() > cap {
             self.scored
                 .select_nth_unstable_by(cap, |a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
@@ -401,8 +402,8 @@ impl Astar<'_> {
     /// SampleNN: a successor of node `id` (writes rho and q, returns the grasp), or `None`
     /// when every move's grasps are exhausted.
     fn sample_nn(&mut self, id: usize, rho_out: &mut [Real], q_out: &mut [Real]) -> Option<usize> {
-        let k = self.s.scene.object.dof();
-        let r = self.s.opts.move_radius;
+        let k = self.s.problem.object.dof();
+        let r = self.s.opts.randomized.move_radius;
         let (rho, q, grasp) = {
             let n = &self.nodes[id];
             (n.rho.clone(), n.q.clone(), n.grasp)
@@ -412,7 +413,7 @@ impl Astar<'_> {
         let goal = self.target.clone();
         let limits: Vec<(Real, Real)> = self
             .s
-            .scene
+            .problem
             .object
             .tree
             .active
@@ -473,7 +474,7 @@ impl Astar<'_> {
             let m = if near_goal && !exhausted[0] {
                 0
             } else if let Some(i) = stay_live
-                .filter(|_| live.is_empty() || self.rng.random_bool(self.s.opts.self_motion))
+                .filter(|_| live.is_empty() || self.rng.random_bool(self.s.opts.randomized.self_motion))
             {
                 i
             } else {
@@ -482,7 +483,7 @@ impl Astar<'_> {
                     return None;
                 }
                 let mut best = live[self.rng.random_range(0..live.len())];
-                for _ in 1..self.s.opts.moves {
+                for _ in 1..self.s.opts.randomized.moves {
                     let c = live[self.rng.random_range(0..live.len())];
                     if dist(&self.pools[c].rho, &goal) < dist(&self.pools[best].rho, &goal) {
                         best = c;
@@ -509,7 +510,7 @@ impl Astar<'_> {
             } else {
                 self.s.ik_sample(&target, rho_new, &q, &mut self.rng, q_out)
             };
-            if ok && dist(q_out, &q) < self.s.opts.epsilon2 {
+            if ok && dist(q_out, &q) < self.s.opts.bounds.epsilon2 {
                 rho_out.copy_from_slice(rho_new);
                 return Some(g);
             }

@@ -9,14 +9,14 @@ use std::time::Instant;
 
 use rand_pcg::Pcg64Mcg;
 
-use super::{Plan, PlanRequest, PlanStats, PlanStatus, PlannerOptions, Step, Termination};
+use super::{Plan, PlanRequest, PlanStats, PlanStatus, PlannerSettings, Step, Termination};
 use crate::collision::{CollisionData, Group};
 use crate::error::{Error, Result};
 use crate::grasp::GraspSet;
 use crate::ik::{Accept, Ik, IkOptions, IkSolver, IkWorkspace, Solutions};
 use crate::math::{Pose, Real, pose_distance_sq};
 use crate::model::KinData;
-use crate::scene::Scene;
+use crate::problem::Problem;
 
 /// Which of a run's solvers an IK call uses.
 #[derive(Clone, Copy)]
@@ -28,13 +28,13 @@ enum Solver {
 
 /// One planning run's problem and scratch space.
 pub(crate) struct Search<'a> {
-    pub scene: &'a Scene,
+    pub problem: &'a Problem,
     pub grasps: &'a GraspSet,
-    pub opts: &'a PlannerOptions,
+    pub opts: &'a PlannerSettings,
     pub term: &'a Termination,
     pub base: Pose,
     base_inv: Pose,
-    /// The scene's solver (every solution, with restarts).
+    /// The problem's solver (every solution, with restarts).
     full: &'a Ik,
     /// The same solver without restarts and with free joints swept only within ε2 of the
     /// seed: a local solve, failing fast.
@@ -55,14 +55,15 @@ pub(crate) struct Search<'a> {
 
 impl<'a> Search<'a> {
     pub fn new(
-        scene: &'a Scene,
+        problem: &'a Problem,
         grasps: &'a GraspSet,
         req: &'a PlanRequest,
         term: &'a Termination,
     ) -> Result<Self> {
-        let full = scene.ik()?;
-        let dof = scene.robot.dof();
-        req.options.validate(dof)?;
+        let full = problem.ik()?;
+        let dof = problem.robot.dof();
+        req.settings.validate(dof)?;
+        let eps2 = req.settings.epsilon2(req.planner);
         if grasps.grasps.is_empty() || grasps.contact.is_empty() {
             return Err(Error::Invalid {
                 what: "grasp set".into(),
@@ -82,7 +83,7 @@ impl<'a> Search<'a> {
                 ),
             });
         }
-        let base = req.base.unwrap_or(scene.base_pose);
+        let base = req.base.unwrap_or(problem.base_pose);
         let b = base.to_homogeneous();
         if b.iter().any(|v| !v.is_finite()) {
             return Err(Error::Invalid {
@@ -92,34 +93,34 @@ impl<'a> Search<'a> {
         }
         let local_opts = IkOptions {
             max_restarts: 0,
-            near_window: Some(req.options.epsilon2.max(req.options.fixed_epsilon2)),
-            near_limit: Some(req.options.epsilon2.max(req.options.fixed_epsilon2)),
-            sample_radius: req.options.null_step.max(1e-3),
+            near_window: Some(eps2),
+            near_limit: Some(eps2),
+            sample_radius: req.settings.null_step.max(1e-3),
             sample_tries: 4,
-            ..scene.spec.ik.clone()
+            ..problem.ik_options.clone()
         };
-        let local = Ik::new(scene.robot.clone(), &local_opts)?;
+        let local = Ik::new(problem.robot.clone(), &local_opts)?;
         let reach_opts = IkOptions {
             max_restarts: 4,
-            ..scene.spec.ik.clone()
+            ..problem.ik_options.clone()
         };
-        let reach = Ik::new(scene.robot.clone(), &reach_opts)?;
+        let reach = Ik::new(problem.robot.clone(), &reach_opts)?;
         Ok(Search {
-            scene,
+            problem,
             grasps,
-            opts: &req.options,
+            opts: &req.settings,
             term,
             base,
             base_inv: base.inverse(),
             full,
             local,
             reach,
-            ws: IkWorkspace::new(&scene.robot),
-            cd: scene.world.data(),
-            obj: scene.object.data(),
+            ws: IkWorkspace::new(&problem.robot),
+            cd: problem.world.data(),
+            obj: problem.object.data(),
             stats: PlanStats::default(),
             q_buf: vec![0.0; dof],
-            rho_buf: vec![0.0; scene.object.dof()],
+            rho_buf: vec![0.0; problem.object.dof()],
             seed_buf: Vec::with_capacity(dof),
             order: Vec::new(),
             started: Instant::now(),
@@ -129,27 +130,12 @@ impl<'a> Search<'a> {
 
     /// The object path at the task's fixed step, start to goal (both exact).
     pub fn levels(&self) -> Vec<Vec<Real>> {
-        let (s, g) = (&self.scene.start, &self.scene.goal);
-        let span = s
-            .iter()
-            .zip(g)
-            .map(|(a, b)| (b - a).abs())
-            .fold(0.0, Real::max);
-        let n = ((span / self.scene.spec.task.step) - 1e-9).ceil().max(1.0) as usize;
-        (0..=n)
-            .map(|i| {
-                if i == n {
-                    return g.clone();
-                }
-                let t = i as Real / n as Real;
-                s.iter().zip(g).map(|(a, b)| a + t * (b - a)).collect()
-            })
-            .collect()
+        self.problem.levels()
     }
 
     /// The handle's task frame at `rho`.
     pub fn task(&mut self, rho: &[Real]) -> Pose {
-        self.scene.object.task_frame(rho, &mut self.obj)
+        self.problem.object.task_frame(rho, &mut self.obj)
     }
 
     /// World poses of every grasp at `rho`, into `out`.
@@ -161,7 +147,7 @@ impl<'a> Search<'a> {
 
     /// The grasp metric between two world hand poses.
     pub fn hand_distance(&self, a: &Pose, b: &Pose) -> Real {
-        pose_distance_sq(a, b, self.opts.rotation_weight)
+        pose_distance_sq(a, b, self.opts.bounds.rotation_weight)
     }
 
     /// Runs `call` on one of the solvers with the base-frame target and the filter that
@@ -182,7 +168,7 @@ impl<'a> Search<'a> {
             Solver::Full => self.full,
         };
         let (world, base, cd, n) = (
-            &*self.scene.world,
+            &*self.problem.world,
             &self.base,
             &mut self.cd,
             &mut self.stats.collision_checks,
@@ -237,7 +223,7 @@ impl<'a> Search<'a> {
         seed.extend_from_slice(q);
         if n > 0 {
             let f = *self.local.free_joints().first()?;
-            let j = &self.scene.robot.tree.active[f];
+            let j = &self.problem.robot.tree.active[f];
             let m = if n == 1 { 1.0 } else { -1.0 };
             seed[f] = (q[f] + m * self.opts.null_step).clamp(j.lower, j.upper);
             if seed[f] == q[f] {
@@ -309,8 +295,8 @@ impl<'a> Search<'a> {
         let mut seed = std::mem::take(&mut self.seed_buf);
         seed.clear();
         seed.extend_from_slice(q);
-        let j = &self.scene.robot.tree.active[f];
-        let w = 0.75 * self.opts.epsilon2;
+        let j = &self.problem.robot.tree.active[f];
+        let w = 0.75 * self.opts.bounds.epsilon2;
         seed[f] = (q[f] + rand::Rng::random_range(rng, -w..=w)).clamp(j.lower, j.upper);
         let ok = self.ik_near(target, rho, &seed, out);
         self.seed_buf = seed;
@@ -350,7 +336,7 @@ impl<'a> Search<'a> {
         let home = std::mem::take(&mut self.seed_buf);
         let mut home = home;
         home.clear();
-        home.extend_from_slice(&self.scene.home);
+        home.extend_from_slice(&self.problem.home);
         let mut sol = vec![0.0; self.dof];
         if self.ik_reach(target, rho, &home, &mut sol) {
             out.push_distinct(&sol, 0.0);
@@ -361,7 +347,7 @@ impl<'a> Search<'a> {
     /// How far into the limit band `q` is, summed over joints (0: clear of every limit).
     pub fn limit_penalty(&self, q: &[Real]) -> Real {
         let band = self.opts.limit_band;
-        self.scene
+        self.problem
             .robot
             .tree
             .active
@@ -381,7 +367,7 @@ impl<'a> Search<'a> {
             .chain(rho_a.iter().zip(rho_b))
             .map(|(x, y)| (x - y).abs())
             .fold(0.0, Real::max);
-        let n = (span / self.opts.edge_resolution).ceil() as usize;
+        let n = (span / self.opts.bounds.edge_resolution).ceil() as usize;
         if n < 2 {
             return true;
         }
@@ -406,7 +392,7 @@ impl<'a> Search<'a> {
                     *v = x + t * (y - x);
                 }
                 self.stats.collision_checks += 1;
-                if self.scene.world.in_collision(
+                if self.problem.world.in_collision(
                     &self.base,
                     &self.q_buf,
                     &self.rho_buf,
@@ -424,9 +410,17 @@ impl<'a> Search<'a> {
         }
     }
 
-    /// Why no plan can start here (see [`start_blocked`]).
-    pub fn invalid_start(&mut self) -> Option<String> {
-        start_blocked(self.scene, &self.base, &mut self.cd)
+    /// Why no plan can exist at all: the object hits an obstacle along the task
+    /// ([`PlanStatus::InvalidTask`]), or the robot's fixed links are blocked at this base
+    /// ([`PlanStatus::InvalidStart`], see [`start_blocked`]).
+    pub fn unplannable(&mut self) -> Option<PlanStatus> {
+        if let Some(c) = self.problem.task_collision() {
+            return Some(PlanStatus::InvalidTask {
+                reason: c.to_string(),
+            });
+        }
+        start_blocked(self.problem, &self.base, &mut self.cd)
+            .map(|reason| PlanStatus::InvalidStart { reason })
     }
 
     /// The stop status for a termination reason, with what was done.
@@ -454,7 +448,7 @@ impl<'a> Search<'a> {
             status,
             steps,
             base: self.base,
-            joint_names: self.scene.robot.tree.joint_names(),
+            joint_names: self.problem.robot.tree.joint_names(),
             planner: req.planner.name().to_string(),
             seed: req.seed,
             stats: self.stats,
@@ -491,8 +485,8 @@ pub(crate) fn fmt_rho(rho: &[Real]) -> String {
 
 /// Why no plan can start with the base at `base`, if the robot's fixed links (those no joint
 /// moves) touch an obstacle or the object at the start: the colliding pair.
-pub fn start_blocked(scene: &Scene, base: &Pose, cd: &mut CollisionData) -> Option<String> {
-    let tree = &scene.robot.tree;
+pub fn start_blocked(problem: &Problem, base: &Pose, cd: &mut CollisionData) -> Option<String> {
+    let tree = &problem.robot.tree;
     let fixed: HashSet<&str> = (0..tree.links.len())
         .filter(|&l| {
             let mut k = Some(l);
@@ -506,7 +500,7 @@ pub fn start_blocked(scene: &Scene, base: &Pose, cd: &mut CollisionData) -> Opti
         })
         .map(|l| tree.links[l].name.as_str())
         .collect();
-    let r = scene.world.report(base, &scene.home, &scene.start, cd);
+    let r = problem.world.report(base, &problem.home, &problem.start, cd);
     r.contacts
         .iter()
         .find(|c| c.b_group != Group::Robot && fixed.contains(c.a.as_str()))

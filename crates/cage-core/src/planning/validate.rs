@@ -5,7 +5,8 @@
 //! last its goal; at every step FK(q) equals T_rho · g for the step's grasp (within
 //! tolerance) and the last grasp is a contact grasp; successive hand poses are within ε1 in
 //! the grasp metric and successive arm configurations within ε2; joints are within their
-//! limits; no step and no interpolated edge (arm and object moved together) collides.
+//! limits; no step and no interpolated edge (arm and object moved together) collides, and
+//! the object itself touches no obstacle at any step or along any edge.
 
 use std::fmt;
 
@@ -14,7 +15,7 @@ use serde::{Deserialize, Serialize};
 use super::Plan;
 use crate::grasp::GraspSet;
 use crate::math::{Pose, Real, pose_distance, pose_distance_sq};
-use crate::scene::Scene;
+use crate::problem::Problem;
 
 /// Tolerances of the validator. Defaults in brackets (the reference's continuity bounds).
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -68,6 +69,8 @@ pub enum FailureKind {
     JointJump,
     Collision,
     EdgeCollision,
+    /// The object itself touches an obstacle (at a step or along an edge).
+    ObjectCollision,
 }
 
 /// One failed check.
@@ -104,13 +107,13 @@ impl fmt::Display for Report {
     }
 }
 
-/// Re-checks every constraint of `plan` for `scene` and the grasp set it indexes.
-pub fn validate(scene: &Scene, grasps: &GraspSet, plan: &Plan, opts: &ValidationOptions) -> Report {
+/// Re-checks every constraint of `plan` for `problem` and the grasp set it indexes.
+pub fn validate(problem: &Problem, grasps: &GraspSet, plan: &Plan, opts: &ValidationOptions) -> Report {
     let mut out = Vec::new();
     let mut fail =
         |step: usize, kind: FailureKind, detail: String| out.push(Failure { step, kind, detail });
     let steps = &plan.steps;
-    let (dof, k) = (scene.robot.dof(), scene.object.dof());
+    let (dof, k) = (problem.robot.dof(), problem.object.dof());
     if steps.is_empty() {
         fail(0, FailureKind::Shape, "the plan has no steps".into());
         return Report { failures: out };
@@ -138,33 +141,33 @@ pub fn validate(scene: &Scene, grasps: &GraspSet, plan: &Plan, opts: &Validation
             .zip(b)
             .all(|(x, y)| (x - y).abs() <= opts.task_tolerance)
     };
-    if !near(&steps[0].rho, &scene.start) {
+    if !near(&steps[0].rho, &problem.start) {
         fail(
             0,
             FailureKind::StartMismatch,
             format!(
                 "rho {:?}, the task starts at {:?}",
-                steps[0].rho, scene.start
+                steps[0].rho, problem.start
             ),
         );
     }
     let last = steps.len() - 1;
-    if !near(&steps[last].rho, &scene.goal) {
+    if !near(&steps[last].rho, &problem.goal) {
         fail(
             last,
             FailureKind::GoalMismatch,
             format!(
                 "rho {:?}, the task ends at {:?}",
-                steps[last].rho, scene.goal
+                steps[last].rho, problem.goal
             ),
         );
     }
-    let mut kin = scene.robot.data();
-    let mut obj = scene.object.data();
-    let mut cd = scene.world.data();
+    let mut kin = problem.robot.data();
+    let mut obj = problem.object.data();
+    let mut cd = problem.world.data();
     let mut hands: Vec<Pose> = Vec::with_capacity(steps.len());
     for (i, s) in steps.iter().enumerate() {
-        let hand = scene.robot.forward_kinematics(&s.q, &plan.base, &mut kin);
+        let hand = problem.robot.forward_kinematics(&s.q, &plan.base, &mut kin);
         hands.push(hand);
         match grasps.grasps.get(s.grasp) {
             None => fail(
@@ -173,7 +176,7 @@ pub fn validate(scene: &Scene, grasps: &GraspSet, plan: &Plan, opts: &Validation
                 format!("grasp {} of a set of {}", s.grasp, grasps.grasps.len()),
             ),
             Some(g) => {
-                let want = scene.object.task_frame(&s.rho, &mut obj) * g;
+                let want = problem.object.task_frame(&s.rho, &mut obj) * g;
                 let (dt, da) = pose_distance(&hand, &want);
                 if dt > opts.pose_tolerance || da > opts.pose_tolerance {
                     fail(
@@ -187,8 +190,8 @@ pub fn validate(scene: &Scene, grasps: &GraspSet, plan: &Plan, opts: &Validation
                 }
             }
         }
-        if !scene.robot.tree.within_limits(&s.q) {
-            let bad: Vec<String> = scene
+        if !problem.robot.tree.within_limits(&s.q) {
+            let bad: Vec<String> = problem
                 .robot
                 .tree
                 .active
@@ -206,12 +209,22 @@ pub fn validate(scene: &Scene, grasps: &GraspSet, plan: &Plan, opts: &Validation
                 fail(i, FailureKind::JointLimits, bad.join("; "));
             }
         }
-        let r = scene.world.report(&plan.base, &s.q, &s.rho, &mut cd);
+        let r = problem.world.report(&plan.base, &s.q, &s.rho, &mut cd);
         if let Some(c) = r.contacts.first() {
             fail(
                 i,
                 FailureKind::Collision,
                 format!("`{}` touches `{}` ({:.4} m)", c.a, c.b, c.distance),
+            );
+        }
+        if let Some(c) = problem.world.object_report(&s.rho, &mut cd).first() {
+            fail(
+                i,
+                FailureKind::ObjectCollision,
+                format!(
+                    "the object's link `{}` touches obstacle `{}` ({:.4} m)",
+                    c.a, c.b, c.distance
+                ),
             );
         }
     }
@@ -263,6 +276,7 @@ pub fn validate(scene: &Scene, grasps: &GraspSet, plan: &Plan, opts: &Validation
         let n = (span / opts.edge_resolution).ceil() as usize;
         let mut q = vec![0.0; dof];
         let mut rho = vec![0.0; k];
+        let mut object_hit = false;
         for m in 1..n {
             let t = m as Real / n as Real;
             for (v, (x, y)) in q.iter_mut().zip(a.q.iter().zip(&b.q)) {
@@ -271,7 +285,19 @@ pub fn validate(scene: &Scene, grasps: &GraspSet, plan: &Plan, opts: &Validation
             for (v, (x, y)) in rho.iter_mut().zip(a.rho.iter().zip(&b.rho)) {
                 *v = x + t * (y - x);
             }
-            if scene.world.in_collision(&plan.base, &q, &rho, &mut cd) {
+            if !object_hit && problem.world.object_in_collision(&rho, &mut cd) {
+                object_hit = true;
+                fail(
+                    i,
+                    FailureKind::ObjectCollision,
+                    format!(
+                        "the object touches an obstacle between steps {} and {i}, at {:.0}% of the edge",
+                        i - 1,
+                        100.0 * t
+                    ),
+                );
+            }
+            if problem.world.in_collision(&plan.base, &q, &rho, &mut cd) {
                 fail(
                     i,
                     FailureKind::EdgeCollision,

@@ -1,10 +1,12 @@
 //! Experiments over base placements (paper Section VI): many placements × planners, in
 //! parallel, deterministic per trial; records; Tables I and II; the ranking of placements.
 //!
-//! Entry points: [`ExperimentOptions`] → [`placements`] (random or grid over the scene's
-//! `[placement]` region) → [`run`] (trials in parallel with rayon, each record handed to a
+//! Entry points: [`ExperimentOptions`] (with its [`PlacementRegion`]) → [`placements`]
+//! (random or grid over the region) → [`run`] (trials in parallel with rayon, each record handed to a
 //! sink as its trial finishes, finished trials skipped for a resume) → [`Record`]s →
-//! [`Summary::new`] (Table I and II) and [`rank_placements`] (where to stand).
+//! [`Summary::new`] (Table I and II) and [`rank_placements`] (where to stand); an
+//! experiment folder with [`identity`], [`RecordStore`] and [`run_stored`] (records
+//! streamed as trials finish, resumable).
 //!
 //! A trial's seed is derived from (experiment seed, trial index), so the records do not
 //! depend on the thread count; wall-clock times naturally do, and so does any outcome decided
@@ -16,13 +18,56 @@ use rand::Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+mod store;
+pub use store::{FILES, RecordStore, identity, read_records, run_stored};
+
 use crate::error::{Error, Result};
 use crate::grasp::{GraspSet, Progress};
 use crate::math::Real;
 use crate::planning::{
-    PlanRequest, PlannerKind, PlannerOptions, Termination, ValidationOptions, plan, validate,
+    PlanRequest, PlannerKind, PlannerSettings, Termination, ValidationOptions, plan, validate,
 };
-use crate::scene::Scene;
+use crate::problem::Problem;
+use crate::rng::{Stream, stream};
+
+/// The region of base placements, as offsets from the nominal base pose: x and y in the
+/// world (m), yaw about world z (rad). The scene's `[placement]` section.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlacementRegion {
+    /// [-0.25, 0.25]
+    pub x: [Real; 2],
+    /// [-0.25, 0.25]
+    pub y: [Real; 2],
+    /// [-0.5, 0.5]
+    pub yaw: [Real; 2],
+}
+
+impl Default for PlacementRegion {
+    fn default() -> Self {
+        PlacementRegion {
+            x: [-0.25, 0.25],
+            y: [-0.25, 0.25],
+            yaw: [-0.5, 0.5],
+        }
+    }
+}
+
+impl PlacementRegion {
+    /// Refuses non-finite bounds and a lower bound above its upper.
+    pub fn validate(&self) -> Result<()> {
+        for (axis, r) in [("x", self.x), ("y", self.y), ("yaw", self.yaw)] {
+            crate::error::check_finite("<placement>", axis, &r)?;
+            if r[0] > r[1] {
+                return Err(Error::Invalid {
+                    what: format!("placement.{axis}"),
+                    message: format!("lower {} exceeds upper {}", r[0], r[1]),
+                });
+            }
+        }
+        Ok(())
+    }
+}
 
 /// How placements are drawn from the region.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -52,6 +97,8 @@ pub struct ExperimentOptions {
     pub time_limit: Real,
     /// [none] Expansion limit per planner per trial (deterministic budgets).
     pub max_expansions: Option<usize>,
+    /// [the default region] Where the base is placed (a scene's `[placement]`).
+    pub region: PlacementRegion,
 }
 
 impl Default for ExperimentOptions {
@@ -64,6 +111,7 @@ impl Default for ExperimentOptions {
             seed: 0,
             time_limit: 2.0,
             max_expansions: None,
+            region: PlacementRegion::default(),
         }
     }
 }
@@ -92,6 +140,7 @@ impl ExperimentOptions {
         if self.planners.is_empty() {
             return bad("planners", "name at least one planner".into());
         }
+        self.region.validate()?;
         if !self.time_limit.is_finite() || self.time_limit < 0.0 {
             return bad(
                 "time_limit",
@@ -122,10 +171,11 @@ pub struct Placement {
     pub yaw: Real,
 }
 
-/// The placements of an experiment, in trial order: the scene's `[placement]` region (offsets
-/// from the nominal base) sampled at random (a stream per trial) or on a grid.
-pub fn placements(scene: &Scene, opts: &ExperimentOptions) -> Vec<Placement> {
-    let r = &scene.spec.placement;
+/// The placements of an experiment, in trial order: the options' region (offsets from the
+/// nominal base) sampled at random (a stream per trial) or on a grid.
+pub fn placements(problem: &Problem, opts: &ExperimentOptions) -> Vec<Placement> {
+    let r = &opts.region;
+    let scene = problem;
     let t = scene.base_pose.translation.vector;
     let yaw0 = scene.base_pose.rotation.euler_angles().2;
     let at = |trial, dx: Real, dy: Real, dw: Real| Placement {
@@ -137,7 +187,7 @@ pub fn placements(scene: &Scene, opts: &ExperimentOptions) -> Vec<Placement> {
     match opts.sampling {
         Sampling::Random => (0..opts.trials)
             .map(|i| {
-                let mut rng = crate::grasp::stream(opts.seed, 0x5eed_91ace, i as u64);
+                let mut rng = stream(opts.seed, Stream::Placement { trial: i });
                 let u = |rng: &mut rand_pcg::Pcg64Mcg, lo: Real, hi: Real| {
                     if hi > lo {
                         rng.random_range(lo..=hi)
@@ -187,7 +237,7 @@ pub struct Record {
     pub y: Real,
     pub yaw: Real,
     pub planner: PlannerKind,
-    /// "solved", "no_solution", "timeout" or "invalid_start".
+    /// "solved", "no_solution", "timeout", "invalid_start" or "invalid_task".
     pub status: String,
     pub reason: String,
     pub seconds: Real,
@@ -217,13 +267,14 @@ impl Record {
 /// Runs every planner at one placement (with the trial's own seed); solved plans are
 /// validated, and a plan the validator rejects is recorded as a failure saying so.
 pub fn run_trial(
-    scene: &Scene,
+    problem: &Problem,
     grasps: &GraspSet,
     p: &Placement,
     opts: &ExperimentOptions,
-    planner_opts: &PlannerOptions,
+    planner_opts: &PlannerSettings,
 ) -> Result<Vec<Record>> {
-    let seed = crate::grasp::stream(opts.seed, 0x7121a1, p.trial as u64).random::<u64>();
+    let scene = problem;
+    let seed = stream(opts.seed, Stream::TrialSeed { trial: p.trial }).random::<u64>();
     let mut out = Vec::with_capacity(opts.planners.len());
     for &kind in &opts.planners {
         let mut o = planner_opts.clone();
@@ -233,7 +284,7 @@ pub fn run_trial(
             planner: kind,
             base: Some(scene.placed_base(p.x, p.y, p.yaw)),
             seed,
-            options: o,
+            settings: o,
         };
         let plan_ = plan(scene, grasps, &req, &Termination::new(None, None))?;
         let mut status = plan_.status.name();
@@ -243,7 +294,7 @@ pub fn run_trial(
                 scene,
                 grasps,
                 &plan_,
-                &ValidationOptions::from(&req.options),
+                &ValidationOptions::from(&req.settings),
             );
             if !r.is_valid() {
                 status = "no_solution";
@@ -276,17 +327,19 @@ pub fn run_trial(
 }
 
 /// Runs the trials not in `done`, in parallel (the current rayon pool). `sink` gets each
-/// trial's records as the trial finishes (any order); the returned records are in trial
-/// order. `progress` counts trials.
+/// trial's records as the trial finishes (any order); an error from it (a records file
+/// that cannot be written) stops the run and is returned. The returned records are in
+/// trial order. `progress` counts trials.
 pub fn run(
-    scene: &Scene,
+    problem: &Problem,
     grasps: &GraspSet,
     opts: &ExperimentOptions,
-    planner_opts: &PlannerOptions,
+    planner_opts: &PlannerSettings,
     done: &HashSet<usize>,
-    sink: &(dyn Fn(&[Record]) + Sync),
+    sink: &(dyn Fn(&[Record]) -> Result<()> + Sync),
     progress: &dyn Progress,
 ) -> Result<Vec<Record>> {
+    let scene = problem;
     opts.validate()?;
     planner_opts.validate(scene.robot.dof())?;
     let all = placements(scene, opts);
@@ -299,7 +352,7 @@ pub fn run(
         .collect();
     if blocked.len() == all.len() {
         return Err(Error::Invalid {
-            what: format!("placement region of {}", scene.path.display()),
+            what: format!("placement region of `{}`", scene.name),
             message: format!(
                 "every one of the {} placements puts the robot inside something (e.g. {}); move the nominal base or the [placement] region",
                 all.len(),
@@ -316,7 +369,7 @@ pub fn run(
         .par_iter()
         .map(|p| {
             let r = run_trial(scene, grasps, p, opts, planner_opts)?;
-            sink(&r);
+            sink(&r)?;
             progress.advance(1);
             Ok(r)
         })
@@ -381,7 +434,8 @@ fn paper_figures(scene: &str, planner: PlannerKind) -> Option<(Real, Real, Real)
 }
 
 impl Summary {
-    pub fn new(scene: &Scene, grasps: &GraspSet, records: &[Record]) -> Summary {
+    pub fn new(problem: &Problem, grasps: &GraspSet, records: &[Record]) -> Summary {
+        let scene = problem;
         let mut by: BTreeMap<PlannerKind, Vec<&Record>> = BTreeMap::new();
         for r in records {
             by.entry(r.planner).or_default().push(r);

@@ -1,0 +1,58 @@
+//! Writing output files safely. Entry point: [`write_atomic`].
+//!
+//! Every file cage writes (plans, grasp sets, experiment summaries and identities,
+//! pictures) goes through [`write_atomic`]: the bytes go to a temporary file beside the
+//! target, which is then renamed over it, so a crash or a full disk never leaves half a
+//! file where a good one was. (Experiment records are appended line by line instead, and
+//! flushed per record: see `crate::experiment::RecordStore`.)
+
+use std::io::Write;
+use std::path::Path;
+
+use crate::error::{Error, Result};
+
+/// Writes `bytes` to `path` through a temporary file in the same folder and a rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "out".into());
+    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+    let write = || -> std::io::Result<()> {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        drop(f);
+        std::fs::rename(&tmp, path)
+    };
+    write().map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        Error::io(path, e)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn replaces_whole_file_and_leaves_no_temporary() {
+        let dir = std::env::temp_dir().join(format!("cage-io-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("a.txt");
+        write_atomic(&p, b"first version, long").unwrap();
+        write_atomic(&p, b"second").unwrap();
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), "second");
+        let left: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
+        assert_eq!(left.len(), 1, "a temporary file was left behind");
+        // A folder that does not exist: an error naming the target, nothing created.
+        let bad = dir.join("missing").join("b.txt");
+        let e = write_atomic(&bad, b"x").unwrap_err().to_string();
+        assert!(e.contains("b.txt"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

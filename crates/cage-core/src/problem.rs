@@ -1,0 +1,339 @@
+//! The planning problem: a robot where it stands, an articulated object, obstacles and the
+//! task, with the collision world and IK solver built from them.
+//!
+//! Entry points: [`Problem::builder`] → [`ProblemBuilder`] (`robot`, `object`,
+//! `obstacle`, `task`, `build`), [`Problem::ik`], [`Problem::levels`] (the object path at
+//! the task's step), [`Problem::task_collision`] (does the object itself hit an obstacle
+//! along the task?), [`Problem::placed_base`], [`Problem::grasp_in_world`].
+//!
+//! Every algorithm (grasp generation, the planners, the validator, experiments, pictures)
+//! takes `&Problem` plus its own settings. Scene files are one way to build a problem
+//! (`crate::scene`, at the edge); code is another:
+//!
+//! ```no_run
+//! # use cage_core::{problem::Problem, model::{RobotModel, RobotOptions}, object::ArticulatedObject};
+//! # use cage_core::collision::Obstacle;
+//! # fn main() -> cage_core::Result<()> {
+//! let robot = RobotModel::from_urdf_file("arm.urdf", &RobotOptions {
+//!     base_link: "base".into(), tip_link: "grasp".into(), ..Default::default() })?;
+//! let door = ArticulatedObject::from_urdf_file("door.urdf", &["hinge".into()], "handle",
+//!     cage_core::Pose::identity(), &Default::default())?;
+//! let problem = Problem::builder("door")
+//!     .robot(robot, cage_core::Pose::identity())
+//!     .object(door)
+//!     .obstacle(Obstacle::cuboid("table", cage_core::Pose::identity(), [1.0, 1.0, 0.1])?)
+//!     .task(vec![0.0], vec![1.2], 0.05)
+//!     .build()?;
+//! # Ok(()) }
+//! ```
+
+use std::sync::{Arc, OnceLock};
+
+use serde::Serialize;
+
+use crate::collision::{CollisionOptions, CollisionWorld, Contact, Obstacle};
+use crate::error::{Error, Result, check_range};
+use crate::ik::{Ik, IkOptions};
+use crate::math::{Pose, Real, pose_from_xyz_rpy};
+use crate::model::{KinData, RobotModel};
+use crate::object::ArticulatedObject;
+
+/// Where along the task the object itself runs into an obstacle.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TaskCollision {
+    /// The object configuration of the first contact found (from the start).
+    pub rho: Vec<Real>,
+    /// The object link.
+    pub object_link: String,
+    /// The obstacle.
+    pub obstacle: String,
+    /// Signed distance (m; negative: penetration).
+    pub distance: Real,
+}
+
+impl std::fmt::Display for TaskCollision {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "the object's link `{}` runs into obstacle `{}` at rho = {} ({:.3} m deep)",
+            self.object_link,
+            self.obstacle,
+            crate::planning::fmt_rho(&self.rho),
+            (-self.distance).max(0.0)
+        )
+    }
+}
+
+/// A robot, an object, obstacles and a task: what every algorithm plans for.
+///
+/// Immutable once built and cheap to share (models behind `Arc`); scratch space is per
+/// thread (`world.data()`, `robot.data()`).
+#[derive(Debug, Clone)]
+pub struct Problem {
+    /// Used in messages, files and figures.
+    pub name: String,
+    pub robot: Arc<RobotModel>,
+    pub object: Arc<ArticulatedObject>,
+    pub world: Arc<CollisionWorld>,
+    /// Nominal pose of the robot's base link in the world.
+    pub base_pose: Pose,
+    /// Home configuration (the arm's rest; IK seeds start here).
+    pub home: Vec<Real>,
+    /// Object configuration at the start and the goal of the task.
+    pub start: Vec<Real>,
+    pub goal: Vec<Real>,
+    /// Path step of the discrete planners (rad or m per step).
+    pub step: Real,
+    /// The IK solver's options (the planners derive their local solvers from them).
+    pub ik_options: IkOptions,
+    ik: Option<Arc<Ik>>,
+    task_collision: Arc<OnceLock<Option<TaskCollision>>>,
+}
+
+impl Problem {
+    /// A builder; every part but the obstacles, the home configuration and the options is
+    /// required.
+    pub fn builder(name: impl Into<String>) -> ProblemBuilder {
+        ProblemBuilder {
+            name: name.into(),
+            robot: None,
+            base_pose: Pose::identity(),
+            home: None,
+            object: None,
+            obstacles: Vec::new(),
+            task: None,
+            collision: CollisionOptions::default(),
+            ik: IkOptions::default(),
+        }
+    }
+
+    /// The IK solver, or an error when the arm is too short for full-pose IK.
+    pub fn ik(&self) -> Result<&Arc<Ik>> {
+        self.ik.as_ref().ok_or_else(|| {
+            crate::error::needs_six_joints(
+                &self.robot.tree.source,
+                &self.robot.tree.name,
+                self.robot.dof(),
+            )
+        })
+    }
+
+    /// A base placement: the robot's base at world `x`, `y` (m) turned to `yaw` (rad) about
+    /// world z, keeping the nominal base's height, roll and pitch.
+    pub fn placed_base(&self, x: Real, y: Real, yaw: Real) -> Pose {
+        let z = self.base_pose.translation.vector.z;
+        let (r, p, _) = self.base_pose.rotation.euler_angles();
+        pose_from_xyz_rpy([x, y, z], [r, p, yaw])
+    }
+
+    /// The world pose of a grasp `g` (tip frame in the handle frame) at object configuration `rho`.
+    pub fn grasp_in_world(&self, g: &Pose, rho: &[Real], data: &mut KinData) -> Pose {
+        self.object.task_frame(rho, data) * g
+    }
+
+    /// The object path at the task's step, start to goal (both exact).
+    pub fn levels(&self) -> Vec<Vec<Real>> {
+        path_at_step(&self.start, &self.goal, self.step)
+    }
+
+    /// The object against the obstacles along the straight task path, checked at every
+    /// `resolution` (rad or m) of its joints: the first contact, if any. Computed once per
+    /// problem at 0.01 (the planners' default edge resolution), whatever the base placement.
+    pub fn task_collision(&self) -> Option<&TaskCollision> {
+        self.task_collision
+            .get_or_init(|| self.task_collision_at(0.01))
+            .as_ref()
+    }
+
+    /// As [`Problem::task_collision`] at a given resolution (not cached).
+    pub fn task_collision_at(&self, resolution: Real) -> Option<TaskCollision> {
+        let mut cd = self.world.data();
+        path_at_step(&self.start, &self.goal, resolution.max(1e-4))
+            .into_iter()
+            .find_map(|rho| {
+                let c: Contact = self.world.object_report(&rho, &mut cd).into_iter().next()?;
+                Some(TaskCollision {
+                    rho,
+                    object_link: c.a,
+                    obstacle: c.b,
+                    distance: c.distance,
+                })
+            })
+    }
+
+    /// An upper bound on the arm's reach: the sum of distances between successive joint
+    /// origins along the chain, from the first planned joint to the tip.
+    pub fn chain_length(&self) -> Real {
+        let robot = &self.robot;
+        let mut data = robot.data();
+        let q: Vec<Real> = robot
+            .tree
+            .limits()
+            .iter()
+            .map(|(lo, hi)| 0.0_f64.clamp(*lo, *hi))
+            .collect();
+        robot.forward_kinematics(&q, &Pose::identity(), &mut data);
+        let mut pts: Vec<_> = robot
+            .tree
+            .active
+            .iter()
+            .map(|j| data.poses[j.link].translation.vector)
+            .collect();
+        pts.push(data.poses[robot.tip].translation.vector);
+        pts.windows(2).map(|w| (w[1] - w[0]).norm()).sum()
+    }
+}
+
+/// Points from `start` to `goal` no more than `step` apart in any joint (both ends exact).
+pub(crate) fn path_at_step(start: &[Real], goal: &[Real], step: Real) -> Vec<Vec<Real>> {
+    let span = start
+        .iter()
+        .zip(goal)
+        .map(|(a, b)| (b - a).abs())
+        .fold(0.0, Real::max);
+    let n = ((span / step) - 1e-9).ceil().max(1.0) as usize;
+    (0..=n)
+        .map(|i| {
+            if i == n {
+                return goal.to_vec();
+            }
+            let t = i as Real / n as Real;
+            start.iter().zip(goal).map(|(a, b)| a + t * (b - a)).collect()
+        })
+        .collect()
+}
+
+/// Builds a [`Problem`] in code (see the module example).
+#[derive(Debug, Clone)]
+pub struct ProblemBuilder {
+    name: String,
+    robot: Option<Arc<RobotModel>>,
+    base_pose: Pose,
+    home: Option<Vec<Real>>,
+    object: Option<Arc<ArticulatedObject>>,
+    obstacles: Vec<Obstacle>,
+    task: Option<(Vec<Real>, Vec<Real>, Real)>,
+    collision: CollisionOptions,
+    ik: IkOptions,
+}
+
+impl ProblemBuilder {
+    /// The robot and the pose of its base link in the world.
+    pub fn robot(mut self, robot: impl Into<Arc<RobotModel>>, base_pose: Pose) -> Self {
+        self.robot = Some(robot.into());
+        self.base_pose = base_pose;
+        self
+    }
+
+    /// The home configuration (default: zeros clamped into the joint limits).
+    pub fn home(mut self, q: Vec<Real>) -> Self {
+        self.home = Some(q);
+        self
+    }
+
+    /// The articulated object (its pose in the world is part of it).
+    pub fn object(mut self, object: impl Into<Arc<ArticulatedObject>>) -> Self {
+        self.object = Some(object.into());
+        self
+    }
+
+    /// One more static obstacle.
+    pub fn obstacle(mut self, o: Obstacle) -> Self {
+        self.obstacles.push(o);
+        self
+    }
+
+    /// More static obstacles.
+    pub fn obstacles(mut self, o: impl IntoIterator<Item = Obstacle>) -> Self {
+        self.obstacles.extend(o);
+        self
+    }
+
+    /// Move the object from `start` to `goal`; `step` is the discrete planners' path step.
+    pub fn task(mut self, start: Vec<Real>, goal: Vec<Real>, step: Real) -> Self {
+        self.task = Some((start, goal, step));
+        self
+    }
+
+    /// Collision margin, allowed pairs, allowed-collision-matrix samples.
+    pub fn collision(mut self, opts: CollisionOptions) -> Self {
+        self.collision = opts;
+        self
+    }
+
+    /// IK solver options (default: [`IkOptions::default`]).
+    pub fn ik(mut self, opts: IkOptions) -> Self {
+        self.ik = opts;
+        self
+    }
+
+    /// Checks every part and builds the collision world and the IK solver. Errors name the
+    /// element (`task.start`, `robot.home`, `obstacles`, ...) and the value.
+    pub fn build(self) -> Result<Problem> {
+        let missing = |what: &str| Error::Invalid {
+            what: format!("problem `{}`", self.name),
+            message: format!("has no {what}; give it with `.{what}(...)`"),
+        };
+        let robot = self.robot.clone().ok_or_else(|| missing("robot"))?;
+        let object = self.object.clone().ok_or_else(|| missing("object"))?;
+        let (start, goal, step) = self.task.clone().ok_or_else(|| missing("task"))?;
+        let home = match self.home {
+            Some(h) => {
+                robot.tree.check_q(&h, "robot.home")?;
+                h
+            }
+            None => robot
+                .tree
+                .limits()
+                .iter()
+                .map(|(lo, hi)| 0.0_f64.clamp(*lo, *hi))
+                .collect(),
+        };
+        if self
+            .base_pose
+            .to_homogeneous()
+            .iter()
+            .any(|v| !v.is_finite())
+        {
+            return Err(Error::Invalid {
+                what: "robot.base_pose".into(),
+                message: "has a non-finite value".into(),
+            });
+        }
+        object.check_rho(&start, "task.start")?;
+        object.check_rho(&goal, "task.goal")?;
+        check_range("<problem>", "task.step", step, 1e-6, 10.0)?;
+        let mut names = std::collections::HashSet::new();
+        for o in &self.obstacles {
+            if !names.insert(o.name.as_str()) {
+                return Err(Error::Invalid {
+                    what: "obstacles".into(),
+                    message: format!("name `{}` is used twice", o.name),
+                });
+            }
+        }
+        let world = CollisionWorld::new(robot, object, self.obstacles, &self.collision)?;
+        let robot = world.robot.clone();
+        let object = world.object.clone();
+        self.ik.validate()?;
+        let ik = if robot.dof() >= 6 {
+            Some(Arc::new(Ik::new(robot.clone(), &self.ik)?))
+        } else {
+            None
+        };
+        Ok(Problem {
+            name: self.name,
+            robot,
+            object,
+            world: Arc::new(world),
+            base_pose: self.base_pose,
+            home,
+            start,
+            goal,
+            step,
+            ik_options: self.ik,
+            ik,
+            task_collision: Arc::new(OnceLock::new()),
+        })
+    }
+}
