@@ -55,7 +55,7 @@ fn caging(c: &mut Criterion) {
         g.bench_function(name, |b| {
             b.iter(|| {
                 black_box(
-                    GraspSet::generate(&s, &s.spec.grasps, 7, &NoProgress)
+                    GraspSet::generate(&s, &s.seed_grasp, &s.grasps, 7, &NoProgress)
                         .unwrap()
                         .grasps
                         .len(),

@@ -192,7 +192,7 @@ fn generated_sets_are_non_empty_and_every_grasp_repasses_its_tests() {
     for name in SCENES {
         let s = scene(name);
         let opts = small();
-        let set = GraspSet::generate(&s, &opts, 5, &NoProgress).unwrap();
+        let set = GraspSet::generate(&s, &s.seed_grasp, &opts, 5, &NoProgress).unwrap();
         println!("{name}: {:?}", set.stats);
         assert!(
             set.grasps.len() >= 40 && !set.contact.is_empty(),
@@ -256,7 +256,7 @@ fn same_seed_same_bytes_on_one_and_two_threads() {
             .num_threads(threads)
             .build()
             .unwrap();
-        pool.install(|| GraspSet::generate(&s, &small(), 11, &NoProgress).unwrap())
+        pool.install(|| GraspSet::generate(&s, &s.seed_grasp, &small(), 11, &NoProgress).unwrap())
             .to_json(&s)
     };
     let (one, two) = (run(1), run(2));
@@ -265,7 +265,7 @@ fn same_seed_same_bytes_on_one_and_two_threads() {
 }
 
 fn pool_free(s: &Scene, seed: u64) -> String {
-    GraspSet::generate(s, &small(), seed, &NoProgress)
+    GraspSet::generate(s, &s.seed_grasp, &small(), seed, &NoProgress)
         .unwrap()
         .to_json(s)
 }
@@ -273,7 +273,7 @@ fn pool_free(s: &Scene, seed: u64) -> String {
 #[test]
 fn files_round_trip_and_stale_ones_are_refused() {
     let s = scene("puma-cupboard");
-    let set = GraspSet::generate(&s, &small(), 3, &NoProgress).unwrap();
+    let set = GraspSet::generate(&s, &s.seed_grasp, &small(), 3, &NoProgress).unwrap();
     let dir = std::env::temp_dir().join(format!("cage-grasps-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let p = dir.join("g.json");
@@ -292,7 +292,7 @@ fn files_round_trip_and_stale_ones_are_refused() {
     let other = scene("manus-door");
     let e = GraspSet::load(&other, &p).unwrap_err().to_string();
     assert!(
-        e.contains("other hand or object geometry") && e.contains("cage grasps"),
+        e.contains("other hand or object geometry") && e.contains("generate a new set"),
         "{e}"
     );
     // A damaged file.
@@ -312,20 +312,22 @@ fn a_seed_grasp_that_collides_or_does_not_cage_is_refused() {
     s.seed_grasp = Pose::translation(0.0, 0.0, 0.0)
         * Pose::translation(0.012, 0.0, 0.0)
         * scene("puma-cupboard").seed_grasp;
-    let e = GraspSet::generate(&s, &small(), 1, &NoProgress)
+    let e = GraspSet::generate(&s, &s.seed_grasp, &small(), 1, &NoProgress)
         .unwrap_err()
         .to_string();
     assert!(e.contains("collides") && e.contains("m into"), "{e}");
     s.seed_grasp = scene("puma-cupboard").seed_grasp * Pose::translation(0.0, 0.0, -0.10);
-    let e = GraspSet::generate(&s, &small(), 1, &NoProgress)
+    let e = GraspSet::generate(&s, &s.seed_grasp, &small(), 1, &NoProgress)
         .unwrap_err()
         .to_string();
     assert!(
         e.contains("does not cage") && e.contains("escapes along"),
         "{e}"
     );
+    let puma = scene("puma-cupboard");
     let e = GraspSet::generate(
-        &scene("puma-cupboard"),
+        &puma,
+        &puma.seed_grasp,
         &GraspOptions {
             step: 0.0,
             ..small()
@@ -344,11 +346,11 @@ fn a_seed_grasp_that_collides_or_does_not_cage_is_refused() {
 fn bundled_grasp_files_are_up_to_date_and_reproducible() {
     for name in SCENES {
         let s = scene(name);
-        let path = GraspSet::cache_path(&s);
+        let path = s.grasp_cache_path();
         let set = GraspSet::load(&s, &path)
             .unwrap_or_else(|e| panic!("{name}: {e} (run `cage grasps --force` on the scene)"));
         assert!(
-            set.made_with(&s.spec.grasps, 0),
+            set.made_with(&s.grasps, 0),
             "{name}: made with other options"
         );
         assert!(
@@ -359,11 +361,11 @@ fn bundled_grasp_files_are_up_to_date_and_reproducible() {
         );
     }
     let s = scene("manus-door");
-    let again = GraspSet::generate(&s, &s.spec.grasps, 0, &NoProgress)
+    let again = GraspSet::generate(&s, &s.seed_grasp, &s.grasps, 0, &NoProgress)
         .unwrap()
         .to_json(&s);
     assert_eq!(
         again,
-        std::fs::read_to_string(GraspSet::cache_path(&s)).unwrap()
+        std::fs::read_to_string(s.grasp_cache_path()).unwrap()
     );
 }

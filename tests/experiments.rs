@@ -5,17 +5,18 @@ mod common;
 
 use std::collections::HashSet;
 
+use cage::experiment::PlacementRegion;
 use cage::experiment::{
     ExperimentOptions, Record, Sampling, Summary, placements, rank_placements, run,
 };
 use cage::grasp::{GraspSet, NoProgress};
 use cage::planning::PlannerKind;
-use cage::scene::{PlacementSpec, Scene, SceneOptions};
+use cage::scene::{Scene, SceneOptions};
 use common::{SCENES, scene_path};
 
 fn scene(name: &str) -> (Scene, GraspSet) {
     let s = Scene::load(scene_path(name), &SceneOptions::default()).unwrap();
-    let g = GraspSet::load(&s, &GraspSet::cache_path(&s)).unwrap();
+    let g = GraspSet::load(&s, &s.grasp_cache_path()).unwrap();
     (s, g)
 }
 
@@ -31,7 +32,11 @@ fn grid(n: [usize; 3], budget: usize) -> ExperimentOptions {
 }
 
 fn go(s: &Scene, g: &GraspSet, o: &ExperimentOptions, done: &HashSet<usize>) -> Vec<Record> {
-    run(s, g, o, &s.spec.planner, done, &|_| {}, &NoProgress).unwrap()
+    let o = ExperimentOptions {
+        region: s.placement.clone(),
+        ..o.clone()
+    };
+    run(s, g, &o, &s.planner, done, &|_| Ok(()), &NoProgress).unwrap()
 }
 
 fn successes(r: &[Record], k: PlannerKind) -> HashSet<usize> {
@@ -196,9 +201,9 @@ fn bad_experiments_are_refused_with_the_reason() {
         &s,
         &g,
         &zero,
-        &s.spec.planner,
+        &s.planner,
         &HashSet::new(),
-        &|_| {},
+        &|_| Ok(()),
         &NoProgress,
     );
     assert!(e.unwrap_err().to_string().contains("at least 1"));
@@ -210,26 +215,29 @@ fn bad_experiments_are_refused_with_the_reason() {
         &s,
         &g,
         &none,
-        &s.spec.planner,
+        &s.planner,
         &HashSet::new(),
-        &|_| {},
+        &|_| Ok(()),
         &NoProgress,
     );
     assert!(e.unwrap_err().to_string().contains("planner"));
     // A region entirely inside the counter.
-    s.base_pose = s.placed_base(0.95, 0.0, 0.0);
-    s.spec.placement = PlacementSpec {
-        x: [-0.05, 0.05],
-        y: [-0.05, 0.05],
-        yaw: [0.0, 0.0],
+    s.problem.base_pose = s.placed_base(0.95, 0.0, 0.0);
+    let inside = ExperimentOptions {
+        region: PlacementRegion {
+            x: [-0.05, 0.05],
+            y: [-0.05, 0.05],
+            yaw: [0.0, 0.0],
+        },
+        ..grid([2, 2, 1], 10)
     };
     let e = run(
         &s,
         &g,
-        &grid([2, 2, 1], 10),
-        &s.spec.planner,
+        &inside,
+        &s.planner,
         &HashSet::new(),
-        &|_| {},
+        &|_| Ok(()),
         &NoProgress,
     )
     .unwrap_err()

@@ -17,7 +17,7 @@ use rayon::prelude::*;
 
 fn scene(name: &str) -> (Scene, GraspSet) {
     let s = Scene::load(scene_path(name), &SceneOptions::default()).unwrap();
-    let g = GraspSet::load(&s, &GraspSet::cache_path(&s)).unwrap();
+    let g = GraspSet::load(&s, &s.grasp_cache_path()).unwrap();
     (s, g)
 }
 
@@ -25,16 +25,16 @@ fn scene(name: &str) -> (Scene, GraspSet) {
 type Xyw = (f64, f64, f64);
 
 fn run(s: &Scene, g: &GraspSet, kind: PlannerKind, base: Option<Xyw>) -> Plan {
-    let mut req = PlanRequest::new(kind, &s.spec.planner);
+    let mut req = PlanRequest::new(kind, &s.planner);
     req.base = base.map(|(x, y, w)| s.placed_base(x, y, w));
-    req.options.time_limit = 30.0;
+    req.settings.time_limit = 30.0;
     plan(s, g, &req, &Termination::new(None, None)).unwrap()
 }
 
 /// Solved, and the validator (with the planner's bounds) finds nothing wrong.
 fn assert_valid(s: &Scene, g: &GraspSet, p: &Plan, what: &str) {
     assert!(p.status.is_solved(), "{what}: {:?}", p.status);
-    let r = validate(s, g, p, &ValidationOptions::from(&s.spec.planner));
+    let r = validate(s, g, p, &ValidationOptions::from(&s.planner));
     assert!(r.is_valid(), "{what}: {r}");
     assert_eq!(p.steps.first().unwrap().rho, s.start, "{what}");
     assert_eq!(p.steps.last().unwrap().rho, s.goal, "{what}");
@@ -123,8 +123,9 @@ fn scene_with(name: &str, extra: &str, tag: &str) -> Scene {
 }
 
 #[test]
-fn a_blocked_door_is_no_solution_within_bounded_time() {
-    // A post where the Manus door's lever passes at about 25 degrees.
+fn a_post_in_the_doors_swing_is_an_invalid_task_naming_the_pair() {
+    // A post where the Manus door's lever passes at about 25 degrees: the door itself runs
+    // into it, so no robot placement can do the task.
     let (s0, g) = scene("manus-door");
     let mut obj = s0.object.data();
     let handle = s0.object.task_frame(&[0.45], &mut obj).translation.vector;
@@ -137,17 +138,39 @@ fn a_blocked_door_is_no_solution_within_bounded_time() {
         geometry_hash: cage::grasp::geometry_hash(&s),
         ..g
     };
+    // `cage check`'s report says so.
+    let c = s
+        .check()
+        .task
+        .collision
+        .expect("the check sees the door hit the post");
+    assert_eq!(c.obstacle, "post");
+    assert!(c.rho[0] > 0.0 && c.rho[0] < 0.45, "{c:?}");
     for kind in PlannerKind::ALL {
         let p = run(&s, &g, kind, None);
         match &p.status {
-            PlanStatus::NoSolution { reason } => assert!(!reason.is_empty()),
+            PlanStatus::InvalidTask { reason } => {
+                assert!(
+                    reason.contains("post") && reason.contains("door"),
+                    "{reason}"
+                )
+            }
             other => panic!("{kind}: {other:?}"),
         }
-        assert!(
-            p.stats.seconds < 25.0,
-            "{kind}: ended by its own reasoning, not the 30 s limit"
-        );
+        assert!(p.steps.is_empty());
     }
+    // A plan that is valid without the post fails the validator with it, naming the pair.
+    let (free, g0) = scene("manus-door");
+    let plan = run(&free, &g0, PlannerKind::Discrete, None);
+    assert!(plan.status.is_solved());
+    assert!(validate(&free, &g0, &plan, &ValidationOptions::default()).is_valid());
+    let r = validate(&s, &g, &plan, &ValidationOptions::default());
+    let f = r
+        .failures
+        .iter()
+        .find(|f| f.kind == FailureKind::ObjectCollision)
+        .expect("the validator sees the door hit the post");
+    assert!(f.detail.contains("post"), "{}", f.detail);
 }
 
 #[test]
@@ -173,10 +196,10 @@ fn same_seed_same_plan_on_one_and_two_threads() {
     let (s, g) = scene("manus-door");
     let seeds: Vec<u64> = (0..4).collect();
     let once = |seed: u64| {
-        let mut req = PlanRequest::new(PlannerKind::Randomized, &s.spec.planner);
+        let mut req = PlanRequest::new(PlannerKind::Randomized, &s.planner);
         req.seed = seed;
-        req.options.time_limit = 0.0;
-        req.options.max_expansions = Some(5000);
+        req.settings.time_limit = 0.0;
+        req.settings.max_expansions = Some(5000);
         plan(&s, &g, &req, &Termination::new(None, None)).unwrap()
     };
     let serial: Vec<Plan> = seeds.iter().map(|&k| once(k)).collect();
@@ -207,7 +230,7 @@ fn a_planned_path_tampered_with_fails_validation_at_that_step() {
     let (s, g) = scene("puma-cupboard");
     let p = run(&s, &g, PlannerKind::Discrete, None);
     assert_valid(&s, &g, &p, "puma discrete");
-    let o = ValidationOptions::from(&s.spec.planner);
+    let o = ValidationOptions::from(&s.planner);
     let mut t = p.clone();
     t.steps[10].grasp = (t.steps[10].grasp + 1) % g.grasps.len();
     let r = validate(&s, &g, &t, &o);
@@ -253,18 +276,18 @@ fn bad_input_is_an_error_naming_what_is_wrong() {
     // A grasp file for other geometry is refused.
     let (wam, _) = scene("wam-easy");
     let panda = Scene::load(scene_path("panda-drawer"), &SceneOptions::default()).unwrap();
-    let e = GraspSet::load(&wam, &GraspSet::cache_path(&panda)).unwrap_err();
+    let e = GraspSet::load(&wam, &panda.grasp_cache_path()).unwrap_err();
     assert!(
         e.to_string().contains("other hand or object geometry"),
         "{e}"
     );
     // Options out of range, and a non-finite base.
     let (s, g) = scene("panda-drawer");
-    let mut req = PlanRequest::new(PlannerKind::Discrete, &s.spec.planner);
-    req.options.epsilon2 = -1.0;
+    let mut req = PlanRequest::new(PlannerKind::Discrete, &s.planner);
+    req.settings.bounds.epsilon2 = -1.0;
     let e = plan(&s, &g, &req, &Termination::new(None, None)).unwrap_err();
     assert!(e.to_string().contains("epsilon2"), "{e}");
-    let mut req = PlanRequest::new(PlannerKind::Discrete, &s.spec.planner);
+    let mut req = PlanRequest::new(PlannerKind::Discrete, &s.planner);
     req.base = Some(s.placed_base(f64::NAN, 0.0, 0.0));
     let e = plan(&s, &g, &req, &Termination::new(None, None)).unwrap_err();
     assert!(e.to_string().contains("base"), "{e}");
@@ -282,11 +305,11 @@ fn a_cancelled_or_exhausted_budget_is_a_timeout() {
     let term = Termination::new(None, None);
     term.cancel
         .store(true, std::sync::atomic::Ordering::Relaxed);
-    let req = PlanRequest::new(PlannerKind::Randomized, &s.spec.planner);
+    let req = PlanRequest::new(PlannerKind::Randomized, &s.planner);
     let p = plan(&s, &g, &req, &term).unwrap();
     assert!(matches!(&p.status, PlanStatus::Timeout { reason } if reason.contains("cancelled")));
-    let mut req = PlanRequest::new(PlannerKind::Discrete, &s.spec.planner);
-    req.options.max_expansions = Some(3);
+    let mut req = PlanRequest::new(PlannerKind::Discrete, &s.planner);
+    req.settings.max_expansions = Some(3);
     let p = plan(&s, &g, &req, &Termination::new(None, None)).unwrap();
     assert!(
         matches!(&p.status, PlanStatus::Timeout { reason } if reason.contains("expansion limit of 3")),

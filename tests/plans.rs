@@ -13,11 +13,11 @@ use common::scene_path;
 
 fn setup() -> (Scene, GraspSet, Plan) {
     let s = Scene::load(scene_path("panda-drawer"), &SceneOptions::default()).unwrap();
-    let set = GraspSet::load(&s, &GraspSet::cache_path(&s)).unwrap();
+    let set = GraspSet::load(&s, &s.grasp_cache_path()).unwrap();
     let (dt, da) = pose_distance(&set.grasps[0], &s.seed_grasp);
     assert!(dt < 1e-9 && da < 1e-6, "the set starts from the seed grasp");
     let ik = s.ik().unwrap();
-    let n = ((s.goal[0] - s.start[0]) / s.spec.task.step).ceil() as usize;
+    let n = ((s.goal[0] - s.start[0]) / s.step).ceil() as usize;
     let mut ws = IkWorkspace::new(&s.robot);
     let mut steps: Vec<Step> = Vec::new();
     let mut prev = s.home.clone();

@@ -93,9 +93,9 @@ fn every_step_has_a_reachable_grasp_at_the_nominal_base() {
     use cage::ik::{IkWorkspace, collision_free};
     for name in ["wam-easy", "wam-harder", "puma-cupboard", "panda-drawer"] {
         let s = Scene::load(scene_path(name), &SceneOptions::default()).unwrap();
-        let set = GraspSet::load(&s, &GraspSet::cache_path(&s)).unwrap();
+        let set = GraspSet::load(&s, &s.grasp_cache_path()).unwrap();
         let ik = s.ik().unwrap();
-        let n = ((s.goal[0] - s.start[0]).abs() / s.spec.task.step).ceil() as usize;
+        let n = ((s.goal[0] - s.start[0]).abs() / s.step).ceil() as usize;
         let mut ws = IkWorkspace::new(&s.robot);
         let mut q = vec![0.0; s.robot.dof()];
         for i in 0..=n {

@@ -55,10 +55,9 @@ impl TrialArgs {
         default_trials: usize,
     ) -> Result<ExperimentOptions> {
         let mut o = ExperimentOptions {
-            region: scene.placement.clone(),
             planners: default_planners.to_vec(),
             trials: default_trials,
-            ..ExperimentOptions::default()
+            ..scene.experiment_options()
         };
         if let Some(n) = self.trials {
             o.trials = n;
@@ -143,7 +142,13 @@ pub fn run_experiment(
         .output
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("experiment-{}", s.name)));
-    let id = identity(&s.problem, &s.path.display().to_string(), &grasps, &opts, &s.planner);
+    let id = identity(
+        &s.problem,
+        &s.path.display().to_string(),
+        &grasps,
+        &opts,
+        &s.planner,
+    );
     let store = RecordStore::open(&dir, &id, opts.planners.len(), a.resume, a.force)
         .map_err(|e| anyhow::anyhow!("{e} (--resume, --force, or -o another folder)"))?;
     if !store.done().is_empty() && !g.quiet {
@@ -212,9 +217,9 @@ pub fn run_place(a: &PlaceArgs, s: &Scene, g: &Global, out: &mut impl Write) -> 
             read_records(&dir.join("records.jsonl"), n)?
         }
         None => {
-            let mut o = a
-                .trials
-                .options(s, &[PlannerKind::Discrete, PlannerKind::Randomized], 200)?;
+            let mut o =
+                a.trials
+                    .options(s, &[PlannerKind::Discrete, PlannerKind::Randomized], 200)?;
             if a.trials.grid.is_none() && a.trials.trials.is_none() {
                 o.sampling = Sampling::Grid;
                 o.grid = [9, 9, 5];

@@ -75,12 +75,13 @@ impl Obstacle {
         mode: crate::geometry::MeshMode,
     ) -> Result<Self> {
         let name = name.into();
-        let kind = crate::geometry::mesh_shape(path, scale, mode).map_err(|message| Error::Mesh {
-            file: path.display().to_string(),
-            link: format!("obstacle `{name}`"),
-            mesh: path.display().to_string(),
-            message,
-        })?;
+        let kind =
+            crate::geometry::mesh_shape(path, scale, mode).map_err(|message| Error::Mesh {
+                file: path.display().to_string(),
+                link: format!("obstacle `{name}`"),
+                mesh: path.display().to_string(),
+                message,
+            })?;
         Self::shape(name, pose, kind)
     }
 

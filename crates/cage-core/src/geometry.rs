@@ -210,7 +210,11 @@ pub type TriangleSoup = (Vec<[Real; 3]>, Vec<[u32; 3]>);
 
 /// The collision shape of a mesh file: checked to exist, loaded, scaled, and kept as its
 /// convex hull or as triangles. The one mesh → shape path (URDF links and obstacles).
-pub fn mesh_shape(path: &Path, scale: [Real; 3], mode: MeshMode) -> std::result::Result<ShapeKind, String> {
+pub fn mesh_shape(
+    path: &Path,
+    scale: [Real; 3],
+    mode: MeshMode,
+) -> std::result::Result<ShapeKind, String> {
     if !path.is_file() {
         return Err(format!("file {} does not exist", path.display()));
     }

@@ -699,7 +699,12 @@ impl GraspSet {
     }
 
     /// Whether the file at `path` holds a set for this geometry, `opts` and `seed`.
-    pub fn cache_state(problem: &Problem, opts: &GraspOptions, seed: u64, path: &Path) -> CacheState {
+    pub fn cache_state(
+        problem: &Problem,
+        opts: &GraspOptions,
+        seed: u64,
+        path: &Path,
+    ) -> CacheState {
         if !path.exists() {
             return CacheState::Missing;
         }

@@ -17,9 +17,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::{Matrix6xX, Translation3, Unit, UnitQuaternion};
 
 use crate::error::{Error, Result, check_finite};
-use crate::geometry::{
-    Collider, MeshMode, ShapeKind, ShapeSpec, mesh_shape, resolve_uri,
-};
+use crate::geometry::{Collider, MeshMode, ShapeKind, ShapeSpec, mesh_shape, resolve_uri};
 use crate::math::{Pose, Real, Vec3, pose_from_xyz_rpy};
 
 /// The kind of an active (planned) joint.

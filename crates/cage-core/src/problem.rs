@@ -198,7 +198,11 @@ pub(crate) fn path_at_step(start: &[Real], goal: &[Real], step: Real) -> Vec<Vec
                 return goal.to_vec();
             }
             let t = i as Real / n as Real;
-            start.iter().zip(goal).map(|(a, b)| a + t * (b - a)).collect()
+            start
+                .iter()
+                .zip(goal)
+                .map(|(a, b)| a + t * (b - a))
+                .collect()
         })
         .collect()
 }

@@ -364,6 +364,14 @@ impl Scene {
         })
     }
 
+    /// Experiment options over the scene's `[placement]` region (the rest default).
+    pub fn experiment_options(&self) -> crate::experiment::ExperimentOptions {
+        crate::experiment::ExperimentOptions {
+            region: self.placement.clone(),
+            ..Default::default()
+        }
+    }
+
     /// Where the scene's grasp set is cached: `<scene file stem>.grasps.json` beside it.
     pub fn grasp_cache_path(&self) -> PathBuf {
         let stem = self
@@ -639,7 +647,9 @@ fn build_obstacle(
             what: format!("{file}: {element}"),
             message,
         },
-        Error::NonFinite { element: el, value, .. } => Error::NonFinite {
+        Error::NonFinite {
+            element: el, value, ..
+        } => Error::NonFinite {
             file: file.into(),
             element: format!("{element}.{el}"),
             value,
@@ -663,13 +673,14 @@ fn build_obstacle(
         return single(ShapeKind::Sphere { radius: r }).map_err(named);
     }
     if let Some(m) = &o.mesh {
-        let kind = crate::geometry::mesh_shape(&dir.join(m), o.scale.unwrap_or([1.0; 3]), load.mesh_mode)
-            .map_err(|message| Error::Mesh {
-                file: file.into(),
-                link: element.clone(),
-                mesh: m.display().to_string(),
-                message,
-            })?;
+        let kind =
+            crate::geometry::mesh_shape(&dir.join(m), o.scale.unwrap_or([1.0; 3]), load.mesh_mode)
+                .map_err(|message| Error::Mesh {
+                    file: file.into(),
+                    link: element.clone(),
+                    mesh: m.display().to_string(),
+                    message,
+                })?;
         return single(kind).map_err(named);
     }
     let urdf = o.urdf.as_ref().expect("one kind given");

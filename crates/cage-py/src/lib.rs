@@ -768,7 +768,7 @@ impl PyScene {
         let g = pose_arg(py, &grasp, "grasp")?;
         let rho = self.rho_or_start(py, rho)?;
         let sc = self.scene.clone();
-        let opts = sc.spec.grasps.cage.clone();
+        let opts = sc.grasps.cage.clone();
         let v = py.detach(|| {
             let mut d = sc.world.data();
             cage_core::caging::cage_test(
@@ -800,7 +800,7 @@ impl PyScene {
         let sc = self.scene.clone();
         Ok(py.detach(|| {
             let mut d = sc.world.data();
-            let o = &sc.spec.grasps;
+            let o = &sc.grasps;
             cage_core::caging::robust_test(
                 &sc.world,
                 &g,
@@ -828,7 +828,7 @@ impl PyScene {
             &self.scene.world,
             &g,
             &rho,
-            &self.scene.spec.grasps.contact,
+            &self.scene.grasps.contact,
             &mut d,
         ))
     }
@@ -1093,7 +1093,7 @@ impl PyScene {
             &rho,
             &PictureOptions {
                 views,
-                seed,
+                ghost: seed.then_some(self.scene.seed_grasp),
                 hand_only: false,
             },
         )
@@ -1131,7 +1131,7 @@ impl PyGraspSet {
         threads: Option<usize>,
     ) -> PyResult<Self> {
         let sc = scene.scene.clone();
-        let mut opts = sc.spec.grasps.clone();
+        let mut opts = sc.grasps.clone();
         if let Some(n) = size {
             opts.size = n;
         }
@@ -1143,7 +1143,9 @@ impl PyGraspSet {
             .build()
             .map_err(|e| PyException::new_err(e.to_string()))?;
         let set = py
-            .detach(|| pool.install(|| GraspSet::generate(&sc, &opts, seed, &NoProgress)))
+            .detach(|| {
+                pool.install(|| GraspSet::generate(&sc, &sc.seed_grasp, &opts, seed, &NoProgress))
+            })
             .py(py)?;
         Ok(PyGraspSet { set, scene: sc })
     }

@@ -8,7 +8,7 @@ use std::time::Duration;
 
 use cage_core::grasp::{GraspSet, NoProgress};
 use cage_core::planning::{
-    Plan, PlanRequest, PlannerKind, PlannerOptions, Termination, ValidationOptions, validate,
+    Plan, PlanRequest, PlannerKind, PlannerSettings, Termination, ValidationOptions, validate,
 };
 use cage_core::scene::Scene;
 use numpy::ndarray::{Array1, Array2};
@@ -245,6 +245,24 @@ fn base_arg(py: Python<'_>, scene: &Scene, base: &Bound<'_, PyAny>) -> PyResult<
     Ok(scene.placed_base(v[0], v[1], v[2]))
 }
 
+/// `add` merged into `base`, tables key by key (so `{"randomized": {"moves": 5}}` keeps the
+/// other randomized settings).
+fn merge(base: &mut serde_json::Value, add: serde_json::Value) {
+    match (base, add) {
+        (serde_json::Value::Object(b), serde_json::Value::Object(a)) => {
+            for (k, v) in a {
+                match b.get_mut(&k) {
+                    Some(slot) if slot.is_object() && v.is_object() => merge(slot, v),
+                    _ => {
+                        b.insert(k, v);
+                    }
+                }
+            }
+        }
+        (b, a) => *b = a,
+    }
+}
+
 /// Plan the scene's task. `grasps`: a GraspSet (default: the cache beside the scene, or a
 /// freshly generated set). `planner`: "discrete", "randomized" or "fixed" (default: the
 /// scene's). `time_limit` in seconds (default: the scene's, 5 s; 0: none). `base`: a 4x4
@@ -266,7 +284,7 @@ pub(crate) fn plan(
     validate: bool,
 ) -> PyResult<PyPlan> {
     let sc = scene.scene.clone();
-    let mut opts: PlannerOptions = sc.spec.planner.clone();
+    let mut opts: PlannerSettings = sc.planner.clone();
     if let Some(d) = options {
         // Merged over the scene's options, checked like a [planner] section.
         let json = py
@@ -277,11 +295,7 @@ pub(crate) fn plan(
             serde_json::to_value(&opts).map_err(|e| PyException::new_err(e.to_string()))?;
         let add: serde_json::Value =
             serde_json::from_str(&json).map_err(|e| PyException::new_err(e.to_string()))?;
-        if let (Some(b), Some(a)) = (base_v.as_object_mut(), add.as_object()) {
-            for (k, v) in a {
-                b.insert(k.clone(), v.clone());
-            }
-        }
+        merge(&mut base_v, add);
         opts = serde_json::from_value(base_v).map_err(|e| invalid(py, "options", e.to_string()))?;
     }
     if let Some(t) = time_limit {
@@ -305,9 +319,7 @@ pub(crate) fn plan(
     let set: Arc<GraspSet> = match grasps {
         Some(g) => Arc::new(g.set.clone()),
         None => {
-            let (set, src) = py
-                .detach(|| GraspSet::for_scene(&sc, 0, &NoProgress))
-                .py(py)?;
+            let (set, src) = py.detach(|| sc.grasp_set(0, false, &NoProgress)).py(py)?;
             if let Some(w) = src.warning() {
                 py.import("warnings")?.call_method1("warn", (w,))?;
             }
@@ -318,7 +330,7 @@ pub(crate) fn plan(
         planner: kind,
         base,
         seed,
-        options: opts.clone(),
+        settings: opts.clone(),
     };
     let term = Termination::new(None, None);
     let cancel = term.cancel.clone();
@@ -364,6 +376,7 @@ pub(crate) fn plan(
 #[allow(clippy::too_many_arguments)]
 fn experiment_options(
     py: Python<'_>,
+    scene: &Scene,
     trials: usize,
     grid: Option<(usize, usize, usize)>,
     planners: Option<Vec<String>>,
@@ -379,7 +392,7 @@ fn experiment_options(
         time_limit,
         max_expansions,
         planners: default_planners.to_vec(),
-        ..ExperimentOptions::default()
+        ..scene.experiment_options()
     };
     if let Some((a, b, c)) = grid {
         o.sampling = Sampling::Grid;
@@ -396,43 +409,95 @@ fn experiment_options(
     Ok(o)
 }
 
+/// Where `experiment` keeps its records: a folder, resumed or replaced.
+struct Store<'a> {
+    dir: &'a std::path::Path,
+    resume: bool,
+    force: bool,
+}
+
 fn run_trials(
     py: Python<'_>,
     scene: &PyScene,
     grasps: Option<&PyGraspSet>,
     o: &cage_core::experiment::ExperimentOptions,
+    store: Option<Store<'_>>,
 ) -> PyResult<(Arc<GraspSet>, Vec<cage_core::experiment::Record>)> {
     let sc = scene.scene.clone();
     let set: Arc<GraspSet> = match grasps {
         Some(g) => Arc::new(g.set.clone()),
-        None => Arc::new(
-            py.detach(|| GraspSet::for_scene(&sc, 0, &NoProgress))
-                .py(py)?
-                .0,
-        ),
+        None => Arc::new(py.detach(|| sc.grasp_set(0, false, &NoProgress)).py(py)?.0),
     };
-    let recs = py
-        .detach(|| {
-            cage_core::experiment::run(
-                &sc,
-                &set,
-                o,
-                &sc.spec.planner,
-                &std::collections::HashSet::new(),
-                &|_| {},
-                &NoProgress,
-            )
-        })
-        .py(py)?;
+    let recs = match store {
+        None => py
+            .detach(|| {
+                cage_core::experiment::run(
+                    &sc,
+                    &set,
+                    o,
+                    &sc.planner,
+                    &std::collections::HashSet::new(),
+                    &|_| Ok(()),
+                    &NoProgress,
+                )
+            })
+            .py(py)?,
+        Some(st) => py
+            .detach(|| -> cage_core::Result<_> {
+                let id = cage_core::experiment::identity(
+                    &sc,
+                    &sc.path.display().to_string(),
+                    &set,
+                    o,
+                    &sc.planner,
+                );
+                let store = cage_core::experiment::RecordStore::open(
+                    st.dir,
+                    &id,
+                    o.planners.len(),
+                    st.resume,
+                    st.force,
+                )?;
+                let all = cage_core::experiment::run_stored(
+                    &sc,
+                    &set,
+                    o,
+                    &sc.planner,
+                    &store,
+                    &NoProgress,
+                )?;
+                let md = cage_core::experiment::Summary::new(&sc, &set, &all).to_markdown();
+                cage_core::io::write_atomic(&st.dir.join("summary.md"), md.as_bytes())?;
+                for (name, fig) in [
+                    (
+                        "feasibility",
+                        cage_core::figures::feasibility_map(&sc, &all, &o.planners),
+                    ),
+                    (
+                        "times",
+                        cage_core::figures::time_histogram(&all, &o.planners),
+                    ),
+                ] {
+                    let svg = fig?;
+                    cage_core::render::write_image(&svg, &st.dir.join(format!("{name}.svg")))?;
+                    cage_core::render::write_image(&svg, &st.dir.join(format!("{name}.png")))?;
+                }
+                Ok(all)
+            })
+            .py(py)?,
+    };
     Ok((set, recs))
 }
 
 /// Run the planners over many base placements of the scene's `[placement]` region (random
 /// `trials`, or a `grid` of (nx, ny, nyaw)), in parallel with the GIL released. Returns
 /// `(records, summary)`: the records as a pandas DataFrame when pandas is installed, else a
-/// list of dicts; the summary a dict with Tables I and II (and `markdown`).
+/// list of dicts; the summary a dict with Tables I and II (and `markdown`). With `out`, the
+/// records stream to `out/records.jsonl` as trials finish, with `summary.md` and the
+/// figures beside them, as `cage experiment -o out` does; `resume=True` continues an
+/// interrupted run there, `force=True` replaces what the folder holds.
 #[pyfunction]
-#[pyo3(signature = (scene, grasps=None, trials=200, grid=None, planners=None, seed=0, time_limit=2.0, max_expansions=None))]
+#[pyo3(signature = (scene, grasps=None, trials=200, grid=None, planners=None, seed=0, time_limit=2.0, max_expansions=None, out=None, resume=false, force=false))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn experiment<'py>(
     py: Python<'py>,
@@ -444,9 +509,13 @@ pub(crate) fn experiment<'py>(
     seed: u64,
     time_limit: f64,
     max_expansions: Option<usize>,
+    out: Option<PathBuf>,
+    resume: bool,
+    force: bool,
 ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
     let o = experiment_options(
         py,
+        &scene.scene,
         trials,
         grid,
         planners,
@@ -455,7 +524,8 @@ pub(crate) fn experiment<'py>(
         max_expansions,
         &PlannerKind::ALL,
     )?;
-    let (set, recs) = run_trials(py, scene, grasps, &o)?;
+    let store = out.as_deref().map(|dir| Store { dir, resume, force });
+    let (set, recs) = run_trials(py, scene, grasps, &o, store)?;
     let summary = cage_core::experiment::Summary::new(&scene.scene, &set, &recs);
     let list = json_value(py, &recs)?;
     let records = match py.import("pandas") {
@@ -487,6 +557,7 @@ pub(crate) fn place<'py>(
 ) -> PyResult<Bound<'py, PyAny>> {
     let o = experiment_options(
         py,
+        &scene.scene,
         1,
         Some(grid),
         planners,
@@ -495,7 +566,7 @@ pub(crate) fn place<'py>(
         None,
         &[PlannerKind::Discrete, PlannerKind::Randomized],
     )?;
-    let (_, recs) = run_trials(py, scene, grasps, &o)?;
+    let (_, recs) = run_trials(py, scene, grasps, &o, None)?;
     let ranked = cage_core::experiment::rank_placements(&recs, yaw_scale);
     let out: Vec<serde_json::Value> = ranked
         .iter()

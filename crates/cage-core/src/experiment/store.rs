@@ -87,7 +87,10 @@ impl RecordStore {
         if id_path.exists() {
             let text = std::fs::read_to_string(&id_path).map_err(|e| Error::io(&id_path, e))?;
             let old: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
-                refuse(format!("{} is not an experiment file: {e}", id_path.display()))
+                refuse(format!(
+                    "{} is not an experiment file: {e}",
+                    id_path.display()
+                ))
             })?;
             if !force {
                 if &old != id {
@@ -105,9 +108,7 @@ impl RecordStore {
                     done = read_records(&rec_path, planners)?;
                 }
             }
-        } else if !force
-            && let Some(f) = FILES.iter().map(|f| dir.join(f)).find(|p| p.exists())
-        {
+        } else if !force && let Some(f) = FILES.iter().map(|f| dir.join(f)).find(|p| p.exists()) {
             return Err(refuse(format!(
                 "{} exists and is not part of an experiment; force overwrites it",
                 f.display()

@@ -303,10 +303,14 @@ impl Discrete<'_> {
                     &self.path_q[j * dof..(j + 1) * dof],
                     &mut self.cand_q[p * dof..(p + 1) * dof],
                 );
-                match self
-                    .s
-                    .ik_variant(&target, &self.levels[p], q, v, self.s.opts.bounds.epsilon2, cq)
-                {
+                match self.s.ik_variant(
+                    &target,
+                    &self.levels[p],
+                    q,
+                    v,
+                    self.s.opts.bounds.epsilon2,
+                    cq,
+                ) {
                     // Nothing near q (not proof that the grasp has no IK at this level).
                     None => continue 'grasps,
                     Some(false) => continue,

@@ -18,8 +18,8 @@ mod search;
 mod validate;
 
 pub use options::{
-    Bounds, DiscreteSettings, FixedSettings, MOVED_KEYS, PlanRequest, PlannerKind,
-    PlannerSettings, RandomizedSettings,
+    Bounds, DiscreteSettings, FixedSettings, MOVED_KEYS, PlanRequest, PlannerKind, PlannerSettings,
+    RandomizedSettings,
 };
 pub(crate) use search::fmt_rho;
 pub use search::start_blocked;
@@ -143,11 +143,19 @@ pub enum StopReason {
 #[serde(tag = "status", rename_all = "snake_case")]
 pub enum PlanStatus {
     Solved,
-    NoSolution { reason: String },
-    Timeout { reason: String },
-    InvalidStart { reason: String },
+    NoSolution {
+        reason: String,
+    },
+    Timeout {
+        reason: String,
+    },
+    InvalidStart {
+        reason: String,
+    },
     /// The task itself cannot be done: the object runs into an obstacle along its path.
-    InvalidTask { reason: String },
+    InvalidTask {
+        reason: String,
+    },
 }
 
 impl PlanStatus {

@@ -202,13 +202,33 @@ impl RandomizedSettings {
     pub fn validate(&self, dof: usize) -> Result<()> {
         check("randomized.move_radius", self.move_radius, 1e-4, 1.0)?;
         check("randomized.moves", self.moves as Real, 1.0, 1000.0)?;
-        check("randomized.heuristic_weight", self.heuristic_weight, 0.0, 1e9)?;
+        check(
+            "randomized.heuristic_weight",
+            self.heuristic_weight,
+            0.0,
+            1e9,
+        )?;
         check("randomized.children", self.children as Real, 1.0, 1000.0)?;
-        check("randomized.child_tries", self.child_tries as Real, 1.0, 1000.0)?;
+        check(
+            "randomized.child_tries",
+            self.child_tries as Real,
+            1.0,
+            1000.0,
+        )?;
         check("randomized.grasp_pool", self.grasp_pool as Real, 0.0, 1e9)?;
-        check("randomized.duplicate_radius", self.duplicate_radius, 0.0, 10.0)?;
+        check(
+            "randomized.duplicate_radius",
+            self.duplicate_radius,
+            0.0,
+            10.0,
+        )?;
         check("randomized.self_motion", self.self_motion, 0.0, 1.0)?;
-        check("randomized.start_states", self.start_states as Real, 1.0, 1e6)?;
+        check(
+            "randomized.start_states",
+            self.start_states as Real,
+            1.0,
+            1e6,
+        )?;
         if let Some(w) = &self.joint_weights {
             if w.len() != dof {
                 return Err(Error::Invalid {
@@ -335,7 +355,10 @@ impl From<PlannerSettings> for PlannerSection {
 
 /// `[planner]` keys of format 1 that moved, with their new place.
 pub const MOVED_KEYS: [(&str, &str); 13] = [
-    ("max_roots", "[planner.discrete] max_roots (and [planner.fixed] max_roots)"),
+    (
+        "max_roots",
+        "[planner.discrete] max_roots (and [planner.fixed] max_roots)",
+    ),
     ("max_children", "[planner.discrete] max_children"),
     ("fixed_epsilon2", "[planner.fixed] epsilon2"),
     ("move_radius", "[planner.randomized] move_radius"),

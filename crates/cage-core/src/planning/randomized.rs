@@ -221,7 +221,9 @@ impl Astar<'_> {
             let g = order[k];
             self.s.roots(&world[g], &source, per_grasp, &mut sols);
             for m in 0..sols.len() {
-                if found == self.s.opts.randomized.start_states || self.duplicate(&source, sols.get(m)) {
+                if found == self.s.opts.randomized.start_states
+                    || self.duplicate(&source, sols.get(m))
+                {
                     continue;
                 }
                 found += 1;
@@ -317,7 +319,11 @@ impl Astar<'_> {
         if self.source.len() != 1 {
             return None;
         }
-        let (s, t, r) = (self.source[0], self.target[0], self.s.opts.randomized.move_radius);
+        let (s, t, r) = (
+            self.source[0],
+            self.target[0],
+            self.s.opts.randomized.move_radius,
+        );
         let m = ((t - s).abs() / r - 1e-9).ceil().max(0.0) as usize;
         let home = self.s.problem.home.clone();
         let mut q = vec![0.0; self.s.dof];
@@ -473,9 +479,9 @@ impl Astar<'_> {
             let stay_live = stay.filter(|&i| !exhausted[i]);
             let m = if near_goal && !exhausted[0] {
                 0
-            } else if let Some(i) = stay_live
-                .filter(|_| live.is_empty() || self.rng.random_bool(self.s.opts.randomized.self_motion))
-            {
+            } else if let Some(i) = stay_live.filter(|_| {
+                live.is_empty() || self.rng.random_bool(self.s.opts.randomized.self_motion)
+            }) {
                 i
             } else {
                 if live.is_empty() {

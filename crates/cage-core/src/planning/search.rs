@@ -500,7 +500,9 @@ pub fn start_blocked(problem: &Problem, base: &Pose, cd: &mut CollisionData) -> 
         })
         .map(|l| tree.links[l].name.as_str())
         .collect();
-    let r = problem.world.report(base, &problem.home, &problem.start, cd);
+    let r = problem
+        .world
+        .report(base, &problem.home, &problem.start, cd);
     r.contacts
         .iter()
         .find(|c| c.b_group != Group::Robot && fixed.contains(c.a.as_str()))

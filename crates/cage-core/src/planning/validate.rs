@@ -108,7 +108,12 @@ impl fmt::Display for Report {
 }
 
 /// Re-checks every constraint of `plan` for `problem` and the grasp set it indexes.
-pub fn validate(problem: &Problem, grasps: &GraspSet, plan: &Plan, opts: &ValidationOptions) -> Report {
+pub fn validate(
+    problem: &Problem,
+    grasps: &GraspSet,
+    plan: &Plan,
+    opts: &ValidationOptions,
+) -> Report {
     let mut out = Vec::new();
     let mut fail =
         |step: usize, kind: FailureKind, detail: String| out.push(Failure { step, kind, detail });
