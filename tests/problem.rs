@@ -21,7 +21,10 @@ fn cabinet(joints: &[&str]) -> cage::Result<ArticulatedObject> {
         assets().join("objects/cabinet.urdf"),
         &joints.iter().map(|s| s.to_string()).collect::<Vec<_>>(),
         "right_handle",
-        pose_from_xyz_rpy([0.9651, -0.52206, 0.75285], [0.0, 0.0, 1.5707963267948966]),
+        pose_from_xyz_rpy(
+            [0.9651, -0.52206, 0.75285],
+            [0.0, 0.0, std::f64::consts::FRAC_PI_2],
+        ),
         &Default::default(),
     )
 }
@@ -52,7 +55,7 @@ fn a_problem_in_code_equals_the_scene_files() {
             )
             .unwrap(),
         )
-        .task(vec![0.0], vec![1.5707963267948966], 0.05)
+        .task(vec![0.0], vec![std::f64::consts::FRAC_PI_2], 0.05)
         .build()
         .unwrap();
     assert_eq!(p.levels(), s.levels());

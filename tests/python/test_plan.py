@@ -152,5 +152,32 @@ def test_experiment_and_place(manus):
     assert any(r.solved and r.valid for r in tries)
     with pytest.raises(cage.InvalidValueError, match="at least 1"):
         cage.experiment(s, g, trials=0)
+
+
+def test_experiment_folder_resumes_as_the_cli_does(manus, tmp_path):
+    s, g = manus
+    out = tmp_path / "exp"
+    kw = dict(grid=(2, 2, 1), time_limit=0.0, max_expansions=300, seed=2)
+    first, _ = cage.experiment(s, g, out=out, **kw)
+    rows = first.to_dict("records") if hasattr(first, "to_dict") else first
+    lines = (out / "records.jsonl").read_text().splitlines()
+    assert len(lines) == len(rows) == 4 * 3
+    assert (out / "summary.md").read_text().startswith("# Experiment")
+    assert (out / "feasibility.png").stat().st_size > 0
+    # The same experiment again: refused without resume or force.
+    with pytest.raises(cage.CageError, match="already holds this experiment"):
+        cage.experiment(s, g, out=out, **kw)
+    # An interrupted run: drop the last trial (and cut a line), then resume.
+    keep = [l for l in lines if '"trial":3' not in l.replace(" ", "")]
+    (out / "records.jsonl").write_text("\n".join(keep) + "\n" + keep[0][:20])
+    again, _ = cage.experiment(s, g, out=out, resume=True, **kw)
+    rows2 = again.to_dict("records") if hasattr(again, "to_dict") else again
+    strip = lambda rs: sorted((r["trial"], r["planner"], r["status"]) for r in rs)
+    assert strip(rows2) == strip(rows)
+    assert len((out / "records.jsonl").read_text().splitlines()) == 12
+    # Another experiment in the same folder: refused unless forced.
+    with pytest.raises(cage.CageError, match="different experiment"):
+        cage.experiment(s, g, out=out, **{**kw, "seed": 3})
+    cage.experiment(s, g, out=out, force=True, **{**kw, "seed": 3})
     with pytest.raises(cage.InvalidValueError, match="not a planner"):
         cage.experiment(s, g, planners=["rrt"])

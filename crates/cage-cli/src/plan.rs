@@ -8,7 +8,7 @@ use std::sync::atomic::Ordering;
 use anyhow::{Context, Result, bail};
 use cage_core::grasp::{GraspSet, GraspSource};
 use cage_core::planning::{
-    Plan, PlanRequest, PlanStatus, PlannerKind, Termination, ValidationOptions, plan, validate,
+    PlanRequest, PlanStatus, PlannerKind, Termination, ValidationOptions, plan, validate,
 };
 use cage_core::scene::Scene;
 use clap::Args;
@@ -131,7 +131,7 @@ pub fn run(a: &PlanArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Result<
         .is_solved()
         .then(|| validate(s, &grasps, &p, &ValidationOptions::from(&opts)));
     if let Some(o) = &a.output {
-        write_plan(&p, &s.object.tree.joint_names(), o)?;
+        p.save(o, &s.object.tree.joint_names())?;
     }
     let valid = report.as_ref().is_none_or(|r| r.is_valid());
     if g.format == Format::Json {
@@ -198,8 +198,4 @@ pub fn run(a: &PlanArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Result<
     } else {
         ExitCode::from(1)
     })
-}
-
-fn write_plan(p: &Plan, object_joints: &[String], o: &PathBuf) -> Result<()> {
-    Ok(p.save(o, object_joints)?)
 }

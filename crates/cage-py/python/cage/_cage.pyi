@@ -188,6 +188,9 @@ def experiment(
     seed: int = 0,
     time_limit: float = 2.0,
     max_expansions: Optional[int] = None,
+    out: Optional[_Path] = None,
+    resume: bool = False,
+    force: bool = False,
 ) -> tuple[Any, dict[str, Any]]: ...
 
 def place(
