@@ -44,7 +44,7 @@ def test_generate_save_load(puma, tmp_path):
     one = cage.GraspSet.generate(puma, seed=4, size=60, contact_size=20, threads=1)
     np.testing.assert_array_equal(one.poses, g.poses)
     other = cage.Scene.load(scene_path("manus-door"))
-    with pytest.raises(cage.InvalidValueError, match="other hand or object geometry"):
+    with pytest.raises(cage.GraspFileError, match="other hand or object geometry"):
         cage.GraspSet.load(other, p)
 
 

@@ -101,7 +101,7 @@ def test_options_and_budget(manus):
     s, g = manus
     r = cage.plan(s, g, max_expansions=2)
     assert r.status == "timeout" and "expansion limit of 2" in r.reason
-    r = cage.plan(s, g, options={"max_children": 4, "null_step": 0.0})
+    r = cage.plan(s, g, options={"discrete": {"max_children": 4}, "null_step": 0.0})
     assert r.solved and r.valid
 
 
@@ -117,7 +117,7 @@ def test_ctrl_c_cancels_a_long_plan():
         with pytest.raises(KeyboardInterrupt):
             r = cage.plan(
                 s, g, planner="discrete", time_limit=120.0,
-                base=(-0.15, 0.3, -0.3), options={"max_children": 1000},
+                base=(-0.15, 0.3, -0.3), options={"discrete": {"max_children": 1000}},
             )
             pytest.fail(f"no interrupt: {r!r}")
     finally:

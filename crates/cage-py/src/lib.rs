@@ -37,6 +37,8 @@ const EXCEPTIONS: &[(&str, &str, Option<&str>)] = &[
     ("unknown_name", "UnknownNameError", Some("LookupError")),
     ("model", "ModelError", None),
     ("value", "InvalidValueError", Some("ValueError")),
+    ("grasp_file", "GraspFileError", Some("ValueError")),
+    ("plan_file", "PlanFileError", Some("ValueError")),
 ];
 
 pub(crate) fn exception_for(py: Python<'_>, e: &cage_core::Error) -> PyErr {
