@@ -142,13 +142,7 @@ pub fn run_experiment(
         .output
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("experiment-{}", s.name)));
-    let id = identity(
-        &s.problem,
-        &s.path.display().to_string(),
-        &grasps,
-        &opts,
-        &s.planner,
-    );
+    let id = identity(&s.problem, &s.source(), &grasps, &opts, &s.planner);
     let store = RecordStore::open(&dir, &id, opts.planners.len(), a.resume, a.force)
         .map_err(|e| anyhow::anyhow!("{e} (--resume, --force, or -o another folder)"))?;
     if !store.done().is_empty() && !g.quiet {
@@ -275,7 +269,7 @@ pub fn run_place(a: &PlaceArgs, s: &Scene, g: &Global, out: &mut impl Write) -> 
                 },
                 r.planner,
                 r.seconds * 1e3,
-                s.path.display(),
+                s.source(),
                 p.x,
                 p.y,
                 p.yaw

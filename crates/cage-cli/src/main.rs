@@ -375,7 +375,9 @@ fn run(cli: &Cli) -> Result<ExitCode> {
             if let Some(n) = contact_size {
                 opts.contact_size = *n;
             }
-            let path = output.clone().unwrap_or_else(|| s.grasp_cache_path());
+            let Some(path) = output.clone().or_else(|| s.grasp_cache_path()) else {
+                bail!("the scene has no file to cache its grasp set beside; give -o");
+            };
             let state = GraspSet::cache_state(&s, &opts, *seed, &path);
             if let CacheState::Stale(reason) = &state
                 && !force

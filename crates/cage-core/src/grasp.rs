@@ -770,6 +770,8 @@ pub enum GraspSource {
     /// Generated in memory: the cache file exists but does not fit (the reason); it was left
     /// as it is (`cage grasps SCENE --force` replaces it).
     Regenerated { path: PathBuf, reason: String },
+    /// Generated in memory, with no cache file to use (a problem made in code).
+    InMemory,
 }
 
 impl GraspSource {

@@ -86,6 +86,8 @@ pub struct Problem {
     pub step: Real,
     /// The IK solver's options (the planners derive their local solvers from them).
     pub ik_options: IkOptions,
+    /// The collision options the world was built with (margin, user-allowed pairs).
+    pub collision: CollisionOptions,
     ik: Option<Arc<Ik>>,
     task_collision: Arc<OnceLock<Option<TaskCollision>>>,
 }
@@ -317,6 +319,7 @@ impl ProblemBuilder {
             }
         }
         let world = CollisionWorld::new(robot, object, self.obstacles, &self.collision)?;
+        let collision = self.collision;
         let robot = world.robot.clone();
         let object = world.object.clone();
         self.ik.validate()?;
@@ -336,6 +339,7 @@ impl ProblemBuilder {
             goal,
             step,
             ik_options: self.ik,
+            collision,
             ik,
             task_collision: Arc::new(OnceLock::new()),
         })

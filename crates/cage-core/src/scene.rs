@@ -241,10 +241,8 @@ pub struct SceneOptions {
 #[derive(Debug, Clone)]
 pub struct Scene {
     pub name: String,
-    /// The scene file.
-    pub path: PathBuf,
-    /// The file as parsed.
-    pub spec: SceneFile,
+    /// The scene file (`None` for a scene made in code, [`Scene::from_problem`]).
+    pub path: Option<PathBuf>,
     pub problem: Problem,
     /// The seed grasp: tip frame in the handle frame.
     pub seed_grasp: Pose,
@@ -354,14 +352,34 @@ impl Scene {
         let problem = builder.build().map_err(|e| problem_error(e, &file))?;
         Ok(Scene {
             name,
-            path,
+            path: Some(path),
             seed_grasp,
-            grasps: spec.grasps.clone(),
-            planner: spec.planner.clone(),
-            placement: spec.placement.clone(),
-            spec,
+            grasps: spec.grasps,
+            planner: spec.planner,
+            placement: spec.placement,
             problem,
         })
+    }
+
+    /// A scene made in code: a problem and its seed grasp, every setting at its default
+    /// (change the public fields to set them). It has no file, so no grasp cache.
+    pub fn from_problem(problem: Problem, seed_grasp: Pose) -> Scene {
+        Scene {
+            name: problem.name.clone(),
+            path: None,
+            problem,
+            seed_grasp,
+            grasps: GraspOptions::default(),
+            planner: PlannerSettings::default(),
+            placement: PlacementRegion::default(),
+        }
+    }
+
+    /// The scene file's path for messages, or `<in memory>`.
+    pub fn source(&self) -> String {
+        self.path
+            .as_ref()
+            .map_or_else(|| "<in memory>".to_string(), |p| p.display().to_string())
     }
 
     /// Experiment options over the scene's `[placement]` region (the rest default).
@@ -372,33 +390,47 @@ impl Scene {
         }
     }
 
-    /// Where the scene's grasp set is cached: `<scene file stem>.grasps.json` beside it.
-    pub fn grasp_cache_path(&self) -> PathBuf {
-        let stem = self
-            .path
+    /// Where the scene's grasp set is cached: `<scene file stem>.grasps.json` beside the
+    /// file (`None` for a scene made in code).
+    pub fn grasp_cache_path(&self) -> Option<PathBuf> {
+        let path = self.path.as_ref()?;
+        let stem = path
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| self.name.clone());
-        self.path.with_file_name(format!("{stem}.grasps.json"))
+        Some(path.with_file_name(format!("{stem}.grasps.json")))
     }
 
     /// The scene's grasp set (its seed grasp and `[grasps]` options, `seed`) under the one
-    /// cache policy ([`GraspSet::cached`]) at [`Scene::grasp_cache_path`].
+    /// cache policy ([`GraspSet::cached`]) at [`Scene::grasp_cache_path`]; generated in
+    /// memory for a scene without a file.
     pub fn grasp_set(
         &self,
         seed: u64,
         force: bool,
         progress: &dyn Progress,
     ) -> Result<(GraspSet, GraspSource)> {
-        GraspSet::cached(
-            &self.problem,
-            &self.seed_grasp,
-            &self.grasps,
-            seed,
-            &self.grasp_cache_path(),
-            force,
-            progress,
-        )
+        match self.grasp_cache_path() {
+            Some(path) => GraspSet::cached(
+                &self.problem,
+                &self.seed_grasp,
+                &self.grasps,
+                seed,
+                &path,
+                force,
+                progress,
+            ),
+            None => Ok((
+                GraspSet::generate(
+                    &self.problem,
+                    &self.seed_grasp,
+                    &self.grasps,
+                    seed,
+                    progress,
+                )?,
+                GraspSource::InMemory,
+            )),
+        }
     }
 
     /// The summary behind `cage check`.
@@ -439,7 +471,7 @@ impl Scene {
         let (n_self, n_env, n_obj) = self.world.pair_counts();
         CheckReport {
             scene: self.name.clone(),
-            file: self.path.display().to_string(),
+            file: self.source(),
             robot: RobotSummary {
                 name: rt.name.clone(),
                 urdf: rt.source.clone(),

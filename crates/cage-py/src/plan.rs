@@ -17,7 +17,10 @@ use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::{IntoPy, PyGraspSet, PyScene, exception_for, matrix_array, pose_arg};
+use crate::convert::{matrix_array, pose_arg, to_py};
+use crate::errors::{IntoPy, exception_for};
+use crate::grasps::PyGraspSet;
+use crate::scene::PyScene;
 
 fn invalid(py: Python<'_>, what: &str, message: String) -> PyErr {
     exception_for(
@@ -27,11 +30,6 @@ fn invalid(py: Python<'_>, what: &str, message: String) -> PyErr {
             message,
         },
     )
-}
-
-fn json_value<'py>(py: Python<'py>, v: &impl serde::Serialize) -> PyResult<Bound<'py, PyAny>> {
-    let text = serde_json::to_string(v).map_err(|e| PyException::new_err(e.to_string()))?;
-    py.import("json")?.call_method1("loads", (text,))
 }
 
 /// A planning result: status and reason, the path as arrays, counters; `save` writes it.
@@ -95,7 +93,7 @@ impl PyPlan {
     /// Counters: expansions, ik_calls, collision_checks, seconds.
     #[getter]
     fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        json_value(py, &self.plan.stats)
+        to_py(py, &self.plan.stats)
     }
 
     #[getter]
@@ -128,7 +126,7 @@ impl PyPlan {
     /// The validator's failed checks, as dicts with step, kind and detail.
     #[getter]
     fn failures<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        json_value(py, &self.failures.clone().unwrap_or_default())
+        to_py(py, &self.failures.clone().unwrap_or_default())
     }
 
     /// Re-check every constraint of the plan against `grasps` (default: the set it was
@@ -151,7 +149,7 @@ impl PyPlan {
             }
         };
         let r = py.detach(|| validate(&self.scene, set, &self.plan, &self.bounds));
-        json_value(py, &r.failures)
+        to_py(py, &r.failures)
     }
 
     /// Write the plan: `.json` (versioned, re-loadable with `Plan.load`) or `.csv`.
@@ -198,7 +196,7 @@ impl PyPlan {
             scene: scene.scene.clone(),
             grasps: None,
             failures: None,
-            bounds: ValidationOptions::from(&scene.scene.spec.planner),
+            bounds: ValidationOptions::from(&scene.scene.planner),
         })
     }
 
@@ -287,14 +285,10 @@ pub(crate) fn plan(
     let mut opts: PlannerSettings = sc.planner.clone();
     if let Some(d) = options {
         // Merged over the scene's options, checked like a [planner] section.
-        let json = py
-            .import("json")?
-            .call_method1("dumps", (d,))?
-            .extract::<String>()?;
         let mut base_v =
             serde_json::to_value(&opts).map_err(|e| PyException::new_err(e.to_string()))?;
-        let add: serde_json::Value =
-            serde_json::from_str(&json).map_err(|e| PyException::new_err(e.to_string()))?;
+        let add: serde_json::Value = pythonize::depythonize(d.as_any())
+            .map_err(|e| invalid(py, "options", e.to_string()))?;
         merge(&mut base_v, add);
         opts = serde_json::from_value(base_v).map_err(|e| invalid(py, "options", e.to_string()))?;
     }
@@ -444,13 +438,7 @@ fn run_trials(
             .py(py)?,
         Some(st) => py
             .detach(|| -> cage_core::Result<_> {
-                let id = cage_core::experiment::identity(
-                    &sc,
-                    &sc.path.display().to_string(),
-                    &set,
-                    o,
-                    &sc.planner,
-                );
+                let id = cage_core::experiment::identity(&sc, &sc.source(), &set, o, &sc.planner);
                 let store = cage_core::experiment::RecordStore::open(
                     st.dir,
                     &id,
@@ -527,12 +515,12 @@ pub(crate) fn experiment<'py>(
     let store = out.as_deref().map(|dir| Store { dir, resume, force });
     let (set, recs) = run_trials(py, scene, grasps, &o, store)?;
     let summary = cage_core::experiment::Summary::new(&scene.scene, &set, &recs);
-    let list = json_value(py, &recs)?;
+    let list = to_py(py, &recs)?;
     let records = match py.import("pandas") {
         Ok(pd) => pd.call_method1("DataFrame", (list,))?,
         Err(_) => list,
     };
-    let s = json_value(py, &summary)?;
+    let s = to_py(py, &summary)?;
     s.set_item("markdown", summary.to_markdown())?;
     Ok((records, s))
 }
@@ -579,5 +567,5 @@ pub(crate) fn place<'py>(
             })
         })
         .collect();
-    json_value(py, &out)
+    to_py(py, &out)
 }

@@ -90,9 +90,39 @@ class RobotModel:
     def tip_pose(self, q: npt.NDArray[np.float64], base: Optional[npt.NDArray[np.float64]] = None) -> _F64: ...
     def jacobian(self, q: npt.NDArray[np.float64], base: Optional[npt.NDArray[np.float64]] = None) -> _F64: ...
 
+class ObjectModel:
+    @staticmethod
+    def from_urdf(
+        path: _Path,
+        joints: Sequence[str],
+        handle_link: str,
+        pose: Optional[_ArrayLike] = None,
+        package_paths: Optional[Sequence[_Path]] = None,
+    ) -> ObjectModel: ...
+    @property
+    def joint_names(self) -> list[str]: ...
+    @property
+    def limits(self) -> list[tuple[float, float]]: ...
+    @property
+    def pose(self) -> _F64: ...
+
 class Scene:
     @staticmethod
     def load(path: _Path, package_paths: Optional[Sequence[_Path]] = None) -> Scene: ...
+    @staticmethod
+    def from_models(
+        robot: RobotModel,
+        object: ObjectModel,
+        start: Sequence[float],
+        goal: Sequence[float],
+        seed_grasp: _ArrayLike,
+        step: float = 0.05,
+        obstacles: Optional[Sequence[dict[str, Any]]] = None,
+        base: Optional[_ArrayLike] = None,
+        home: Optional[Sequence[float]] = None,
+        name: str = "problem",
+        margin: float = 0.0,
+    ) -> Scene: ...
     @property
     def name(self) -> str: ...
     @property

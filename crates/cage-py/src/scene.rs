@@ -1,0 +1,541 @@
+//! `cage.Scene`: a loaded scene (or one made from models in memory) and its queries.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use crate::convert::{matrix_array, pose_arg, to_py, vec_arg};
+use crate::errors::{IntoPy, exception_for};
+use crate::object::{PyObjectModel, obstacle_from_dict};
+use crate::robot::{PyIkResult, PyRobot, ik_all_impl, ik_near_impl};
+use cage_core::collision::{CollisionData, Group};
+use cage_core::geometry::ShapeKind;
+use cage_core::math::Pose;
+use cage_core::render::{PictureOptions, View, scene_picture, write_image};
+use cage_core::scene::{Scene, SceneOptions};
+use numpy::ndarray::{Array1, Array2};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList, PyTuple};
+use rayon::prelude::*;
+
+/// A scene: robot, articulated object, obstacles and a task, loaded from a TOML file.
+#[pyclass(name = "Scene", module = "cage", frozen)]
+pub(crate) struct PyScene {
+    pub(crate) scene: Arc<Scene>,
+}
+
+impl PyScene {
+    fn rho_or_start(
+        &self,
+        py: Python<'_>,
+        rho: Option<PyReadonlyArray1<'_, f64>>,
+    ) -> PyResult<Vec<f64>> {
+        let rho = rho
+            .map(|r| vec_arg(&r))
+            .unwrap_or_else(|| self.scene.start.clone());
+        self.scene.object.check_rho(&rho, "rho").py(py)?;
+        Ok(rho)
+    }
+    /// Checked joints, rho (default: start) and base (default: nominal) for one call.
+    fn q_rho_base(
+        &self,
+        py: Python<'_>,
+        q: &PyReadonlyArray1<'_, f64>,
+        rho: Option<PyReadonlyArray1<'_, f64>>,
+        base: Option<PyReadonlyArray2<'_, f64>>,
+    ) -> PyResult<(Vec<f64>, Vec<f64>, Pose)> {
+        let q = vec_arg(q);
+        self.scene.robot.tree.check_q(&q, "q").py(py)?;
+        Ok((
+            q,
+            self.rho_or_start(py, rho)?,
+            self.base_or_nominal(py, base)?,
+        ))
+    }
+
+    fn base_or_nominal(
+        &self,
+        py: Python<'_>,
+        base: Option<PyReadonlyArray2<'_, f64>>,
+    ) -> PyResult<Pose> {
+        Ok(base
+            .map(|b| pose_arg(py, &b, "base"))
+            .transpose()?
+            .unwrap_or(self.scene.base_pose))
+    }
+}
+
+pub(crate) fn group_name(g: Group) -> &'static str {
+    match g {
+        Group::Robot => "robot",
+        Group::Object => "object",
+        Group::Environment => "environment",
+    }
+}
+
+#[pymethods]
+impl PyScene {
+    /// Load a scene file. `package_paths` adds `package://` search folders.
+    #[staticmethod]
+    #[pyo3(signature = (path, package_paths=None))]
+    fn load(py: Python<'_>, path: PathBuf, package_paths: Option<Vec<PathBuf>>) -> PyResult<Self> {
+        let opts = SceneOptions {
+            package_paths: package_paths.unwrap_or_default(),
+        };
+        let scene = py.detach(|| Scene::load(&path, &opts)).py(py)?;
+        Ok(PyScene {
+            scene: Arc::new(scene),
+        })
+    }
+
+    /// A scene made in memory, without a file: the robot (its base at `base`, 4x4, default
+    /// identity; `home` default zeros clamped into the limits), the object, obstacles as
+    /// dicts (`{"name": ..., "box": [sx, sy, sz], "pose": 4x4}`, or `sphere`, `cylinder`
+    /// [r, l], `mesh` path), the task from `start` to `goal` at `step`, and the seed grasp
+    /// (4x4, the tip frame in the handle frame). Settings are the defaults; the grasp set
+    /// is generated in memory (there is no file to cache it beside).
+    #[staticmethod]
+    #[pyo3(signature = (robot, object, start, goal, seed_grasp, step=0.05, obstacles=None, base=None, home=None, name="problem", margin=0.0))]
+    #[allow(clippy::too_many_arguments)]
+    fn from_models(
+        py: Python<'_>,
+        robot: &PyRobot,
+        object: &PyObjectModel,
+        start: Vec<f64>,
+        goal: Vec<f64>,
+        seed_grasp: PyReadonlyArray2<'_, f64>,
+        step: f64,
+        obstacles: Option<Vec<Bound<'_, PyDict>>>,
+        base: Option<PyReadonlyArray2<'_, f64>>,
+        home: Option<Vec<f64>>,
+        name: &str,
+        margin: f64,
+    ) -> PyResult<Self> {
+        let seed = pose_arg(py, &seed_grasp, "seed_grasp")?;
+        let base = base
+            .map(|b| pose_arg(py, &b, "base"))
+            .transpose()?
+            .unwrap_or_else(Pose::identity);
+        let obstacles = obstacles
+            .unwrap_or_default()
+            .iter()
+            .enumerate()
+            .map(|(i, d)| obstacle_from_dict(py, i, d))
+            .collect::<PyResult<Vec<_>>>()?;
+        let mut b = cage_core::problem::Problem::builder(name)
+            .robot(robot.model.clone(), base)
+            .object(object.object.clone())
+            .obstacles(obstacles)
+            .task(start, goal, step)
+            .ik(robot.ik_options.clone())
+            .collision(cage_core::collision::CollisionOptions {
+                margin,
+                ..Default::default()
+            });
+        if let Some(h) = home {
+            b = b.home(h);
+        }
+        let problem = py.detach(|| b.build()).py(py)?;
+        Ok(PyScene {
+            scene: Arc::new(Scene::from_problem(problem, seed)),
+        })
+    }
+
+    #[getter]
+    fn name(&self) -> String {
+        self.scene.name.clone()
+    }
+
+    /// The robot model.
+    #[getter]
+    fn robot(&self) -> PyRobot {
+        PyRobot {
+            model: self.scene.robot.clone(),
+            ik: self.scene.ik().ok().cloned(),
+            ik_options: self.scene.ik_options.clone(),
+        }
+    }
+
+    /// IK for a 4x4 tip pose **in the world** (the robot at the nominal base): the solution
+    /// closest to `q_seed` (default: home); `collision_free` keeps only configurations free
+    /// of collision with the object at `rho` (default: start).
+    #[pyo3(signature = (pose, q_seed=None, rho=None, collision_free=false))]
+    fn ik_near(
+        &self,
+        py: Python<'_>,
+        pose: PyReadonlyArray2<'_, f64>,
+        q_seed: Option<PyReadonlyArray1<'_, f64>>,
+        rho: Option<PyReadonlyArray1<'_, f64>>,
+        collision_free: bool,
+    ) -> PyResult<PyIkResult> {
+        let target = self.scene.base_pose.inverse() * pose_arg(py, &pose, "pose")?;
+        let seed = q_seed
+            .map(|s| vec_arg(&s))
+            .unwrap_or_else(|| self.scene.home.clone());
+        let rho = self.rho_or_start(py, rho)?;
+        ik_near_impl(
+            py,
+            self.scene.ik().py(py)?,
+            target,
+            seed,
+            collision_free.then(|| (self.scene.clone(), rho)),
+        )
+    }
+
+    /// Every IK solution (K, dof) for a 4x4 tip pose in the world; `collision_free` as in `ik_near`.
+    #[pyo3(signature = (pose, rho=None, collision_free=false))]
+    fn ik_all<'py>(
+        &self,
+        py: Python<'py>,
+        pose: PyReadonlyArray2<'py, f64>,
+        rho: Option<PyReadonlyArray1<'py, f64>>,
+        collision_free: bool,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let target = self.scene.base_pose.inverse() * pose_arg(py, &pose, "pose")?;
+        let rho = self.rho_or_start(py, rho)?;
+        ik_all_impl(
+            py,
+            self.scene.ik().py(py)?,
+            target,
+            collision_free.then(|| (self.scene.clone(), rho)),
+        )
+    }
+
+    /// The cage test of a grasp (4x4 tip pose in the handle frame) at `rho` (default: start):
+    /// a dict {caged, starts_in_collision, escaped, directions: [{direction, blocked_at}], extent}.
+    #[pyo3(signature = (grasp, rho=None))]
+    fn cage_test<'py>(
+        &self,
+        py: Python<'py>,
+        grasp: PyReadonlyArray2<'py, f64>,
+        rho: Option<PyReadonlyArray1<'py, f64>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let g = pose_arg(py, &grasp, "grasp")?;
+        let rho = self.rho_or_start(py, rho)?;
+        let sc = self.scene.clone();
+        let opts = sc.grasps.cage.clone();
+        let v = py.detach(|| {
+            let mut d = sc.world.data();
+            cage_core::caging::cage_test(
+                &sc.world,
+                &g,
+                &rho,
+                &opts,
+                &mut cage_core::rng::stream(0, cage_core::rng::Stream::Query),
+                &mut d,
+            )
+        });
+        to_py(py, &v)
+    }
+
+    /// The robustness test: `copies` jittered copies of the grasp all cage (scene's [grasps] options).
+    #[pyo3(signature = (grasp, rho=None, seed=0))]
+    fn robust_test(
+        &self,
+        py: Python<'_>,
+        grasp: PyReadonlyArray2<'_, f64>,
+        rho: Option<PyReadonlyArray1<'_, f64>>,
+        seed: u64,
+    ) -> PyResult<bool> {
+        let g = pose_arg(py, &grasp, "grasp")?;
+        let rho = self.rho_or_start(py, rho)?;
+        let sc = self.scene.clone();
+        Ok(py.detach(|| {
+            let mut d = sc.world.data();
+            let o = &sc.grasps;
+            cage_core::caging::robust_test(
+                &sc.world,
+                &g,
+                &rho,
+                &o.cage,
+                &o.robust,
+                &mut cage_core::rng::stream(seed, cage_core::rng::Stream::Query),
+                &mut d,
+            )
+        }))
+    }
+
+    /// The contact test: every ±ε displacement of the object touches the hand.
+    #[pyo3(signature = (grasp, rho=None))]
+    fn contact_test(
+        &self,
+        py: Python<'_>,
+        grasp: PyReadonlyArray2<'_, f64>,
+        rho: Option<PyReadonlyArray1<'_, f64>>,
+    ) -> PyResult<bool> {
+        let g = pose_arg(py, &grasp, "grasp")?;
+        let rho = self.rho_or_start(py, rho)?;
+        let sc = self.scene.clone();
+        Ok(py.detach(|| {
+            let mut d = sc.world.data();
+            cage_core::caging::contact_test(&sc.world, &g, &rho, &sc.grasps.contact, &mut d)
+        }))
+    }
+
+    /// The seed grasp's tip pose in the world at `rho` (default: start), 4x4.
+    #[pyo3(signature = (rho=None))]
+    fn seed_grasp_in_world<'py>(
+        &self,
+        py: Python<'py>,
+        rho: Option<PyReadonlyArray1<'py, f64>>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let rho = self.rho_or_start(py, rho)?;
+        Ok(matrix_array(&self.scene.grasp_in_world(
+            &self.scene.seed_grasp,
+            &rho,
+            &mut self.scene.object.data(),
+        ))
+        .into_pyarray(py))
+    }
+
+    /// The object's actuated joint names (the order of rho).
+    #[getter]
+    fn object_joint_names(&self) -> Vec<String> {
+        self.scene.object.tree.joint_names()
+    }
+
+    /// The object's configuration range as a (k, 2) array.
+    #[getter]
+    fn object_range<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let l = self.scene.object.range();
+        Array2::from_shape_fn((l.len(), 2), |(i, k)| if k == 0 { l[i].0 } else { l[i].1 })
+            .into_pyarray(py)
+    }
+
+    #[getter]
+    fn home<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        Array1::from(self.scene.home.clone()).into_pyarray(py)
+    }
+
+    #[getter]
+    fn start<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        Array1::from(self.scene.start.clone()).into_pyarray(py)
+    }
+
+    #[getter]
+    fn goal<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        Array1::from(self.scene.goal.clone()).into_pyarray(py)
+    }
+
+    /// Nominal base pose (4x4).
+    #[getter]
+    fn base_pose<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        matrix_array(&self.scene.base_pose).into_pyarray(py)
+    }
+
+    /// The seed grasp: tip frame in the handle frame (4x4).
+    #[getter]
+    fn seed_grasp<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        matrix_array(&self.scene.seed_grasp).into_pyarray(py)
+    }
+
+    /// The task frame T_rho: world pose of the handle link (4x4); default rho: the start.
+    #[pyo3(signature = (rho=None))]
+    fn task_frame<'py>(
+        &self,
+        py: Python<'py>,
+        rho: Option<PyReadonlyArray1<'py, f64>>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let rho = self.rho_or_start(py, rho)?;
+        let mut d = self.scene.object.data();
+        Ok(matrix_array(&self.scene.object.task_frame(&rho, &mut d)).into_pyarray(py))
+    }
+
+    /// Whether the robot (joints q, at `base`, default nominal) collides with the obstacles,
+    /// the object at rho (default: start) or itself.
+    #[pyo3(signature = (q, rho=None, base=None))]
+    fn in_collision(
+        &self,
+        py: Python<'_>,
+        q: PyReadonlyArray1<'_, f64>,
+        rho: Option<PyReadonlyArray1<'_, f64>>,
+        base: Option<PyReadonlyArray2<'_, f64>>,
+    ) -> PyResult<bool> {
+        let (q, rho, base) = self.q_rho_base(py, &q, rho, base)?;
+        let mut data = self.scene.world.data();
+        Ok(self.scene.world.in_collision(&base, &q, &rho, &mut data))
+    }
+
+    /// `in_collision` for an (N, dof) array: a bool array, in parallel with the GIL released.
+    #[pyo3(signature = (qs, rho=None, base=None))]
+    fn in_collision_batch<'py>(
+        &self,
+        py: Python<'py>,
+        qs: PyReadonlyArray2<'py, f64>,
+        rho: Option<PyReadonlyArray1<'py, f64>>,
+        base: Option<PyReadonlyArray2<'py, f64>>,
+    ) -> PyResult<Bound<'py, PyArray1<bool>>> {
+        let arr = qs.as_array();
+        let d = arr.shape()[1];
+        let dof = self.scene.robot.dof();
+        if d != dof {
+            return Err(exception_for(
+                py,
+                &cage_core::Error::Dimension {
+                    what: "qs (N, dof)".into(),
+                    expected: dof,
+                    got: d,
+                },
+            ));
+        }
+        let flat: Vec<f64> = arr.iter().copied().collect();
+        cage_core::error::check_finite_pub("qs", &flat).py(py)?;
+        let rho = self.rho_or_start(py, rho)?;
+        let base = self.base_or_nominal(py, base)?;
+        let scene = self.scene.clone();
+        let out: Vec<bool> = py.detach(move || {
+            flat.par_chunks(d.max(1))
+                .map_init(
+                    || scene.world.data(),
+                    |data: &mut CollisionData, q| scene.world.in_collision(&base, q, &rho, data),
+                )
+                .collect()
+        });
+        Ok(Array1::from(out).into_pyarray(py))
+    }
+
+    /// Every colliding pair at (q, rho): a list of dicts {a, a_group, b, b_group, distance}.
+    #[pyo3(signature = (q, rho=None, base=None))]
+    fn collision_report<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArray1<'py, f64>,
+        rho: Option<PyReadonlyArray1<'py, f64>>,
+        base: Option<PyReadonlyArray2<'py, f64>>,
+    ) -> PyResult<Bound<'py, PyList>> {
+        let (q, rho, base) = self.q_rho_base(py, &q, rho, base)?;
+        let mut data = self.scene.world.data();
+        let r = self.scene.world.report(&base, &q, &rho, &mut data);
+        let list = PyList::empty(py);
+        for c in r.contacts {
+            let d = PyDict::new(py);
+            d.set_item("a", c.a)?;
+            d.set_item("a_group", group_name(c.a_group))?;
+            d.set_item("b", c.b)?;
+            d.set_item("b_group", group_name(c.b_group))?;
+            d.set_item("distance", c.distance)?;
+            list.append(d)?;
+        }
+        Ok(list)
+    }
+
+    /// Every collision shape placed at (q, rho), in the URDF convention (cylinders along z):
+    /// a list of dicts {group, owner, kind, pose (4x4), and radius/length/half_extents or
+    /// vertices/faces}. For independent checkers and custom pictures.
+    #[pyo3(signature = (q, rho=None, base=None))]
+    fn shapes<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArray1<'py, f64>,
+        rho: Option<PyReadonlyArray1<'py, f64>>,
+        base: Option<PyReadonlyArray2<'py, f64>>,
+    ) -> PyResult<Bound<'py, PyList>> {
+        let (q, rho, base) = self.q_rho_base(py, &q, rho, base)?;
+        let mut data = self.scene.world.data();
+        self.scene.world.place(&base, &q, &rho, &mut data);
+        let list = PyList::empty(py);
+        for s in self.scene.world.placed_shapes(&data) {
+            let d = PyDict::new(py);
+            d.set_item("group", group_name(s.group))?;
+            d.set_item("owner", &s.owner)?;
+            d.set_item("kind", s.kind.name())?;
+            d.set_item("pose", matrix_array(&s.pose).into_pyarray(py))?;
+            match s.kind {
+                ShapeKind::Box { half_extents } => {
+                    d.set_item("half_extents", half_extents.to_vec())?
+                }
+                ShapeKind::Cylinder { radius, length } | ShapeKind::Capsule { radius, length } => {
+                    d.set_item("radius", radius)?;
+                    d.set_item("length", length)?;
+                }
+                ShapeKind::Sphere { radius } => d.set_item("radius", radius)?,
+                ShapeKind::Convex { vertices, faces } | ShapeKind::Trimesh { vertices, faces } => {
+                    d.set_item(
+                        "vertices",
+                        vertices.iter().map(|v| v.to_vec()).collect::<Vec<_>>(),
+                    )?;
+                    d.set_item(
+                        "faces",
+                        faces.iter().map(|f| f.to_vec()).collect::<Vec<_>>(),
+                    )?;
+                }
+            }
+            list.append(d)?;
+        }
+        Ok(list)
+    }
+
+    /// The allowed-collision matrix: (link, link, reason) tuples never checked.
+    #[getter]
+    fn allowed_pairs<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyTuple>>> {
+        self.scene
+            .world
+            .allowed()
+            .iter()
+            .map(|a| {
+                let reason = serde_json::to_value(a.reason)
+                    .ok()
+                    .and_then(|v| v.as_str().map(String::from))
+                    .unwrap_or_default();
+                PyTuple::new(py, [a.a.clone(), a.b.clone(), reason])
+            })
+            .collect()
+    }
+
+    /// Extra pairs the scene allows (robot link, robot/object link or obstacle).
+    #[getter]
+    fn user_allowed_pairs(&self) -> Vec<(String, String)> {
+        self.scene.collision.allowed.clone()
+    }
+
+    /// Collision padding (m).
+    #[getter]
+    fn margin(&self) -> f64 {
+        self.scene.world.margin
+    }
+
+    /// The `cage check` summary as a dict.
+    fn check<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let scene = self.scene.clone();
+        let report = py.detach(move || scene.check());
+        to_py(py, &report)
+    }
+
+    /// Draw the scene to `path` (.svg or .png). `seed` also draws the hand at the seed grasp.
+    #[pyo3(signature = (path, q=None, rho=None, view="all", seed=false))]
+    fn render(
+        &self,
+        py: Python<'_>,
+        path: PathBuf,
+        q: Option<PyReadonlyArray1<'_, f64>>,
+        rho: Option<PyReadonlyArray1<'_, f64>>,
+        view: &str,
+        seed: bool,
+    ) -> PyResult<()> {
+        let q = q
+            .map(|q| vec_arg(&q))
+            .unwrap_or_else(|| self.scene.home.clone());
+        self.scene.robot.tree.check_q(&q, "q").py(py)?;
+        let rho = self.rho_or_start(py, rho)?;
+        let views = View::parse_list(view).py(py)?;
+        let svg = scene_picture(
+            &self.scene,
+            &q,
+            &rho,
+            &PictureOptions {
+                views,
+                ghost: seed.then_some(self.scene.seed_grasp),
+                hand_only: false,
+            },
+        )
+        .py(py)?;
+        py.detach(|| write_image(&svg, &path)).py(py)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Scene(name={:?}, robot={:?}, object={:?})",
+            self.scene.name, self.scene.robot.tree.name, self.scene.object.tree.name
+        )
+    }
+}
