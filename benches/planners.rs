@@ -30,7 +30,7 @@ fn planners(c: &mut Criterion) {
             .join("assets/scenes")
             .join(format!("{name}.toml"));
         let s = Scene::load(p, &SceneOptions::default()).unwrap();
-        let g = GraspSet::load(&s, &s.grasp_cache_path()).unwrap();
+        let g = GraspSet::load(&s, &s.grasp_cache_path().unwrap()).unwrap();
         for kind in PlannerKind::ALL {
             let req = PlanRequest::new(kind, &s.planner);
             // What the bench measures: print it once, so a regression in outcome shows too.

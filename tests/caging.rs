@@ -346,7 +346,7 @@ fn a_seed_grasp_that_collides_or_does_not_cage_is_refused() {
 fn bundled_grasp_files_are_up_to_date_and_reproducible() {
     for name in SCENES {
         let s = scene(name);
-        let path = s.grasp_cache_path();
+        let path = s.grasp_cache_path().unwrap();
         let set = GraspSet::load(&s, &path)
             .unwrap_or_else(|e| panic!("{name}: {e} (run `cage grasps --force` on the scene)"));
         assert!(
@@ -366,6 +366,6 @@ fn bundled_grasp_files_are_up_to_date_and_reproducible() {
         .to_json(&s);
     assert_eq!(
         again,
-        std::fs::read_to_string(s.grasp_cache_path()).unwrap()
+        std::fs::read_to_string(s.grasp_cache_path().unwrap()).unwrap()
     );
 }

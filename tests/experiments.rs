@@ -16,7 +16,7 @@ use common::{SCENES, scene_path};
 
 fn scene(name: &str) -> (Scene, GraspSet) {
     let s = Scene::load(scene_path(name), &SceneOptions::default()).unwrap();
-    let g = GraspSet::load(&s, &s.grasp_cache_path()).unwrap();
+    let g = GraspSet::load(&s, &s.grasp_cache_path().unwrap()).unwrap();
     (s, g)
 }
 

@@ -17,7 +17,7 @@ use rayon::prelude::*;
 
 fn scene(name: &str) -> (Scene, GraspSet) {
     let s = Scene::load(scene_path(name), &SceneOptions::default()).unwrap();
-    let g = GraspSet::load(&s, &s.grasp_cache_path()).unwrap();
+    let g = GraspSet::load(&s, &s.grasp_cache_path().unwrap()).unwrap();
     (s, g)
 }
 
@@ -276,7 +276,7 @@ fn bad_input_is_an_error_naming_what_is_wrong() {
     // A grasp file for other geometry is refused.
     let (wam, _) = scene("wam-easy");
     let panda = Scene::load(scene_path("panda-drawer"), &SceneOptions::default()).unwrap();
-    let e = GraspSet::load(&wam, &panda.grasp_cache_path()).unwrap_err();
+    let e = GraspSet::load(&wam, &panda.grasp_cache_path().unwrap()).unwrap_err();
     assert!(
         e.to_string().contains("other hand or object geometry"),
         "{e}"

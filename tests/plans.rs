@@ -13,7 +13,7 @@ use common::scene_path;
 
 fn setup() -> (Scene, GraspSet, Plan) {
     let s = Scene::load(scene_path("panda-drawer"), &SceneOptions::default()).unwrap();
-    let set = GraspSet::load(&s, &s.grasp_cache_path()).unwrap();
+    let set = GraspSet::load(&s, &s.grasp_cache_path().unwrap()).unwrap();
     let (dt, da) = pose_distance(&set.grasps[0], &s.seed_grasp);
     assert!(dt < 1e-9 && da < 1e-6, "the set starts from the seed grasp");
     let ik = s.ik().unwrap();

@@ -93,7 +93,7 @@ fn every_step_has_a_reachable_grasp_at_the_nominal_base() {
     use cage::ik::{IkWorkspace, collision_free};
     for name in ["wam-easy", "wam-harder", "puma-cupboard", "panda-drawer"] {
         let s = Scene::load(scene_path(name), &SceneOptions::default()).unwrap();
-        let set = GraspSet::load(&s, &s.grasp_cache_path()).unwrap();
+        let set = GraspSet::load(&s, &s.grasp_cache_path().unwrap()).unwrap();
         let ik = s.ik().unwrap();
         let n = ((s.goal[0] - s.start[0]).abs() / s.step).ceil() as usize;
         let mut ws = IkWorkspace::new(&s.robot);

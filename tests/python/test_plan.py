@@ -140,6 +140,10 @@ def test_experiment_and_place(manus):
     rows2 = again.to_dict("records") if hasattr(again, "to_dict") else again
     strip = lambda rs: [{k: v for k, v in r.items() if k != "seconds"} for r in rs]
     assert strip(rows) == strip(rows2)
+    # Ranking an experiment's records is the same as ranking them from the CLI's --from.
+    ranked = cage.place(s, g, records=records, top=100)
+    assert {(b["x"], b["y"], b["yaw"]) for b in ranked} <= {(r["x"], r["y"], r["yaw"]) for r in rows}
+    assert len(ranked) == len({r["trial"] for r in rows if r["status"] == "solved"})
     best = cage.place(s, g, grid=(4, 4, 2), top=3)
     assert 1 <= len(best) <= 3
     c = [b["clearance"] if b["clearance"] is not None else float("inf") for b in best]

@@ -1,5 +1,5 @@
-//! `cage experiment` (many base placements × planners, records streamed, tables, figures,
-//! resumable) and `cage place` (where the robot should stand).
+//! `cage experiment`: many base placements × planners, records streamed, tables, figures,
+//! resumable (the folder logic is the core's `experiment::RecordStore`).
 
 use std::collections::HashSet;
 use std::io::Write;
@@ -8,8 +8,7 @@ use std::process::ExitCode;
 
 use anyhow::Result;
 use cage_core::experiment::{
-    ExperimentOptions, RecordStore, Sampling, Summary, identity, rank_placements, read_records,
-    run, run_stored,
+    ExperimentOptions, RecordStore, Sampling, Summary, identity, run_stored,
 };
 use cage_core::figures::{feasibility_map, time_histogram};
 use cage_core::grasp::GraspSet;
@@ -18,48 +17,46 @@ use cage_core::render::write_image;
 use cage_core::scene::Scene;
 use clap::Args;
 
-use crate::plan::parse_time;
 use crate::{Bar, Format, Global};
 
 /// What to run: shared by `experiment` and `place`.
 #[derive(Args)]
-pub struct TrialArgs {
-    /// Random placements (ignored with --grid).
-    #[arg(long)]
-    trials: Option<usize>,
+pub(crate) struct TrialArgs {
+    /// Random placements instead of the default sampling (experiment: 200 random; place: a
+    /// 9 × 9 × 5 grid).
+    #[arg(long, conflicts_with = "grid")]
+    pub(crate) trials: Option<usize>,
     /// A grid of NX × NY × NYAW placements over the region instead of random ones.
     #[arg(long, num_args = 3, value_names = ["NX", "NY", "NYAW"])]
-    grid: Option<Vec<usize>>,
-    /// Comma-separated planners (discrete, randomized, fixed).
-    #[arg(long, value_delimiter = ',')]
-    planners: Option<Vec<String>>,
+    pub(crate) grid: Option<Vec<usize>>,
+    /// Comma-separated planners (discrete, randomized, fixed; experiment default: all, place:
+    /// discrete and randomized).
+    #[arg(long, value_delimiter = ',', value_parser = crate::plan::planner_arg)]
+    pub(crate) planners: Option<Vec<PlannerKind>>,
     /// Experiment seed: placements and each trial's planner seed derive from it.
     #[arg(long, default_value_t = 0)]
-    seed: u64,
+    pub(crate) seed: u64,
     /// Worker threads (default: all cores).
     #[arg(long)]
-    threads: Option<usize>,
-    /// Time limit per planner per trial, e.g. 2s, 500ms (default 2 s).
-    #[arg(long)]
-    time_limit: Option<String>,
+    pub(crate) threads: Option<usize>,
+    /// Time limit per planner per trial, e.g. 2s, 500ms (experiment default 2 s, place 1 s).
+    #[arg(long, value_parser = crate::plan::seconds_arg)]
+    pub(crate) time_limit: Option<f64>,
     /// Expansion limit per planner per trial (for runs that must repeat bit for bit).
     #[arg(long)]
-    max_expansions: Option<usize>,
+    pub(crate) max_expansions: Option<usize>,
 }
 
 impl TrialArgs {
-    fn options(
+    /// The flags over `defaults` and the scene's placement region.
+    pub(crate) fn options(
         &self,
         scene: &Scene,
-        default_planners: &[PlannerKind],
-        default_trials: usize,
+        defaults: ExperimentOptions,
     ) -> Result<ExperimentOptions> {
-        let mut o = ExperimentOptions {
-            planners: default_planners.to_vec(),
-            trials: default_trials,
-            ..scene.experiment_options()
-        };
+        let mut o = scene.experiment_options(defaults);
         if let Some(n) = self.trials {
+            o.sampling = Sampling::Random;
             o.trials = n;
         }
         if let Some(g) = &self.grid {
@@ -67,16 +64,12 @@ impl TrialArgs {
             o.grid = [g[0], g[1], g[2]];
         }
         if let Some(p) = &self.planners {
-            o.planners = p
-                .iter()
-                .map(|s| PlannerKind::parse(s))
-                .collect::<cage_core::Result<Vec<_>>>()?;
             let mut seen = HashSet::new();
-            o.planners.retain(|k| seen.insert(*k));
+            o.planners = p.iter().copied().filter(|k| seen.insert(*k)).collect();
         }
         o.seed = self.seed;
-        if let Some(t) = &self.time_limit {
-            o.time_limit = parse_time(t)?;
+        if let Some(t) = self.time_limit {
+            o.time_limit = t;
         }
         o.max_expansions = self.max_expansions;
         o.validate()?;
@@ -107,36 +100,8 @@ impl ExperimentArgs {
     }
 }
 
-#[derive(Args)]
-pub struct PlaceArgs {
-    /// Scene file (TOML).
-    scene: PathBuf,
-    #[command(flatten)]
-    trials: TrialArgs,
-    /// How many placements to print.
-    #[arg(long, default_value_t = 5)]
-    top: usize,
-    /// Rank the records of an experiment folder instead of running trials.
-    #[arg(long)]
-    from: Option<PathBuf>,
-    /// Metres that one radian of yaw counts as when measuring distances between placements.
-    #[arg(long, default_value_t = 0.3)]
-    yaw_scale: f64,
-}
-
-impl PlaceArgs {
-    pub fn scene(&self) -> &PathBuf {
-        &self.scene
-    }
-}
-
-pub fn run_experiment(
-    a: &ExperimentArgs,
-    s: &Scene,
-    g: &Global,
-    out: &mut impl Write,
-) -> Result<ExitCode> {
-    let opts = a.trials.options(s, &PlannerKind::ALL, 200)?;
+pub fn run(a: &ExperimentArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Result<ExitCode> {
+    let opts = a.trials.options(s, ExperimentOptions::default())?;
     let grasps = load_grasps(s, g)?;
     let dir = a
         .output
@@ -190,7 +155,7 @@ pub fn run_experiment(
     Ok(ExitCode::SUCCESS)
 }
 
-fn load_grasps(s: &Scene, g: &Global) -> Result<GraspSet> {
+pub(crate) fn load_grasps(s: &Scene, g: &Global) -> Result<GraspSet> {
     let bar = Bar::new(g.quiet);
     let (set, src) = s.grasp_set(0, false, &bar)?;
     bar.done();
@@ -198,87 +163,4 @@ fn load_grasps(s: &Scene, g: &Global) -> Result<GraspSet> {
         eprintln!("warning: {w}");
     }
     Ok(set)
-}
-
-pub fn run_place(a: &PlaceArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Result<ExitCode> {
-    let recs = match &a.from {
-        Some(dir) => {
-            let n = a
-                .trials
-                .planners
-                .as_ref()
-                .map_or(PlannerKind::ALL.len(), |p| p.len());
-            read_records(&dir.join("records.jsonl"), n)?
-        }
-        None => {
-            let mut o =
-                a.trials
-                    .options(s, &[PlannerKind::Discrete, PlannerKind::Randomized], 200)?;
-            if a.trials.grid.is_none() && a.trials.trials.is_none() {
-                o.sampling = Sampling::Grid;
-                o.grid = [9, 9, 5];
-            }
-            if a.trials.time_limit.is_none() {
-                o.time_limit = 1.0;
-            }
-            let grasps = load_grasps(s, g)?;
-            let bar = Bar::new(g.quiet);
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(a.trials.threads.unwrap_or(0))
-                .build()?;
-            let r = pool.install(|| {
-                run(
-                    s,
-                    &grasps,
-                    &o,
-                    &s.planner,
-                    &HashSet::new(),
-                    &|_| Ok(()),
-                    &bar,
-                )
-            })?;
-            bar.done();
-            r
-        }
-    };
-    let ranked = rank_placements(&recs, a.yaw_scale);
-    if g.format == Format::Json {
-        let top: Vec<_> = ranked.iter().take(a.top).collect();
-        writeln!(out, "{}", serde_json::to_string_pretty(&top)?)?;
-    } else if ranked.is_empty() {
-        writeln!(out, "no placement of the {} tried is feasible", recs.len())?;
-    } else {
-        writeln!(
-            out,
-            "{} of {} placements feasible; the most robust first (clearance: distance to the nearest infeasible one):",
-            ranked.len(),
-            recs.iter().map(|r| r.trial).collect::<HashSet<_>>().len()
-        )?;
-        for r in ranked.iter().take(a.top) {
-            let p = &r.placement;
-            writeln!(
-                out,
-                "  x {:+.3} y {:+.3} yaw {:+.3}   clearance {}   {} in {:.1} ms   (cage plan {} --base {:.3} {:.3} {:.3})",
-                p.x,
-                p.y,
-                p.yaw,
-                if r.clearance.is_finite() {
-                    format!("{:.3}", r.clearance)
-                } else {
-                    "∞".into()
-                },
-                r.planner,
-                r.seconds * 1e3,
-                s.source(),
-                p.x,
-                p.y,
-                p.yaw
-            )?;
-        }
-    }
-    Ok(if ranked.is_empty() {
-        ExitCode::from(1)
-    } else {
-        ExitCode::SUCCESS
-    })
 }

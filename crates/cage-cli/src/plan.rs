@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::atomic::Ordering;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use cage_core::grasp::{GraspSet, GraspSource};
 use cage_core::planning::{
     PlanRequest, PlanStatus, PlannerKind, Termination, ValidationOptions, plan, validate,
@@ -20,8 +20,8 @@ pub struct PlanArgs {
     /// Scene file (TOML).
     scene: PathBuf,
     /// discrete, randomized or fixed (default: the scene's [planner] planner, else discrete).
-    #[arg(long)]
-    planner: Option<String>,
+    #[arg(long, value_parser = planner_arg)]
+    planner: Option<PlannerKind>,
     /// Grasp set file (default: the cache beside the scene, generated when missing).
     #[arg(long)]
     grasps: Option<PathBuf>,
@@ -29,8 +29,8 @@ pub struct PlanArgs {
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Time limit, e.g. 5s, 250ms, 2.5 (seconds); 0 for none (default: the scene's, 5 s).
-    #[arg(long)]
-    time_limit: Option<String>,
+    #[arg(long, value_parser = seconds_arg)]
+    time_limit: Option<f64>,
     /// Limit on expanded search nodes.
     #[arg(long)]
     max_expansions: Option<usize>,
@@ -53,27 +53,33 @@ impl PlanArgs {
 }
 
 /// Parses "5s", "250ms", "1m", or a plain number of seconds.
-pub fn parse_time(s: &str) -> Result<f64> {
+/// clap value parser of `--time-limit`: seconds (`2.5`) or a duration (`5s`, `250ms`).
+pub fn seconds_arg(s: &str) -> std::result::Result<f64, String> {
     let t = s.trim();
     if let Ok(v) = t.parse::<f64>() {
         if v.is_finite() && v >= 0.0 {
             return Ok(v);
         }
-        bail!("--time-limit {s}: must be a non-negative number of seconds");
+        return Err(format!("{s}: must be a non-negative number of seconds"));
     }
     humantime::parse_duration(t)
         .map(|d| d.as_secs_f64())
-        .with_context(|| format!("--time-limit {s}: not a duration (e.g. 5s, 250ms, 2.5)"))
+        .map_err(|_| format!("{s}: not a duration (e.g. 5s, 250ms, 2.5)"))
+}
+
+/// clap value parser of `--planner` and `--planners`: the core's names.
+pub fn planner_arg(s: &str) -> std::result::Result<PlannerKind, String> {
+    PlannerKind::parse(s).map_err(|e| match e {
+        cage_core::Error::Invalid { message, .. } => message,
+        other => other.to_string(),
+    })
 }
 
 pub fn run(a: &PlanArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Result<ExitCode> {
     let mut opts = s.planner.clone();
-    let kind = match &a.planner {
-        Some(p) => PlannerKind::parse(p)?,
-        None => opts.planner,
-    };
-    if let Some(t) = &a.time_limit {
-        opts.time_limit = parse_time(t)?;
+    let kind = a.planner.unwrap_or(opts.planner);
+    if let Some(t) = a.time_limit {
+        opts.time_limit = t;
     }
     if let Some(m) = a.max_expansions {
         opts.max_expansions = Some(m);
@@ -117,7 +123,10 @@ pub fn run(a: &PlanArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Result<
         seed: a.seed,
         settings: opts.clone(),
     };
-    let term = Termination::new(None, None);
+    let mut term = Termination::new(None, None);
+    if g.verbose {
+        term.progress = Some(std::sync::Arc::new(|line: &str| eprintln!("{line}")));
+    }
     let cancel = term.cancel.clone();
     // Ctrl-C stops the planner through its cancel flag (a second one ends the process).
     let _ = ctrlc::set_handler(move || {

@@ -1,8 +1,9 @@
 //! Collision shapes as the user wrote them, and their parry counterparts.
 //!
 //! Entry points: [`ShapeSpec`] (URDF convention: cylinders and capsules along z),
-//! [`Collider`] (the spec plus the parry shape and a bounding sphere), [`MeshMode`],
-//! [`resolve_uri`] (relative paths, `file://`, `package://NAME/...` from a search path).
+//! [`Collider`] (the spec plus the parry shape and its AABB in the link frame), [`MeshMode`],
+//! [`resolve_uri`] (relative paths, `file://`, `package://NAME/...` from a search path),
+//! [`mesh_shape`] (the one mesh file → collision shape path, for links and obstacles).
 //!
 //! parry's cylinders and capsules lie along y; the one rotation that converts them lives in
 //! [`Collider::new`].
@@ -74,7 +75,7 @@ pub struct ShapeSpec {
 }
 
 /// A shape ready for queries: the spec, the parry shape with its parry-convention pose in the
-/// link frame, and a bounding sphere in the link frame for culling.
+/// link frame, and its axis-aligned bounding box in the link frame for culling.
 #[derive(Clone)]
 pub struct Collider {
     pub spec: ShapeSpec,

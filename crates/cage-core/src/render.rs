@@ -1,10 +1,11 @@
 //! Orthographic pictures of a scene's collision geometry.
 //!
-//! Entry points: [`scene_picture`] (a scene at (q, rho), optionally with the hand at the seed
-//! grasp), [`render_svg`] (SVG text from layers), [`write_image`] (`.svg`, or `.png` rasterized by
-//! resvg), [`View`], [`Layer`]. Each shape is projected to the view plane and drawn as the
-//! convex outline of its projection, far to near; later issues add layers (grasp sets,
-//! feasibility maps) through [`Layer`].
+//! Entry points: [`scene_picture`] (a problem at (q, rho), optionally with the hand alone at
+//! a grasp), [`grasp_picture`] (a grasp set around the handle), [`render_svg`] /
+//! [`render_svg_with`] (SVG text from layers and markers), [`write_image`] (`.svg`, or
+//! `.png` rasterized by resvg; written atomically), [`View`], [`Layer`]. Each shape is
+//! projected to the view plane and drawn as the convex outline of its projection, far to
+//! near. Built with the `render` feature (default on).
 
 use std::fmt::Write as _;
 use std::path::Path;

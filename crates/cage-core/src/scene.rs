@@ -382,11 +382,16 @@ impl Scene {
             .map_or_else(|| "<in memory>".to_string(), |p| p.display().to_string())
     }
 
-    /// Experiment options over the scene's `[placement]` region (the rest default).
-    pub fn experiment_options(&self) -> crate::experiment::ExperimentOptions {
+    /// `defaults` (e.g. [`crate::experiment::ExperimentOptions::default`] or
+    /// [`crate::experiment::ExperimentOptions::place_defaults`]) over the scene's
+    /// `[placement]` region.
+    pub fn experiment_options(
+        &self,
+        defaults: crate::experiment::ExperimentOptions,
+    ) -> crate::experiment::ExperimentOptions {
         crate::experiment::ExperimentOptions {
             region: self.placement.clone(),
-            ..Default::default()
+            ..defaults
         }
     }
 

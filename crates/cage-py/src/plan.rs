@@ -371,33 +371,37 @@ pub(crate) fn plan(
 fn experiment_options(
     py: Python<'_>,
     scene: &Scene,
-    trials: usize,
+    defaults: cage_core::experiment::ExperimentOptions,
+    trials: Option<usize>,
     grid: Option<(usize, usize, usize)>,
     planners: Option<Vec<String>>,
     seed: u64,
-    time_limit: f64,
+    time_limit: Option<f64>,
     max_expansions: Option<usize>,
-    default_planners: &[PlannerKind],
 ) -> PyResult<cage_core::experiment::ExperimentOptions> {
-    use cage_core::experiment::{ExperimentOptions, Sampling};
-    let mut o = ExperimentOptions {
-        trials,
-        seed,
-        time_limit,
-        max_expansions,
-        planners: default_planners.to_vec(),
-        ..scene.experiment_options()
-    };
+    use cage_core::experiment::Sampling;
+    let mut o = scene.experiment_options(defaults);
+    o.seed = seed;
+    o.max_expansions = max_expansions;
+    if let Some(t) = time_limit {
+        o.time_limit = t;
+    }
+    if let Some(n) = trials {
+        o.sampling = Sampling::Random;
+        o.trials = n;
+    }
     if let Some((a, b, c)) = grid {
         o.sampling = Sampling::Grid;
         o.grid = [a, b, c];
     }
     if let Some(p) = planners {
+        let mut seen = std::collections::HashSet::new();
         o.planners = p
             .iter()
             .map(|s| PlannerKind::parse(s))
             .collect::<cage_core::Result<Vec<_>>>()
             .py(py)?;
+        o.planners.retain(|k| seen.insert(*k));
     }
     o.validate().py(py)?;
     Ok(o)
@@ -478,24 +482,25 @@ fn run_trials(
 }
 
 /// Run the planners over many base placements of the scene's `[placement]` region (random
-/// `trials`, or a `grid` of (nx, ny, nyaw)), in parallel with the GIL released. Returns
+/// `trials`, default 200, or a `grid` of (nx, ny, nyaw)), in parallel with the GIL released;
+/// `time_limit` per planner per trial (default 2 s; defaults shared with `cage experiment`). Returns
 /// `(records, summary)`: the records as a pandas DataFrame when pandas is installed, else a
 /// list of dicts; the summary a dict with Tables I and II (and `markdown`). With `out`, the
 /// records stream to `out/records.jsonl` as trials finish, with `summary.md` and the
 /// figures beside them, as `cage experiment -o out` does; `resume=True` continues an
 /// interrupted run there, `force=True` replaces what the folder holds.
 #[pyfunction]
-#[pyo3(signature = (scene, grasps=None, trials=200, grid=None, planners=None, seed=0, time_limit=2.0, max_expansions=None, out=None, resume=false, force=false))]
+#[pyo3(signature = (scene, grasps=None, trials=None, grid=None, planners=None, seed=0, time_limit=None, max_expansions=None, out=None, resume=false, force=false))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn experiment<'py>(
     py: Python<'py>,
     scene: &PyScene,
     grasps: Option<&PyGraspSet>,
-    trials: usize,
+    trials: Option<usize>,
     grid: Option<(usize, usize, usize)>,
     planners: Option<Vec<String>>,
     seed: u64,
-    time_limit: f64,
+    time_limit: Option<f64>,
     max_expansions: Option<usize>,
     out: Option<PathBuf>,
     resume: bool,
@@ -504,13 +509,13 @@ pub(crate) fn experiment<'py>(
     let o = experiment_options(
         py,
         &scene.scene,
+        cage_core::experiment::ExperimentOptions::default(),
         trials,
         grid,
         planners,
         seed,
         time_limit,
         max_expansions,
-        &PlannerKind::ALL,
     )?;
     let store = out.as_deref().map(|dir| Store { dir, resume, force });
     let (set, recs) = run_trials(py, scene, grasps, &o, store)?;
@@ -525,36 +530,51 @@ pub(crate) fn experiment<'py>(
     Ok((records, s))
 }
 
-/// Where should the robot stand? Runs the relaxed planners over a grid of placements (or
-/// takes `records` from `experiment`) and returns the feasible placements, the most robust
-/// first: dicts with x, y, yaw, clearance (to the nearest infeasible placement, yaw counted
-/// as `yaw_scale` m/rad), the fastest planner there and its time.
+/// Where should the robot stand? Runs the relaxed planners over a grid of placements
+/// (default 9 × 9 × 5, 1 s per planner: the defaults of `cage place`), or ranks the
+/// `records` of an `experiment` (a DataFrame or a list of dicts) instead, and returns the
+/// feasible placements, the most robust first: dicts with x, y, yaw, clearance (to the
+/// nearest infeasible placement, yaw counted as `yaw_scale` m/rad), the fastest planner
+/// there and its time.
 #[pyfunction]
-#[pyo3(signature = (scene, grasps=None, top=5, grid=(9, 9, 5), planners=None, seed=0, time_limit=1.0, yaw_scale=0.3))]
+#[pyo3(signature = (scene, grasps=None, top=5, grid=None, planners=None, seed=0, time_limit=None, yaw_scale=0.3, records=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn place<'py>(
     py: Python<'py>,
     scene: &PyScene,
     grasps: Option<&PyGraspSet>,
     top: usize,
-    grid: (usize, usize, usize),
+    grid: Option<(usize, usize, usize)>,
     planners: Option<Vec<String>>,
     seed: u64,
-    time_limit: f64,
+    time_limit: Option<f64>,
     yaw_scale: f64,
+    records: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let o = experiment_options(
-        py,
-        &scene.scene,
-        1,
-        Some(grid),
-        planners,
-        seed,
-        time_limit,
-        None,
-        &[PlannerKind::Discrete, PlannerKind::Randomized],
-    )?;
-    let (_, recs) = run_trials(py, scene, grasps, &o, None)?;
+    let recs: Vec<cage_core::experiment::Record> = match records {
+        Some(r) => {
+            let rows = if r.hasattr("to_dict")? {
+                r.call_method1("to_dict", ("records",))?
+            } else {
+                r
+            };
+            pythonize::depythonize(&rows).map_err(|e| invalid(py, "records", e.to_string()))?
+        }
+        None => {
+            let o = experiment_options(
+                py,
+                &scene.scene,
+                cage_core::experiment::ExperimentOptions::place_defaults(),
+                None,
+                grid,
+                planners,
+                seed,
+                time_limit,
+                None,
+            )?;
+            run_trials(py, scene, grasps, &o, None)?.1
+        }
+    };
     let ranked = cage_core::experiment::rank_placements(&recs, yaw_scale);
     let out: Vec<serde_json::Value> = ranked
         .iter()

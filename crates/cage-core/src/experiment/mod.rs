@@ -117,6 +117,18 @@ impl Default for ExperimentOptions {
 }
 
 impl ExperimentOptions {
+    /// The defaults of `cage place` and Python `cage.place` (one place for both): the
+    /// relaxed planners over a 9 × 9 × 5 grid of the region, 1 s per planner.
+    pub fn place_defaults() -> Self {
+        ExperimentOptions {
+            sampling: Sampling::Grid,
+            grid: [9, 9, 5],
+            planners: vec![PlannerKind::Discrete, PlannerKind::Randomized],
+            time_limit: 1.0,
+            ..ExperimentOptions::default()
+        }
+    }
+
     /// Refuses empty experiments and out-of-range values.
     pub fn validate(&self) -> Result<()> {
         let bad = |what: &str, message: String| {

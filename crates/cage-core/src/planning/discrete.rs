@@ -114,6 +114,10 @@ impl Discrete<'_> {
         let mut prev = 0usize;
         let mut first_contact = None;
         for i in 0..n {
+            if self.s.report_due() {
+                self.s
+                    .report(&format!("feasibility pass: step {i} of {}", n - 1));
+            }
             if let Some(r) = self.s.term.reached(self.s.stats.expansions) {
                 return self.s.stopped(r, "during the feasibility pass");
             }
@@ -186,7 +190,14 @@ impl Discrete<'_> {
         let mut computed = 0usize;
         let mut tried_roots = 0usize;
         let mut budget = 4 * n;
+        self.s.report(&format!(
+            "feasibility pass done: every one of the {n} steps has a reachable grasp; searching backward from the goal"
+        ));
         loop {
+            self.s.report(&format!(
+                "a round of bounded search: {budget} expansions per root; {}",
+                self.progress()
+            ));
             let mut cut = false;
             let mut r = 0usize;
             loop {
@@ -267,6 +278,10 @@ impl Discrete<'_> {
         );
         if self.failed.contains(&key) {
             return Outcome::Failed;
+        }
+        if self.s.report_due() {
+            let p = self.progress();
+            self.s.report(&p);
         }
         if let Some(r) = self.s.term.reached(self.s.stats.expansions) {
             return Outcome::Stopped(r);

@@ -45,7 +45,13 @@ pub(crate) fn plan_fixed(
     let mut no_ik: Vec<usize> = vec![0; n];
     let (mut unreachable, mut broken, mut furthest) = (0usize, 0usize, 0usize);
     let mut seen: HashSet<(u32, u64)> = HashSet::new();
-    for &c in &grasps.contact {
+    for (k, &c) in grasps.contact.iter().enumerate() {
+        if s.report_due() {
+            s.report(&format!(
+                "contact grasp {k} of {} held rigidly",
+                grasps.contact.len()
+            ));
+        }
         if let Some(r) = term.reached(s.stats.expansions) {
             let st = s.stopped(r, "while trying the contact grasps");
             return Ok(s.finish(st, vec![], req));

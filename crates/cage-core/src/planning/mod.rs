@@ -89,14 +89,30 @@ use serde::{Deserialize, Serialize};
 
 use crate::math::{Pose, Real};
 
+/// A sink for a planner's progress lines (`cage plan -v`).
+pub type ProgressFn = Arc<dyn Fn(&str) + Send + Sync>;
+
 /// When a planner stops: after `max_expansions`, after `time_limit`, or when `cancel` is set
-/// (e.g. from a Ctrl-C handler on another thread). Whichever comes first.
-#[derive(Debug, Clone)]
+/// (e.g. from a Ctrl-C handler on another thread). Whichever comes first. `progress`, when
+/// set, receives a line at each phase of the search and at most every 0.2 s in between.
+#[derive(Clone)]
 pub struct Termination {
     pub max_expansions: Option<usize>,
     pub time_limit: Option<Duration>,
     pub cancel: Arc<AtomicBool>,
+    pub progress: Option<ProgressFn>,
     started: Instant,
+}
+
+impl std::fmt::Debug for Termination {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Termination")
+            .field("max_expansions", &self.max_expansions)
+            .field("time_limit", &self.time_limit)
+            .field("cancel", &self.cancel)
+            .field("progress", &self.progress.is_some())
+            .finish()
+    }
 }
 
 impl Termination {
@@ -105,6 +121,7 @@ impl Termination {
             max_expansions,
             time_limit,
             cancel: Arc::new(AtomicBool::new(false)),
+            progress: None,
             started: Instant::now(),
         }
     }

@@ -271,6 +271,10 @@ impl Astar<'_> {
             if self.at_target(&self.nodes[id].rho) {
                 return (PlanStatus::Solved, Some(id));
             }
+            if self.s.report_due() {
+                let p = format!("{} nodes kept; {}", self.nodes.len(), self.progress());
+                self.s.report(&p);
+            }
             if let Some(r) = self.s.term.reached(self.s.stats.expansions) {
                 return (self.s.stopped(r, &self.progress()), None);
             }

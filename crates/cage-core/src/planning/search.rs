@@ -50,6 +50,8 @@ pub(crate) struct Search<'a> {
     seed_buf: Vec<Real>,
     order: Vec<usize>,
     started: Instant,
+    /// When the last progress line was sent.
+    reported: Option<Instant>,
     pub dof: usize,
 }
 
@@ -124,6 +126,7 @@ impl<'a> Search<'a> {
             seed_buf: Vec::with_capacity(dof),
             order: Vec::new(),
             started: Instant::now(),
+            reported: None,
             dof,
         })
     }
@@ -421,6 +424,28 @@ impl<'a> Search<'a> {
         }
         start_blocked(self.problem, &self.base, &mut self.cd)
             .map(|reason| PlanStatus::InvalidStart { reason })
+    }
+
+    /// Whether a progress line is wanted now (a sink is set and 0.2 s have passed).
+    pub fn report_due(&self) -> bool {
+        self.term.progress.is_some()
+            && self
+                .reported
+                .is_none_or(|t| t.elapsed().as_secs_f64() >= 0.2)
+    }
+
+    /// Sends a progress line (with the time and counters so far) to the sink, if any.
+    pub fn report(&mut self, what: &str) {
+        if let Some(p) = &self.term.progress {
+            p(&format!(
+                "{:8.3} s  {} expansions, {} IK calls, {} collision checks: {what}",
+                self.started.elapsed().as_secs_f64(),
+                self.stats.expansions,
+                self.stats.ik_calls,
+                self.stats.collision_checks
+            ));
+            self.reported = Some(Instant::now());
+        }
     }
 
     /// The stop status for a termination reason, with what was done.

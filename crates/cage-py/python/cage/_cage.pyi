@@ -1,11 +1,18 @@
 """Type stubs of the compiled module cage._cage."""
 from os import PathLike
-from typing import Any, Optional, Sequence, Union
+from typing import Any, Optional, Sequence, Union, final
+
 
 import numpy as np
 import numpy.typing as npt
 
 __version__: str
+__all__ = [
+    "CageError", "CageIOError", "UrdfError", "SceneError", "MeshError", "UnknownNameError",
+    "ModelError", "InvalidValueError", "GraspFileError", "PlanFileError", "RobotModel", "Scene",
+    "ObjectModel", "IkResult", "GraspSet", "Plan", "plan", "experiment", "place",
+    "matrix_to_xyz_quat_wxyz", "__version__",
+]
 
 _Path = Union[str, PathLike[str]]
 _F64 = npt.NDArray[np.float64]
@@ -22,6 +29,7 @@ class InvalidValueError(CageError, ValueError): ...
 class GraspFileError(CageError, ValueError): ...
 class PlanFileError(CageError, ValueError): ...
 
+@final
 class IkResult:
     solved: bool
     q: Optional[_F64]
@@ -30,6 +38,7 @@ class IkResult:
     iterations: int
     def __bool__(self) -> bool: ...
 
+@final
 class GraspSet:
     @staticmethod
     def generate(scene: Scene, seed: int = 0, size: Optional[int] = None, contact_size: Optional[int] = None, threads: Optional[int] = None) -> GraspSet: ...
@@ -50,6 +59,7 @@ class GraspSet:
     def origins(self) -> npt.NDArray[np.int64]: ...
     def __len__(self) -> int: ...
 
+@final
 class RobotModel:
     @staticmethod
     def from_urdf(
@@ -90,6 +100,7 @@ class RobotModel:
     def tip_pose(self, q: npt.NDArray[np.float64], base: Optional[npt.NDArray[np.float64]] = None) -> _F64: ...
     def jacobian(self, q: npt.NDArray[np.float64], base: Optional[npt.NDArray[np.float64]] = None) -> _F64: ...
 
+@final
 class ObjectModel:
     @staticmethod
     def from_urdf(
@@ -106,6 +117,7 @@ class ObjectModel:
     @property
     def pose(self) -> _F64: ...
 
+@final
 class Scene:
     @staticmethod
     def load(path: _Path, package_paths: Optional[Sequence[_Path]] = None) -> Scene: ...
@@ -163,6 +175,7 @@ class Scene:
 
 def matrix_to_xyz_quat_wxyz(m: npt.NDArray[np.float64]) -> tuple[list[float], list[float]]: ...
 
+@final
 class Plan:
     """A planning result. ``status`` is "solved", "no_solution", "timeout" or "invalid_start"."""
     @property
@@ -214,11 +227,11 @@ def plan(
 def experiment(
     scene: Scene,
     grasps: Optional[GraspSet] = None,
-    trials: int = 200,
+    trials: Optional[int] = None,
     grid: Optional[tuple[int, int, int]] = None,
     planners: Optional[Sequence[str]] = None,
     seed: int = 0,
-    time_limit: float = 2.0,
+    time_limit: Optional[float] = None,
     max_expansions: Optional[int] = None,
     out: Optional[_Path] = None,
     resume: bool = False,
@@ -229,9 +242,10 @@ def place(
     scene: Scene,
     grasps: Optional[GraspSet] = None,
     top: int = 5,
-    grid: tuple[int, int, int] = (9, 9, 5),
+    grid: Optional[tuple[int, int, int]] = None,
     planners: Optional[Sequence[str]] = None,
     seed: int = 0,
-    time_limit: float = 1.0,
+    time_limit: Optional[float] = None,
     yaw_scale: float = 0.3,
+    records: Any = None,
 ) -> list[dict[str, Any]]: ...
