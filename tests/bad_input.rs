@@ -365,3 +365,33 @@ fn values_out_of_range_or_shape() {
         &["`w`", "-0.5"],
     );
 }
+
+#[test]
+fn flat_planner_keys_of_format_1_are_refused_naming_their_new_place() {
+    let e = scene_with(|s| format!("{s}\n[planner]\nmax_children = 4\n"));
+    expect_err("flat-children", e, &["max_children", "[planner.discrete]"]);
+    let e = scene_with(|s| format!("{s}\n[planner]\nfixed_epsilon2 = 0.3\n"));
+    expect_err(
+        "flat-fixed",
+        e,
+        &["fixed_epsilon2", "[planner.fixed] epsilon2"],
+    );
+    let e = scene_with(|s| format!("{s}\n[planner]\nmoves = 3\n"));
+    expect_err("flat-moves", e, &["moves", "[planner.randomized]"]);
+    // The new tables: checked, out-of-range values named with their table.
+    let e = scene_with(|s| format!("{s}\n[planner.randomized]\nmoves = 0\n"));
+    expect_err("zero-moves", e, &["planner.randomized.moves", "0"]);
+    let e = scene_with(|s| format!("{s}\n[planner.discrete]\nmax_kids = 4\n"));
+    expect_err("unknown-key", e, &["max_kids"]);
+    // And accepted when right.
+    let e = scene_with(|s| {
+        format!(
+            "{s}\n[planner]\nepsilon1 = 0.3\n\n[planner.discrete]\nmax_children = 4\n\n[planner.fixed]\nepsilon2 = 0.25\n"
+        )
+    });
+    let (_c, _p, r) = load("new-tables", &e);
+    let s = r.expect("the new tables load");
+    assert_eq!(s.planner.discrete.max_children, 4);
+    assert_eq!(s.planner.fixed.epsilon2, 0.25);
+    assert_eq!(s.planner.bounds.epsilon1, 0.3);
+}

@@ -504,3 +504,55 @@ fn place_ranks_feasible_placements() {
         "most robust first: {c:?}"
     );
 }
+
+#[test]
+fn a_post_in_the_doors_swing_makes_check_and_plan_say_invalid_task() {
+    // The Manus door with a post where its lever passes at about 25 degrees.
+    let s = cage_core::scene::Scene::load(scene("manus-door"), &Default::default()).unwrap();
+    let h = s
+        .object
+        .task_frame(&[0.45], &mut s.object.data())
+        .translation
+        .vector;
+    let text = std::fs::read_to_string(scene("manus-door")).unwrap().replacen(
+        "[task]",
+        &format!(
+            "[[obstacles]]\nname = \"post\"\nbox = [0.12, 0.12, 2.0]\npose = {{ xyz = [{}, {}, 1.0] }}\n\n[task]",
+            h.x, h.y
+        ),
+        1,
+    );
+    let dir = scene("manus-door").parent().unwrap().to_path_buf();
+    let p = dir.join(format!("tmp-post-{}.toml", std::process::id()));
+    std::fs::write(&p, text).unwrap();
+    let check = cage().arg("check").arg(&p).output().unwrap();
+    let plans: Vec<_> = ["discrete", "randomized", "fixed"]
+        .iter()
+        .map(|k| {
+            cage()
+                .args(["plan", "--planner", k, "--grasps"])
+                .arg(scene("manus-door").with_extension("grasps.json"))
+                .arg(&p)
+                .output()
+                .unwrap()
+        })
+        .collect();
+    std::fs::remove_file(&p).ok();
+    let stdout = String::from_utf8_lossy(&check.stdout);
+    assert_eq!(check.status.code(), Some(1), "{stdout}");
+    assert!(
+        stdout.contains("INVALID") && stdout.contains("`post`"),
+        "{stdout}"
+    );
+    for out in plans {
+        let text = String::from_utf8_lossy(&out.stdout);
+        let err = String::from_utf8_lossy(&out.stderr);
+        // The grasp file was made for the scene without the post: same hand and object, so
+        // it fits; the planner then refuses the task.
+        assert_eq!(out.status.code(), Some(1), "{text}{err}");
+        assert!(
+            text.contains("invalid task") && text.contains("post"),
+            "{text}{err}"
+        );
+    }
+}

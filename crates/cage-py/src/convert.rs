@@ -86,3 +86,24 @@ pub(crate) fn to_py<'py>(
 ) -> PyResult<Bound<'py, PyAny>> {
     pythonize::pythonize(py, v).map_err(|e| pyo3::exceptions::PyException::new_err(e.to_string()))
 }
+
+/// A core enum from its serde name (the name scene files use), or an error naming `what`
+/// and the value.
+pub(crate) fn enum_arg<T: serde::de::DeserializeOwned>(
+    py: Python<'_>,
+    what: &str,
+    s: &str,
+) -> PyResult<T> {
+    serde_json::from_value(serde_json::Value::String(s.to_string())).map_err(|e| {
+        let msg = e.to_string();
+        // serde says "unknown variant `x`, expected one of `a`, `b`": keep that part.
+        let msg = msg.split(" at line").next().unwrap_or(&msg).to_string();
+        exception_for(
+            py,
+            &cage_core::Error::Invalid {
+                what: what.into(),
+                message: msg,
+            },
+        )
+    })
+}

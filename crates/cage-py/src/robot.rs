@@ -3,9 +3,9 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use crate::convert::{matrix_array, pose_arg, poses_arg, vec_arg};
+use crate::convert::{enum_arg, matrix_array, pose_arg, poses_arg, vec_arg};
 use crate::errors::{IntoPy, exception_for};
-use cage_core::ik::{Ik, IkOptions, IkReport, IkSolver, IkWorkspace, Solutions, SolverKind};
+use cage_core::ik::{Ik, IkOptions, IkReport, IkSolver, IkWorkspace, Solutions};
 use cage_core::math::{Pose, pose_to_matrix};
 use cage_core::model::{KinData, LoadOptions, RobotModel, RobotOptions};
 use cage_core::scene::Scene;
@@ -171,19 +171,7 @@ impl PyRobot {
         solver: &str,
         free_joints: Option<Vec<String>>,
     ) -> PyResult<Self> {
-        let mesh_mode = match mesh {
-            "convex_hull" => cage_core::geometry::MeshMode::ConvexHull,
-            "trimesh" => cage_core::geometry::MeshMode::Trimesh,
-            other => {
-                return Err(exception_for(
-                    py,
-                    &cage_core::Error::Invalid {
-                        what: "mesh".into(),
-                        message: format!("`{other}` is not convex_hull or trimesh"),
-                    },
-                ));
-            }
-        };
+        let mesh_mode: cage_core::geometry::MeshMode = enum_arg(py, "mesh", mesh)?;
         let opts = RobotOptions {
             base_link,
             tip_link,
@@ -199,7 +187,7 @@ impl PyRobot {
                 .py(py)?,
         );
         let ik_opts = IkOptions {
-            solver: parse_solver(py, solver)?,
+            solver: enum_arg(py, "solver", solver)?,
             free_joints,
             ..Default::default()
         };
@@ -508,20 +496,5 @@ impl PyRobot {
             self.model.dof(),
             self.tip_link()
         )
-    }
-}
-
-pub(crate) fn parse_solver(py: Python<'_>, s: &str) -> PyResult<SolverKind> {
-    match s {
-        "auto" => Ok(SolverKind::Auto),
-        "numeric" => Ok(SolverKind::Numeric),
-        "analytic" => Ok(SolverKind::Analytic),
-        other => Err(exception_for(
-            py,
-            &cage_core::Error::Invalid {
-                what: "solver".into(),
-                message: format!("`{other}` is not auto, numeric or analytic"),
-            },
-        )),
     }
 }

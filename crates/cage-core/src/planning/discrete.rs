@@ -110,60 +110,18 @@ impl Discrete<'_> {
         let dof = self.s.dof;
         let home = self.s.problem.home.clone();
         let mut q = vec![0.0; dof];
-        // Feasibility pass: one grasp with IK per level, the previous level's grasp first.
-        let mut prev = 0usize;
-        let mut first_contact = None;
-        for i in 0..n {
-            if self.s.report_due() {
-                self.s
-                    .report(&format!("feasibility pass: step {i} of {}", n - 1));
-            }
-            if let Some(r) = self.s.term.reached(self.s.stats.expansions) {
-                return self.s.stopped(r, "during the feasibility pass");
-            }
-            self.ensure_world(i);
-            let pool: Vec<usize> = if i == last {
-                self.s.grasps.contact.clone()
-            } else {
-                std::iter::once(prev)
-                    .chain((0..self.s.grasps.grasps.len()).filter(|&g| g != prev))
-                    .collect()
-            };
-            let mut found = None;
-            for g in pool {
-                if self.unreachable[i][g] {
-                    continue;
-                }
-                let target = self.world[i][g];
-                if self.s.ik_reach(&target, &self.levels[i], &home, &mut q) {
-                    found = Some(g);
-                    break;
-                }
-                self.unreachable[i][g] = true;
-            }
-            match found {
-                Some(g) => {
-                    prev = g;
-                    if i == last {
-                        first_contact = Some(g);
-                    }
-                }
-                None => {
-                    let what = if i == last {
-                        "no contact grasp"
-                    } else {
-                        "no grasp"
-                    };
-                    return PlanStatus::NoSolution {
-                        reason: format!(
-                            "{what} has a collision-free IK solution at rho = {} (step {i} of {})",
-                            fmt_rho(&self.levels[i]),
-                            last
-                        ),
-                    };
-                }
-            }
-        }
+        // The shared reachability pass over the levels (a contact grasp at the goal).
+        let levels = std::mem::take(&mut self.levels);
+        let mut world = std::mem::take(&mut self.world);
+        let mut unreachable = std::mem::take(&mut self.unreachable);
+        let pass = self
+            .s
+            .reachability(&levels, true, false, &mut world, &mut unreachable);
+        (self.levels, self.world, self.unreachable) = (levels, world, unreachable);
+        let first_contact = match pass {
+            Ok(found) => found[last],
+            Err(status) => return status,
+        };
         if last == 0 {
             // Start equals goal: one step, a contact grasp.
             let g = first_contact.unwrap_or(self.s.grasps.contact[0]);

@@ -35,6 +35,13 @@ pub(crate) fn plan_fixed(
     let dof = s.dof;
     let home = problem.home.clone();
     let tasks: Vec<_> = levels.iter().map(|r| s.task(r)).collect();
+    // The shared reachability pass: a level where no grasp at all is reachable rules out
+    // every rigid grasp too (the same proof the discrete planner gives).
+    let mut world = vec![Vec::new(); n];
+    let mut known_unreachable = vec![vec![false; grasps.grasps.len()]; n];
+    if let Err(status) = s.reachability(&levels, true, false, &mut world, &mut known_unreachable) {
+        return Ok(s.finish(status, vec![], req));
+    }
     // Levels in the order the reachability pass checks them.
     let mut check_order: Vec<usize> = vec![n - 1, 0];
     check_order.extend(1..n - 1);
@@ -57,13 +64,18 @@ pub(crate) fn plan_fixed(
             return Ok(s.finish(st, vec![], req));
         }
         let g = grasps.grasps[c];
-        let mut bad = None;
-        for &i in &check_order {
-            if !s.ik_reach(&(tasks[i] * g), &levels[i], &home, &mut q) {
-                bad = Some(i);
-                break;
-            }
-        }
+        // A level where the pass already found this grasp unreachable, else the first
+        // level (goal, start, then the rest) where IK finds nothing.
+        let bad = check_order
+            .iter()
+            .copied()
+            .find(|&i| known_unreachable[i][c])
+            .or_else(|| {
+                check_order
+                    .iter()
+                    .copied()
+                    .find(|&i| !s.ik_reach(&(tasks[i] * g), &levels[i], &home, &mut q))
+            });
         if let Some(i) = bad {
             unreachable += 1;
             no_ik[i] += 1;

@@ -318,7 +318,8 @@ impl Astar<'_> {
 
     /// For a one-joint object every path from the goal to the start visits the lattice of
     /// moves (spacing r) at least every other point: two neighbouring points where no
-    /// grasp has a collision-free IK solution make the task impossible, found here at once.
+    /// grasp has a collision-free IK solution make the task impossible, found here at once
+    /// by the planners' shared reachability pass.
     fn lattice_pass(&mut self) -> Option<PlanStatus> {
         if self.source.len() != 1 {
             return None;
@@ -329,41 +330,21 @@ impl Astar<'_> {
             self.s.opts.randomized.move_radius,
         );
         let m = ((t - s).abs() / r - 1e-9).ceil().max(0.0) as usize;
-        let home = self.s.problem.home.clone();
-        let mut q = vec![0.0; self.s.dof];
-        let mut world = Vec::new();
-        let mut prev_ok = true;
-        let mut last_g = 0usize;
-        let n = self.s.grasps.grasps.len();
-        for i in 0..=m {
-            if let Some(why) = self.s.term.reached(self.s.stats.expansions) {
-                return Some(self.s.stopped(why, "during the reachability pass"));
-            }
-            let rho = if i == m {
-                vec![t]
-            } else {
-                vec![s + (t - s).signum() * r * i as Real]
-            };
-            self.s.world_grasps(&rho, &mut world);
-            let mut ok = false;
-            for g in std::iter::once(last_g).chain((0..n).filter(|&g| g != last_g)) {
-                if self.s.ik_reach(&world[g], &rho, &home, &mut q) {
-                    ok = true;
-                    last_g = g;
-                    break;
+        let points: Vec<Vec<Real>> = (0..=m)
+            .map(|i| {
+                if i == m {
+                    vec![t]
+                } else {
+                    vec![s + (t - s).signum() * r * i as Real]
                 }
-            }
-            if !ok && (!prev_ok || i == 0 || i == m) {
-                return Some(PlanStatus::NoSolution {
-                    reason: format!(
-                        "no grasp has a collision-free IK solution near rho = {}: the object cannot be moved past it",
-                        fmt_rho(&rho)
-                    ),
-                });
-            }
-            prev_ok = ok;
-        }
-        None
+            })
+            .collect();
+        let n = self.s.grasps.grasps.len();
+        let mut world = vec![Vec::new(); points.len()];
+        let mut unreachable = vec![vec![false; n]; points.len()];
+        self.s
+            .reachability(&points, false, true, &mut world, &mut unreachable)
+            .err()
     }
 
     fn progress(&self) -> String {

@@ -426,6 +426,83 @@ impl<'a> Search<'a> {
             .map(|reason| PlanStatus::InvalidStart { reason })
     }
 
+    /// The one reachability (feasibility) pass of the planners: at each object configuration
+    /// of `points`, one grasp with a collision-free IK solution reached from home (the
+    /// previous point's grasp tried first; only contact grasps at the last point when
+    /// `contact_last`). `world[i]` caches the grasps' world poses at point `i` (filled when
+    /// empty) and `unreachable[i][g]` records the grasps found without a solution, for the
+    /// search that follows. A point without such a grasp makes the task impossible, except,
+    /// when `one_gap`, a single interior point between two reachable ones (a path that
+    /// moves the object by up to two lattice spacings can step over it). Returns each
+    /// point's grasp, or the status to end with (no solution, naming the point; or stopped).
+    pub fn reachability(
+        &mut self,
+        points: &[Vec<Real>],
+        contact_last: bool,
+        one_gap: bool,
+        world: &mut [Vec<Pose>],
+        unreachable: &mut [Vec<bool>],
+    ) -> std::result::Result<Vec<Option<usize>>, PlanStatus> {
+        let n = points.len();
+        let last = n - 1;
+        let m = self.grasps.grasps.len();
+        let home = self.problem.home.clone();
+        let mut q = vec![0.0; self.dof];
+        let mut prev = 0usize;
+        let mut found: Vec<Option<usize>> = vec![None; n];
+        for i in 0..n {
+            if self.report_due() {
+                self.report(&format!("reachability pass: step {i} of {last}"));
+            }
+            if let Some(r) = self.term.reached(self.stats.expansions) {
+                return Err(self.stopped(r, "during the reachability pass"));
+            }
+            if world[i].is_empty() {
+                self.world_grasps(&points[i], &mut world[i]);
+            }
+            let contact_only = contact_last && i == last;
+            let pool: Vec<usize> = if contact_only {
+                self.grasps.contact.clone()
+            } else {
+                std::iter::once(prev)
+                    .chain((0..m).filter(|&g| g != prev))
+                    .collect()
+            };
+            for g in pool {
+                if unreachable[i][g] {
+                    continue;
+                }
+                if self.ik_reach(&world[i][g], &points[i], &home, &mut q) {
+                    found[i] = Some(g);
+                    prev = g;
+                    break;
+                }
+                unreachable[i][g] = true;
+            }
+            let gap =
+                found[i].is_none() && (!one_gap || i == 0 || i == last || found[i - 1].is_none());
+            if gap {
+                let what = if contact_only {
+                    "no contact grasp"
+                } else {
+                    "no grasp"
+                };
+                return Err(PlanStatus::NoSolution {
+                    reason: format!(
+                        "{what} has a collision-free IK solution at rho = {} (step {i} of {last}){}",
+                        fmt_rho(&points[i]),
+                        if one_gap && i != 0 && i != last {
+                            " nor at the step before: the object cannot be moved past it"
+                        } else {
+                            ""
+                        }
+                    ),
+                });
+            }
+        }
+        Ok(found)
+    }
+
     /// Whether a progress line is wanted now (a sink is set and 0.2 s have passed).
     pub fn report_due(&self) -> bool {
         self.term.progress.is_some()
