@@ -65,7 +65,6 @@ pub fn feasibility_map(
     planners: &[PlannerKind],
 ) -> Result<String> {
     ensure_font()?;
-    let scene = problem;
     let (mut x0, mut x1, mut y0, mut y1) = (Real::MAX, Real::MIN, Real::MAX, Real::MIN);
     let mut grow = |x: Real, y: Real| {
         x0 = x0.min(x);
@@ -76,24 +75,24 @@ pub fn feasibility_map(
     for r in records {
         grow(r.x, r.y);
     }
-    let mut kin = scene.object.data();
+    let mut kin = problem.object.data();
     let handle: Vec<(Real, Real)> = (0..=20)
         .map(|i| {
             let t = i as Real / 20.0;
-            let rho: Vec<Real> = scene
+            let rho: Vec<Real> = problem
                 .start
                 .iter()
-                .zip(&scene.goal)
+                .zip(&problem.goal)
                 .map(|(a, b)| a + t * (b - a))
                 .collect();
-            let p = scene.object.task_frame(&rho, &mut kin).translation.vector;
+            let p = problem.object.task_frame(&rho, &mut kin).translation.vector;
             (p.x, p.y)
         })
         .collect();
     for &(x, y) in &handle {
         grow(x, y);
     }
-    let b = scene.base_pose.translation.vector;
+    let b = problem.base_pose.translation.vector;
     grow(b.x, b.y);
     // Square cells, a margin around everything.
     let span = (x1 - x0).max(y1 - y0).max(0.2) * 1.1;
@@ -113,7 +112,7 @@ pub fn feasibility_map(
             .titled(
                 &format!(
                     "{}: feasible base placements (green solved, red failed, grey blocked)",
-                    scene.name
+                    problem.name
                 ),
                 (FONT, 16),
             )

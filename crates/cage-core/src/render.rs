@@ -501,15 +501,14 @@ pub fn scene_picture(
     rho: &[Real],
     opts: &PictureOptions,
 ) -> Result<String> {
-    let scene = problem;
-    scene.robot.tree.check_q(q, "q")?;
-    scene.object.check_rho(rho, "rho")?;
-    let mut data = scene.world.data();
-    scene.world.place(&scene.base_pose, q, rho, &mut data);
+    problem.robot.tree.check_q(q, "q")?;
+    problem.object.check_rho(rho, "rho")?;
+    let mut data = problem.world.data();
+    problem.world.place(&problem.base_pose, q, rho, &mut data);
     let ghost = opts
         .ghost
-        .map(|g| scene.grasp_in_world(&g, rho, &mut scene.object.data()));
-    let mut layers = scene_layers(&scene.world, &data, ghost.as_ref());
+        .map(|g| problem.grasp_in_world(&g, rho, &mut problem.object.data()));
+    let mut layers = scene_layers(&problem.world, &data, ghost.as_ref());
     if opts.hand_only {
         layers.retain(|l| l.shape.group == Group::Object || l.ghost);
     }
@@ -521,7 +520,7 @@ pub fn scene_picture(
     };
     let title = format!(
         "{} — q = [{}], rho = [{}]",
-        scene.name,
+        problem.name,
         round(q),
         round(rho)
     );
@@ -538,15 +537,14 @@ pub fn grasp_picture(
     rho: &[Real],
     views: &[View],
 ) -> Result<String> {
-    let scene = problem;
-    scene.object.check_rho(rho, "rho")?;
-    let mut data = scene.world.data();
-    scene
+    problem.object.check_rho(rho, "rho")?;
+    let mut data = problem.world.data();
+    problem
         .world
-        .place(&scene.base_pose, &scene.home, rho, &mut data);
-    let task = data.object_poses()[scene.object.handle];
+        .place(&problem.base_pose, &problem.home, rho, &mut data);
+    let task = data.object_poses()[problem.object.handle];
     let ghost = task * seed_grasp;
-    let mut layers = scene_layers(&scene.world, &data, Some(&ghost));
+    let mut layers = scene_layers(&problem.world, &data, Some(&ghost));
     layers.retain(|l| l.shape.group == Group::Object || l.ghost);
     let mut markers: Vec<Marker> = set
         .grasps
@@ -570,10 +568,10 @@ pub fn grasp_picture(
     let half = (reach + 0.08).max(0.12);
     let title = format!(
         "{}: {} grasps ({} contact, green) around `{}` at rho = {:?}",
-        scene.name,
+        problem.name,
         set.grasps.len(),
         set.contact.len(),
-        scene.object.tree.links[scene.object.handle].name,
+        problem.object.tree.links[problem.object.handle].name,
         rho
     );
     Ok(render_svg_with(

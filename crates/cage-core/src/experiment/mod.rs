@@ -187,9 +187,8 @@ pub struct Placement {
 /// nominal base) sampled at random (a stream per trial) or on a grid.
 pub fn placements(problem: &Problem, opts: &ExperimentOptions) -> Vec<Placement> {
     let r = &opts.region;
-    let scene = problem;
-    let t = scene.base_pose.translation.vector;
-    let yaw0 = scene.base_pose.rotation.euler_angles().2;
+    let t = problem.base_pose.translation.vector;
+    let yaw0 = problem.base_pose.rotation.euler_angles().2;
     let at = |trial, dx: Real, dy: Real, dw: Real| Placement {
         trial,
         x: t.x + dx,
@@ -285,7 +284,6 @@ pub fn run_trial(
     opts: &ExperimentOptions,
     planner_opts: &PlannerSettings,
 ) -> Result<Vec<Record>> {
-    let scene = problem;
     let seed = stream(opts.seed, Stream::TrialSeed { trial: p.trial }).random::<u64>();
     let mut out = Vec::with_capacity(opts.planners.len());
     for &kind in &opts.planners {
@@ -294,16 +292,16 @@ pub fn run_trial(
         o.max_expansions = opts.max_expansions;
         let req = PlanRequest {
             planner: kind,
-            base: Some(scene.placed_base(p.x, p.y, p.yaw)),
+            base: Some(problem.placed_base(p.x, p.y, p.yaw)),
             seed,
             settings: o,
         };
-        let plan_ = plan(scene, grasps, &req, &Termination::new(None, None))?;
+        let plan_ = plan(problem, grasps, &req, &Termination::new(None, None))?;
         let mut status = plan_.status.name();
         let mut reason = plan_.status.reason().to_string();
         if plan_.status.is_solved() {
             let r = validate(
-                scene,
+                problem,
                 grasps,
                 &plan_,
                 &ValidationOptions::from(&req.settings),
@@ -351,20 +349,19 @@ pub fn run(
     sink: &(dyn Fn(&[Record]) -> Result<()> + Sync),
     progress: &dyn Progress,
 ) -> Result<Vec<Record>> {
-    let scene = problem;
     opts.validate()?;
-    planner_opts.validate(scene.robot.dof())?;
-    let all = placements(scene, opts);
-    let mut cd = scene.world.data();
+    planner_opts.validate(problem.robot.dof())?;
+    let all = placements(problem, opts);
+    let mut cd = problem.world.data();
     let blocked: Vec<String> = all
         .iter()
         .filter_map(|p| {
-            crate::planning::start_blocked(scene, &scene.placed_base(p.x, p.y, p.yaw), &mut cd)
+            crate::planning::start_blocked(problem, &problem.placed_base(p.x, p.y, p.yaw), &mut cd)
         })
         .collect();
     if blocked.len() == all.len() {
         return Err(Error::Invalid {
-            what: format!("placement region of `{}`", scene.name),
+            what: format!("placement region of `{}`", problem.name),
             message: format!(
                 "every one of the {} placements puts the robot inside something (e.g. {}); move the nominal base or the [placement] region",
                 all.len(),
@@ -380,7 +377,7 @@ pub fn run(
     let mut recs: Vec<Vec<Record>> = todo
         .par_iter()
         .map(|p| {
-            let r = run_trial(scene, grasps, p, opts, planner_opts)?;
+            let r = run_trial(problem, grasps, p, opts, planner_opts)?;
             sink(&r)?;
             progress.advance(1);
             Ok(r)
@@ -447,7 +444,6 @@ fn paper_figures(scene: &str, planner: PlannerKind) -> Option<(Real, Real, Real)
 
 impl Summary {
     pub fn new(problem: &Problem, grasps: &GraspSet, records: &[Record]) -> Summary {
-        let scene = problem;
         let mut by: BTreeMap<PlannerKind, Vec<&Record>> = BTreeMap::new();
         for r in records {
             by.entry(r.planner).or_default().push(r);
@@ -491,7 +487,7 @@ impl Summary {
             })
             .collect();
         Summary {
-            scene: scene.name.clone(),
+            scene: problem.name.clone(),
             trials,
             grasps: grasps.grasps.len(),
             contact_grasps: grasps.contact.len(),
