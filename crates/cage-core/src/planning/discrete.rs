@@ -116,7 +116,7 @@ impl Discrete<'_> {
         let mut unreachable = std::mem::take(&mut self.unreachable);
         let pass = self
             .s
-            .reachability(&levels, true, false, &mut world, &mut unreachable);
+            .reachability(&levels, true, false, &[], &mut world, &mut unreachable);
         (self.levels, self.world, self.unreachable) = (levels, world, unreachable);
         let first_contact = match pass {
             Ok(found) => found[last],

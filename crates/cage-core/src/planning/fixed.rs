@@ -36,13 +36,23 @@ pub(crate) fn plan_fixed(
     let home = problem.home.clone();
     let tasks: Vec<_> = levels.iter().map(|r| s.task(r)).collect();
     // The shared reachability pass: a level where no grasp at all is reachable rules out
-    // every rigid grasp too (the same proof the discrete planner gives).
+    // every rigid grasp too (the same proof the discrete planner gives). Contact grasps are
+    // tried first, so that the grasp the pass keeps is usually one held below: its levels
+    // are then known reachable.
     let mut world = vec![Vec::new(); n];
     let mut known_unreachable = vec![vec![false; grasps.grasps.len()]; n];
-    if let Err(status) = s.reachability(&levels, true, false, &mut world, &mut known_unreachable) {
-        return Ok(s.finish(status, vec![], req));
-    }
-    // Levels in the order the reachability pass checks them.
+    let reached = match s.reachability(
+        &levels,
+        true,
+        false,
+        &grasps.contact,
+        &mut world,
+        &mut known_unreachable,
+    ) {
+        Ok(found) => found,
+        Err(status) => return Ok(s.finish(status, vec![], req)),
+    };
+    // Levels in the order each grasp's own check visits them.
     let mut check_order: Vec<usize> = vec![n - 1, 0];
     check_order.extend(1..n - 1);
     check_order.dedup();
@@ -71,10 +81,9 @@ pub(crate) fn plan_fixed(
             .copied()
             .find(|&i| known_unreachable[i][c])
             .or_else(|| {
-                check_order
-                    .iter()
-                    .copied()
-                    .find(|&i| !s.ik_reach(&(tasks[i] * g), &levels[i], &home, &mut q))
+                check_order.iter().copied().find(|&i| {
+                    reached[i] != Some(c) && !s.ik_reach(&(tasks[i] * g), &levels[i], &home, &mut q)
+                })
             });
         if let Some(i) = bad {
             unreachable += 1;

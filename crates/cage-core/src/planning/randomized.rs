@@ -343,7 +343,7 @@ impl Astar<'_> {
         let mut world = vec![Vec::new(); points.len()];
         let mut unreachable = vec![vec![false; n]; points.len()];
         self.s
-            .reachability(&points, false, true, &mut world, &mut unreachable)
+            .reachability(&points, false, true, &[], &mut world, &mut unreachable)
             .err()
     }
 

@@ -428,8 +428,8 @@ impl<'a> Search<'a> {
 
     /// The one reachability (feasibility) pass of the planners: at each object configuration
     /// of `points`, one grasp with a collision-free IK solution reached from home (the
-    /// previous point's grasp tried first; only contact grasps at the last point when
-    /// `contact_last`). `world[i]` caches the grasps' world poses at point `i` (filled when
+    /// previous point's grasp tried first, then the grasps in `order`, then the rest; only
+    /// contact grasps at the last point when `contact_last`). `world[i]` caches the grasps' world poses at point `i` (filled when
     /// empty) and `unreachable[i][g]` records the grasps found without a solution, for the
     /// search that follows. A point without such a grasp makes the task impossible, except,
     /// when `one_gap`, a single interior point between two reachable ones (a path that
@@ -440,6 +440,7 @@ impl<'a> Search<'a> {
         points: &[Vec<Real>],
         contact_last: bool,
         one_gap: bool,
+        order: &[usize],
         world: &mut [Vec<Pose>],
         unreachable: &mut [Vec<bool>],
     ) -> std::result::Result<Vec<Option<usize>>, PlanStatus> {
@@ -448,8 +449,12 @@ impl<'a> Search<'a> {
         let m = self.grasps.grasps.len();
         let home = self.problem.home.clone();
         let mut q = vec![0.0; self.dof];
-        let mut prev = 0usize;
+        let mut prev = order.first().copied().unwrap_or(0);
         let mut found: Vec<Option<usize>> = vec![None; n];
+        let mut preferred = vec![false; m];
+        for &g in order {
+            preferred[g] = true;
+        }
         for i in 0..n {
             if self.report_due() {
                 self.report(&format!("reachability pass: step {i} of {last}"));
@@ -462,10 +467,14 @@ impl<'a> Search<'a> {
             }
             let contact_only = contact_last && i == last;
             let pool: Vec<usize> = if contact_only {
-                self.grasps.contact.clone()
+                std::iter::once(prev)
+                    .filter(|g| self.grasps.contact.contains(g))
+                    .chain(self.grasps.contact.iter().copied().filter(|&g| g != prev))
+                    .collect()
             } else {
                 std::iter::once(prev)
-                    .chain((0..m).filter(|&g| g != prev))
+                    .chain(order.iter().copied().filter(|&g| g != prev))
+                    .chain((0..m).filter(|&g| g != prev && !preferred[g]))
                     .collect()
             };
             for g in pool {
