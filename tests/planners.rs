@@ -317,3 +317,52 @@ fn a_cancelled_or_exhausted_budget_is_a_timeout() {
         p.status
     );
 }
+
+/// The smoother keeps every plan valid and never adds switches; over seeds, on every scene,
+/// for both relaxed planners. Prints before/after for the notes.
+#[test]
+fn smoothing_keeps_plans_valid_and_never_adds_switches() {
+    let mut lines = Vec::new();
+    for name in SCENES {
+        let (s, g) = scene(name);
+        for kind in [PlannerKind::Discrete, PlannerKind::Randomized] {
+            for seed in 0..3 {
+                let mut req = PlanRequest::new(kind, &s.planner);
+                req.seed = seed;
+                req.settings.time_limit = 30.0;
+                let p = plan(&s, &g, &req, &Termination::new(None, None)).unwrap();
+                if !p.status.is_solved() {
+                    continue;
+                }
+                let (q, r) = cage::planning::smooth(&s, &g, &p, &req).unwrap();
+                assert_valid(&s, &g, &q, &format!("{name} {kind} seed {seed} smoothed"));
+                assert!(
+                    r.switches_after <= r.switches_before,
+                    "{name} {kind}: {r:?}"
+                );
+                assert_eq!(r.switches_after, q.grasp_switches());
+                assert_eq!(q.steps.len(), p.steps.len());
+                // Fewer switches, or as many on a path no longer.
+                assert!(
+                    r.switches_after < r.switches_before
+                        || r.length_after <= r.length_before + 1e-9,
+                    "{name} {kind}: {r:?}"
+                );
+                lines.push(format!(
+                    "{name} {kind} seed {seed}: switches {} -> {}, length {:.2} -> {:.2} rad ({:.1} ms)",
+                    r.switches_before,
+                    r.switches_after,
+                    r.length_before,
+                    r.length_after,
+                    r.seconds * 1e3
+                ));
+            }
+        }
+    }
+    assert!(
+        lines.len() >= 20,
+        "too few solved plans to mean anything: {}",
+        lines.len()
+    );
+    println!("{}", lines.join("\n"));
+}

@@ -187,7 +187,7 @@ def wam():
         ((0, 0, 0), (0, 0, 1)),
     ]
     geoms = [
-        [cyl(0.1, 0.24, (0, 0, -0.02))],                          # shoulder yaw housing
+        [cyl(0.1, 0.10, (0, 0, -0.07))],                          # shoulder yaw housing, below the pitch sphere
         [sphere(0.1)],                                             # shoulder pitch
         [segment((0, 0, 0.12), (0.045, 0, 0.45), 0.055)],          # upper arm
         [sphere(0.055, (0, 0, 0))],                                # elbow

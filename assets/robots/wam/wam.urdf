@@ -31,8 +31,8 @@
   </joint>
   <link name="wam_link1">
     <collision>
-      <origin xyz="0 0 -0.02" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.1" length="0.24"/></geometry>
+      <origin xyz="0 0 -0.07" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.1" length="0.1"/></geometry>
     </collision>
   </link>
   <joint name="wam_joint2" type="revolute">

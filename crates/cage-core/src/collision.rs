@@ -118,6 +118,18 @@ impl Obstacle {
     }
 }
 
+/// Which contacts a query ignores.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Contacts {
+    /// None: every pair counts.
+    #[default]
+    All,
+    /// The hand's links may touch the object's handle link: the approach onto a grasp and
+    /// the retreat off it, where the fingers close and open around the handle (whose
+    /// motion is not modelled) — as MoveIt allows gripper–object contacts while approaching.
+    HandOnHandle,
+}
+
 /// Which part of the world a body belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -635,14 +647,36 @@ impl CollisionWorld {
 
     /// As [`CollisionWorld::in_collision`], for poses already in `data` (see [`CollisionWorld::place`]).
     pub fn placed_in_collision(&self, data: &CollisionData) -> bool {
+        self.placed_in_collision_with(data, Contacts::All)
+    }
+
+    /// As [`CollisionWorld::in_collision`] with the contacts `allow` permits.
+    pub fn in_collision_with(
+        &self,
+        base: &Pose,
+        q: &[Real],
+        rho: &[Real],
+        data: &mut CollisionData,
+        allow: Contacts,
+    ) -> bool {
+        self.place(base, q, rho, data);
+        self.placed_in_collision_with(data, allow)
+    }
+
+    /// Whether the pair (robot link `a`, object link `b`) is one `allow` permits to touch.
+    pub fn contact_allowed(&self, a: usize, b: usize, allow: Contacts) -> bool {
+        allow == Contacts::HandOnHandle && b == self.object.handle && self.robot.hand.contains(&a)
+    }
+
+    fn placed_in_collision_with(&self, data: &CollisionData, allow: Contacts) -> bool {
         let m = self.margin;
         self.env_pairs
             .iter()
             .any(|&(a, e)| placed_hit(self.robot_body(data, a), self.obstacle_body(e), m))
-            || self
-                .object_pairs
-                .iter()
-                .any(|&(a, b)| placed_hit(self.robot_body(data, a), self.object_body(data, b), m))
+            || self.object_pairs.iter().any(|&(a, b)| {
+                !self.contact_allowed(a, b, allow)
+                    && placed_hit(self.robot_body(data, a), self.object_body(data, b), m)
+            })
             || self
                 .self_pairs
                 .iter()

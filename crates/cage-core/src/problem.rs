@@ -31,7 +31,9 @@ use std::sync::{Arc, OnceLock};
 
 use serde::Serialize;
 
-use crate::collision::{CollisionOptions, CollisionWorld, Contact, Obstacle};
+use crate::collision::{
+    CollisionData, CollisionOptions, CollisionWorld, Contact, Contacts, Obstacle,
+};
 use crate::error::{Error, Result, check_range};
 use crate::ik::{Ik, IkOptions};
 use crate::math::{Pose, Real, pose_from_xyz_rpy};
@@ -183,6 +185,103 @@ impl Problem {
             .collect();
         pts.push(data.poses[robot.tip].translation.vector);
         pts.windows(2).map(|w| (w[1] - w[0]).norm()).sum()
+    }
+}
+
+/// Scratch space of [`Problem::edge_free`] (one per thread), with a count of the
+/// configurations it checked.
+#[derive(Debug, Clone)]
+pub struct EdgeScratch {
+    q: Vec<Real>,
+    rho: Vec<Real>,
+    cd: CollisionData,
+    /// Configurations checked so far.
+    pub checks: usize,
+    /// Contacts the checks ignore (default none).
+    pub allow: Contacts,
+}
+
+impl Problem {
+    /// Fresh scratch space for [`Problem::edge_free`].
+    pub fn edge_scratch(&self) -> EdgeScratch {
+        EdgeScratch {
+            q: vec![0.0; self.robot.dof()],
+            rho: vec![0.0; self.object.dof()],
+            cd: self.world.data(),
+            checks: 0,
+            allow: Contacts::All,
+        }
+    }
+
+    /// Whether the robot at (q, rho), base at `base`, is collision-free (counted in `s`).
+    pub fn config_free(&self, base: &Pose, q: &[Real], rho: &[Real], s: &mut EdgeScratch) -> bool {
+        s.checks += 1;
+        !self
+            .world
+            .in_collision_with(base, q, rho, &mut s.cd, s.allow)
+    }
+
+    /// Whether the straight edge from (qa, rho_a) to (qb, rho_b), arm and object moved
+    /// together with the base at `base`, is collision-free at every interior point spaced
+    /// at most `resolution` apart in every joint (the points the validator checks), visited
+    /// coarse to fine so that a collision is found early. The endpoints are not checked.
+    /// The edge check every planner and free motion uses.
+    #[allow(clippy::too_many_arguments)]
+    pub fn edge_free(
+        &self,
+        base: &Pose,
+        qa: &[Real],
+        rho_a: &[Real],
+        qb: &[Real],
+        rho_b: &[Real],
+        resolution: Real,
+        s: &mut EdgeScratch,
+    ) -> bool {
+        let span = qa
+            .iter()
+            .zip(qb)
+            .chain(rho_a.iter().zip(rho_b))
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, Real::max);
+        let n = (span / resolution).ceil() as usize;
+        if n < 2 {
+            return true;
+        }
+        let mut stride = 1usize;
+        while stride * 2 < n {
+            stride *= 2;
+        }
+        let mut first = true;
+        loop {
+            let (start, step) = if first {
+                (stride, stride)
+            } else {
+                (stride, 2 * stride)
+            };
+            let mut m = start;
+            while m < n {
+                let t = m as Real / n as Real;
+                for (v, (x, y)) in s.q.iter_mut().zip(qa.iter().zip(qb)) {
+                    *v = x + t * (y - x);
+                }
+                for (v, (x, y)) in s.rho.iter_mut().zip(rho_a.iter().zip(rho_b)) {
+                    *v = x + t * (y - x);
+                }
+                s.checks += 1;
+                if self
+                    .world
+                    .in_collision_with(base, &s.q, &s.rho, &mut s.cd, s.allow)
+                {
+                    return false;
+                }
+                m += step;
+            }
+            first = false;
+            if stride == 1 {
+                return true;
+            }
+            stride /= 2;
+        }
     }
 }
 

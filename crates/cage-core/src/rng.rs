@@ -33,6 +33,8 @@ pub enum Stream {
     TrialSeed { trial: usize },
     /// The Randomized A* planner's draws.
     Randomized,
+    /// Free motion `segment` of a whole task (RRT-Connect and shortcutting).
+    Motion { segment: usize },
 }
 
 impl Stream {
@@ -50,6 +52,7 @@ impl Stream {
             Stream::SeedCheck { configuration } => (DOMAIN_BASE + 1, configuration as u64),
             Stream::Query => (DOMAIN_BASE + 2, 0),
             Stream::Randomized => (DOMAIN_BASE + 3, 0),
+            Stream::Motion { segment } => (DOMAIN_BASE + 4, segment as u64),
         }
     }
 }
@@ -79,6 +82,7 @@ mod tests {
     fn domains_have_distinct_keys() {
         let mut seen = HashSet::new();
         let mut all = vec![Stream::Query, Stream::Randomized];
+        all.extend((0..10).map(|segment| Stream::Motion { segment }));
         for c in 0..100 {
             all.push(Stream::GraspTree { configuration: c });
             all.push(Stream::SeedCheck { configuration: c });

@@ -12,17 +12,25 @@
 mod discrete;
 mod file;
 mod fixed;
+mod motion;
 mod options;
 mod randomized;
 mod search;
+mod smooth;
+mod task;
 mod validate;
 
+pub use motion::{Motion, MotionFailure, MotionSettings, path_length, plan_motion};
 pub use options::{
     Bounds, DiscreteSettings, FixedSettings, MOVED_KEYS, PlanRequest, PlannerKind, PlannerSettings,
     RandomizedSettings,
 };
 pub(crate) use search::fmt_rho;
 pub use search::start_blocked;
+pub use smooth::{SmoothReport, smooth};
+pub use task::{
+    End, Segment, SegmentKind, TaskPlan, TaskRequest, TaskSettings, plan_task, validate_task,
+};
 pub use validate::{Failure, FailureKind, Report, ValidationOptions, validate};
 
 use crate::error::Result;

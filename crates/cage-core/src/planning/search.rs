@@ -10,13 +10,13 @@ use std::time::Instant;
 use rand_pcg::Pcg64Mcg;
 
 use super::{Plan, PlanRequest, PlanStats, PlanStatus, PlannerSettings, Step, Termination};
-use crate::collision::{CollisionData, Group};
+use crate::collision::{CollisionData, Contacts, Group};
 use crate::error::{Error, Result};
 use crate::grasp::GraspSet;
 use crate::ik::{Accept, Ik, IkOptions, IkSolver, IkWorkspace, Solutions};
 use crate::math::{Pose, Real, pose_distance_sq};
 use crate::model::KinData;
-use crate::problem::Problem;
+use crate::problem::{EdgeScratch, Problem};
 
 /// Which of a run's solvers an IK call uses.
 #[derive(Clone, Copy)]
@@ -43,12 +43,13 @@ pub(crate) struct Search<'a> {
     reach: Ik,
     ws: IkWorkspace,
     cd: CollisionData,
+    edge: EdgeScratch,
     obj: KinData,
     pub stats: PlanStats,
-    q_buf: Vec<Real>,
-    rho_buf: Vec<Real>,
     seed_buf: Vec<Real>,
     order: Vec<usize>,
+    /// Contacts the IK filter and the edge checks ignore (the approach and retreat).
+    pub allow: Contacts,
     started: Instant,
     /// When the last progress line was sent.
     reported: Option<Instant>,
@@ -119,12 +120,12 @@ impl<'a> Search<'a> {
             reach,
             ws: IkWorkspace::new(&problem.robot),
             cd: problem.world.data(),
+            edge: problem.edge_scratch(),
             obj: problem.object.data(),
             stats: PlanStats::default(),
-            q_buf: vec![0.0; dof],
-            rho_buf: vec![0.0; problem.object.dof()],
             seed_buf: Vec::with_capacity(dof),
             order: Vec::new(),
+            allow: Contacts::All,
             started: Instant::now(),
             reported: None,
             dof,
@@ -170,15 +171,16 @@ impl<'a> Search<'a> {
             Solver::Reach => &self.reach,
             Solver::Full => self.full,
         };
-        let (world, base, cd, n) = (
+        let (world, base, cd, n, allow) = (
             &*self.problem.world,
             &self.base,
             &mut self.cd,
             &mut self.stats.collision_checks,
+            self.allow,
         );
         let mut accept = |q: &[Real]| {
             *n += 1;
-            !world.in_collision(base, q, rho, cd)
+            !world.in_collision_with(base, q, rho, cd, allow)
         };
         call(ik, &t, &mut self.ws, &mut accept)
     }
@@ -360,57 +362,33 @@ impl<'a> Search<'a> {
             .sum()
     }
 
+    /// Whether the arm at `q` with the object at `rho` is collision-free (with the contacts
+    /// `allow` permits), counted.
+    pub fn config_free(&mut self, q: &[Real], rho: &[Real]) -> bool {
+        self.stats.collision_checks += 1;
+        !self
+            .problem
+            .world
+            .in_collision_with(&self.base, q, rho, &mut self.cd, self.allow)
+    }
+
     /// Whether the straight edge from (qa, rho_a) to (qb, rho_b), arm and object moved
-    /// together, is free at every interior point the validator checks (same points, coarse
-    /// to fine so that a collision is found early). Endpoints are checked by the IK filter.
+    /// together, is free at every interior point the validator checks
+    /// ([`Problem::edge_free`]). Endpoints are checked by the IK filter.
     pub fn edge_free(&mut self, qa: &[Real], rho_a: &[Real], qb: &[Real], rho_b: &[Real]) -> bool {
-        let span = qa
-            .iter()
-            .zip(qb)
-            .chain(rho_a.iter().zip(rho_b))
-            .map(|(x, y)| (x - y).abs())
-            .fold(0.0, Real::max);
-        let n = (span / self.opts.bounds.edge_resolution).ceil() as usize;
-        if n < 2 {
-            return true;
-        }
-        let mut stride = 1usize;
-        while stride * 2 < n {
-            stride *= 2;
-        }
-        let mut first = true;
-        loop {
-            let (start, step) = if first {
-                (stride, stride)
-            } else {
-                (stride, 2 * stride)
-            };
-            let mut m = start;
-            while m < n {
-                let t = m as Real / n as Real;
-                for (v, (x, y)) in self.q_buf.iter_mut().zip(qa.iter().zip(qb)) {
-                    *v = x + t * (y - x);
-                }
-                for (v, (x, y)) in self.rho_buf.iter_mut().zip(rho_a.iter().zip(rho_b)) {
-                    *v = x + t * (y - x);
-                }
-                self.stats.collision_checks += 1;
-                if self.problem.world.in_collision(
-                    &self.base,
-                    &self.q_buf,
-                    &self.rho_buf,
-                    &mut self.cd,
-                ) {
-                    return false;
-                }
-                m += step;
-            }
-            first = false;
-            if stride == 1 {
-                return true;
-            }
-            stride /= 2;
-        }
+        let before = self.edge.checks;
+        self.edge.allow = self.allow;
+        let free = self.problem.edge_free(
+            &self.base,
+            qa,
+            rho_a,
+            qb,
+            rho_b,
+            self.opts.bounds.edge_resolution,
+            &mut self.edge,
+        );
+        self.stats.collision_checks += self.edge.checks - before;
+        free
     }
 
     /// Why no plan can exist at all: the object hits an obstacle along the task
@@ -428,8 +406,8 @@ impl<'a> Search<'a> {
 
     /// The one reachability (feasibility) pass of the planners: at each object configuration
     /// of `points`, one grasp with a collision-free IK solution reached from home (the
-    /// previous point's grasp tried first, then the grasps in `order`, then the rest; only
-    /// contact grasps at the last point when `contact_last`). `world[i]` caches the grasps' world poses at point `i` (filled when
+    /// previous point's grasp tried first, then the grasps in `order`, then the rest; at the
+    /// last point, when `contact_last`, the contact grasps in their order). `world[i]` caches the grasps' world poses at point `i` (filled when
     /// empty) and `unreachable[i][g]` records the grasps found without a solution, for the
     /// search that follows. A point without such a grasp makes the task impossible, except,
     /// when `one_gap`, a single interior point between two reachable ones (a path that
@@ -467,10 +445,7 @@ impl<'a> Search<'a> {
             }
             let contact_only = contact_last && i == last;
             let pool: Vec<usize> = if contact_only {
-                std::iter::once(prev)
-                    .filter(|g| self.grasps.contact.contains(g))
-                    .chain(self.grasps.contact.iter().copied().filter(|&g| g != prev))
-                    .collect()
+                self.grasps.contact.clone()
             } else {
                 std::iter::once(prev)
                     .chain(order.iter().copied().filter(|&g| g != prev))

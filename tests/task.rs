@@ -1,0 +1,187 @@
+//! The whole task: from the robot's configuration to the handle, the caging plan, back off,
+//! to the end configuration — validated on every bundled scene.
+mod common;
+
+use cage::grasp::GraspSet;
+use cage::planning::{
+    End, PlanRequest, PlannerKind, SegmentKind, TaskRequest, TaskSettings, Termination,
+    ValidationOptions, plan_task, validate_task,
+};
+use cage::scene::{Scene, SceneOptions};
+use common::{SCENES, random_q, scene_path};
+use rand::SeedableRng;
+use rand_pcg::Pcg64Mcg;
+
+fn scene(name: &str) -> (Scene, GraspSet) {
+    let s = Scene::load(scene_path(name), &SceneOptions::default()).unwrap();
+    let g = GraspSet::load(&s, &s.grasp_cache_path().unwrap()).unwrap();
+    (s, g)
+}
+
+fn request(s: &Scene, q_start: Vec<f64>, end: End) -> TaskRequest {
+    let mut plan = PlanRequest::new(PlannerKind::Discrete, &s.planner);
+    plan.settings.time_limit = 30.0;
+    TaskRequest {
+        plan,
+        q_start: Some(q_start),
+        end,
+        settings: TaskSettings::default(),
+    }
+}
+
+/// Collision-free random configurations of the arm at its nominal base, object at start.
+fn free_starts(s: &Scene, n: usize, seed: u64) -> Vec<Vec<f64>> {
+    let mut rng = Pcg64Mcg::seed_from_u64(seed);
+    let mut cd = s.world.data();
+    let mut out = Vec::new();
+    while out.len() < n {
+        let q = random_q(&s.robot, &mut rng);
+        if !s.world.in_collision(&s.base_pose, &q, &s.start, &mut cd) {
+            out.push(q);
+        }
+    }
+    out
+}
+
+#[test]
+fn every_scene_from_home_and_from_random_starts_plans_the_whole_task() {
+    let mut lines = Vec::new();
+    for name in SCENES {
+        let (s, g) = scene(name);
+        let starts: Vec<Vec<f64>> = std::iter::once(s.home.clone())
+            .chain(free_starts(&s, 3, 7))
+            .collect();
+        // Home, unless the open object blocks it (the Manus's folded home is inside the
+        // door's swing at 45°): then a configuration free with the object at its goal.
+        let mut cd = s.world.data();
+        let end_q = if !s
+            .world
+            .in_collision(&s.base_pose, &s.home, &s.goal, &mut cd)
+        {
+            s.home.clone()
+        } else {
+            let mut rng = Pcg64Mcg::seed_from_u64(11);
+            loop {
+                let q = random_q(&s.robot, &mut rng);
+                if !s.world.in_collision(&s.base_pose, &q, &s.goal, &mut cd) {
+                    break q;
+                }
+            }
+        };
+        let end = if end_q == s.home {
+            End::Home
+        } else {
+            End::At(end_q.clone())
+        };
+        for (k, q0) in starts.into_iter().enumerate() {
+            let req = request(&s, q0.clone(), end.clone());
+            let t = plan_task(&s, &g, &req, &Termination::new(None, None)).unwrap();
+            assert!(t.status.is_solved(), "{name} start {k}: {:?}", t.status);
+            let kinds: Vec<SegmentKind> = t.segments.iter().map(|s| s.kind).collect();
+            use SegmentKind::*;
+            assert_eq!(
+                kinds,
+                [Free, Approach, Caging, Retreat, Free],
+                "{name} start {k}"
+            );
+            let r = validate_task(
+                &s,
+                &g,
+                &t,
+                Some(&q0),
+                Some(&end_q),
+                &ValidationOptions::from(&s.planner),
+            );
+            assert!(r.is_valid(), "{name} start {k}: {r}");
+            let len = t.segment_lengths();
+            lines.push(format!(
+                "{name} start {k}: {:.1} ms; lengths free {:.2}, approach {:.2}, caging {:.2}, retreat {:.2}, free {:.2} rad",
+                t.seconds * 1e3,
+                len[0],
+                len[1],
+                len[2],
+                len[3],
+                len[4]
+            ));
+        }
+    }
+    println!("{}", lines.join("\n"));
+}
+
+#[test]
+fn a_tampered_task_fails_validation_naming_the_segment() {
+    let (s, g) = scene("puma-cupboard");
+    let req = request(&s, s.home.clone(), End::Home);
+    let t = plan_task(&s, &g, &req, &Termination::new(None, None)).unwrap();
+    assert!(t.status.is_solved(), "{:?}", t.status);
+    let o = ValidationOptions::from(&s.planner);
+    // A gap between segments.
+    let mut bad = t.clone();
+    bad.segments[1].q[0][0] += 0.3;
+    let r = validate_task(&s, &g, &bad, Some(&s.home), Some(&s.home), &o);
+    assert!(!r.is_valid());
+    assert!(r.to_string().contains("does not start where"), "{r}");
+    // A free-motion waypoint inside the counter: the base link's pose pushes the arm there.
+    let mut bad = t.clone();
+    let far: Vec<f64> = s.robot.tree.limits().iter().map(|(_, hi)| *hi).collect();
+    let last = bad.segments.len() - 1;
+    bad.segments[last].q.insert(1, far);
+    bad.segments[last].rho.insert(1, s.goal.clone());
+    bad.segments[last].grasp.insert(1, None);
+    let r = validate_task(&s, &g, &bad, Some(&s.home), Some(&s.home), &o);
+    assert!(
+        !r.is_valid(),
+        "a detour through the joint limits' corner should collide or break limits"
+    );
+    // Not ending at the end configuration.
+    let r = validate_task(
+        &s,
+        &g,
+        &t,
+        Some(&s.home),
+        Some(
+            &s.start
+                .iter()
+                .map(|_| 0.1)
+                .chain(std::iter::repeat(0.1))
+                .take(s.robot.dof())
+                .collect::<Vec<_>>(),
+        ),
+        &o,
+    );
+    assert!(r.to_string().contains("end configuration"), "{r}");
+}
+
+#[test]
+fn bad_start_and_end_configurations_are_errors_or_reasons() {
+    let (s, g) = scene("manus-door");
+    let term = Termination::new(None, None);
+    // Wrong length: an error naming it.
+    let e = plan_task(&s, &g, &request(&s, vec![0.0; 3], End::Home), &term).unwrap_err();
+    assert!(e.to_string().contains("start configuration"), "{e}");
+    let mut req = request(&s, s.home.clone(), End::At(vec![0.0; 2]));
+    let e = plan_task(&s, &g, &req, &term).unwrap_err();
+    assert!(e.to_string().contains("end configuration"), "{e}");
+    // A start in collision: a status naming the pair.
+    let mut rng = Pcg64Mcg::seed_from_u64(3);
+    let mut cd = s.world.data();
+    let hit = loop {
+        let q = random_q(&s.robot, &mut rng);
+        if s.world.in_collision(&s.base_pose, &q, &s.start, &mut cd) {
+            break q;
+        }
+    };
+    req = request(&s, hit, End::Stay);
+    let t = plan_task(&s, &g, &req, &term).unwrap();
+    assert!(!t.status.is_solved());
+    assert!(
+        t.status.reason().contains("collides"),
+        "{}",
+        t.status.reason()
+    );
+    // Settings out of range.
+    let mut req = request(&s, s.home.clone(), End::Stay);
+    req.settings.approach_step = 0.0;
+    let e = plan_task(&s, &g, &req, &term).unwrap_err();
+    assert!(e.to_string().contains("approach_step"), "{e}");
+}
