@@ -185,3 +185,25 @@ def test_experiment_folder_resumes_as_the_cli_does(manus, tmp_path):
     cage.experiment(s, g, out=out, force=True, **{**kw, "seed": 3})
     with pytest.raises(cage.InvalidValueError, match="not a planner"):
         cage.experiment(s, g, planners=["rrt"])
+
+
+def test_whole_task_from_the_robots_configuration(manus):
+    s, g = manus
+    t = cage.task(s, s.home, g, end=None, planner="randomized")
+    assert t["status"] == "solved" and t["valid"], t["reason"]
+    kinds = [seg["kind"] for seg in t["segments"]]
+    assert kinds == ["free", "approach", "caging"]
+    first = t["segments"][0]["q"]
+    np.testing.assert_array_equal(first[0], s.home)
+    caging = t["segments"][2]
+    assert caging["q"].shape[1] == 6 and (caging["grasp"] >= 0).all()
+    assert (t["segments"][1]["grasp"] == -1).all()
+    sm = t["smoothing"]
+    assert sm["switches_after"] <= sm["switches_before"]
+    # Joined: each segment starts where the one before ended.
+    for a, b in zip(t["segments"], t["segments"][1:]):
+        np.testing.assert_array_equal(a["q"][-1], b["q"][0])
+    with pytest.raises(cage.InvalidValueError, match="start configuration"):
+        cage.task(s, np.zeros(3), g)
+    with pytest.raises(cage.InvalidValueError, match="home"):
+        cage.task(s, s.home, g, end="there")

@@ -8,7 +8,8 @@ use std::sync::atomic::Ordering;
 use anyhow::{Result, bail};
 use cage_core::grasp::{GraspSet, GraspSource};
 use cage_core::planning::{
-    PlanRequest, PlanStatus, PlannerKind, Termination, ValidationOptions, plan, validate,
+    End, PlanRequest, PlanStatus, PlannerKind, TaskRequest, TaskSettings, Termination,
+    ValidationOptions, plan, plan_task, smooth, validate, validate_task,
 };
 use cage_core::scene::Scene;
 use clap::Args;
@@ -44,6 +45,20 @@ pub struct PlanArgs {
     /// Overwrite an existing output file.
     #[arg(long)]
     force: bool,
+    /// Plan the whole task from the robot's configuration now (one value per planned
+    /// joint): free motion, the straight approach, the caging plan, and with --end the
+    /// retreat. The output file then holds the task's segments.
+    #[arg(long, num_args = 1.., allow_negative_numbers = true, value_name = "Q")]
+    start_q: Option<Vec<f64>>,
+    /// Where the robot ends the task: `home`, or a configuration (one value per joint).
+    #[arg(long, num_args = 1.., allow_negative_numbers = true, value_name = "home|Q")]
+    end: Option<Vec<String>>,
+    /// Smooth the caging plan (fewer grasp switches); on by default for a whole task.
+    #[arg(long, conflicts_with = "no_smooth")]
+    smooth: bool,
+    /// Do not smooth the caging plan of a whole task.
+    #[arg(long)]
+    no_smooth: bool,
 }
 
 impl PlanArgs {
@@ -134,7 +149,28 @@ pub fn run(a: &PlanArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Result<
             std::process::exit(130);
         }
     });
+    if a.start_q.is_some() || a.end.is_some() {
+        return run_task(a, s, g, &grasps, req, &term, out);
+    }
     let p = plan(s, &grasps, &req, &term)?;
+    let (p, smoothing) = if a.smooth && p.status.is_solved() {
+        let (q, r) = smooth(s, &grasps, &p, &req)?;
+        (q, Some(r))
+    } else {
+        (p, None)
+    };
+    if let Some(r) = &smoothing
+        && !g.quiet
+    {
+        eprintln!(
+            "smoothed: grasp switches {} -> {}, joint path {:.2} -> {:.2} rad ({:.1} ms)",
+            r.switches_before,
+            r.switches_after,
+            r.length_before,
+            r.length_after,
+            r.seconds * 1e3
+        );
+    }
     let report = p
         .status
         .is_solved()
@@ -203,6 +239,142 @@ pub fn run(a: &PlanArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Result<
         }
     }
     Ok(if p.status.is_solved() && valid {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
+
+/// `--end`: `home` or a configuration.
+fn end_arg(v: &[String]) -> Result<End> {
+    if v.len() == 1 && v[0].eq_ignore_ascii_case("home") {
+        return Ok(End::Home);
+    }
+    let q = v
+        .iter()
+        .map(|x| {
+            x.parse::<f64>().map_err(|_| {
+                anyhow::anyhow!(
+                    "--end {}: `{x}` is neither `home` nor a number",
+                    v.join(" ")
+                )
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Ok(End::At(q))
+}
+
+/// The whole task (`--start-q`, `--end`): plan, validate, summarize, write the task file.
+fn run_task(
+    a: &PlanArgs,
+    s: &Scene,
+    g: &Global,
+    grasps: &GraspSet,
+    plan: PlanRequest,
+    term: &Termination,
+    out: &mut impl Write,
+) -> Result<ExitCode> {
+    let end = match &a.end {
+        Some(v) => end_arg(v)?,
+        None => End::Stay,
+    };
+    let q_end = match &end {
+        End::Stay => None,
+        End::Home => Some(s.home.clone()),
+        End::At(q) => Some(q.clone()),
+    };
+    let req = TaskRequest {
+        plan,
+        q_start: a.start_q.clone(),
+        end,
+        settings: TaskSettings {
+            smooth: !a.no_smooth,
+            ..TaskSettings::default()
+        },
+    };
+    let t = plan_task(s, grasps, &req, term)?;
+    let report = t.status.is_solved().then(|| {
+        validate_task(
+            s,
+            grasps,
+            &t,
+            a.start_q.as_deref(),
+            q_end.as_deref(),
+            &ValidationOptions::from(&req.plan.settings),
+        )
+    });
+    if let Some(o) = &a.output {
+        t.save(o, &s.object.tree.joint_names())?;
+    }
+    let valid = report.as_ref().is_none_or(|r| r.is_valid());
+    let lengths = t.segment_lengths();
+    if g.format == Format::Json {
+        let segs: Vec<_> = t
+            .segments
+            .iter()
+            .zip(&lengths)
+            .map(|(sg, l)| serde_json::json!({ "kind": sg.kind, "waypoints": sg.q.len(), "length": l }))
+            .collect();
+        let v = serde_json::json!({
+            "scene": s.name,
+            "planner": req.plan.planner.name(),
+            "status": t.status.name().replace('_', " "),
+            "reason": t.status.reason(),
+            "seconds": t.seconds,
+            "segments": segs,
+            "smoothing": t.smoothing,
+            "valid": report.as_ref().map(|r| r.is_valid()),
+            "failures": report.as_ref().map(|r| &r.failures),
+            "output": a.output,
+        });
+        writeln!(out, "{}", serde_json::to_string_pretty(&v)?)?;
+    } else {
+        if t.status.is_solved() {
+            writeln!(
+                out,
+                "task on {}: solved in {:.1} ms with the {} planner",
+                s.name,
+                t.seconds * 1e3,
+                req.plan.planner
+            )?;
+        } else {
+            writeln!(
+                out,
+                "task on {}: {}: {}",
+                s.name,
+                t.status.name().replace('_', " "),
+                t.status.reason()
+            )?;
+        }
+        for (sg, l) in t.segments.iter().zip(&lengths) {
+            let kind = serde_json::to_value(sg.kind)?;
+            writeln!(
+                out,
+                "  {:<9} {:>4} waypoints, {:.2} rad",
+                kind.as_str().unwrap_or(""),
+                sg.q.len(),
+                l
+            )?;
+        }
+        if let Some(r) = &t.smoothing {
+            writeln!(
+                out,
+                "  smoothing: grasp switches {} -> {}, caging path {:.2} -> {:.2} rad",
+                r.switches_before, r.switches_after, r.length_before, r.length_after
+            )?;
+        }
+        if let Some(r) = &report {
+            if r.is_valid() {
+                writeln!(
+                    out,
+                    "validated: every segment joined, in limits and collision-free; the caging plan valid"
+                )?;
+            } else {
+                writeln!(out, "INVALID TASK (a planner bug; please report it): {r}")?;
+            }
+        }
+    }
+    Ok(if t.status.is_solved() && valid {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)

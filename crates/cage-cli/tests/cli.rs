@@ -556,3 +556,59 @@ fn a_post_in_the_doors_swing_makes_check_and_plan_say_invalid_task() {
         );
     }
 }
+
+#[test]
+fn plan_with_a_start_and_an_end_plans_the_whole_task() {
+    let out_file = tmp("task.json");
+    let out = cage()
+        .args([
+            "plan",
+            "--start-q",
+            "0",
+            "0",
+            "0",
+            "0",
+            "0",
+            "0",
+            "--end",
+            "home",
+            "-o",
+        ])
+        .arg(&out_file)
+        .arg(scene("puma-cupboard"))
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for k in ["free", "approach", "caging", "retreat", "validated"] {
+        assert!(text.contains(k), "{text}");
+    }
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out_file).unwrap()).unwrap();
+    assert_eq!(v["format"], "cage-task");
+    assert_eq!(v["segments"].as_array().unwrap().len(), 5);
+    std::fs::remove_file(&out_file).ok();
+    // Bad input: exit 2 naming it.
+    for bad in [
+        &["--start-q", "0", "0"][..],
+        &["--start-q", "0", "0", "0", "0", "0", "0", "--end", "there"][..],
+    ] {
+        let out = cage()
+            .arg("plan")
+            .arg(scene("puma-cupboard"))
+            .args(bad)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{bad:?}: {err}");
+        assert!(
+            err.contains("start configuration") || err.contains("--end"),
+            "{err}"
+        );
+    }
+}

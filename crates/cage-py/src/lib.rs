@@ -13,6 +13,7 @@ mod object;
 mod plan;
 mod robot;
 mod scene;
+mod task;
 
 use crate::convert::pose_arg;
 use crate::errors::EXCEPTIONS;
@@ -65,6 +66,7 @@ fn _cage(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyGraspSet>()?;
     m.add_class::<plan::PyPlan>()?;
     m.add_function(wrap_pyfunction!(plan::plan, m)?)?;
+    m.add_function(wrap_pyfunction!(task::task, m)?)?;
     m.add_function(wrap_pyfunction!(plan::experiment, m)?)?;
     m.add_function(wrap_pyfunction!(plan::place, m)?)?;
     m.add_function(wrap_pyfunction!(matrix_to_xyz_quat_wxyz, m)?)?;

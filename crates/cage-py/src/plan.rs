@@ -223,7 +223,11 @@ impl PyPlan {
 }
 
 /// The base argument: a 4x4 pose, or (x, y, yaw) with the scene's height, roll and pitch.
-fn base_arg(py: Python<'_>, scene: &Scene, base: &Bound<'_, PyAny>) -> PyResult<cage_core::Pose> {
+pub(crate) fn base_arg(
+    py: Python<'_>,
+    scene: &Scene,
+    base: &Bound<'_, PyAny>,
+) -> PyResult<cage_core::Pose> {
     if let Ok(m) = base.extract::<PyReadonlyArray2<'_, f64>>() {
         return pose_arg(py, &m, "base");
     }

@@ -40,6 +40,7 @@ from ._cage import (
     matrix_to_xyz_quat_wxyz,
     place,
     plan,
+    task,
 )
 
 __all__ = [
@@ -64,4 +65,5 @@ __all__ = [
     "matrix_to_xyz_quat_wxyz",
     "place",
     "plan",
+    "task",
 ]

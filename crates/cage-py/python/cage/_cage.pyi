@@ -10,7 +10,7 @@ __version__: str
 __all__ = [
     "CageError", "CageIOError", "UrdfError", "SceneError", "MeshError", "UnknownNameError",
     "ModelError", "InvalidValueError", "GraspFileError", "PlanFileError", "RobotModel", "Scene",
-    "ObjectModel", "IkResult", "GraspSet", "Plan", "plan", "experiment", "place",
+    "ObjectModel", "IkResult", "GraspSet", "Plan", "plan", "task", "experiment", "place",
     "matrix_to_xyz_quat_wxyz", "__version__",
 ]
 
@@ -223,6 +223,18 @@ def plan(
     options: Optional[dict[str, Any]] = None,
     validate: bool = True,
 ) -> Plan: ...
+
+def task(
+    scene: Scene,
+    q_start: _ArrayLike,
+    grasps: Optional[GraspSet] = None,
+    end: Any = None,
+    planner: Optional[str] = None,
+    seed: int = 0,
+    time_limit: Optional[float] = None,
+    base: Any = None,
+    smooth: bool = True,
+) -> dict[str, Any]: ...
 
 def experiment(
     scene: Scene,

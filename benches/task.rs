@@ -1,0 +1,93 @@
+//! The whole task's pieces at each scene's nominal base, one thread: smoothing a randomized
+//! plan, one free motion (home to the approach's pre-grasp configuration), and the whole
+//! task from home back to home (or to a configuration free at the goal). Run:
+//! `cargo bench --bench task`.
+
+use std::hint::black_box;
+use std::path::PathBuf;
+use std::time::Duration;
+
+use cage::grasp::GraspSet;
+use cage::planning::{
+    End, MotionSettings, PlanRequest, PlannerKind, SegmentKind, TaskRequest, TaskSettings,
+    Termination, plan, plan_motion, plan_task, smooth,
+};
+use cage::rng::{Stream, stream};
+use cage::scene::{Scene, SceneOptions};
+use criterion::{Criterion, criterion_group, criterion_main};
+
+const SCENES: [&str; 5] = [
+    "wam-easy",
+    "wam-harder",
+    "puma-cupboard",
+    "manus-door",
+    "panda-drawer",
+];
+
+fn task(c: &mut Criterion) {
+    let mut group = c.benchmark_group("task");
+    group
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(4))
+        .warm_up_time(Duration::from_millis(500));
+    for name in SCENES {
+        let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("assets/scenes")
+            .join(format!("{name}.toml"));
+        let s = Scene::load(p, &SceneOptions::default()).unwrap();
+        let g = GraspSet::load(&s, &s.grasp_cache_path().unwrap()).unwrap();
+        let term = Termination::new(None, None);
+        let req = PlanRequest::new(PlannerKind::Randomized, &s.planner);
+        let raw = plan(&s, &g, &req, &term).unwrap();
+        group.bench_function(format!("smooth/{name}/randomized"), |b| {
+            b.iter(|| black_box(smooth(&s, &g, &raw, &req).unwrap()))
+        });
+        let mut cd = s.world.data();
+        let end = if s
+            .world
+            .in_collision(&s.base_pose, &s.home, &s.goal, &mut cd)
+        {
+            End::Stay
+        } else {
+            End::Home
+        };
+        let treq = TaskRequest {
+            plan: PlanRequest::new(PlannerKind::Discrete, &s.planner),
+            q_start: Some(s.home.clone()),
+            end,
+            settings: TaskSettings::default(),
+        };
+        let t = plan_task(&s, &g, &treq, &term).unwrap();
+        assert!(t.status.is_solved(), "{name}: {:?}", t.status);
+        let pre = t
+            .segments
+            .iter()
+            .find(|sg| sg.kind == SegmentKind::Approach)
+            .map(|sg| sg.q[0].clone())
+            .unwrap();
+        group.bench_function(format!("motion/{name}/home-to-pregrasp"), |b| {
+            b.iter(|| {
+                black_box(
+                    plan_motion(
+                        &s,
+                        &s.base_pose,
+                        &s.start,
+                        &s.home,
+                        &pre,
+                        &MotionSettings::default(),
+                        &mut stream(0, Stream::Motion { segment: 0 }),
+                        &term,
+                    )
+                    .unwrap(),
+                )
+            })
+        });
+        group.bench_function(format!("whole/{name}"), |b| {
+            b.iter(|| black_box(plan_task(&s, &g, &treq, &term).unwrap()))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, task);
+criterion_main!(benches);

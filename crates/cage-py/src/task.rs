@@ -1,0 +1,138 @@
+//! `cage.task`: the whole task from the robot's configuration (free motion, approach, the
+//! caging plan, retreat, free motion), validated.
+
+use std::sync::Arc;
+
+use cage_core::grasp::{GraspSet, NoProgress};
+use cage_core::planning::{
+    End, PlanRequest, PlannerKind, TaskRequest, TaskSettings, Termination, ValidationOptions,
+    plan_task, validate_task,
+};
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyReadonlyArray1};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::convert::{to_py, vec_arg};
+use crate::errors::{IntoPy, exception_for};
+use crate::grasps::PyGraspSet;
+use crate::plan::base_arg;
+use crate::scene::PyScene;
+
+fn rows(v: &[Vec<f64>]) -> Array2<f64> {
+    let c = v.first().map_or(0, |r| r.len());
+    Array2::from_shape_fn((v.len(), c), |(i, j)| v[i][j])
+}
+
+/// Plan the whole task: from `q_start` (the robot's configuration now) by free motion to a
+/// pre-grasp pose, the straight approach, the caging plan (smoothed unless `smooth=False`),
+/// then with `end` ("home" or a configuration) the straight retreat and free motion there.
+/// Runs with the GIL released. Returns a dict: `status`, `reason`, `valid`, `failures`,
+/// `seconds`, `smoothing` (switches and path length before/after) and `segments`, each
+/// `{kind, q (n, dof), rho (n, k), grasp (n,) with -1 off the handle}`.
+#[pyfunction]
+#[pyo3(signature = (scene, q_start, grasps=None, end=None, planner=None, seed=0, time_limit=None, base=None, smooth=true))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn task<'py>(
+    py: Python<'py>,
+    scene: &PyScene,
+    q_start: PyReadonlyArray1<'_, f64>,
+    grasps: Option<&PyGraspSet>,
+    end: Option<Bound<'py, PyAny>>,
+    planner: Option<&str>,
+    seed: u64,
+    time_limit: Option<f64>,
+    base: Option<&Bound<'_, PyAny>>,
+    smooth: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let sc = scene.scene.clone();
+    let mut settings = sc.planner.clone();
+    if let Some(t) = time_limit {
+        cage_core::error::check_range("<argument>", "time_limit", t, 0.0, 1e6).py(py)?;
+        settings.time_limit = t;
+    }
+    let kind = match planner {
+        Some(p) => PlannerKind::parse(p).py(py)?,
+        None => settings.planner,
+    };
+    let end = match end {
+        None => End::Stay,
+        Some(e) => match e.extract::<String>() {
+            Ok(s) if s.eq_ignore_ascii_case("home") => End::Home,
+            Ok(s) if s.eq_ignore_ascii_case("stay") => End::Stay,
+            Ok(other) => {
+                return Err(exception_for(
+                    py,
+                    &cage_core::Error::Invalid {
+                        what: "end".into(),
+                        message: format!("`{other}`: expected `home`, `stay` or a configuration"),
+                    },
+                ));
+            }
+            Err(_) => End::At(e.extract::<Vec<f64>>()?),
+        },
+    };
+    let q_end = match &end {
+        End::Stay => None,
+        End::Home => Some(sc.home.clone()),
+        End::At(q) => Some(q.clone()),
+    };
+    let base = base.map(|b| base_arg(py, &sc, b)).transpose()?;
+    let q0 = vec_arg(&q_start);
+    let set: Arc<GraspSet> = match grasps {
+        Some(g) => Arc::new(g.set.clone()),
+        None => Arc::new(py.detach(|| sc.grasp_set(0, false, &NoProgress)).py(py)?.0),
+    };
+    let req = TaskRequest {
+        plan: PlanRequest {
+            planner: kind,
+            base,
+            seed,
+            settings,
+        },
+        q_start: Some(q0.clone()),
+        end,
+        settings: TaskSettings {
+            smooth,
+            ..TaskSettings::default()
+        },
+    };
+    let (t, report) = py
+        .detach(|| -> cage_core::Result<_> {
+            let t = plan_task(&sc, &set, &req, &Termination::new(None, None))?;
+            let r = t.status.is_solved().then(|| {
+                validate_task(
+                    &sc,
+                    &set,
+                    &t,
+                    Some(&q0),
+                    q_end.as_deref(),
+                    &ValidationOptions::from(&req.plan.settings),
+                )
+            });
+            Ok((t, r))
+        })
+        .py(py)?;
+    let d = PyDict::new(py);
+    d.set_item("status", t.status.name())?;
+    d.set_item("reason", t.status.reason())?;
+    d.set_item("valid", report.as_ref().map(|r| r.is_valid()))?;
+    d.set_item(
+        "failures",
+        to_py(py, &report.map(|r| r.failures).unwrap_or_default())?,
+    )?;
+    d.set_item("seconds", t.seconds)?;
+    d.set_item("smoothing", to_py(py, &t.smoothing)?)?;
+    let segs = pyo3::types::PyList::empty(py);
+    for s in &t.segments {
+        let e = PyDict::new(py);
+        e.set_item("kind", to_py(py, &s.kind)?)?;
+        e.set_item("q", rows(&s.q).into_pyarray(py))?;
+        e.set_item("rho", rows(&s.rho).into_pyarray(py))?;
+        let g: Vec<i64> = s.grasp.iter().map(|g| g.map_or(-1, |x| x as i64)).collect();
+        e.set_item("grasp", numpy::ndarray::Array1::from(g).into_pyarray(py))?;
+        segs.append(e)?;
+    }
+    d.set_item("segments", segs)?;
+    Ok(d)
+}
