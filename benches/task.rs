@@ -1,6 +1,7 @@
 //! The whole task's pieces at each scene's nominal base, one thread: smoothing a randomized
 //! plan, one free motion (home to the approach's pre-grasp configuration), and the whole
-//! task from home back to home (or to a configuration free at the goal). Run:
+//! task from home back to home (or to a configuration free at the goal); the time
+//! parameterization of a 200-waypoint 7-joint path. Run:
 //! `cargo bench --bench task`.
 
 use std::hint::black_box;
@@ -89,5 +90,34 @@ fn task(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, task);
+fn timing(c: &mut Criterion) {
+    use cage::planning::{Limits, Spline, parameterize};
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(2);
+    let mut q = vec![vec![0.0; 7]];
+    for _ in 1..200 {
+        let last = q.last().unwrap().clone();
+        q.push(
+            last.iter()
+                .map(|v| v + rng.random_range(-0.3..0.3))
+                .collect(),
+        );
+    }
+    let path = Spline::new(&q, None).unwrap();
+    let limits = Limits {
+        velocity: vec![1.5; 7],
+        acceleration: vec![3.0; 7],
+    };
+    let mut group = c.benchmark_group("timing");
+    group.sample_size(20);
+    for intervals in [200, 400] {
+        group.bench_function(
+            format!("topp-ra/200-waypoints/{intervals}-intervals"),
+            |b| b.iter(|| black_box(parameterize(&path, &limits, intervals).unwrap())),
+        );
+    }
+    group.finish();
+}
+
+criterion_group!(benches, task, timing);
 criterion_main!(benches);

@@ -67,6 +67,7 @@ fn _cage(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<plan::PyPlan>()?;
     m.add_function(wrap_pyfunction!(plan::plan, m)?)?;
     m.add_function(wrap_pyfunction!(task::task, m)?)?;
+    m.add_function(wrap_pyfunction!(task::time_parameterize, m)?)?;
     m.add_function(wrap_pyfunction!(plan::experiment, m)?)?;
     m.add_function(wrap_pyfunction!(plan::place, m)?)?;
     m.add_function(wrap_pyfunction!(matrix_to_xyz_quat_wxyz, m)?)?;

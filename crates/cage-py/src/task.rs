@@ -136,3 +136,69 @@ pub(crate) fn task<'py>(
     d.set_item("segments", segs)?;
     Ok(d)
 }
+
+/// Time-optimal parameterization (TOPP-RA) of a joint path: the clamped cubic spline through
+/// `waypoints` (n, dof) at path parameters `ss` (default: cumulative distance), from rest to
+/// rest under symmetric `velocity` and `acceleration` limits (dof,), on a uniform grid of
+/// `intervals`. Returns a dict: `duration`, `grid`, `x` (ṡ² at the grid points), `t` (their
+/// times) and samples every `period` s: `times`, `q`, `qd`, `qdd` (N, dof).
+#[pyfunction]
+#[pyo3(signature = (waypoints, velocity, acceleration, ss=None, intervals=200, period=0.004))]
+pub(crate) fn time_parameterize<'py>(
+    py: Python<'py>,
+    waypoints: numpy::PyReadonlyArray2<'_, f64>,
+    velocity: Vec<f64>,
+    acceleration: Vec<f64>,
+    ss: Option<Vec<f64>>,
+    intervals: usize,
+    period: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let w = waypoints.as_array();
+    let q: Vec<Vec<f64>> = w.rows().into_iter().map(|r| r.to_vec()).collect();
+    cage_core::error::check_range("<argument>", "period", period, 1e-5, 10.0).py(py)?;
+    let limits = cage_core::planning::Limits {
+        velocity,
+        acceleration,
+    };
+    let (spline, timing) = py
+        .detach(|| -> cage_core::Result<_> {
+            let sp = cage_core::planning::Spline::new(&q, ss.as_deref())?;
+            let t = cage_core::planning::parameterize(&sp, &limits, intervals)?;
+            Ok((sp, t))
+        })
+        .py(py)?;
+    let samples = timing.sample(&spline, period);
+    let d = PyDict::new(py);
+    d.set_item("duration", timing.duration())?;
+    d.set_item(
+        "grid",
+        numpy::ndarray::Array1::from(timing.grid.clone()).into_pyarray(py),
+    )?;
+    d.set_item(
+        "x",
+        numpy::ndarray::Array1::from(timing.x.clone()).into_pyarray(py),
+    )?;
+    d.set_item(
+        "t",
+        numpy::ndarray::Array1::from(timing.t.clone()).into_pyarray(py),
+    )?;
+    let times: Vec<f64> = samples.iter().map(|s| s.t).collect();
+    let take = |k: usize| -> Vec<Vec<f64>> {
+        samples
+            .iter()
+            .map(|s| match k {
+                0 => s.q.clone(),
+                1 => s.qd.clone(),
+                _ => s.qdd.clone(),
+            })
+            .collect()
+    };
+    d.set_item(
+        "times",
+        numpy::ndarray::Array1::from(times).into_pyarray(py),
+    )?;
+    d.set_item("q", rows(&take(0)).into_pyarray(py))?;
+    d.set_item("qd", rows(&take(1)).into_pyarray(py))?;
+    d.set_item("qdd", rows(&take(2)).into_pyarray(py))?;
+    Ok(d)
+}

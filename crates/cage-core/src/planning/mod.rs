@@ -18,6 +18,7 @@ mod randomized;
 mod search;
 mod smooth;
 mod task;
+mod timing;
 mod validate;
 
 pub use motion::{Motion, MotionFailure, MotionSettings, path_length, plan_motion};
@@ -31,6 +32,7 @@ pub use smooth::{SmoothReport, smooth};
 pub use task::{
     End, Segment, SegmentKind, TaskPlan, TaskRequest, TaskSettings, plan_task, validate_task,
 };
+pub use timing::{Limits, Sample, Spline, Timing, parameterize};
 pub use validate::{Failure, FailureKind, Report, ValidationOptions, validate};
 
 use crate::error::Result;

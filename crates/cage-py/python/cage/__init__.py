@@ -41,6 +41,7 @@ from ._cage import (
     place,
     plan,
     task,
+    time_parameterize,
 )
 
 __all__ = [
@@ -66,4 +67,5 @@ __all__ = [
     "place",
     "plan",
     "task",
+    "time_parameterize",
 ]

@@ -10,7 +10,7 @@ __version__: str
 __all__ = [
     "CageError", "CageIOError", "UrdfError", "SceneError", "MeshError", "UnknownNameError",
     "ModelError", "InvalidValueError", "GraspFileError", "PlanFileError", "RobotModel", "Scene",
-    "ObjectModel", "IkResult", "GraspSet", "Plan", "plan", "task", "experiment", "place",
+    "ObjectModel", "IkResult", "GraspSet", "Plan", "plan", "task", "time_parameterize", "experiment", "place",
     "matrix_to_xyz_quat_wxyz", "__version__",
 ]
 
@@ -234,6 +234,15 @@ def task(
     time_limit: Optional[float] = None,
     base: Any = None,
     smooth: bool = True,
+) -> dict[str, Any]: ...
+
+def time_parameterize(
+    waypoints: _ArrayLike,
+    velocity: Sequence[float],
+    acceleration: Sequence[float],
+    ss: Optional[Sequence[float]] = None,
+    intervals: int = 200,
+    period: float = 0.004,
 ) -> dict[str, Any]: ...
 
 def experiment(
