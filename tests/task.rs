@@ -185,3 +185,75 @@ fn bad_start_and_end_configurations_are_errors_or_reasons() {
     let e = plan_task(&s, &g, &req, &term).unwrap_err();
     assert!(e.to_string().contains("approach_step"), "{e}");
 }
+
+#[test]
+fn every_scene_gives_a_timed_trajectory_that_keeps_every_limit() {
+    use cage::planning::{TrajectorySettings, time_task, validate_trajectory};
+    let mut lines = Vec::new();
+    for name in SCENES {
+        let (s, g) = scene(name);
+        let req = request(&s, s.home.clone(), End::Stay);
+        let t = plan_task(&s, &g, &req, &Termination::new(None, None)).unwrap();
+        assert!(t.status.is_solved(), "{name}: {:?}", t.status);
+        let settings = TrajectorySettings::default();
+        let traj = time_task(&s, &t, &settings).unwrap();
+        let r = validate_trajectory(&s, &traj, &t.caging.base, Some(&s.home));
+        assert!(r.is_valid(), "{name}: {r}");
+        // Ends where the task ends, at rest.
+        let last = traj.samples.last().unwrap();
+        let end = t.segments.last().unwrap().q.last().unwrap();
+        for (a, b) in last.q.iter().zip(end) {
+            assert!((a - b).abs() < 1e-9, "{name}: {a} vs {b}");
+        }
+        assert!(
+            last.qd.iter().all(|v| v.abs() < 1e-6),
+            "{name}: not at rest"
+        );
+        // The object moves only while caging, within its speed limit.
+        for w in traj.samples.windows(2) {
+            if w[1].kind != cage::planning::SegmentKind::Caging {
+                assert_eq!(
+                    w[0].rho, w[1].rho,
+                    "{name}: the object moves off the handle"
+                );
+            }
+            let dt = w[1].t - w[0].t;
+            for (a, b) in w[0].rho.iter().zip(&w[1].rho) {
+                assert!(
+                    (a - b).abs() <= settings.object_speed * dt * 1.001 + 1e-12,
+                    "{name}"
+                );
+            }
+        }
+        // Round trip through the file.
+        let back = cage::planning::Trajectory::from_json(&traj.to_json(), "x").unwrap();
+        assert_eq!(back, traj);
+        let scales: Vec<String> = traj
+            .segments
+            .iter()
+            .map(|s| format!("{:.2}", s.2))
+            .collect();
+        lines.push(format!(
+            "{name}: {:.2} s, {} samples; time scaling per segment {:?}",
+            traj.duration(),
+            traj.samples.len(),
+            scales
+        ));
+    }
+    println!("{}", lines.join("\n"));
+    // A limit of zero: an error naming it.
+    let (s, g) = scene("panda-drawer");
+    let t = plan_task(
+        &s,
+        &g,
+        &request(&s, s.home.clone(), End::Stay),
+        &Termination::new(None, None),
+    )
+    .unwrap();
+    let bad = TrajectorySettings {
+        acceleration: 0.0,
+        ..TrajectorySettings::default()
+    };
+    let e = time_task(&s, &t, &bad).unwrap_err().to_string();
+    assert!(e.contains("acceleration"), "{e}");
+}

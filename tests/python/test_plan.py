@@ -203,6 +203,13 @@ def test_whole_task_from_the_robots_configuration(manus):
     # Joined: each segment starts where the one before ended.
     for a, b in zip(t["segments"], t["segments"][1:]):
         np.testing.assert_array_equal(a["q"][-1], b["q"][0])
+    # Timed: every sample within the limits, from rest at the start.
+    timed = cage.task(s, s.home, g, planner="discrete", period=0.004)["trajectory"]
+    assert timed["valid"], timed["failures"]
+    assert np.all(np.abs(timed["qd"]) <= timed["velocity_limits"] * (1 + 1e-6))
+    assert np.all(np.abs(timed["qdd"]) <= timed["acceleration_limit"] * (1 + 1e-6))
+    np.testing.assert_allclose(timed["q"][0], s.home, atol=1e-9)
+    assert np.all(np.diff(timed["t"]) <= 0.004 + 1e-12)
     with pytest.raises(cage.InvalidValueError, match="start configuration"):
         cage.task(s, np.zeros(3), g)
     with pytest.raises(cage.InvalidValueError, match="home"):

@@ -9,7 +9,8 @@ use anyhow::{Result, bail};
 use cage_core::grasp::{GraspSet, GraspSource};
 use cage_core::planning::{
     End, PlanRequest, PlanStatus, PlannerKind, TaskRequest, TaskSettings, Termination,
-    ValidationOptions, plan, plan_task, smooth, validate, validate_task,
+    TrajectorySettings, ValidationOptions, plan, plan_task, smooth, time_task, validate,
+    validate_task, validate_trajectory,
 };
 use cage_core::scene::Scene;
 use clap::Args;
@@ -59,6 +60,13 @@ pub struct PlanArgs {
     /// Do not smooth the caging plan of a whole task.
     #[arg(long)]
     no_smooth: bool,
+    /// Also time the whole task (TOPP-RA under the URDF's velocity limits, 2 rad/s²,
+    /// the object at up to 0.5 rad/s) and write the trajectory: .json or .csv.
+    #[arg(long, requires = "start_q")]
+    trajectory: Option<PathBuf>,
+    /// Sampling period of the trajectory, e.g. 4ms (default 4 ms).
+    #[arg(long, value_parser = seconds_arg, requires = "trajectory")]
+    period: Option<f64>,
 }
 
 impl PlanArgs {
@@ -306,7 +314,21 @@ fn run_task(
     if let Some(o) = &a.output {
         t.save(o, &s.object.tree.joint_names())?;
     }
-    let valid = report.as_ref().is_none_or(|r| r.is_valid());
+    let mut valid = report.as_ref().is_none_or(|r| r.is_valid());
+    let timed = match (&a.trajectory, t.status.is_solved()) {
+        (Some(path), true) => {
+            let settings = TrajectorySettings {
+                period: a.period.unwrap_or(0.004),
+                ..TrajectorySettings::default()
+            };
+            let traj = time_task(s, &t, &settings)?;
+            let r = validate_trajectory(s, &traj, &t.caging.base, a.start_q.as_deref());
+            valid &= r.is_valid();
+            traj.save(path)?;
+            Some((traj, r))
+        }
+        _ => None,
+    };
     let lengths = t.segment_lengths();
     if g.format == Format::Json {
         let segs: Vec<_> = t
@@ -326,6 +348,10 @@ fn run_task(
             "valid": report.as_ref().map(|r| r.is_valid()),
             "failures": report.as_ref().map(|r| &r.failures),
             "output": a.output,
+            "trajectory": timed.as_ref().map(|(tr, r)| serde_json::json!({
+                "file": a.trajectory, "duration": tr.duration(), "samples": tr.samples.len(),
+                "valid": r.is_valid(), "failures": r.failures,
+            })),
         });
         writeln!(out, "{}", serde_json::to_string_pretty(&v)?)?;
     } else {
@@ -372,6 +398,20 @@ fn run_task(
             } else {
                 writeln!(out, "INVALID TASK (a planner bug; please report it): {r}")?;
             }
+        }
+        if let Some((traj, r)) = &timed {
+            writeln!(
+                out,
+                "trajectory: {:.2} s, {} samples every {} ms{}",
+                traj.duration(),
+                traj.samples.len(),
+                traj.period * 1e3,
+                if r.is_valid() {
+                    "; every sample within the position, velocity and acceleration limits and collision-free".to_string()
+                } else {
+                    format!("; INVALID: {r}")
+                }
+            )?;
         }
     }
     Ok(if t.status.is_solved() && valid {

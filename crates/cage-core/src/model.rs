@@ -46,6 +46,10 @@ pub struct ActiveJoint {
     pub kind: JointKind,
     pub lower: Real,
     pub upper: Real,
+    /// The URDF's velocity limit (rad/s or m/s); `None` when it gives none (or 0).
+    pub velocity: Option<Real>,
+    /// The URDF's effort limit (N·m or N); `None` when it gives none (or 0).
+    pub effort: Option<Real>,
     /// The link this joint moves (its child).
     pub link: usize,
 }
@@ -476,11 +480,14 @@ impl KinematicTree {
                     format!("needs finite limits with lower ≤ upper, got [{lower}, {upper}]"),
                 ));
             }
+            let positive = |v: f64| (v.is_finite() && v > 0.0).then_some(v);
             active_out.push(ActiveJoint {
                 name: joint.name.clone(),
                 kind,
                 lower,
                 upper,
+                velocity: positive(joint.limit.velocity),
+                effort: positive(joint.limit.effort),
                 link: new_index[link_idx[joint.child.link.as_str()]],
             });
         }

@@ -29,9 +29,12 @@ fn rows(v: &[Vec<f64>]) -> Array2<f64> {
 /// then with `end` ("home" or a configuration) the straight retreat and free motion there.
 /// Runs with the GIL released. Returns a dict: `status`, `reason`, `valid`, `failures`,
 /// `seconds`, `smoothing` (switches and path length before/after) and `segments`, each
-/// `{kind, q (n, dof), rho (n, k), grasp (n,) with -1 off the handle}`.
+/// `{kind, q (n, dof), rho (n, k), grasp (n,) with -1 off the handle}`. With `period` (s),
+/// also `trajectory`: the task timed (TOPP-RA under the URDF's velocity limits, 2 rad/s²,
+/// the object at up to 0.5 rad/s) and sampled, `{t, q, qd, qdd, rho, segment, grasp,
+/// valid, failures}`.
 #[pyfunction]
-#[pyo3(signature = (scene, q_start, grasps=None, end=None, planner=None, seed=0, time_limit=None, base=None, smooth=true))]
+#[pyo3(signature = (scene, q_start, grasps=None, end=None, planner=None, seed=0, time_limit=None, base=None, smooth=true, period=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn task<'py>(
     py: Python<'py>,
@@ -44,6 +47,7 @@ pub(crate) fn task<'py>(
     time_limit: Option<f64>,
     base: Option<&Bound<'_, PyAny>>,
     smooth: bool,
+    period: Option<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let sc = scene.scene.clone();
     let mut settings = sc.planner.clone();
@@ -97,7 +101,7 @@ pub(crate) fn task<'py>(
             ..TaskSettings::default()
         },
     };
-    let (t, report) = py
+    let (t, report, timed) = py
         .detach(|| -> cage_core::Result<_> {
             let t = plan_task(&sc, &set, &req, &Termination::new(None, None))?;
             let r = t.status.is_solved().then(|| {
@@ -110,7 +114,24 @@ pub(crate) fn task<'py>(
                     &ValidationOptions::from(&req.plan.settings),
                 )
             });
-            Ok((t, r))
+            let timed = match period {
+                Some(p) if t.status.is_solved() => {
+                    let settings = cage_core::planning::TrajectorySettings {
+                        period: p,
+                        ..Default::default()
+                    };
+                    let traj = cage_core::planning::time_task(&sc, &t, &settings)?;
+                    let r = cage_core::planning::validate_trajectory(
+                        &sc,
+                        &traj,
+                        &t.caging.base,
+                        Some(&q0),
+                    );
+                    Some((traj, r))
+                }
+                _ => None,
+            };
+            Ok((t, r, timed))
         })
         .py(py)?;
     let d = PyDict::new(py);
@@ -134,6 +155,37 @@ pub(crate) fn task<'py>(
         segs.append(e)?;
     }
     d.set_item("segments", segs)?;
+    if let Some((traj, r)) = timed {
+        let e = PyDict::new(py);
+        let col = |f: &dyn Fn(&cage_core::planning::TrajectorySample) -> Vec<f64>| {
+            rows(&traj.samples.iter().map(f).collect::<Vec<_>>())
+        };
+        let times: Vec<f64> = traj.samples.iter().map(|s| s.t).collect();
+        e.set_item("t", numpy::ndarray::Array1::from(times).into_pyarray(py))?;
+        e.set_item("q", col(&|s| s.q.clone()).into_pyarray(py))?;
+        e.set_item("qd", col(&|s| s.qd.clone()).into_pyarray(py))?;
+        e.set_item("qdd", col(&|s| s.qdd.clone()).into_pyarray(py))?;
+        e.set_item("rho", col(&|s| s.rho.clone()).into_pyarray(py))?;
+        let seg: Vec<i64> = traj.samples.iter().map(|s| s.segment as i64).collect();
+        e.set_item(
+            "segment",
+            numpy::ndarray::Array1::from(seg).into_pyarray(py),
+        )?;
+        let g: Vec<i64> = traj
+            .samples
+            .iter()
+            .map(|s| s.grasp.map_or(-1, |x| x as i64))
+            .collect();
+        e.set_item("grasp", numpy::ndarray::Array1::from(g).into_pyarray(py))?;
+        e.set_item("valid", r.is_valid())?;
+        e.set_item("failures", to_py(py, &r.failures)?)?;
+        e.set_item(
+            "velocity_limits",
+            numpy::ndarray::Array1::from(traj.velocity.clone()).into_pyarray(py),
+        )?;
+        e.set_item("acceleration_limit", traj.acceleration)?;
+        d.set_item("trajectory", e)?;
+    }
     Ok(d)
 }
 

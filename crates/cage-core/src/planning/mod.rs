@@ -19,6 +19,7 @@ mod search;
 mod smooth;
 mod task;
 mod timing;
+mod trajectory;
 mod validate;
 
 pub use motion::{Motion, MotionFailure, MotionSettings, path_length, plan_motion};
@@ -33,6 +34,9 @@ pub use task::{
     End, Segment, SegmentKind, TaskPlan, TaskRequest, TaskSettings, plan_task, validate_task,
 };
 pub use timing::{Limits, Sample, Spline, Timing, parameterize};
+pub use trajectory::{
+    Trajectory, TrajectorySample, TrajectorySettings, time_task, validate_trajectory,
+};
 pub use validate::{Failure, FailureKind, Report, ValidationOptions, validate};
 
 use crate::error::Result;

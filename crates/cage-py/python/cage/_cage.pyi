@@ -234,6 +234,7 @@ def task(
     time_limit: Optional[float] = None,
     base: Any = None,
     smooth: bool = True,
+    period: Optional[float] = None,
 ) -> dict[str, Any]: ...
 
 def time_parameterize(

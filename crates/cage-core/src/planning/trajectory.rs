@@ -1,0 +1,554 @@
+//! Timed trajectories of a whole task: each segment time-optimally parameterized (TOPP-RA on
+//! the clamped spline through its waypoints) from rest to rest under joint velocity and
+//! acceleration limits and, while caging, an object-speed limit; sampled at a period.
+//!
+//! Entry points: [`time_task`] with [`TrajectorySettings`] → [`Trajectory`] (samples of t, q,
+//! q̇, q̈, rho, segment, grasp); [`validate_trajectory`] (an independent re-check of every
+//! sample: limits, continuity, collisions); [`Trajectory::to_json`] / [`Trajectory::to_csv`]
+//! / [`Trajectory::save`].
+//!
+//! TOPP-RA enforces the limits at its grid points; between them a sample can exceed them a
+//! little (as toppra's own trajectories do). Each segment is therefore checked at its
+//! samples and, where a limit is exceeded, slowed uniformly in time until none is: the
+//! trajectory always keeps every limit at every sample.
+
+use serde::{Deserialize, Serialize};
+
+use super::task::{SegmentKind, TaskPlan};
+use super::timing::{Limits, Spline, parameterize};
+use super::validate::{Failure, FailureKind, Report};
+use crate::collision::Contacts;
+use crate::error::{Error, Result, check_range};
+use crate::math::Real;
+use crate::problem::Problem;
+
+/// Limits and sampling of timed trajectories. Defaults in brackets.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrajectorySettings {
+    /// [the URDF's] Joint velocity limits (rad/s or m/s), one per planned joint; joints
+    /// whose URDF gives none get `default_velocity`.
+    pub velocity: Option<Vec<Real>>,
+    /// [1.0] Velocity limit of joints the URDF gives none for.
+    pub default_velocity: Real,
+    /// [2.0] Joint acceleration limit (rad/s² or m/s²), every joint.
+    pub acceleration: Real,
+    /// [0.5] Object speed limit while caging (rad/s for hinges, m/s for slides).
+    pub object_speed: Real,
+    /// [1.0] Object acceleration limit while caging.
+    pub object_acceleration: Real,
+    /// [0.004] Sampling period (s).
+    pub period: Real,
+    /// [4] Grid intervals of the parameterization per waypoint interval (at least 100 in all).
+    pub intervals_per_waypoint: usize,
+    /// [0.02] Waypoints are inserted along every edge so that no joint (or object) value
+    /// changes by more than this between two (rad or m): the spline through them then
+    /// stays within a thin tube around the validated straight edges.
+    pub densify: Real,
+}
+
+impl Default for TrajectorySettings {
+    fn default() -> Self {
+        TrajectorySettings {
+            velocity: None,
+            default_velocity: 1.0,
+            acceleration: 2.0,
+            object_speed: 0.5,
+            object_acceleration: 1.0,
+            period: 0.004,
+            intervals_per_waypoint: 4,
+            densify: 0.02,
+        }
+    }
+}
+
+impl TrajectorySettings {
+    /// Refuses out-of-range values (limits of zero among them), naming the field.
+    pub fn validate(&self, dof: usize) -> Result<()> {
+        let f = "<trajectory settings>";
+        if let Some(v) = &self.velocity {
+            if v.len() != dof {
+                return Err(Error::Dimension {
+                    what: "trajectory velocity limits".into(),
+                    expected: dof,
+                    got: v.len(),
+                });
+            }
+            for (i, &x) in v.iter().enumerate() {
+                check_range(f, &format!("velocity[{i}]"), x, 1e-6, 1e3)?;
+            }
+        }
+        check_range(f, "default_velocity", self.default_velocity, 1e-6, 1e3)?;
+        check_range(f, "acceleration", self.acceleration, 1e-6, 1e4)?;
+        check_range(f, "object_speed", self.object_speed, 1e-6, 1e3)?;
+        check_range(
+            f,
+            "object_acceleration",
+            self.object_acceleration,
+            1e-6,
+            1e4,
+        )?;
+        check_range(f, "period", self.period, 1e-5, 1.0)?;
+        check_range(f, "densify", self.densify, 1e-4, 1.0)?;
+        check_range(
+            f,
+            "intervals_per_waypoint",
+            self.intervals_per_waypoint as Real,
+            1.0,
+            1000.0,
+        )
+    }
+
+    /// The joint velocity limits in force.
+    pub fn joint_velocity(&self, problem: &Problem) -> Vec<Real> {
+        match &self.velocity {
+            Some(v) => v.clone(),
+            None => problem
+                .robot
+                .tree
+                .active
+                .iter()
+                .map(|j| j.velocity.unwrap_or(self.default_velocity))
+                .collect(),
+        }
+    }
+}
+
+/// One sample of a trajectory.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrajectorySample {
+    pub t: Real,
+    pub q: Vec<Real>,
+    pub qd: Vec<Real>,
+    pub qdd: Vec<Real>,
+    pub rho: Vec<Real>,
+    /// Index of the task segment.
+    pub segment: usize,
+    pub kind: SegmentKind,
+    /// The caging grasp (caging segments).
+    pub grasp: Option<usize>,
+}
+
+/// A timed trajectory: samples at the period within each segment, every segment from rest
+/// to rest, the last sample of a segment and the first of the next at the same time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trajectory {
+    pub samples: Vec<TrajectorySample>,
+    pub joint_names: Vec<String>,
+    pub object_joints: Vec<String>,
+    /// Per segment: (start time, duration, time scaling applied to keep the limits).
+    pub segments: Vec<(Real, Real, Real)>,
+    pub velocity: Vec<Real>,
+    pub acceleration: Real,
+    pub period: Real,
+}
+
+impl Trajectory {
+    pub fn duration(&self) -> Real {
+        self.samples.last().map_or(0.0, |s| s.t)
+    }
+}
+
+/// Times every segment of a solved task (see the module doc).
+pub fn time_task(
+    problem: &Problem,
+    task: &TaskPlan,
+    settings: &TrajectorySettings,
+) -> Result<Trajectory> {
+    let dof = problem.robot.dof();
+    settings.validate(dof)?;
+    if !task.status.is_solved() {
+        return Err(Error::Invalid {
+            what: "trajectory".into(),
+            message: format!("the task is not solved: {}", task.status.reason()),
+        });
+    }
+    let velocity = settings.joint_velocity(problem);
+    let mut samples: Vec<TrajectorySample> = Vec::new();
+    let mut segments = Vec::new();
+    let mut t0 = 0.0;
+    for (k, seg) in task.segments.iter().enumerate() {
+        let caging = seg.kind == SegmentKind::Caging;
+        let kdim = if caging { seg.rho[0].len() } else { 0 };
+        let points: Vec<Vec<Real>> = seg
+            .q
+            .iter()
+            .zip(&seg.rho)
+            .map(|(q, r)| {
+                let mut p = q.clone();
+                if caging {
+                    p.extend_from_slice(r);
+                }
+                p
+            })
+            .collect();
+        // Dense waypoints along the straight edges, each keeping its edge's grasp.
+        let mut dense: Vec<Vec<Real>> = vec![points[0].clone()];
+        let mut dense_grasp: Vec<Option<usize>> = vec![seg.grasp[0]];
+        for (w, g) in points.windows(2).zip(seg.grasp.iter().skip(1)) {
+            let span = w[0]
+                .iter()
+                .zip(&w[1])
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, Real::max);
+            let m = (span / settings.densify).ceil().max(1.0) as usize;
+            for i in 1..=m {
+                let t = i as Real / m as Real;
+                dense.push(
+                    w[0].iter()
+                        .zip(&w[1])
+                        .map(|(a, b)| a + t * (b - a))
+                        .collect(),
+                );
+                dense_grasp.push(if i == m {
+                    *g
+                } else {
+                    dense_grasp[dense_grasp.len() - 1]
+                });
+            }
+        }
+        let points = dense;
+        let spline = match Spline::new(&points, None) {
+            Ok(s) => s,
+            // A segment that does not move (a free motion from a configuration to itself).
+            Err(_) => continue,
+        };
+        let mut vel = velocity.clone();
+        let mut acc = vec![settings.acceleration; dof];
+        vel.extend(std::iter::repeat_n(settings.object_speed, kdim));
+        acc.extend(std::iter::repeat_n(settings.object_acceleration, kdim));
+        let limits = Limits {
+            velocity: vel.clone(),
+            acceleration: acc.clone(),
+        };
+        let intervals = (settings.intervals_per_waypoint * (points.len() - 1)).max(100);
+        let timing = parameterize(&spline, &limits, intervals)?;
+        let raw = timing.sample(&spline, settings.period / 4.0);
+        // The uniform slow-down that keeps every limit at every sample.
+        let mut scale: Real = 1.0;
+        for smp in &raw {
+            for j in 0..vel.len() {
+                scale = scale
+                    .max(smp.qd[j].abs() / vel[j])
+                    .max((smp.qdd[j].abs() / acc[j]).sqrt());
+            }
+        }
+        let mut scale = if scale > 1.0 {
+            scale * (1.0 + 1e-9)
+        } else {
+            1.0
+        };
+        // Knot index of each path parameter, for the grasp of a caging sample.
+        let knot_of = |s: Real| -> usize {
+            match spline.s.binary_search_by(|x| x.total_cmp(&s)) {
+                Ok(i) => i,
+                Err(i) => i.saturating_sub(1),
+            }
+            .min(points.len() - 1)
+        };
+        let dim = points[0].len();
+        let (mut q, mut dq, mut ddq) = (vec![0.0; dim], vec![0.0; dim], vec![0.0; dim]);
+        // Sample; should a sample still exceed a limit (it falls between the checked
+        // points), slow down by that much more and sample again.
+        let mut seg_samples: Vec<TrajectorySample> = Vec::new();
+        let mut duration = 0.0;
+        for _ in 0..20 {
+            seg_samples.clear();
+            duration = timing.duration() * scale;
+            let n = (duration / settings.period).ceil().max(1.0) as usize;
+            let mut worst: Real = 1.0;
+            for m in 0..=n {
+                let t = (m as Real * settings.period).min(duration);
+                let (s, sd, sdd) = timing.at(t / scale);
+                spline.eval(s, &mut q, &mut dq, &mut ddq);
+                let (sd, sdd) = (sd / scale, sdd / (scale * scale));
+                let qd: Vec<Real> = dq.iter().map(|d| d * sd).collect();
+                let qdd: Vec<Real> = dq
+                    .iter()
+                    .zip(&ddq)
+                    .map(|(d, dd)| dd * sd * sd + d * sdd)
+                    .collect();
+                for j in 0..vel.len() {
+                    worst = worst
+                        .max(qd[j].abs() / vel[j])
+                        .max((qdd[j].abs() / acc[j]).sqrt());
+                }
+                seg_samples.push(TrajectorySample {
+                    t: t0 + t,
+                    q: q[..dof].to_vec(),
+                    qd: qd[..dof].to_vec(),
+                    qdd: qdd[..dof].to_vec(),
+                    rho: if caging {
+                        q[dof..].to_vec()
+                    } else {
+                        seg.rho[0].clone()
+                    },
+                    segment: k,
+                    kind: seg.kind,
+                    grasp: dense_grasp[knot_of(s)],
+                });
+            }
+            if worst <= 1.0 + 1e-9 {
+                break;
+            }
+            scale *= worst * (1.0 + 1e-6);
+        }
+        samples.extend(seg_samples);
+        segments.push((t0, duration, scale));
+        t0 += duration;
+    }
+    Ok(Trajectory {
+        samples,
+        joint_names: problem.robot.tree.joint_names(),
+        object_joints: problem.object.tree.joint_names(),
+        segments,
+        velocity,
+        acceleration: settings.acceleration,
+        period: settings.period,
+    })
+}
+
+/// Re-checks a trajectory at every sample, independently of its making: times increasing
+/// (by at most the period); positions within the joint limits, velocities and accelerations
+/// within theirs (relative tolerance 1e-6); successive positions consistent with the
+/// velocities (no jump larger than the velocity limit allows over the time step); no
+/// collision with the object where it is at that sample (on approach and retreat the hand
+/// may touch the handle); the first sample at `q_start` when given, at rest.
+pub fn validate_trajectory(
+    problem: &Problem,
+    traj: &Trajectory,
+    base: &crate::math::Pose,
+    q_start: Option<&[Real]>,
+) -> Report {
+    let mut failures = Vec::new();
+    let mut fail = |step: usize, kind: FailureKind, detail: String| {
+        failures.push(Failure { step, kind, detail })
+    };
+    let tree = &problem.robot.tree;
+    let mut cd = problem.world.data();
+    let tol = 1e-6;
+    for (i, s) in traj.samples.iter().enumerate() {
+        if !tree.within_limits(&s.q) {
+            fail(
+                i,
+                FailureKind::JointLimits,
+                format!("t = {:.3} s: position", s.t),
+            );
+        }
+        for j in 0..s.q.len() {
+            if s.qd[j].abs() > traj.velocity[j] * (1.0 + tol) {
+                fail(
+                    i,
+                    FailureKind::JointLimits,
+                    format!(
+                        "t = {:.3} s: joint {} velocity {:.4} over {:.4}",
+                        s.t, tree.active[j].name, s.qd[j], traj.velocity[j]
+                    ),
+                );
+            }
+            if s.qdd[j].abs() > traj.acceleration * (1.0 + tol) {
+                fail(
+                    i,
+                    FailureKind::JointLimits,
+                    format!(
+                        "t = {:.3} s: joint {} acceleration {:.4} over {:.4}",
+                        s.t, tree.active[j].name, s.qdd[j], traj.acceleration
+                    ),
+                );
+            }
+        }
+        if i > 0 {
+            let p = &traj.samples[i - 1];
+            let dt = s.t - p.t;
+            if !(dt >= 0.0 && dt <= traj.period * (1.0 + tol)) {
+                fail(
+                    i,
+                    FailureKind::Shape,
+                    format!("time step {dt} at t = {:.3} s", s.t),
+                );
+            }
+            for j in 0..s.q.len() {
+                if (s.q[j] - p.q[j]).abs() > traj.velocity[j] * dt * (1.0 + 1e-3) + 1e-9 {
+                    fail(
+                        i,
+                        FailureKind::JointJump,
+                        format!("t = {:.3} s: joint {} jumps", s.t, tree.active[j].name),
+                    );
+                }
+            }
+        }
+        let allow = match s.kind {
+            SegmentKind::Approach | SegmentKind::Retreat => Contacts::HandOnHandle,
+            _ => Contacts::All,
+        };
+        if problem
+            .world
+            .in_collision_with(base, &s.q, &s.rho, &mut cd, allow)
+        {
+            let r = problem.world.report(base, &s.q, &s.rho, &mut cd);
+            let pair = r
+                .contacts
+                .first()
+                .map(|c| format!("`{}` touches `{}`", c.a, c.b))
+                .unwrap_or_default();
+            fail(
+                i,
+                FailureKind::Collision,
+                format!("t = {:.3} s ({:?}): {pair}", s.t, s.kind),
+            );
+        }
+    }
+    if let (Some(q), Some(first)) = (q_start, traj.samples.first())
+        && (first.q.iter().zip(q).any(|(a, b)| (a - b).abs() > 1e-9)
+            || first.qd.iter().any(|v| v.abs() > 1e-9))
+    {
+        fail(
+            0,
+            FailureKind::StartMismatch,
+            "the trajectory does not start at rest at the start configuration".into(),
+        );
+    }
+    Report { failures }
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TrajectoryFile {
+    format: String,
+    version: u32,
+    cage_version: String,
+    joint_names: Vec<String>,
+    object_joints: Vec<String>,
+    period: Real,
+    velocity_limits: Vec<Real>,
+    acceleration_limit: Real,
+    /// Per segment: [start time, duration, time scaling].
+    segments: Vec<(Real, Real, Real)>,
+    t: Vec<Real>,
+    q: Vec<Vec<Real>>,
+    qd: Vec<Vec<Real>>,
+    qdd: Vec<Vec<Real>>,
+    rho: Vec<Vec<Real>>,
+    segment: Vec<usize>,
+    kind: Vec<SegmentKind>,
+    /// Caging grasp per sample (null off the handle).
+    grasp: Vec<Option<usize>>,
+}
+
+impl Trajectory {
+    /// Versioned JSON (`cage-trajectory` version 1), arrays per field.
+    pub fn to_json(&self) -> String {
+        let f = TrajectoryFile {
+            format: "cage-trajectory".into(),
+            version: 1,
+            cage_version: env!("CARGO_PKG_VERSION").into(),
+            joint_names: self.joint_names.clone(),
+            object_joints: self.object_joints.clone(),
+            period: self.period,
+            velocity_limits: self.velocity.clone(),
+            acceleration_limit: self.acceleration,
+            segments: self.segments.clone(),
+            t: self.samples.iter().map(|s| s.t).collect(),
+            q: self.samples.iter().map(|s| s.q.clone()).collect(),
+            qd: self.samples.iter().map(|s| s.qd.clone()).collect(),
+            qdd: self.samples.iter().map(|s| s.qdd.clone()).collect(),
+            rho: self.samples.iter().map(|s| s.rho.clone()).collect(),
+            segment: self.samples.iter().map(|s| s.segment).collect(),
+            kind: self.samples.iter().map(|s| s.kind).collect(),
+            grasp: self.samples.iter().map(|s| s.grasp).collect(),
+        };
+        serde_json::to_string(&f).expect("serializable") + "\n"
+    }
+
+    /// Reads [`Trajectory::to_json`]'s text; `file` names it in errors.
+    pub fn from_json(text: &str, file: &str) -> Result<Trajectory> {
+        let bad = |message: String| Error::PlanFile {
+            file: file.into(),
+            message,
+        };
+        let f: TrajectoryFile =
+            serde_json::from_str(text).map_err(|e| bad(format!("not a trajectory file: {e}")))?;
+        if f.format != "cage-trajectory" || f.version != 1 {
+            return Err(bad(format!(
+                "format `{}` version {} (this cage reads `cage-trajectory` version 1)",
+                f.format, f.version
+            )));
+        }
+        let n = f.t.len();
+        if [
+            f.q.len(),
+            f.qd.len(),
+            f.qdd.len(),
+            f.rho.len(),
+            f.segment.len(),
+            f.kind.len(),
+            f.grasp.len(),
+        ]
+        .iter()
+        .any(|&m| m != n)
+        {
+            return Err(bad("fields of different lengths".into()));
+        }
+        let samples = (0..n)
+            .map(|i| TrajectorySample {
+                t: f.t[i],
+                q: f.q[i].clone(),
+                qd: f.qd[i].clone(),
+                qdd: f.qdd[i].clone(),
+                rho: f.rho[i].clone(),
+                segment: f.segment[i],
+                kind: f.kind[i],
+                grasp: f.grasp[i],
+            })
+            .collect();
+        Ok(Trajectory {
+            samples,
+            joint_names: f.joint_names,
+            object_joints: f.object_joints,
+            segments: f.segments,
+            velocity: f.velocity_limits,
+            acceleration: f.acceleration_limit,
+            period: f.period,
+        })
+    }
+
+    /// CSV: `t, segment, kind, <object joints>, <q>, <qd>, <qdd>, grasp` per sample.
+    pub fn to_csv(&self) -> String {
+        let mut s = String::from("t,segment,kind");
+        for n in &self.object_joints {
+            s.push_str(&format!(",{n}"));
+        }
+        for suffix in ["", "_vel", "_acc"] {
+            for n in &self.joint_names {
+                s.push_str(&format!(",{n}{suffix}"));
+            }
+        }
+        s.push_str(",grasp\n");
+        for x in &self.samples {
+            let kind = serde_json::to_value(x.kind).expect("serializable");
+            s.push_str(&format!(
+                "{},{},{}",
+                x.t,
+                x.segment,
+                kind.as_str().unwrap_or("")
+            ));
+            for v in x.rho.iter().chain(&x.q).chain(&x.qd).chain(&x.qdd) {
+                s.push_str(&format!(",{v}"));
+            }
+            match x.grasp {
+                Some(g) => s.push_str(&format!(",{g}\n")),
+                None => s.push_str(",\n"),
+            }
+        }
+        s
+    }
+
+    /// Writes the trajectory atomically: CSV when the name ends in `.csv`, else JSON.
+    pub fn save(&self, path: &std::path::Path) -> Result<()> {
+        let csv = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
+        let text = if csv { self.to_csv() } else { self.to_json() };
+        crate::io::write_atomic(path, text.as_bytes())
+    }
+}
