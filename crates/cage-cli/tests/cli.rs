@@ -602,9 +602,16 @@ fn plan_with_a_start_and_an_end_plans_the_whole_task() {
         .unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
     assert_eq!(out.status.code(), Some(0), "{text}");
-    assert!(text.contains("trajectory:") && text.contains("within the position"), "{text}");
+    assert!(
+        text.contains("trajectory:") && text.contains("within the position"),
+        "{text}"
+    );
     let csv = std::fs::read_to_string(&traj).unwrap();
-    assert!(csv.starts_with("t,segment,kind,cupboard_hinge,puma_joint1"), "{}", &csv[..80]);
+    assert!(
+        csv.starts_with("t,segment,kind,cupboard_hinge,puma_joint1"),
+        "{}",
+        &csv[..80]
+    );
     assert!(csv.lines().count() > 100);
     std::fs::remove_file(&traj).ok();
     assert_eq!(v["segments"].as_array().unwrap().len(), 5);

@@ -1,4 +1,4 @@
-//! Writing output files safely. Entry point: [`write_atomic`].
+//! Writing output files safely. Entry points: [`write_atomic`], [`write_json_or_csv`].
 //!
 //! Every file cage writes (plans, grasp sets, experiment summaries and identities,
 //! pictures) goes through [`write_atomic`]: the bytes go to a temporary file beside the
@@ -33,6 +33,20 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         let _ = std::fs::remove_file(&tmp);
         Error::io(path, e)
     })
+}
+
+/// Writes `csv()` when `path` ends in `.csv` (any case), else `json()`, atomically: the one
+/// choice of format by file name (plans, tasks, trajectories).
+pub fn write_json_or_csv(
+    path: &Path,
+    json: impl FnOnce() -> String,
+    csv: impl FnOnce() -> String,
+) -> Result<()> {
+    let is_csv = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
+    let text = if is_csv { csv() } else { json() };
+    write_atomic(path, text.as_bytes())
 }
 
 #[cfg(test)]

@@ -100,15 +100,7 @@ impl Plan {
     /// Writes the plan to `path`, atomically: CSV when the name ends in `.csv` (with the
     /// object's joint names as columns), else JSON.
     pub fn save(&self, path: &std::path::Path, object_joints: &[String]) -> Result<()> {
-        let csv = path
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
-        let text = if csv {
-            self.to_csv(object_joints)
-        } else {
-            self.to_json()
-        };
-        crate::io::write_atomic(path, text.as_bytes())
+        crate::io::write_json_or_csv(path, || self.to_json(), || self.to_csv(object_joints))
     }
 
     /// Reads a plan file written by [`Plan::save`] (JSON).

@@ -14,6 +14,7 @@ use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 
 use super::Termination;
+use super::search::dist;
 use crate::error::{Result, check_range};
 use crate::math::{Pose, Real};
 use crate::problem::{EdgeScratch, Problem};
@@ -81,14 +82,6 @@ pub struct MotionFailure {
 /// Joint-space Euclidean length of a path.
 pub fn path_length(path: &[Vec<Real>]) -> Real {
     path.windows(2).map(|w| dist(&w[0], &w[1])).sum()
-}
-
-fn dist(a: &[Real], b: &[Real]) -> Real {
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y) * (x - y))
-        .sum::<Real>()
-        .sqrt()
 }
 
 struct Tree {

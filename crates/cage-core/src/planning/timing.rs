@@ -13,6 +13,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::search::dist;
 use crate::error::{Error, Result, check_range};
 use crate::math::Real;
 
@@ -130,14 +131,6 @@ impl Spline {
             ddq[d] = m0 * t1 / h + m1 * t0 / h;
         }
     }
-}
-
-fn dist(a: &[Real], b: &[Real]) -> Real {
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y) * (x - y))
-        .sum::<Real>()
-        .sqrt()
 }
 
 /// Velocity and acceleration limits per dimension (symmetric).

@@ -545,10 +545,6 @@ impl Trajectory {
 
     /// Writes the trajectory atomically: CSV when the name ends in `.csv`, else JSON.
     pub fn save(&self, path: &std::path::Path) -> Result<()> {
-        let csv = path
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
-        let text = if csv { self.to_csv() } else { self.to_json() };
-        crate::io::write_atomic(path, text.as_bytes())
+        crate::io::write_json_or_csv(path, || self.to_json(), || self.to_csv())
     }
 }
