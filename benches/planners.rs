@@ -3,21 +3,13 @@
 //! `cargo bench --bench planners -- manus-door`.
 
 use std::hint::black_box;
-use std::path::PathBuf;
 use std::time::Duration;
 
-use cage::grasp::GraspSet;
 use cage::planning::{PlanRequest, PlannerKind, Termination, plan};
-use cage::scene::{Scene, SceneOptions};
 use criterion::{Criterion, criterion_group, criterion_main};
 
-const SCENES: [&str; 5] = [
-    "wam-easy",
-    "wam-harder",
-    "puma-cupboard",
-    "manus-door",
-    "panda-drawer",
-];
+mod common;
+use common::{SCENES, scene_and_grasps};
 
 fn planners(c: &mut Criterion) {
     let mut group = c.benchmark_group("plan");
@@ -26,11 +18,7 @@ fn planners(c: &mut Criterion) {
         .measurement_time(Duration::from_secs(4))
         .warm_up_time(Duration::from_millis(500));
     for name in SCENES {
-        let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-            .join("assets/scenes")
-            .join(format!("{name}.toml"));
-        let s = Scene::load(p, &SceneOptions::default()).unwrap();
-        let g = GraspSet::load(&s, &s.grasp_cache_path().unwrap()).unwrap();
+        let (s, g) = scene_and_grasps(name);
         for kind in PlannerKind::ALL {
             let req = PlanRequest::new(kind, &s.planner);
             // What the bench measures: print it once, so a regression in outcome shows too.

@@ -5,25 +5,17 @@
 //! `cargo bench --bench task`.
 
 use std::hint::black_box;
-use std::path::PathBuf;
 use std::time::Duration;
 
-use cage::grasp::GraspSet;
 use cage::planning::{
     End, MotionSettings, PlanRequest, PlannerKind, SegmentKind, TaskRequest, TaskSettings,
     Termination, plan, plan_motion, plan_task, smooth,
 };
 use cage::rng::{Stream, stream};
-use cage::scene::{Scene, SceneOptions};
 use criterion::{Criterion, criterion_group, criterion_main};
 
-const SCENES: [&str; 5] = [
-    "wam-easy",
-    "wam-harder",
-    "puma-cupboard",
-    "manus-door",
-    "panda-drawer",
-];
+mod common;
+use common::{SCENES, scene_and_grasps};
 
 fn task(c: &mut Criterion) {
     let mut group = c.benchmark_group("task");
@@ -32,11 +24,7 @@ fn task(c: &mut Criterion) {
         .measurement_time(Duration::from_secs(4))
         .warm_up_time(Duration::from_millis(500));
     for name in SCENES {
-        let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-            .join("assets/scenes")
-            .join(format!("{name}.toml"));
-        let s = Scene::load(p, &SceneOptions::default()).unwrap();
-        let g = GraspSet::load(&s, &s.grasp_cache_path().unwrap()).unwrap();
+        let (s, g) = scene_and_grasps(name);
         let term = Termination::new(None, None);
         let req = PlanRequest::new(PlannerKind::Randomized, &s.planner);
         let raw = plan(&s, &g, &req, &term).unwrap();
