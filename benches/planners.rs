@@ -8,6 +8,7 @@ use std::time::Duration;
 use cage::planning::{PlanRequest, PlannerKind, Termination, plan};
 use criterion::{Criterion, criterion_group, criterion_main};
 
+#[path = "../tests/common.rs"]
 mod common;
 use common::{SCENES, scene_and_grasps};
 

@@ -14,6 +14,7 @@ use cage::planning::{
 use cage::rng::{Stream, stream};
 use criterion::{Criterion, criterion_group, criterion_main};
 
+#[path = "../tests/common.rs"]
 mod common;
 use common::{SCENES, scene_and_grasps};
 

@@ -1,4 +1,4 @@
-//! Helpers shared by the end-to-end tests.
+//! Helpers shared by the end-to-end tests and the benches (`#[path]`-included there).
 #![allow(dead_code)]
 
 use std::path::PathBuf;
@@ -20,6 +20,13 @@ pub fn scene_path(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("assets/scenes")
         .join(format!("{name}.toml"))
+}
+
+/// A bundled scene and its bundled grasp set.
+pub fn scene_and_grasps(name: &str) -> (cage::scene::Scene, cage::grasp::GraspSet) {
+    let s = cage::scene::Scene::load(scene_path(name), &Default::default()).unwrap();
+    let g = cage::grasp::GraspSet::load(&s, &s.grasp_cache_path().unwrap()).unwrap();
+    (s, g)
 }
 
 pub fn random_q(model: &RobotModel, rng: &mut Pcg64Mcg) -> Vec<Real> {
