@@ -44,6 +44,7 @@ fn task(c: &mut Criterion) {
         let treq = TaskRequest {
             plan: PlanRequest::new(PlannerKind::Discrete, &s.planner),
             q_start: Some(s.home.clone()),
+            stages: Vec::new(),
             end,
             settings: TaskSettings::default(),
         };

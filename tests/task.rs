@@ -24,6 +24,7 @@ fn request(s: &Scene, q_start: Vec<f64>, end: End) -> TaskRequest {
     TaskRequest {
         plan,
         q_start: Some(q_start),
+        stages: Vec::new(),
         end,
         settings: TaskSettings::default(),
     }
@@ -197,7 +198,7 @@ fn every_scene_gives_a_timed_trajectory_that_keeps_every_limit() {
         assert!(t.status.is_solved(), "{name}: {:?}", t.status);
         let settings = TrajectorySettings::default();
         let traj = time_task(&s, &t, &settings).unwrap();
-        let r = validate_trajectory(&s, &traj, &t.caging.base, Some(&s.home));
+        let r = validate_trajectory(&s, &traj, &t.base, Some(&s.home));
         assert!(r.is_valid(), "{name}: {r}");
         // Ends where the task ends, at rest.
         let last = traj.samples.last().unwrap();

@@ -11,6 +11,7 @@ mod ik;
 mod place;
 mod plan;
 mod render;
+mod task;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -70,6 +71,10 @@ enum Command {
     /// Plan the task: load or generate the grasp set, plan, validate the plan, summarize.
     /// Exit 0 with a valid plan, 1 when none was found (the reason is printed).
     Plan(plan::PlanArgs),
+    /// The whole task: the scene's [[stages]] (open, carry, release, close, move; none:
+    /// open the object) from the robot's configuration to home, validated, timed and
+    /// validated again; writes the trajectory (-o) and the task (--plan).
+    Task(task::TaskArgs),
     /// Run the planners over many base placements: records (streamed, resumable), Tables I
     /// and II, feasibility maps and time distributions, in an output folder.
     Experiment(experiment::ExperimentArgs),
@@ -127,6 +132,7 @@ fn run(cli: &Cli) -> Result<ExitCode> {
         Command::Ik(a) => ik::run(a, g, &mut out),
         Command::Grasps(a) => grasps::run(a, g, &mut out),
         Command::Plan(a) => plan::run(a, &load(a.scene(), g)?, g, &mut out),
+        Command::Task(a) => task::run(a, &load(a.scene(), g)?, g, &mut out),
         Command::Experiment(a) => experiment::run(a, &load(a.scene(), g)?, g, &mut out),
         Command::Place(a) => place::run(a, &load(a.scene(), g)?, g, &mut out),
         Command::Render(a) => render::run(a, g, &mut out),

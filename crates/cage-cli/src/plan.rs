@@ -8,9 +8,7 @@ use std::sync::atomic::Ordering;
 use anyhow::{Result, bail};
 use cage_core::grasp::{GraspSet, GraspSource};
 use cage_core::planning::{
-    End, PlanRequest, PlanStatus, PlannerKind, TaskRequest, TaskSettings, Termination,
-    TrajectorySettings, ValidationOptions, plan, plan_task, smooth, time_task, validate,
-    validate_task, validate_trajectory,
+    PlanRequest, PlanStatus, PlannerKind, Termination, ValidationOptions, plan, smooth, validate,
 };
 use cage_core::scene::Scene;
 use clap::Args;
@@ -124,41 +122,25 @@ pub fn run(a: &PlanArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Result<
         }
         None => None,
     };
-    let grasps = match &a.grasps {
-        Some(f) => GraspSet::load(s, f)?,
-        None => {
-            let bar = Bar::new(g.quiet);
-            let (set, src) = s.grasp_set(0, false, &bar)?;
-            bar.done();
-            if let Some(w) = src.warning() {
-                eprintln!("warning: {w}");
-            } else if let GraspSource::Generated(p) = &src
-                && !g.quiet
-            {
-                eprintln!("generated the grasp set: {}", p.display());
-            }
-            set
-        }
-    };
+    let grasps = load_grasps(s, a.grasps.as_ref(), g)?;
     let req = PlanRequest {
         planner: kind,
         base,
         seed: a.seed,
         settings: opts.clone(),
     };
-    let mut term = Termination::new(None, None);
-    if g.verbose {
-        term.progress = Some(std::sync::Arc::new(|line: &str| eprintln!("{line}")));
-    }
-    let cancel = term.cancel.clone();
-    // Ctrl-C stops the planner through its cancel flag (a second one ends the process).
-    let _ = ctrlc::set_handler(move || {
-        if cancel.swap(true, Ordering::Relaxed) {
-            std::process::exit(130);
-        }
-    });
+    let term = termination(g);
     if a.start_q.is_some() || a.end.is_some() {
-        return run_task(a, s, g, &grasps, req, &term, out);
+        let whole = crate::task::Whole {
+            start_q: a.start_q.clone(),
+            end: crate::task::end_arg(a.end.as_deref())?,
+            stages: Vec::new(),
+            smooth: !a.no_smooth,
+            task_file: a.output.clone(),
+            trajectory: a.trajectory.clone(),
+            period: a.period,
+        };
+        return crate::task::run_whole(&whole, s, g, &grasps, req, &term, out);
     }
     let p = plan(s, &grasps, &req, &term)?;
     let (p, smoothing) = if a.smooth && p.status.is_solved() {
@@ -253,170 +235,38 @@ pub fn run(a: &PlanArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Result<
     })
 }
 
-/// `--end`: `home` or a configuration.
-fn end_arg(v: &[String]) -> Result<End> {
-    if v.len() == 1 && v[0].eq_ignore_ascii_case("home") {
-        return Ok(End::Home);
-    }
-    let q = v
-        .iter()
-        .map(|x| {
-            x.parse::<f64>().map_err(|_| {
-                anyhow::anyhow!(
-                    "--end {}: `{x}` is neither `home` nor a number",
-                    v.join(" ")
-                )
-            })
-        })
-        .collect::<Result<Vec<_>>>()?;
-    Ok(End::At(q))
+/// The grasp set: from `file`, else the scene's cache (generated when missing, with a bar).
+pub(crate) fn load_grasps(s: &Scene, file: Option<&PathBuf>, g: &Global) -> Result<GraspSet> {
+    Ok(match file {
+        Some(f) => GraspSet::load(s, f)?,
+        None => {
+            let bar = Bar::new(g.quiet);
+            let (set, src) = s.grasp_set(0, false, &bar)?;
+            bar.done();
+            if let Some(w) = src.warning() {
+                eprintln!("warning: {w}");
+            } else if let GraspSource::Generated(p) = &src
+                && !g.quiet
+            {
+                eprintln!("generated the grasp set: {}", p.display());
+            }
+            set
+        }
+    })
 }
 
-/// The whole task (`--start-q`, `--end`): plan, validate, summarize, write the task file.
-fn run_task(
-    a: &PlanArgs,
-    s: &Scene,
-    g: &Global,
-    grasps: &GraspSet,
-    plan: PlanRequest,
-    term: &Termination,
-    out: &mut impl Write,
-) -> Result<ExitCode> {
-    let end = match &a.end {
-        Some(v) => end_arg(v)?,
-        None => End::Stay,
-    };
-    let q_end = match &end {
-        End::Stay => None,
-        End::Home => Some(s.home.clone()),
-        End::At(q) => Some(q.clone()),
-    };
-    let req = TaskRequest {
-        plan,
-        q_start: a.start_q.clone(),
-        end,
-        settings: TaskSettings {
-            smooth: !a.no_smooth,
-            ..TaskSettings::default()
-        },
-    };
-    let t = plan_task(s, grasps, &req, term)?;
-    let report = t.status.is_solved().then(|| {
-        validate_task(
-            s,
-            grasps,
-            &t,
-            a.start_q.as_deref(),
-            q_end.as_deref(),
-            &ValidationOptions::from(&req.plan.settings),
-        )
+/// The planners' termination: progress lines with `-v`; Ctrl-C stops the planner through
+/// its cancel flag (a second one ends the process).
+pub(crate) fn termination(g: &Global) -> Termination {
+    let mut term = Termination::new(None, None);
+    if g.verbose {
+        term.progress = Some(std::sync::Arc::new(|line: &str| eprintln!("{line}")));
+    }
+    let cancel = term.cancel.clone();
+    let _ = ctrlc::set_handler(move || {
+        if cancel.swap(true, Ordering::Relaxed) {
+            std::process::exit(130);
+        }
     });
-    if let Some(o) = &a.output {
-        t.save(o, &s.object.tree.joint_names())?;
-    }
-    let mut valid = report.as_ref().is_none_or(|r| r.is_valid());
-    let timed = match (&a.trajectory, t.status.is_solved()) {
-        (Some(path), true) => {
-            let settings = TrajectorySettings {
-                period: a.period.unwrap_or(0.004),
-                ..TrajectorySettings::default()
-            };
-            let traj = time_task(s, &t, &settings)?;
-            let r = validate_trajectory(s, &traj, &t.caging.base, a.start_q.as_deref());
-            valid &= r.is_valid();
-            traj.save(path)?;
-            Some((traj, r))
-        }
-        _ => None,
-    };
-    let lengths = t.segment_lengths();
-    if g.format == Format::Json {
-        let segs: Vec<_> = t
-            .segments
-            .iter()
-            .zip(&lengths)
-            .map(|(sg, l)| serde_json::json!({ "kind": sg.kind, "waypoints": sg.q.len(), "length": l }))
-            .collect();
-        let v = serde_json::json!({
-            "scene": s.name,
-            "planner": req.plan.planner.name(),
-            "status": t.status.name().replace('_', " "),
-            "reason": t.status.reason(),
-            "seconds": t.seconds,
-            "segments": segs,
-            "smoothing": t.smoothing,
-            "valid": report.as_ref().map(|r| r.is_valid()),
-            "failures": report.as_ref().map(|r| &r.failures),
-            "output": a.output,
-            "trajectory": timed.as_ref().map(|(tr, r)| serde_json::json!({
-                "file": a.trajectory, "duration": tr.duration(), "samples": tr.samples.len(),
-                "valid": r.is_valid(), "failures": r.failures,
-            })),
-        });
-        writeln!(out, "{}", serde_json::to_string_pretty(&v)?)?;
-    } else {
-        if t.status.is_solved() {
-            writeln!(
-                out,
-                "task on {}: solved in {:.1} ms with the {} planner",
-                s.name,
-                t.seconds * 1e3,
-                req.plan.planner
-            )?;
-        } else {
-            writeln!(
-                out,
-                "task on {}: {}: {}",
-                s.name,
-                t.status.name().replace('_', " "),
-                t.status.reason()
-            )?;
-        }
-        for (sg, l) in t.segments.iter().zip(&lengths) {
-            let kind = serde_json::to_value(sg.kind)?;
-            writeln!(
-                out,
-                "  {:<9} {:>4} waypoints, {:.2} rad",
-                kind.as_str().unwrap_or(""),
-                sg.q.len(),
-                l
-            )?;
-        }
-        if let Some(r) = &t.smoothing {
-            writeln!(
-                out,
-                "  smoothing: grasp switches {} -> {}, caging path {:.2} -> {:.2} rad",
-                r.switches_before, r.switches_after, r.length_before, r.length_after
-            )?;
-        }
-        if let Some(r) = &report {
-            if r.is_valid() {
-                writeln!(
-                    out,
-                    "validated: every segment joined, in limits and collision-free; the caging plan valid"
-                )?;
-            } else {
-                writeln!(out, "INVALID TASK (a planner bug; please report it): {r}")?;
-            }
-        }
-        if let Some((traj, r)) = &timed {
-            writeln!(
-                out,
-                "trajectory: {:.2} s, {} samples every {} ms{}",
-                traj.duration(),
-                traj.samples.len(),
-                traj.period * 1e3,
-                if r.is_valid() {
-                    "; every sample within the position, velocity and acceleration limits and collision-free".to_string()
-                } else {
-                    format!("; INVALID: {r}")
-                }
-            )?;
-        }
-    }
-    Ok(if t.status.is_solved() && valid {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(1)
-    })
+    term
 }

@@ -128,6 +128,10 @@ pub enum Contacts {
     /// the retreat off it, where the fingers close and open around the handle (whose
     /// motion is not modelled) — as MoveIt allows gripper–object contacts while approaching.
     HandOnHandle,
+    /// The hand's links may touch obstacle `e` (an index into the world's obstacles): the
+    /// straight lines onto and off a movable item (a cup), where the fingers close and open
+    /// around it.
+    HandOnObstacle(usize),
 }
 
 /// Which part of the world a body belongs to.
@@ -338,6 +342,8 @@ pub struct CollisionWorld {
     /// (moving object link, obstacle): the object must not swing or slide into the scene.
     object_env_pairs: Vec<(usize, usize)>,
     allowed: Vec<AllowedPair>,
+    /// The options the world was built with.
+    options: CollisionOptions,
 }
 
 impl CollisionWorld {
@@ -348,6 +354,35 @@ impl CollisionWorld {
         object: Arc<ArticulatedObject>,
         obstacles: Vec<Obstacle>,
         opts: &CollisionOptions,
+    ) -> Result<Self> {
+        Self::build(robot, object, obstacles, opts, None)
+    }
+
+    /// The same robot (its links possibly carrying more shapes: a held item) and object
+    /// among other obstacles: the robot pairs this world found colliding in every sample
+    /// stay allowed, the rest is rebuilt without sampling again (pairs new to the robot are
+    /// checked). A multi-stage task's worlds, one per state of its items.
+    pub fn rebuilt(&self, robot: Arc<RobotModel>, obstacles: Vec<Obstacle>) -> Result<Self> {
+        let rt = &robot.tree;
+        let always: BTreeSet<(usize, usize)> = self
+            .allowed
+            .iter()
+            .filter(|p| p.reason == AllowReason::AlwaysColliding)
+            .filter_map(|p| {
+                let (a, b) = (rt.link_index(&p.a).ok()?, rt.link_index(&p.b).ok()?);
+                Some((a.min(b), a.max(b)))
+            })
+            .collect();
+        let opts = self.options.clone();
+        Self::build(robot, self.object.clone(), obstacles, &opts, Some(&always))
+    }
+
+    fn build(
+        robot: Arc<RobotModel>,
+        object: Arc<ArticulatedObject>,
+        obstacles: Vec<Obstacle>,
+        opts: &CollisionOptions,
+        known_always: Option<&BTreeSet<(usize, usize)>>,
     ) -> Result<Self> {
         crate::error::check_range("<collision options>", "margin", opts.margin, 0.0, 1.0)?;
         let rt = &robot.tree;
@@ -454,7 +489,11 @@ impl CollisionWorld {
         }
         // Pairs colliding in every sampled configuration.
         let mut always = vec![opts.acm_samples > 0; candidates.len()];
-        if opts.acm_samples > 0 && !candidates.is_empty() {
+        if let Some(known) = known_always {
+            for (k, p) in candidates.iter().enumerate() {
+                always[k] = known.contains(p);
+            }
+        } else if opts.acm_samples > 0 && !candidates.is_empty() {
             let mut rng = Pcg64Mcg::seed_from_u64(0x0CA6_EAC3);
             let mut data = robot.data();
             let mut aabbs = vec![Aabb::new_invalid(); rt.links.len()];
@@ -544,6 +583,7 @@ impl CollisionWorld {
             env_pairs,
             object_pairs,
             allowed,
+            options: opts.clone(),
         })
     }
 
@@ -668,19 +708,23 @@ impl CollisionWorld {
         allow == Contacts::HandOnHandle && b == self.object.handle && self.robot.hand.contains(&a)
     }
 
+    /// Whether the pair (robot link `a`, obstacle `e`) is one `allow` permits to touch.
+    pub fn obstacle_contact_allowed(&self, a: usize, e: usize, allow: Contacts) -> bool {
+        allow == Contacts::HandOnObstacle(e) && self.robot.hand.contains(&a)
+    }
+
     fn placed_in_collision_with(&self, data: &CollisionData, allow: Contacts) -> bool {
         let m = self.margin;
-        self.env_pairs
+        self.env_pairs.iter().any(|&(a, e)| {
+            !self.obstacle_contact_allowed(a, e, allow)
+                && placed_hit(self.robot_body(data, a), self.obstacle_body(e), m)
+        }) || self.object_pairs.iter().any(|&(a, b)| {
+            !self.contact_allowed(a, b, allow)
+                && placed_hit(self.robot_body(data, a), self.object_body(data, b), m)
+        }) || self
+            .self_pairs
             .iter()
-            .any(|&(a, e)| placed_hit(self.robot_body(data, a), self.obstacle_body(e), m))
-            || self.object_pairs.iter().any(|&(a, b)| {
-                !self.contact_allowed(a, b, allow)
-                    && placed_hit(self.robot_body(data, a), self.object_body(data, b), m)
-            })
-            || self
-                .self_pairs
-                .iter()
-                .any(|&(a, b)| placed_hit(self.robot_body(data, a), self.robot_body(data, b), m))
+            .any(|&(a, b)| placed_hit(self.robot_body(data, a), self.robot_body(data, b), m))
     }
 
     /// Every colliding pair (signed distance ≤ margin), deepest first.
@@ -740,6 +784,52 @@ impl CollisionWorld {
         }
         contacts.sort_by(|x, y| x.distance.total_cmp(&y.distance));
         CollisionReport { contacts }
+    }
+
+    /// Obstacle `e` against the other obstacles and the object at `rho`: every touching
+    /// pair (a = obstacle `e`, b = the other), deepest first (an item where it rests).
+    pub fn obstacle_report(
+        &self,
+        e: usize,
+        rho: &[Real],
+        data: &mut CollisionData,
+    ) -> Vec<Contact> {
+        self.place_object(rho, data);
+        let m = self.margin;
+        let me = self.obstacle_body(e);
+        let name = &self.obstacles[e].name;
+        let contact = |b: String, bg, other: Body<'_>| {
+            placed_hit(me, other, m).then(|| Contact {
+                a: name.clone(),
+                a_group: Group::Environment,
+                b,
+                b_group: bg,
+                distance: placed_distance(me, other).min(m),
+            })
+        };
+        let mut out: Vec<Contact> = (0..self.obstacles.len())
+            .filter(|&o| o != e && !self.obstacles[o].colliders.is_empty())
+            .filter_map(|o| {
+                contact(
+                    self.obstacles[o].name.clone(),
+                    Group::Environment,
+                    self.obstacle_body(o),
+                )
+            })
+            .collect();
+        out.extend(
+            (0..self.object.tree.links.len())
+                .filter(|&l| !self.object.tree.links[l].colliders.is_empty())
+                .filter_map(|l| {
+                    contact(
+                        self.object.tree.links[l].name.clone(),
+                        Group::Object,
+                        self.object_body(data, l),
+                    )
+                }),
+        );
+        out.sort_by(|x, y| x.distance.total_cmp(&y.distance));
+        out
     }
 
     /// The object's moving links against the obstacles with the object at `rho`: every

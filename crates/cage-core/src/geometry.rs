@@ -166,6 +166,21 @@ impl Collider {
             spec,
         })
     }
+
+    /// The same shape in another frame: `t` maps this collider's frame into the new one
+    /// (an item's shapes, from the item's frame into the hand's when it is picked up).
+    pub fn moved(&self, t: &Pose) -> Collider {
+        let local = t * self.local;
+        Collider {
+            spec: ShapeSpec {
+                kind: self.spec.kind.clone(),
+                origin: t * self.spec.origin,
+            },
+            shape: self.shape.clone(),
+            local_aabb: self.shape.compute_aabb(&local),
+            local,
+        }
+    }
 }
 
 /// Resolves a mesh URI from a URDF: `package://NAME/rest` (searched in `package_paths`, then

@@ -4,7 +4,7 @@
 //! conventions), [`error`], [`rng`] (named random streams), [`io`] (atomic file writes),
 //! [`geometry`] (shapes, meshes, `package://`), [`model`] (URDF → kinematic trees, robots,
 //! FK, Jacobians), [`object`] (articulated objects), [`collision`] (the collision world and
-//! its queries), [`ik`] (inverse kinematics), [`problem`] (robot + object + obstacles +
+//! its queries), [`item`] (movable items: a cup the hand carries), [`ik`] (inverse kinematics), [`problem`] (robot + object + obstacles +
 //! task: what every algorithm takes), [`caging`] (the cage, robustness and contact
 //! tests), [`grasp`] (grasp sets: generation, files, the cache policy), [`planning`] (the
 //! planners, plans, the validator, plan files), [`experiment`] (many base placements,
@@ -21,6 +21,7 @@ pub mod geometry;
 pub mod grasp;
 pub mod ik;
 pub mod io;
+pub mod item;
 pub mod math;
 pub mod model;
 pub mod object;

@@ -152,3 +152,27 @@ mod tests {
         assert!(pose_from_xyz_quat_wxyz([0.0; 3], [0.0; 4]).is_err());
     }
 }
+
+/// Serde for a [`Pose`] as `[x, y, z, qw, qx, qy, qz]` (the plan files' convention):
+/// `#[serde(with = "crate::math::pose_serde")]`.
+pub mod pose_serde {
+    use super::{Pose, Real, pose_from_xyz_quat_wxyz, quat_wxyz};
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    /// Seven numbers.
+    pub fn to_array(p: &Pose) -> [Real; 7] {
+        let t = p.translation.vector;
+        let q = quat_wxyz(p);
+        [t.x, t.y, t.z, q[0], q[1], q[2], q[3]]
+    }
+
+    pub fn serialize<S: Serializer>(p: &Pose, s: S) -> Result<S::Ok, S::Error> {
+        to_array(p).serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Pose, D::Error> {
+        let a = <[Real; 7]>::deserialize(d)?;
+        pose_from_xyz_quat_wxyz([a[0], a[1], a[2]], [a[3], a[4], a[5], a[6]])
+            .map_err(serde::de::Error::custom)
+    }
+}

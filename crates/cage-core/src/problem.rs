@@ -36,6 +36,7 @@ use crate::collision::{
 };
 use crate::error::{Error, Result, check_range};
 use crate::ik::{Ik, IkOptions};
+use crate::item::{Item, ItemState};
 use crate::math::{Pose, Real, pose_from_xyz_rpy};
 use crate::model::{KinData, RobotModel};
 use crate::object::ArticulatedObject;
@@ -90,6 +91,9 @@ pub struct Problem {
     pub ik_options: IkOptions,
     /// The collision options the world was built with (margin, user-allowed pairs).
     pub collision: CollisionOptions,
+    /// Movable items; `world` holds each as an obstacle at its first resting pose (after
+    /// the static obstacles, in this order).
+    pub items: Arc<Vec<Item>>,
     ik: Option<Arc<Ik>>,
     task_collision: Arc<OnceLock<Option<TaskCollision>>>,
 }
@@ -108,7 +112,76 @@ impl Problem {
             task: None,
             collision: CollisionOptions::default(),
             ik: IkOptions::default(),
+            items: Vec::new(),
         }
+    }
+
+    /// The static obstacles (the world's obstacles without the items resting among them).
+    pub fn fixed_obstacles(&self) -> &[Obstacle] {
+        let n = self.world.obstacles.len() - self.items.len();
+        &self.world.obstacles[..n]
+    }
+
+    /// The same problem with the object's task from `start` to `goal` (a stage of a
+    /// multi-stage task: open, then close).
+    pub fn with_task(&self, start: Vec<Real>, goal: Vec<Real>) -> Result<Problem> {
+        self.object.check_rho(&start, "task.start")?;
+        self.object.check_rho(&goal, "task.goal")?;
+        Ok(Problem {
+            start,
+            goal,
+            task_collision: Arc::new(OnceLock::new()),
+            ..self.clone()
+        })
+    }
+
+    /// The problem with every item in `states` (one per item, in order): resting items are
+    /// obstacles at their poses; a held item's shapes join the tip link. Only this
+    /// problem's own items move: call it on the problem as built, not on one it returned.
+    /// The world keeps the allowed-collision matrix (no sampling again).
+    pub fn with_items(&self, states: &[ItemState]) -> Result<Problem> {
+        if states.len() != self.items.len() {
+            return Err(Error::Dimension {
+                what: "item states".into(),
+                expected: self.items.len(),
+                got: states.len(),
+            });
+        }
+        let mut obstacles = self.fixed_obstacles().to_vec();
+        let mut robot = self.robot.clone();
+        let mut held = 0;
+        for (item, state) in self.items.iter().zip(states) {
+            match state {
+                ItemState::Resting(p) => obstacles.push(item.obstacle_at(*p)),
+                ItemState::Held => {
+                    held += 1;
+                    let mut r = (*self.robot).clone();
+                    let tip = r.tip;
+                    r.tree.links[tip].colliders.extend(item.held_colliders());
+                    robot = Arc::new(r);
+                }
+            }
+        }
+        if held > 1 {
+            return Err(Error::Invalid {
+                what: "item states".into(),
+                message: format!("{held} items are held; the hand holds one at a time"),
+            });
+        }
+        let world = self.world.rebuilt(robot, obstacles)?;
+        Ok(Problem {
+            robot: world.robot.clone(),
+            world: Arc::new(world),
+            task_collision: Arc::new(OnceLock::new()),
+            ..self.clone()
+        })
+    }
+
+    /// The world index of a resting item's obstacle (by name), in a problem from
+    /// [`Problem::with_items`].
+    pub fn item_obstacle(&self, item: usize) -> Option<usize> {
+        let name = &self.items.get(item)?.name;
+        self.world.obstacles.iter().position(|o| &o.name == name)
     }
 
     /// The IK solver, or an error when the arm is too short for full-pose IK.
@@ -320,9 +393,22 @@ pub struct ProblemBuilder {
     task: Option<(Vec<Real>, Vec<Real>, Real)>,
     collision: CollisionOptions,
     ik: IkOptions,
+    items: Vec<Item>,
 }
 
 impl ProblemBuilder {
+    /// One more movable item (resting at its pose until a task picks it up).
+    pub fn item(mut self, item: Item) -> Self {
+        self.items.push(item);
+        self
+    }
+
+    /// More movable items.
+    pub fn items(mut self, items: impl IntoIterator<Item = Item>) -> Self {
+        self.items.extend(items);
+        self
+    }
+
     /// The robot and the pose of its base link in the world.
     pub fn robot(mut self, robot: impl Into<Arc<RobotModel>>, base_pose: Pose) -> Self {
         self.robot = Some(robot.into());
@@ -417,7 +503,20 @@ impl ProblemBuilder {
                 });
             }
         }
-        let world = CollisionWorld::new(robot, object, self.obstacles, &self.collision)?;
+        for it in &self.items {
+            if !names.insert(it.name.as_str()) {
+                return Err(Error::Invalid {
+                    what: "items".into(),
+                    message: format!(
+                        "name `{}` is used twice (items and obstacles share names)",
+                        it.name
+                    ),
+                });
+            }
+        }
+        let mut obstacles = self.obstacles;
+        obstacles.extend(self.items.iter().map(|i| i.obstacle_at(i.pose)));
+        let world = CollisionWorld::new(robot, object, obstacles, &self.collision)?;
         let collision = self.collision;
         let robot = world.robot.clone();
         let object = world.object.clone();
@@ -439,6 +538,7 @@ impl ProblemBuilder {
             step,
             ik_options: self.ik,
             collision,
+            items: Arc::new(self.items),
             ik,
             task_collision: Arc::new(OnceLock::new()),
         })

@@ -19,10 +19,11 @@ use crate::experiment::PlacementRegion;
 use crate::geometry::{MeshMode, ShapeKind};
 use crate::grasp::{GraspOptions, GraspSet, GraspSource, Progress};
 use crate::ik::{IkOptions, IkSolver, IkWorkspace, collision_free};
+use crate::item::Item;
 use crate::math::{Pose, Real, pose_from_xyz_quat_wxyz, pose_from_xyz_rpy, quat_wxyz};
 use crate::model::{KinematicTree, LoadOptions, RobotModel, RobotOptions};
 use crate::object::ArticulatedObject;
-use crate::planning::{MOVED_KEYS, PlannerSettings};
+use crate::planning::{MOVED_KEYS, PlannerSettings, Stage, StageKind, Target, TrajectorySettings};
 use crate::problem::{Problem, TaskCollision};
 
 /// A pose as written in a scene: `xyz` plus either `rpy` (URDF convention) or `quat_wxyz`.
@@ -139,6 +140,148 @@ pub struct ObstacleSpec {
     pub urdf: Option<PathBuf>,
 }
 
+/// `[[items]]`: a movable item (a cup): the keys of an obstacle (its shapes; `pose` where it
+/// first rests) and `grip`, the hand's tip frame in the item's frame while it is held.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ItemSpec {
+    pub grip: PoseSpec,
+    #[serde(flatten)]
+    pub body: ObstacleSpec,
+}
+
+/// `[[stages]]`: one stage of the whole task (`cage task`). `kind` is `open`, `close`,
+/// `move`, `carry` or `release`; `to` is the object's joint values (`open`, default the
+/// task's goal; `close`, default its start), `"home"`, joint values or a tip pose
+/// `{ xyz, rpy | quat_wxyz }` (`move`), the item's pose (`carry`, with `item`).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StageSpec {
+    pub kind: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub to: Option<TargetSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub item: Option<String>,
+}
+
+/// A stage's `to`: a word (`home`), numbers, or a pose.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum TargetSpec {
+    Word(String),
+    Values(Vec<Real>),
+    Pose(PoseSpec),
+}
+
+impl StageSpec {
+    /// The stage, or an error naming `stages[k]` in `file` and the field. `problem` gives
+    /// the defaults of `open` and `close`.
+    pub fn to_stage(&self, file: &str, k: usize, problem: &Problem) -> Result<Stage> {
+        let element = format!("stages[{k}] ({})", self.kind);
+        let bad = |message: String| Error::Scene {
+            file: file.into(),
+            message: format!("{element}: {message}"),
+        };
+        let no_item = || match &self.item {
+            Some(_) => Err(bad("`item` belongs to a `carry` stage".into())),
+            None => Ok(()),
+        };
+        let values = |default: &[Real]| -> Result<Vec<Real>> {
+            match &self.to {
+                None => Ok(default.to_vec()),
+                Some(TargetSpec::Values(v)) => {
+                    check_finite(file, &format!("{element}.to"), v)?;
+                    Ok(v.clone())
+                }
+                Some(_) => Err(bad(
+                    "`to` must be the object's joint values, e.g. [1.2]".into()
+                )),
+            }
+        };
+        let pose = |p: &PoseSpec| p.to_pose(file, &format!("{element}.to"));
+        let kind = match self.kind.as_str() {
+            "open" => {
+                no_item()?;
+                StageKind::Open {
+                    to: values(&problem.goal)?,
+                }
+            }
+            "close" => {
+                no_item()?;
+                StageKind::Close {
+                    to: values(&problem.start)?,
+                }
+            }
+            "move" => {
+                no_item()?;
+                let to = match &self.to {
+                    None => {
+                        return Err(bad(
+                            "needs `to`: \"home\", joint values or a tip pose".into()
+                        ));
+                    }
+                    Some(TargetSpec::Word(w)) if w == "home" => Target::Home,
+                    Some(TargetSpec::Word(w)) => {
+                        return Err(bad(format!("to = \"{w}\": the one word is \"home\"")));
+                    }
+                    Some(TargetSpec::Values(v)) => {
+                        check_finite(file, &format!("{element}.to"), v)?;
+                        Target::Joints(v.clone())
+                    }
+                    Some(TargetSpec::Pose(p)) => Target::Tip(pose(p)?),
+                };
+                StageKind::Move { to }
+            }
+            "carry" => {
+                let item = self
+                    .item
+                    .clone()
+                    .ok_or_else(|| bad("needs `item`: the name of one of [[items]]".into()))?;
+                let to = match &self.to {
+                    Some(TargetSpec::Pose(p)) => pose(p)?,
+                    _ => {
+                        return Err(bad(
+                            "needs `to`: the item's pose { xyz = [..], rpy = [..] }".into(),
+                        ));
+                    }
+                };
+                StageKind::Carry { item, to }
+            }
+            "release" => {
+                no_item()?;
+                if self.to.is_some() {
+                    return Err(bad("a `release` stage takes no `to`".into()));
+                }
+                StageKind::Release
+            }
+            other => {
+                return Err(Error::UnknownName {
+                    file: format!("{file}: {element}.kind"),
+                    kind: "stage kind",
+                    name: other.to_string(),
+                    known: ["open", "close", "move", "carry", "release"]
+                        .iter()
+                        .map(|s| s.to_string())
+                        .collect(),
+                });
+            }
+        };
+        let mut stage = Stage {
+            name: String::new(),
+            kind,
+        };
+        stage.name = match &self.name {
+            Some(n) => n.clone(),
+            None => match &stage.kind {
+                StageKind::Carry { item, .. } => format!("carry {item}"),
+                k => k.label().to_string(),
+            },
+        };
+        Ok(stage)
+    }
+}
+
 /// `[task]`: move the object from `start` to `goal`.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -211,7 +354,16 @@ pub struct SceneFile {
     pub object: ObjectSpec,
     #[serde(default)]
     pub obstacles: Vec<ObstacleSpec>,
+    /// Movable items (a cup a `carry` stage moves).
+    #[serde(default)]
+    pub items: Vec<ItemSpec>,
     pub task: TaskSpec,
+    /// The stages of the whole task (`cage task`); none: open the object to the task's goal.
+    #[serde(default)]
+    pub stages: Vec<StageSpec>,
+    /// Limits and sampling of timed trajectories (see [`TrajectorySettings`]).
+    #[serde(default)]
+    pub limits: TrajectorySettings,
     pub seed_grasp: SeedGraspSpec,
     #[serde(default)]
     pub placement: PlacementRegion,
@@ -252,6 +404,10 @@ pub struct Scene {
     pub planner: PlannerSettings,
     /// `[placement]`.
     pub placement: PlacementRegion,
+    /// `[[stages]]` (empty: the task's one `open`).
+    pub stages: Vec<Stage>,
+    /// `[limits]`: limits and sampling of timed trajectories.
+    pub limits: TrajectorySettings,
 }
 
 impl std::ops::Deref for Scene {
@@ -313,7 +469,32 @@ impl Scene {
         )?;
         let mut obstacles = Vec::new();
         for (i, o) in spec.obstacles.iter().enumerate() {
-            obstacles.extend(build_obstacle(o, i, &file, dir, &load(HashMap::new()))?);
+            let element = format!("obstacles[{i}] `{}`", o.name);
+            obstacles.extend(build_obstacle(
+                o,
+                &element,
+                &file,
+                dir,
+                &load(HashMap::new()),
+            )?);
+        }
+        let mut items = Vec::new();
+        for (i, it) in spec.items.iter().enumerate() {
+            let element = format!("items[{i}] `{}`", it.body.name);
+            let parts = build_obstacle(&it.body, &element, &file, dir, &load(HashMap::new()))?;
+            let pose = it.body.pose.to_pose(&file, &format!("{element}.pose"))?;
+            let grip = it.grip.to_pose(&file, &format!("{element}.grip"))?;
+            let inv = pose.inverse();
+            let colliders = parts
+                .iter()
+                .flat_map(|o| o.colliders.iter().map(move |c| c.moved(&(inv * o.pose))))
+                .collect();
+            let body = Obstacle {
+                name: it.body.name.clone(),
+                pose,
+                colliders,
+            };
+            items.push(Item::new(it.body.name.clone(), body, grip)?);
         }
         let seed_grasp = spec.seed_grasp.pose.to_pose(&file, "seed_grasp")?;
         spec.placement
@@ -330,6 +511,7 @@ impl Scene {
             .robot(robot, base_pose)
             .object(object)
             .obstacles(obstacles)
+            .items(items)
             .task(
                 spec.task.start.clone(),
                 spec.task.goal.clone(),
@@ -350,7 +532,22 @@ impl Scene {
             builder = builder.home(h.clone());
         }
         let problem = builder.build().map_err(|e| problem_error(e, &file))?;
+        spec.limits
+            .validate(problem.robot.dof())
+            .map_err(|e| in_section(e, &file, "limits"))?;
+        let stages = spec
+            .stages
+            .iter()
+            .enumerate()
+            .map(|(k, st)| st.to_stage(&file, k, &problem))
+            .collect::<Result<Vec<_>>>()?;
+        crate::planning::check_stages(&problem, &stages).map_err(|e| Error::Scene {
+            file: file.clone(),
+            message: e.to_string(),
+        })?;
         Ok(Scene {
+            stages,
+            limits: spec.limits,
             name,
             path: Some(path),
             seed_grasp,
@@ -372,6 +569,8 @@ impl Scene {
             grasps: GraspOptions::default(),
             planner: PlannerSettings::default(),
             placement: PlacementRegion::default(),
+            stages: Vec::new(),
+            limits: TrajectorySettings::default(),
         }
     }
 
@@ -654,12 +853,12 @@ fn parse_scene(text: &str, file: &str) -> Result<SceneFile> {
 
 fn build_obstacle(
     o: &ObstacleSpec,
-    i: usize,
+    element: &str,
     file: &str,
     dir: &Path,
     load: &LoadOptions,
 ) -> Result<Vec<Obstacle>> {
-    let element = format!("obstacles[{i}] `{}`", o.name);
+    let element = element.to_string();
     let pose = o.pose.to_pose(file, &format!("{element}.pose"))?;
     let given = [
         o.box_size.is_some(),

@@ -24,24 +24,26 @@ fn rows(v: &[Vec<f64>]) -> Array2<f64> {
     Array2::from_shape_fn((v.len(), c), |(i, j)| v[i][j])
 }
 
-/// Plan the whole task: from `q_start` (the robot's configuration now) by free motion to a
-/// pre-grasp pose, the straight approach, the caging plan (smoothed unless `smooth=False`),
-/// then with `end` ("home" or a configuration) the straight retreat and free motion there.
-/// Runs with the GIL released. Returns a dict: `status`, `reason`, `valid`, `failures`,
-/// `seconds`, `smoothing` (switches and path length before/after) and `segments`, each
-/// `{kind, q (n, dof), rho (n, k), grasp (n,) with -1 off the handle}`. With `period` (s),
-/// also `trajectory`: the task timed (TOPP-RA under the URDF's velocity limits, 2 rad/s²,
-/// the object at up to 0.5 rad/s) and sampled, `{t, q, qd, qdd, rho, segment, grasp,
-/// valid, failures}`.
+/// Plan the whole task from `q_start` (the robot's configuration now; default home): the
+/// `stages` (a list of dicts as in the scene's `[[stages]]`; default the scene's, else one
+/// `open`), each caging stage by free motion to a pre-grasp pose, the straight approach,
+/// the caging plan (smoothed unless `smooth=False`) and the retreat; then with `end`
+/// ("home" or a configuration) free motion there. Runs with the GIL released. Returns a
+/// dict: `status`, `reason`, `valid`, `failures`, `seconds`, `stages` (names), `smoothing`
+/// (per caging stage: switches and path length before/after) and `segments`, each `{stage,
+/// kind, item, q (n, dof), rho (n, k), grasp (n,) with -1 off the handle}`. With `period`
+/// (s), also `trajectory`: the task timed under the scene's `[limits]` (TOPP-RA) and
+/// sampled, `{t, q, qd, qdd, rho, segment, stage, grasp, valid, failures}`.
 #[pyfunction]
-#[pyo3(signature = (scene, q_start, grasps=None, end=None, planner=None, seed=0, time_limit=None, base=None, smooth=true, period=None))]
+#[pyo3(signature = (scene, q_start=None, grasps=None, end=None, stages=None, planner=None, seed=0, time_limit=None, base=None, smooth=true, period=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn task<'py>(
     py: Python<'py>,
     scene: &PyScene,
-    q_start: PyReadonlyArray1<'_, f64>,
+    q_start: Option<PyReadonlyArray1<'_, f64>>,
     grasps: Option<&PyGraspSet>,
     end: Option<Bound<'py, PyAny>>,
+    stages: Option<Bound<'py, PyAny>>,
     planner: Option<&str>,
     seed: u64,
     time_limit: Option<f64>,
@@ -82,7 +84,28 @@ pub(crate) fn task<'py>(
         End::At(q) => Some(q.clone()),
     };
     let base = base.map(|b| base_arg(py, &sc, b)).transpose()?;
-    let q0 = vec_arg(&q_start);
+    let q0 = q_start.map_or_else(|| sc.home.clone(), |q| vec_arg(&q));
+    let stages = match stages {
+        None => sc.stages.clone(),
+        Some(v) => {
+            let specs: Vec<cage_core::scene::StageSpec> =
+                pythonize::depythonize(&v).map_err(|e| {
+                    exception_for(
+                        py,
+                        &cage_core::Error::Invalid {
+                            what: "stages".into(),
+                            message: format!("expected a list of stage dicts: {e}"),
+                        },
+                    )
+                })?;
+            specs
+                .iter()
+                .enumerate()
+                .map(|(k, st)| st.to_stage("<stages>", k, &sc))
+                .collect::<cage_core::Result<Vec<_>>>()
+                .py(py)?
+        }
+    };
     let set: Arc<GraspSet> = match grasps {
         Some(g) => Arc::new(g.set.clone()),
         None => Arc::new(py.detach(|| sc.grasp_set(0, false, &NoProgress)).py(py)?.0),
@@ -95,6 +118,7 @@ pub(crate) fn task<'py>(
             settings,
         },
         q_start: Some(q0.clone()),
+        stages,
         end,
         settings: TaskSettings {
             smooth,
@@ -118,15 +142,11 @@ pub(crate) fn task<'py>(
                 Some(p) if t.status.is_solved() => {
                     let settings = cage_core::planning::TrajectorySettings {
                         period: p,
-                        ..Default::default()
+                        ..sc.limits.clone()
                     };
                     let traj = cage_core::planning::time_task(&sc, &t, &settings)?;
-                    let r = cage_core::planning::validate_trajectory(
-                        &sc,
-                        &traj,
-                        &t.caging.base,
-                        Some(&q0),
-                    );
+                    let r =
+                        cage_core::planning::validate_trajectory(&sc, &traj, &t.base, Some(&q0));
                     Some((traj, r))
                 }
                 _ => None,
@@ -144,10 +164,14 @@ pub(crate) fn task<'py>(
     )?;
     d.set_item("seconds", t.seconds)?;
     d.set_item("smoothing", to_py(py, &t.smoothing)?)?;
+    let names: Vec<&str> = t.stages.iter().map(|s| s.name.as_str()).collect();
+    d.set_item("stages", names)?;
     let segs = pyo3::types::PyList::empty(py);
     for s in &t.segments {
         let e = PyDict::new(py);
+        e.set_item("stage", s.stage)?;
         e.set_item("kind", to_py(py, &s.kind)?)?;
+        e.set_item("item", s.item)?;
         e.set_item("q", rows(&s.q).into_pyarray(py))?;
         e.set_item("rho", rows(&s.rho).into_pyarray(py))?;
         let g: Vec<i64> = s.grasp.iter().map(|g| g.map_or(-1, |x| x as i64)).collect();
@@ -166,6 +190,11 @@ pub(crate) fn task<'py>(
         e.set_item("qd", col(&|s| s.qd.clone()).into_pyarray(py))?;
         e.set_item("qdd", col(&|s| s.qdd.clone()).into_pyarray(py))?;
         e.set_item("rho", col(&|s| s.rho.clone()).into_pyarray(py))?;
+        let stage: Vec<i64> = traj.samples.iter().map(|s| s.stage as i64).collect();
+        e.set_item(
+            "stage",
+            numpy::ndarray::Array1::from(stage).into_pyarray(py),
+        )?;
         let seg: Vec<i64> = traj.samples.iter().map(|s| s.segment as i64).collect();
         e.set_item(
             "segment",

@@ -17,7 +17,10 @@ mod options;
 mod randomized;
 mod search;
 mod smooth;
+mod stage;
+mod straight;
 mod task;
+mod task_check;
 mod timing;
 mod trajectory;
 mod validate;
@@ -30,9 +33,9 @@ pub use options::{
 pub(crate) use search::fmt_rho;
 pub use search::start_blocked;
 pub use smooth::{SmoothReport, smooth};
-pub use task::{
-    End, Segment, SegmentKind, TaskPlan, TaskRequest, TaskSettings, plan_task, validate_task,
-};
+pub use stage::{Stage, StageKind, Target, check_stages};
+pub use task::{End, Segment, SegmentKind, TaskPlan, TaskRequest, TaskSettings, plan_task};
+pub use task_check::validate_task;
 pub use timing::{Limits, Sample, Spline, Timing, parameterize};
 pub use trajectory::{
     Trajectory, TrajectorySample, TrajectorySettings, time_task, validate_trajectory,

@@ -1,22 +1,30 @@
-//! The whole task from where the robot stands: free motion from its configuration to a
-//! pre-grasp pose, the straight approach onto the first caging grasp, the caging plan
-//! (smoothed), the straight retreat off the last grasp, free motion to where it should end.
+//! The whole task from where the robot stands, in stages: for each caging stage (`open`,
+//! `close`) a free motion to a pre-grasp pose, the straight approach onto the first caging
+//! grasp, the caging plan (smoothed) and, when a stage follows, the straight retreat off the
+//! last grasp; `move` a free motion; `carry` the pick (free motion, straight approach onto
+//! the item's grip), the lift, the carrying free motion and the straight placing; `release`
+//! the straight retreat off the item, which then rests where it was put.
 //!
-//! Entry points: [`plan_task`] with a [`TaskRequest`] ([`End`], [`TaskSettings`]) →
-//! [`TaskPlan`] (segments of [`SegmentKind`], each a path of (q, rho, grasp)); [`validate_task`]
-//! (an independent re-check of every segment and of their joints); [`TaskPlan::to_json`].
-//! Without a start configuration and with [`End::Stay`], the task is the caging plan alone.
+//! Entry points: [`plan_task`] with a [`TaskRequest`] (its [`Stage`]s, or without them the
+//! problem's task, and an [`End`]; [`TaskSettings`]) → [`TaskPlan`] (segments of
+//! [`SegmentKind`], each a path of (q, rho, grasp) with its stage and the item in the
+//! hand); [`super::validate_task`] (the independent re-check); [`TaskPlan::to_json`].
+//! Without a start configuration and stages, and with [`End::Stay`], the task is the caging
+//! plan alone.
 
 use serde::{Deserialize, Serialize};
 
 use super::motion::{MotionSettings, plan_motion};
-use super::search::{Search, dist, fmt_rho};
-use super::validate::{Failure, FailureKind, Report, ValidationOptions, validate};
-use super::{Plan, PlanRequest, PlanStatus, Termination, plan, smooth};
+use super::search::{Search, dist};
+use super::stage::{Stage, StageKind, Target, check_stages};
+use super::straight::{back_off, back_off_directions, release};
+use super::{Plan, PlanRequest, PlanStatus, SmoothReport, Termination, plan, smooth};
 use crate::collision::Contacts;
-use crate::error::{Result, check_range};
+use crate::error::{Error, Result, check_range};
 use crate::grasp::GraspSet;
-use crate::math::{Pose, Real, pose_from_xyz_rpy};
+use crate::ik::Solutions;
+use crate::item::ItemState;
+use crate::math::{Pose, Real};
 use crate::problem::Problem;
 use crate::rng::{Stream, stream};
 
@@ -24,12 +32,12 @@ use crate::rng::{Stream, stream};
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum End {
-    /// Holding the last caging grasp (no retreat).
+    /// Where the last stage leaves it (after a caging stage: holding the last grasp).
     #[default]
     Stay,
-    /// Back off the handle and move to the home configuration.
+    /// Back off the handle and move to the home configuration (a last `move` stage).
     Home,
-    /// Back off the handle and move to this configuration.
+    /// Back off the handle and move to this configuration (a last `move` stage).
     At(Vec<Real>),
 }
 
@@ -38,15 +46,18 @@ pub enum End {
 #[serde(deny_unknown_fields, default)]
 pub struct TaskSettings {
     /// [0.08] Pre-grasp distance (m): the first grasp backed off along the hand's approach
-    /// axis (tip z); the retreat backs off the last grasp as far.
+    /// axis (tip z); the retreat backs off the last grasp as far; items are approached,
+    /// lifted, placed and left as far.
     pub approach: Real,
-    /// [0.005] Spacing of the straight approach and retreat (m of tip travel per IK solve).
+    /// [0.005] Spacing of the straight lines (m of tip travel per IK solve).
     pub approach_step: Real,
-    /// [0.2] Largest ‖Δq‖ between successive approach or retreat configurations (rad): a
+    /// [0.2] Largest ‖Δq‖ between successive configurations of a straight line (rad): a
     /// larger jump means the arm would change branch, and the straight line fails.
     pub approach_joint_step: Real,
-    /// [true] Smooth the caging plan (fewer grasp switches, see [`smooth`]).
+    /// [true] Smooth the caging plans (fewer grasp switches, see [`smooth`]).
     pub smooth: bool,
+    /// [8] IK solutions tried for an item's grip, nearest the arm first.
+    pub grip_solutions: usize,
     /// The free motions.
     pub motion: MotionSettings,
 }
@@ -58,6 +69,7 @@ impl Default for TaskSettings {
             approach_step: 0.005,
             approach_joint_step: 0.2,
             smooth: true,
+            grip_solutions: 8,
             motion: MotionSettings::default(),
         }
     }
@@ -76,39 +88,97 @@ impl TaskSettings {
             1e-3,
             3.2,
         )?;
+        check_range(
+            f,
+            "grip_solutions",
+            self.grip_solutions as Real,
+            1.0,
+            1000.0,
+        )?;
         self.motion.validate()
     }
 }
 
-/// A whole task: the caging plan's request, where the arm is and where it should end.
+/// A whole task: the caging plans' request, where the arm is, the stages and where it
+/// should end.
 #[derive(Debug, Clone)]
 pub struct TaskRequest {
     pub plan: PlanRequest,
-    /// The robot's configuration now (`None`: start at the caging plan's first
-    /// configuration, as a caging plan alone does).
+    /// The robot's configuration now (`None`: start at the first caging plan's first
+    /// configuration, as a caging plan alone does; at home when the first stage is not a
+    /// caging stage).
     pub q_start: Option<Vec<Real>>,
+    /// The stages in order (empty: one `open` stage, the problem's task).
+    pub stages: Vec<Stage>,
+    /// A last `move` stage (home, or a configuration) unless [`End::Stay`].
     pub end: End,
     pub settings: TaskSettings,
+}
+
+impl TaskRequest {
+    /// The stages planned: the request's (or the problem's task as one `open`), then the
+    /// end's `move`.
+    pub fn effective_stages(&self, problem: &Problem) -> Vec<Stage> {
+        let mut stages = if self.stages.is_empty() {
+            vec![Stage::open(problem.goal.clone())]
+        } else {
+            self.stages.clone()
+        };
+        match &self.end {
+            End::Stay => {}
+            End::Home => stages.push(Stage::move_to(Target::Home).named("home")),
+            End::At(q) => stages.push(Stage::move_to(Target::Joints(q.clone())).named("end")),
+        }
+        stages
+    }
 }
 
 /// What a segment of a task does.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum SegmentKind {
-    /// Free motion (the object still).
+    /// Free motion (the object still; the held item, if any, in the hand).
     Free,
     /// The straight line from the pre-grasp pose onto the first caging grasp.
     Approach,
-    /// The caging plan: the object moves with the hand.
+    /// A caging plan: the object moves with the hand.
     Caging,
     /// The straight line off the last caging grasp.
     Retreat,
+    /// The straight line onto an item's grip.
+    Pick,
+    /// The straight line lifting the item off where it rested.
+    Lift,
+    /// The straight line putting the item where it goes.
+    Place,
+    /// The straight line off the item left there.
+    Release,
+}
+
+impl SegmentKind {
+    /// The contacts a segment's checks ignore: the hand on the handle on the straight lines
+    /// onto and off it, the hand on the item (obstacle `item_obstacle`) onto and off it.
+    pub fn contacts(self, item_obstacle: Option<usize>) -> Contacts {
+        match (self, item_obstacle) {
+            (SegmentKind::Approach | SegmentKind::Retreat, _) => Contacts::HandOnHandle,
+            (SegmentKind::Pick | SegmentKind::Release, Some(e)) => Contacts::HandOnObstacle(e),
+            _ => Contacts::All,
+        }
+    }
 }
 
 /// A segment: waypoints (q, rho, grasp); straight edges between them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Segment {
     pub kind: SegmentKind,
+    /// Index of the stage it belongs to.
+    #[serde(default)]
+    pub stage: usize,
+    /// The item the segment moves or touches (an index into the problem's items): in the
+    /// hand on `lift`, `place` and a carrying `free`; resting on `pick` (the hand reaching
+    /// it) and `release` (the hand leaving it).
+    #[serde(default)]
+    pub item: Option<usize>,
     pub q: Vec<Vec<Real>>,
     pub rho: Vec<Vec<Real>>,
     /// The caging grasp per waypoint (caging segments only).
@@ -116,10 +186,26 @@ pub struct Segment {
 }
 
 impl Segment {
-    fn free(kind: SegmentKind, q: Vec<Vec<Real>>, rho: &[Real]) -> Segment {
+    /// The item in the hand along the segment.
+    pub fn held(&self) -> Option<usize> {
+        match self.kind {
+            SegmentKind::Lift | SegmentKind::Place | SegmentKind::Free => self.item,
+            _ => None,
+        }
+    }
+
+    fn free(
+        kind: SegmentKind,
+        stage: usize,
+        item: Option<usize>,
+        q: Vec<Vec<Real>>,
+        rho: &[Real],
+    ) -> Segment {
         let n = q.len();
         Segment {
             kind,
+            stage,
+            item,
             rho: vec![rho.to_vec(); n],
             grasp: vec![None; n],
             q,
@@ -127,15 +213,22 @@ impl Segment {
     }
 }
 
-/// A planned task: the status, the caging plan it holds (smoothed when asked), and the
-/// segments in order (the caging plan's steps are the caging segment).
+/// A planned task: the status, the stages planned, one caging plan per caging segment (in
+/// order, smoothed when asked), and the segments in order (a caging plan's steps are its
+/// caging segment).
 #[derive(Debug, Clone, PartialEq)]
 pub struct TaskPlan {
     pub status: PlanStatus,
-    pub caging: Plan,
-    /// Grasp switches and path length of the caging plan before and after smoothing.
-    pub smoothing: Option<super::SmoothReport>,
+    pub stages: Vec<Stage>,
+    pub caging: Vec<Plan>,
+    /// Grasp switches and path length of each caging plan before and after smoothing.
+    pub smoothing: Vec<Option<SmoothReport>>,
     pub segments: Vec<Segment>,
+    /// The robot's base in the world.
+    pub base: Pose,
+    pub planner: String,
+    pub seed: u64,
+    pub joint_names: Vec<String>,
     pub seconds: Real,
 }
 
@@ -149,114 +242,23 @@ impl TaskPlan {
     }
 }
 
-/// Directions (in the tip frame) the hand backs off a grasp along, in the order tried: out
-/// along the approach axis first, then the 25 other directions of the cube's faces, edges
-/// and corners, the ones leaning out of the palm first (a hand whose fingers wrap the
-/// handle may slide off its end, or lift off it; an arm near a joint limit may need to).
-fn back_off_directions() -> Vec<[Real; 3]> {
-    let mut dirs: Vec<[Real; 3]> = Vec::new();
-    for x in [-1.0, 0.0, 1.0] {
-        for y in [-1.0, 0.0, 1.0] {
-            for z in [-1.0, 0.0, 1.0] {
-                let n: Real = ((x * x + y * y + z * z) as Real).sqrt();
-                if n > 0.0 {
-                    dirs.push([x / n, y / n, z / n]);
-                }
-            }
-        }
+/// The seed of stage `k`'s caging plan: the request's for the first, a mix for the rest.
+fn stage_seed(seed: u64, k: usize) -> u64 {
+    if k == 0 {
+        return seed;
     }
-    // Most negative z (out of the palm) first; ties in a fixed order.
-    dirs.sort_by(|a, b| a[2].partial_cmp(&b[2]).unwrap_or(std::cmp::Ordering::Equal));
-    dirs
-}
-
-/// The straight back-off from a grasp: the first of [`back_off_directions`] along which
-/// [`straight_line`] works, or the reason the approach axis failed.
-fn back_off(
-    s: &mut Search<'_>,
-    q_grasp: &[Real],
-    rho: &[Real],
-    tip: &Pose,
-    settings: &TaskSettings,
-) -> std::result::Result<Vec<Vec<Real>>, String> {
-    let mut first_reason = None;
-    s.allow = Contacts::HandOnHandle;
-    for dir in back_off_directions() {
-        match straight_line(s, q_grasp, rho, tip, dir, settings) {
-            Ok(line) => {
-                s.allow = Contacts::All;
-                return Ok(line);
-            }
-            Err(why) => {
-                first_reason.get_or_insert(why);
-            }
-        }
-    }
-    s.allow = Contacts::All;
-    Err(format!(
-        "{} (along the approach axis; no other of 26 directions works either)",
-        first_reason.unwrap_or_default()
-    ))
-}
-
-/// The arm configurations along the straight line from the tip at `tip` (the arm at
-/// `q_grasp`) moved by `settings.approach` along `dir` (tip frame), each solved near the one
-/// before and checked: within the joint step, collision-free along the edge. Grasp first.
-fn straight_line(
-    s: &mut Search<'_>,
-    q_grasp: &[Real],
-    rho: &[Real],
-    tip: &Pose,
-    dir: [Real; 3],
-    settings: &TaskSettings,
-) -> std::result::Result<Vec<Vec<Real>>, String> {
-    let distance = settings.approach;
-    let n = (distance / settings.approach_step).ceil() as usize;
-    let mut out = vec![q_grasp.to_vec()];
-    let mut q = vec![0.0; s.dof];
-    for k in 1..=n {
-        let d = distance * k as Real / n as Real;
-        let target = tip * pose_from_xyz_rpy([dir[0] * d, dir[1] * d, dir[2] * d], [0.0; 3]);
-        let prev = out.last().expect("nonempty").clone();
-        if !s.ik_near(&target, rho, &prev, &mut q) {
-            return Err(format!(
-                "no collision-free IK solution {:.3} m back from the grasp",
-                d
-            ));
-        }
-        if dist(&prev, &q) > settings.approach_joint_step {
-            return Err(format!(
-                "the arm would jump {:.3} rad between {:.3} and {:.3} m back from the grasp",
-                dist(&prev, &q),
-                d - distance / n as Real,
-                d
-            ));
-        }
-        if !s.edge_free(&prev, rho, &q, rho) {
-            return Err(format!(
-                "the hand collides backing off between {:.3} and {:.3} m",
-                d - distance / n as Real,
-                d
-            ));
-        }
-        out.push(q.clone());
-    }
-    // The far end starts or ends a free motion: the hand must be clear of everything there.
-    let end = out.last().expect("nonempty").clone();
-    let allow = std::mem::replace(&mut s.allow, Contacts::All);
-    let clear = s.config_free(&end, rho);
-    s.allow = allow;
-    if !clear {
-        return Err(format!(
-            "{distance:.3} m back from the grasp the hand still touches the object"
-        ));
-    }
-    Ok(out)
+    // SplitMix64's finalizer over (seed, k): well-spread, deterministic.
+    let mut z = seed ^ (k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
 }
 
 /// Plans the whole task. Bad input (a start or end configuration of the wrong length or
-/// outside the limits, bad settings) is an error; failing (the caging plan, a straight
-/// line, a free motion) is the returned task's status, naming the segment.
+/// outside the limits, a stage that cannot follow the ones before, an item touching
+/// something where it rests, bad settings) is an error naming the stage and field;
+/// failing (a caging plan, a straight line, a free motion) is the returned task's status,
+/// naming the stage and the segment.
 pub fn plan_task(
     problem: &Problem,
     grasps: &GraspSet,
@@ -268,369 +270,481 @@ pub fn plan_task(
     let tree = &problem.robot.tree;
     if let Some(q) = &req.q_start {
         tree.check_q(q, "start configuration")?;
+        if !tree.within_limits(q) {
+            return Err(Error::Invalid {
+                what: "start configuration".into(),
+                message: format!("{q:?} is outside the joint limits {:?}", tree.limits()),
+            });
+        }
     }
     if let End::At(q) = &req.end {
         tree.check_q(q, "end configuration")?;
     }
-    let raw = plan(problem, grasps, &req.plan, term)?;
-    let (caging, smoothing) = if req.settings.smooth && raw.status.is_solved() {
-        let (p, r) = smooth(problem, grasps, &raw, &req.plan)?;
-        (p, Some(r))
-    } else {
-        (raw, None)
-    };
-    let mut task = TaskPlan {
-        status: caging.status.clone(),
+    let stages = req.effective_stages(problem);
+    check_stages(problem, &stages)?;
+    check_items_at_rest(problem)?;
+    let base = req.plan.base.unwrap_or(problem.base_pose);
+    let mut run = Run {
+        problem,
+        grasps,
+        req,
+        term,
+        base,
+        states: problem
+            .items
+            .iter()
+            .map(|i| ItemState::Resting(i.pose))
+            .collect(),
+        q: req.q_start.clone(),
+        rho: problem.start.clone(),
+        held: None,
         segments: Vec::new(),
-        smoothing,
-        caging,
-        seconds: 0.0,
+        caging: Vec::new(),
+        smoothing: Vec::new(),
+        motions: 0,
     };
-    if !task.status.is_solved() {
-        task.seconds = started.elapsed().as_secs_f64();
-        return Ok(task);
-    }
-    let base = task.caging.base;
-    let search_req = PlanRequest {
-        base: Some(base),
-        ..req.plan.clone()
-    };
-    let local = Termination::new(None, None);
-    let mut s = Search::new(problem, grasps, &search_req, &local)?;
-    let fail = |task: &mut TaskPlan, what: &str, reason: String| {
-        task.status = PlanStatus::NoSolution {
-            reason: format!("{what}: {reason}"),
+    let mut status = PlanStatus::Solved;
+    for (k, st) in stages.iter().enumerate() {
+        let last = k + 1 == stages.len();
+        let outcome = match &st.kind {
+            StageKind::Open { to } | StageKind::Close { to } => run.caging(k, to, last)?,
+            StageKind::Move { to } => run.move_to(k, to)?,
+            StageKind::Carry { item, to } => {
+                let i = problem
+                    .items
+                    .iter()
+                    .position(|it| &it.name == item)
+                    .expect("checked by check_stages");
+                run.carry(k, i, to)?
+            }
+            StageKind::Release => run.release(k)?,
         };
-        task.segments.clear();
-    };
-    let eps = (
-        req.plan.settings.bounds.epsilon1,
-        req.plan.settings.epsilon2(req.plan.planner),
-    );
-    // The straight lines first (they may add a regrasp step to the caging plan), then the
-    // free motions.
-    let approach = match &req.q_start {
-        None => None,
-        Some(_) => {
-            let all: Vec<usize> = (0..grasps.grasps.len()).collect();
-            match release(
-                &mut s,
-                grasps,
-                &task.caging.steps[0],
-                &all,
-                eps,
-                &req.settings,
-            ) {
-                Err(why) => {
-                    fail(&mut task, "approach", why);
-                    task.seconds = started.elapsed().as_secs_f64();
-                    return Ok(task);
-                }
-                Ok((regrasp, mut line)) => {
-                    if let Some(step) = regrasp {
-                        task.caging.steps.insert(0, step);
+        if let Err(s) = outcome {
+            let prefix = format!("stage {k} `{}` ({})", st.name, st.kind.label());
+            status = match s {
+                PlanStatus::NoSolution { reason } => PlanStatus::NoSolution {
+                    reason: format!("{prefix}: {reason}"),
+                },
+                PlanStatus::Timeout { reason } => PlanStatus::Timeout {
+                    reason: format!("{prefix}: {reason}"),
+                },
+                PlanStatus::InvalidStart { reason } => PlanStatus::InvalidStart {
+                    reason: format!("{prefix}: {reason}"),
+                },
+                PlanStatus::InvalidTask { reason } => PlanStatus::InvalidTask {
+                    reason: format!("{prefix}: {reason}"),
+                },
+                PlanStatus::Solved => PlanStatus::Solved,
+            };
+            break;
+        }
+    }
+    let solved = status.is_solved();
+    Ok(TaskPlan {
+        status,
+        stages,
+        caging: run.caging,
+        smoothing: run.smoothing,
+        segments: if solved { run.segments } else { Vec::new() },
+        base,
+        planner: req.plan.planner.name().to_string(),
+        seed: req.plan.seed,
+        joint_names: tree.joint_names(),
+        seconds: started.elapsed().as_secs_f64(),
+    })
+}
+
+/// Every item where it first rests must be clear of the obstacles, the object and the
+/// other items (an item sunk into its table cannot be lifted off it).
+fn check_items_at_rest(problem: &Problem) -> Result<()> {
+    let mut cd = problem.world.data();
+    for (i, item) in problem.items.iter().enumerate() {
+        let Some(e) = problem.item_obstacle(i) else {
+            continue;
+        };
+        if let Some(c) = problem
+            .world
+            .obstacle_report(e, &problem.start, &mut cd)
+            .first()
+        {
+            return Err(Error::Invalid {
+                what: format!("item `{}`.pose", item.name),
+                message: format!(
+                    "where it rests it touches `{}` ({:.4} m deep); lift it clear (1 mm will do)",
+                    c.b,
+                    (-c.distance).max(0.0)
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+type Outcome = std::result::Result<(), PlanStatus>;
+
+fn no(reason: String) -> Outcome {
+    Err(PlanStatus::NoSolution { reason })
+}
+
+/// The state of a task being planned: where the arm, the object and the items are.
+struct Run<'a> {
+    problem: &'a Problem,
+    grasps: &'a GraspSet,
+    req: &'a TaskRequest,
+    term: &'a Termination,
+    base: Pose,
+    states: Vec<ItemState>,
+    q: Option<Vec<Real>>,
+    rho: Vec<Real>,
+    held: Option<usize>,
+    segments: Vec<Segment>,
+    caging: Vec<Plan>,
+    smoothing: Vec<Option<SmoothReport>>,
+    motions: usize,
+}
+
+impl Run<'_> {
+    /// The problem with the items where they are now.
+    fn world(&self) -> Result<Problem> {
+        if self.problem.items.is_empty() {
+            return Ok(self.problem.clone());
+        }
+        self.problem.with_items(&self.states)
+    }
+
+    fn plan_request(&self, k: usize) -> PlanRequest {
+        PlanRequest {
+            base: Some(self.base),
+            seed: stage_seed(self.req.plan.seed, k),
+            ..self.req.plan.clone()
+        }
+    }
+
+    /// The arm now: the start configuration, or home.
+    fn q_now(&self) -> Vec<Real> {
+        self.q.clone().unwrap_or_else(|| self.problem.home.clone())
+    }
+
+    /// A free motion in `world`, pushed as a segment of stage `k`.
+    fn free_motion(
+        &mut self,
+        world: &Problem,
+        k: usize,
+        from: &[Real],
+        to: &[Real],
+        what: &str,
+    ) -> Result<Outcome> {
+        let segment = self.motions;
+        self.motions += 1;
+        let m = plan_motion(
+            world,
+            &self.base,
+            &self.rho,
+            from,
+            to,
+            &self.req.settings.motion,
+            &mut stream(self.req.plan.seed, Stream::Motion { segment }),
+            self.term,
+        )?;
+        Ok(match m {
+            Err(f) => no(format!("free motion {what}: {}", f.reason)),
+            Ok(m) => {
+                let seg = Segment::free(SegmentKind::Free, k, self.held, m.path, &self.rho);
+                self.segments.push(seg);
+                Ok(())
+            }
+        })
+    }
+
+    /// An `open` or `close` stage.
+    fn caging(&mut self, k: usize, to: &[Real], last: bool) -> Result<Outcome> {
+        let world = self.world()?.with_task(self.rho.clone(), to.to_vec())?;
+        let preq = self.plan_request(k);
+        let raw = plan(&world, self.grasps, &preq, self.term)?;
+        let (mut caging, smoothing) = if self.req.settings.smooth && raw.status.is_solved() {
+            let (p, r) = smooth(&world, self.grasps, &raw, &preq)?;
+            (p, Some(r))
+        } else {
+            (raw, None)
+        };
+        if !caging.status.is_solved() {
+            return Ok(Err(caging.status));
+        }
+        let local = Termination::new(None, None);
+        let mut s = Search::new(&world, self.grasps, &preq, &local)?;
+        let eps = (
+            preq.settings.bounds.epsilon1,
+            preq.settings.epsilon2(preq.planner),
+        );
+        let settings = &self.req.settings;
+        // The straight lines first (they may add a regrasp step to the caging plan), then
+        // the free motion.
+        let approach = match &self.q {
+            None => None,
+            Some(_) => {
+                let all: Vec<usize> = (0..self.grasps.grasps.len()).collect();
+                match release(&mut s, self.grasps, &caging.steps[0], &all, eps, settings) {
+                    Err(why) => return Ok(no(format!("approach: {why}"))),
+                    Ok((regrasp, mut line)) => {
+                        if let Some(step) = regrasp {
+                            caging.steps.insert(0, step);
+                        }
+                        line.reverse();
+                        Some(line)
                     }
-                    line.reverse();
-                    Some(line)
                 }
             }
-        }
-    };
-    let q_end = match &req.end {
-        End::Stay => None,
-        End::Home => Some(problem.home.clone()),
-        End::At(q) => Some(q.clone()),
-    };
-    let retreat = match &q_end {
-        None => None,
-        Some(_) => {
-            let last = task
-                .caging
+        };
+        let retreat = if last {
+            None
+        } else {
+            let step = caging
                 .steps
                 .last()
                 .expect("a solved plan has steps")
                 .clone();
-            match release(&mut s, grasps, &last, &grasps.contact, eps, &req.settings) {
-                Err(why) => {
-                    fail(&mut task, "retreat", why);
-                    task.seconds = started.elapsed().as_secs_f64();
-                    return Ok(task);
-                }
+            match release(
+                &mut s,
+                self.grasps,
+                &step,
+                &self.grasps.contact,
+                eps,
+                settings,
+            ) {
+                Err(why) => return Ok(no(format!("retreat: {why}"))),
                 Ok((regrasp, line)) => {
                     if let Some(step) = regrasp {
-                        task.caging.steps.push(step);
+                        caging.steps.push(step);
                     }
                     Some(line)
                 }
             }
-        }
-    };
-    let steps = &task.caging.steps;
-    let caging_segment = Segment {
-        kind: SegmentKind::Caging,
-        q: steps.iter().map(|s| s.q.clone()).collect(),
-        rho: steps.iter().map(|s| s.rho.clone()).collect(),
-        grasp: steps.iter().map(|s| Some(s.grasp)).collect(),
-    };
-    let (rho_start, rho_goal) = (steps[0].rho.clone(), steps[steps.len() - 1].rho.clone());
-    let motion = |from: &[Real], to: &[Real], rho: &[Real], segment: usize| {
-        plan_motion(
-            problem,
-            &base,
-            rho,
-            from,
-            to,
-            &req.settings.motion,
-            &mut stream(req.plan.seed, Stream::Motion { segment }),
-            term,
-        )
-    };
-    let mut segments = Vec::new();
-    if let (Some(q0), Some(line)) = (&req.q_start, approach) {
-        match motion(q0, &line[0], &rho_start, 0)? {
-            Err(f) => {
-                fail(&mut task, "free motion to the pre-grasp pose", f.reason);
-                task.seconds = started.elapsed().as_secs_f64();
-                return Ok(task);
-            }
-            Ok(m) => {
-                segments.push(Segment::free(SegmentKind::Free, m.path, &rho_start));
-                segments.push(Segment::free(SegmentKind::Approach, line, &rho_start));
-            }
-        }
-    }
-    segments.push(caging_segment);
-    if let (Some(q_end), Some(line)) = (q_end, retreat) {
-        match motion(line.last().expect("nonempty"), &q_end, &rho_goal, 1)? {
-            Err(f) => {
-                fail(&mut task, "free motion to the end configuration", f.reason);
-                task.seconds = started.elapsed().as_secs_f64();
-                return Ok(task);
-            }
-            Ok(m) => {
-                segments.push(Segment::free(SegmentKind::Retreat, line, &rho_goal));
-                segments.push(Segment::free(SegmentKind::Free, m.path, &rho_goal));
-            }
-        }
-    }
-    task.segments = segments;
-    task.seconds = started.elapsed().as_secs_f64();
-    Ok(task)
-}
-
-/// The straight back-off from a caging step (grasp first): from the step itself, or, when
-/// no direction works there (an arm at a joint limit), from another grasp of `pool` at the
-/// same object configuration that the arm reaches within the bounds — a regrasp step, which
-/// the caller adds to the caging plan.
-fn release(
-    s: &mut Search<'_>,
-    grasps: &GraspSet,
-    step: &super::Step,
-    pool: &[usize],
-    (eps1, eps2): (Real, Real),
-    settings: &TaskSettings,
-) -> std::result::Result<(Option<super::Step>, Vec<Vec<Real>>), String> {
-    let task = s.task(&step.rho);
-    let hand = task * grasps.grasps[step.grasp];
-    let why = match back_off(s, &step.q, &step.rho, &hand, settings) {
-        Ok(line) => return Ok((None, line)),
-        Err(why) => why,
-    };
-    let mut others: Vec<(Real, usize)> = pool
-        .iter()
-        .filter(|&&g| g != step.grasp)
-        .map(|&g| (s.hand_distance(&hand, &(task * grasps.grasps[g])), g))
-        .filter(|(d, _)| *d < eps1)
-        .collect();
-    others.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal));
-    let mut q = vec![0.0; s.dof];
-    for (_, g) in others {
-        let target = task * grasps.grasps[g];
-        if !s.ik_near(&target, &step.rho, &step.q, &mut q)
-            || dist(&q, &step.q) >= eps2
-            || !s.edge_free(&step.q, &step.rho, &q, &step.rho)
-        {
-            continue;
-        }
-        if let Ok(line) = back_off(s, &q, &step.rho, &target, settings) {
-            let regrasp = super::Step {
-                rho: step.rho.clone(),
-                q: q.clone(),
-                grasp: g,
-            };
-            return Ok((Some(regrasp), line));
-        }
-    }
-    Err(format!("{why}; no nearby grasp frees the hand either"))
-}
-
-/// Re-checks a task, independently of the planners: the caging plan with [`validate`]; the
-/// caging segment equal to its steps; every segment starting where the one before ended;
-/// every waypoint within the joint limits and collision-free; every edge of the free,
-/// approach and retreat segments collision-free at `opts.edge_resolution`; the first
-/// configuration `q_start` when given, and the last the end configuration when given.
-pub fn validate_task(
-    problem: &Problem,
-    grasps: &GraspSet,
-    task: &TaskPlan,
-    q_start: Option<&[Real]>,
-    q_end: Option<&[Real]>,
-    opts: &ValidationOptions,
-) -> Report {
-    let mut failures = validate(problem, grasps, &task.caging, opts).failures;
-    let mut fail = |step: usize, kind: FailureKind, detail: String| {
-        failures.push(Failure { step, kind, detail })
-    };
-    let base = task.caging.base;
-    let mut cd = problem.world.data();
-    let tree = &problem.robot.tree;
-    let handle = tree_name(&problem.object.tree, problem.object.handle);
-    let hand: Vec<String> = problem
-        .robot
-        .hand
-        .iter()
-        .map(|&l| tree_name(tree, l))
-        .collect();
-    let mut index = 0usize;
-    let mut prev_end: Option<(&[Real], &[Real])> = None;
-    for (k, seg) in task.segments.iter().enumerate() {
-        let what = format!("segment {k} ({:?})", seg.kind);
-        if seg.q.is_empty() || seg.q.len() != seg.rho.len() || seg.q.len() != seg.grasp.len() {
-            fail(
-                index,
-                FailureKind::Shape,
-                format!("{what}: empty or ragged"),
-            );
-            continue;
-        }
-        if let Some((q, rho)) = prev_end
-            && (seg.q[0] != q || seg.rho[0] != rho)
-        {
-            fail(
-                index,
-                FailureKind::JointJump,
-                format!("{what} does not start where the segment before ended"),
-            );
-        }
-        if seg.kind == SegmentKind::Caging {
-            let same = seg.q.len() == task.caging.steps.len()
-                && seg.q.iter().zip(&task.caging.steps).all(|(q, s)| *q == s.q)
-                && seg
-                    .rho
-                    .iter()
-                    .zip(&task.caging.steps)
-                    .all(|(r, s)| *r == s.rho);
-            if !same {
-                fail(
-                    index,
-                    FailureKind::Shape,
-                    format!("{what} is not the caging plan"),
-                );
-            }
-        }
-        // The fingers open and close around the handle on the straight lines.
-        let allow = match seg.kind {
-            SegmentKind::Approach | SegmentKind::Retreat => Contacts::HandOnHandle,
-            _ => Contacts::All,
         };
-        for (i, (q, rho)) in seg.q.iter().zip(&seg.rho).enumerate() {
-            if !tree.within_limits(q) {
-                fail(
-                    index + i,
-                    FailureKind::JointLimits,
-                    format!("{what}, waypoint {i}"),
-                );
+        drop(s);
+        if let (Some(q0), Some(line)) = (self.q.clone(), approach) {
+            if let Err(e) = self.free_motion(&world, k, &q0, &line[0], "to the pre-grasp pose")? {
+                return Ok(Err(e));
             }
-            if seg.kind != SegmentKind::Caging
-                && problem
-                    .world
-                    .in_collision_with(&base, q, rho, &mut cd, allow)
-            {
-                let r = problem.world.report(&base, q, rho, &mut cd);
-                let pair = r
-                    .contacts
-                    .iter()
-                    .find(|c| {
-                        !(allow == Contacts::HandOnHandle && c.b == handle && hand.contains(&c.a))
-                    })
-                    .map(|c| format!("`{}` touches `{}`", c.a, c.b))
-                    .unwrap_or_default();
-                fail(
-                    index + i,
-                    FailureKind::Collision,
-                    format!("{what}, waypoint {i}: {pair}"),
-                );
+            let seg = Segment::free(SegmentKind::Approach, k, None, line, &self.rho);
+            self.segments.push(seg);
+        }
+        let steps = &caging.steps;
+        self.segments.push(Segment {
+            kind: SegmentKind::Caging,
+            stage: k,
+            item: None,
+            q: steps.iter().map(|s| s.q.clone()).collect(),
+            rho: steps.iter().map(|s| s.rho.clone()).collect(),
+            grasp: steps.iter().map(|s| Some(s.grasp)).collect(),
+        });
+        self.rho = to.to_vec();
+        self.q = Some(steps.last().expect("nonempty").q.clone());
+        if let Some(line) = retreat {
+            self.q = Some(line.last().expect("nonempty").clone());
+            let seg = Segment::free(SegmentKind::Retreat, k, None, line, &self.rho);
+            self.segments.push(seg);
+        }
+        self.caging.push(caging);
+        self.smoothing.push(smoothing);
+        Ok(Ok(()))
+    }
+
+    /// Collision-free IK solutions for a world tip pose in `world` (contacts `allow`
+    /// ignored), nearest `near` first.
+    fn solutions(
+        &self,
+        world: &Problem,
+        k: usize,
+        tip: &Pose,
+        near: &[Real],
+        allow: Contacts,
+    ) -> Result<Vec<Vec<Real>>> {
+        let preq = self.plan_request(k);
+        let local = Termination::new(None, None);
+        let mut s = Search::new(world, self.grasps, &preq, &local)?;
+        s.allow = allow;
+        let mut sols = Solutions::new(s.dof);
+        s.ik_all(tip, &self.rho, usize::MAX, &mut sols);
+        let mut out: Vec<Vec<Real>> = (0..sols.len()).map(|i| sols.get(i).to_vec()).collect();
+        let mut q = vec![0.0; s.dof];
+        for seed in [near, &self.problem.home] {
+            if s.ik_reach(tip, &self.rho, seed, &mut q) && !out.iter().any(|o| dist(o, &q) < 1e-6) {
+                out.push(q.clone());
             }
-            if seg.kind != SegmentKind::Caging && i > 0 {
-                let (a, b) = (&seg.q[i - 1], q);
-                if seg.rho[i - 1] != *rho {
-                    fail(
-                        index + i,
-                        FailureKind::Shape,
-                        format!("{what}: the object moves"),
-                    );
+        }
+        out.sort_by(|a, b| dist(a, near).total_cmp(&dist(b, near)));
+        out.truncate(self.req.settings.grip_solutions);
+        Ok(out)
+    }
+
+    /// A `move` stage.
+    fn move_to(&mut self, k: usize, to: &Target) -> Result<Outcome> {
+        let world = self.world()?;
+        let q0 = self.q_now();
+        let goal = match to {
+            Target::Home => self.problem.home.clone(),
+            Target::Joints(q) => q.clone(),
+            Target::Tip(p) => match self.solutions(&world, k, p, &q0, Contacts::All)?.first() {
+                Some(q) => q.clone(),
+                None => {
+                    return Ok(no(
+                        "no collision-free IK solution puts the tip at the target pose".into(),
+                    ));
                 }
-                let span = a
-                    .iter()
-                    .zip(b)
-                    .map(|(x, y)| (x - y).abs())
-                    .fold(0.0, Real::max);
-                let n = (span / opts.edge_resolution).ceil() as usize;
-                let mut p = vec![0.0; a.len()];
-                for m in 1..n {
-                    let t = m as Real / n as Real;
-                    for (v, (x, y)) in p.iter_mut().zip(a.iter().zip(b)) {
-                        *v = x + t * (y - x);
-                    }
-                    if problem
-                        .world
-                        .in_collision_with(&base, &p, rho, &mut cd, allow)
-                    {
-                        fail(
-                            index + i,
-                            FailureKind::EdgeCollision,
-                            format!(
-                                "{what}, between waypoints {} and {i} at rho = {}",
-                                i - 1,
-                                fmt_rho(rho)
-                            ),
-                        );
+            },
+        };
+        if let Err(e) = self.free_motion(&world, k, &q0, &goal, "to the target")? {
+            return Ok(Err(e));
+        }
+        self.q = Some(goal);
+        Ok(Ok(()))
+    }
+
+    /// A `carry` stage: pick item `i` up, lift it, carry it, put it at `to`.
+    fn carry(&mut self, k: usize, i: usize, to: &Pose) -> Result<Outcome> {
+        let item = self.problem.items[i].clone();
+        let ItemState::Resting(at) = self.states[i] else {
+            unreachable!("check_stages refuses carrying a held item")
+        };
+        let settings = self.req.settings.clone();
+        let preq = self.plan_request(k);
+        let local = Termination::new(None, None);
+        let q0 = self.q_now();
+        // The pick: the grip reached by a straight approach (the fingers may touch the item).
+        let resting = self.world()?;
+        let e = resting
+            .item_obstacle(i)
+            .expect("a resting item is an obstacle");
+        let grip = item.tip_at(&at);
+        let on_item = Contacts::HandOnObstacle(e);
+        let dirs = back_off_directions(None);
+        let mut pick = None;
+        let mut why = String::from("no IK solution reaches the grip collision-free");
+        {
+            let mut s = Search::new(&resting, self.grasps, &preq, &local)?;
+            for q in self.solutions(&resting, k, &grip, &q0, on_item)? {
+                match back_off(&mut s, &q, &self.rho, &grip, &settings, on_item, &dirs) {
+                    Ok(line) => {
+                        pick = Some(line);
                         break;
                     }
+                    Err(w) => why = w,
                 }
             }
         }
-        index += seg.q.len();
-        prev_end = Some((
-            seg.q.last().expect("nonempty"),
-            seg.rho.last().expect("nonempty"),
-        ));
+        let Some(mut pick) = pick else {
+            return Ok(no(format!("approach onto `{}`: {why}", item.name)));
+        };
+        pick.reverse();
+        // In the hand: lifted off (straight up first), placed by a straight line.
+        self.states[i] = ItemState::Held;
+        let holding = self.world()?;
+        let q_pick = pick.last().expect("nonempty").clone();
+        let up = grip.rotation.inverse() * nalgebra::Vector3::z();
+        let lift = {
+            let mut s = Search::new(&holding, self.grasps, &preq, &local)?;
+            let dirs = back_off_directions(Some([up.x, up.y, up.z]));
+            match back_off(
+                &mut s,
+                &q_pick,
+                &self.rho,
+                &grip,
+                &settings,
+                Contacts::All,
+                &dirs,
+            ) {
+                Ok(line) => line,
+                Err(w) => return Ok(no(format!("lifting `{}`: {w}", item.name))),
+            }
+        };
+        let place_tip = item.tip_at(to);
+        let q_lifted = lift.last().expect("nonempty").clone();
+        let mut place = None;
+        let mut why = String::from("no collision-free IK solution holds it there");
+        {
+            let mut s = Search::new(&holding, self.grasps, &preq, &local)?;
+            let sols = self.solutions(&holding, k, &place_tip, &q_lifted, Contacts::All)?;
+            for q in sols {
+                match back_off(
+                    &mut s,
+                    &q,
+                    &self.rho,
+                    &place_tip,
+                    &settings,
+                    Contacts::All,
+                    &dirs,
+                ) {
+                    Ok(line) => {
+                        place = Some(line);
+                        break;
+                    }
+                    Err(w) => why = w,
+                }
+            }
+        }
+        let Some(mut place) = place else {
+            return Ok(no(format!("putting `{}` at its target: {why}", item.name)));
+        };
+        place.reverse();
+        if let Err(e) = self.free_motion(&resting, k, &q0, &pick[0], "to the item")? {
+            return Ok(Err(e));
+        }
+        let rho = self.rho.clone();
+        self.segments
+            .push(Segment::free(SegmentKind::Pick, k, Some(i), pick, &rho));
+        self.held = Some(i);
+        self.segments
+            .push(Segment::free(SegmentKind::Lift, k, Some(i), lift, &rho));
+        let what = format!("carrying `{}`", item.name);
+        if let Err(e) = self.free_motion(&holding, k, &q_lifted, &place[0], &what)? {
+            return Ok(Err(e));
+        }
+        self.q = Some(place.last().expect("nonempty").clone());
+        self.segments
+            .push(Segment::free(SegmentKind::Place, k, Some(i), place, &rho));
+        Ok(Ok(()))
     }
-    let first = task.segments.first().and_then(|s| s.q.first());
-    let last = task.segments.last().and_then(|s| s.q.last());
-    if let Some(q) = q_start
-        && first.is_some_and(|f| f.as_slice() != q)
-    {
-        fail(
-            0,
-            FailureKind::StartMismatch,
-            "the task does not start at the start configuration".into(),
-        );
-    }
-    if let Some(q) = q_end
-        && last.is_some_and(|l| l.as_slice() != q)
-    {
-        fail(
-            index,
-            FailureKind::GoalMismatch,
-            "the task does not end at the end configuration".into(),
-        );
-    }
-    Report { failures }
-}
 
-fn tree_name(tree: &crate::model::KinematicTree, l: usize) -> String {
-    tree.links[l].name.clone()
+    /// A `release` stage: the item rests where the hand holds it; the hand backs off.
+    fn release(&mut self, k: usize) -> Result<Outcome> {
+        let i = self.held.expect("check_stages refuses releasing nothing");
+        let item = &self.problem.items[i];
+        let q = self.q_now();
+        let mut data = self.problem.robot.data();
+        let tip = self
+            .problem
+            .robot
+            .forward_kinematics(&q, &self.base, &mut data);
+        self.states[i] = ItemState::Resting(item.pose_in_hand(&tip));
+        let world = self.world()?;
+        let e = world
+            .item_obstacle(i)
+            .expect("a resting item is an obstacle");
+        let preq = self.plan_request(k);
+        let local = Termination::new(None, None);
+        let mut s = Search::new(&world, self.grasps, &preq, &local)?;
+        let dirs = back_off_directions(None);
+        let allow = Contacts::HandOnObstacle(e);
+        let line = match back_off(
+            &mut s,
+            &q,
+            &self.rho,
+            &tip,
+            &self.req.settings,
+            allow,
+            &dirs,
+        ) {
+            Ok(line) => line,
+            Err(w) => return Ok(no(format!("backing off `{}`: {w}", item.name))),
+        };
+        drop(s);
+        self.held = None;
+        self.q = Some(line.last().expect("nonempty").clone());
+        let rho = self.rho.clone();
+        self.segments
+            .push(Segment::free(SegmentKind::Release, k, Some(i), line, &rho));
+        Ok(Ok(()))
+    }
 }
 
 #[derive(Serialize, Deserialize)]
@@ -645,50 +759,55 @@ struct TaskFile {
     /// The base link's pose in the world: [x, y, z, qw, qx, qy, qz].
     base: [Real; 7],
     joint_names: Vec<String>,
-    smoothing: Option<super::SmoothReport>,
+    stages: Vec<Stage>,
+    smoothing: Vec<Option<SmoothReport>>,
     segments: Vec<Segment>,
 }
 
 impl TaskPlan {
-    /// Versioned JSON: the status, the base, the joint names and every segment.
+    /// Versioned JSON (`cage-task` version 2): the status, the base, the joint names, the
+    /// stages and every segment.
     pub fn to_json(&self) -> String {
-        let t = self.caging.base.translation.vector;
-        let q = crate::math::quat_wxyz(&self.caging.base);
         let f = TaskFile {
             format: "cage-task".into(),
-            version: 1,
+            version: 2,
             cage_version: env!("CARGO_PKG_VERSION").into(),
-            planner: self.caging.planner.clone(),
-            seed: self.caging.seed,
+            planner: self.planner.clone(),
+            seed: self.seed,
             result: self.status.clone(),
-            base: [t.x, t.y, t.z, q[0], q[1], q[2], q[3]],
-            joint_names: self.caging.joint_names.clone(),
-            smoothing: self.smoothing,
+            base: crate::math::pose_serde::to_array(&self.base),
+            joint_names: self.joint_names.clone(),
+            stages: self.stages.clone(),
+            smoothing: self.smoothing.clone(),
             segments: self.segments.clone(),
         };
         serde_json::to_string_pretty(&f).expect("serializable") + "\n"
     }
 
-    /// CSV: `segment, kind, <object joints>, <arm joints>, grasp` per waypoint.
+    /// CSV: `segment, stage, kind, item, <object joints>, <arm joints>, grasp` per waypoint.
     pub fn to_csv(&self, object_joints: &[String]) -> String {
-        let mut s = String::from("segment,kind");
-        for n in object_joints.iter().chain(&self.caging.joint_names) {
+        let mut s = String::from("segment,stage,kind,item");
+        for n in object_joints.iter().chain(&self.joint_names) {
             s.push(',');
             s.push_str(n);
         }
         s.push_str(",grasp\n");
+        let opt = |v: Option<usize>| v.map(|g| g.to_string()).unwrap_or_default();
         for (k, seg) in self.segments.iter().enumerate() {
             let kind = serde_json::to_value(seg.kind).expect("serializable");
+            let stage = self.stages.get(seg.stage).map_or("", |s| s.name.as_str());
             for i in 0..seg.q.len() {
-                s.push_str(&format!("{k},{}", kind.as_str().unwrap_or("")));
+                s.push_str(&format!(
+                    "{k},{},{},{}",
+                    csv_field(stage),
+                    kind.as_str().unwrap_or(""),
+                    opt(seg.item)
+                ));
                 for v in seg.rho[i].iter().chain(&seg.q[i]) {
                     s.push(',');
                     s.push_str(&v.to_string());
                 }
-                match seg.grasp[i] {
-                    Some(g) => s.push_str(&format!(",{g}\n")),
-                    None => s.push_str(",\n"),
-                }
+                s.push_str(&format!(",{}\n", opt(seg.grasp[i])));
             }
         }
         s
@@ -697,5 +816,14 @@ impl TaskPlan {
     /// Writes the task to `path` atomically: CSV when the name ends in `.csv`, else JSON.
     pub fn save(&self, path: &std::path::Path, object_joints: &[String]) -> Result<()> {
         crate::io::write_json_or_csv(path, || self.to_json(), || self.to_csv(object_joints))
+    }
+}
+
+/// A CSV field, quoted when it holds a comma or a quote.
+pub(crate) fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
     }
 }

@@ -17,7 +17,6 @@ use serde::{Deserialize, Serialize};
 use super::task::{SegmentKind, TaskPlan};
 use super::timing::{Limits, Spline, parameterize};
 use super::validate::{Failure, FailureKind, Report};
-use crate::collision::Contacts;
 use crate::error::{Error, Result, check_range};
 use crate::math::Real;
 use crate::problem::Problem;
@@ -124,9 +123,23 @@ pub struct TrajectorySample {
     pub rho: Vec<Real>,
     /// Index of the task segment.
     pub segment: usize,
+    /// Index of the stage (into [`Trajectory::stages`]).
+    pub stage: usize,
     pub kind: SegmentKind,
+    /// The segment's item (see [`super::Segment::item`]), an index into [`Trajectory::items`].
+    pub item: Option<usize>,
     /// The caging grasp (caging segments).
     pub grasp: Option<usize>,
+}
+
+impl TrajectorySample {
+    /// The item in the hand at this sample.
+    pub fn held(&self) -> Option<usize> {
+        match self.kind {
+            SegmentKind::Lift | SegmentKind::Place | SegmentKind::Free => self.item,
+            _ => None,
+        }
+    }
 }
 
 /// A timed trajectory: samples at the period within each segment, every segment from rest
@@ -136,6 +149,10 @@ pub struct Trajectory {
     pub samples: Vec<TrajectorySample>,
     pub joint_names: Vec<String>,
     pub object_joints: Vec<String>,
+    /// Stage names, in order.
+    pub stages: Vec<String>,
+    /// Item names (the problem's items).
+    pub items: Vec<String>,
     /// Per segment: (start time, duration, time scaling applied to keep the limits).
     pub segments: Vec<(Real, Real, Real)>,
     pub velocity: Vec<Real>,
@@ -284,7 +301,9 @@ pub fn time_task(
                         seg.rho[0].clone()
                     },
                     segment: k,
+                    stage: seg.stage,
                     kind: seg.kind,
+                    item: seg.item,
                     grasp: dense_grasp[knot_of(s)],
                 });
             }
@@ -301,6 +320,8 @@ pub fn time_task(
         samples,
         joint_names: problem.robot.tree.joint_names(),
         object_joints: problem.object.tree.joint_names(),
+        stages: task.stages.iter().map(|s| s.name.clone()).collect(),
+        items: problem.items.iter().map(|i| i.name.clone()).collect(),
         segments,
         velocity,
         acceleration: settings.acceleration,
@@ -326,6 +347,7 @@ pub fn validate_trajectory(
     };
     let tree = &problem.robot.tree;
     let mut cd = problem.world.data();
+    let mut track = super::task_check::ItemTrack::new(problem, *base);
     let tol = 1e-6;
     for (i, s) in traj.samples.iter().enumerate() {
         if !tree.within_limits(&s.q) {
@@ -377,20 +399,26 @@ pub fn validate_trajectory(
                 }
             }
         }
-        let allow = match s.kind {
-            SegmentKind::Approach | SegmentKind::Retreat => Contacts::HandOnHandle,
-            _ => Contacts::All,
+        if let Err(why) = track.hold(s.held(), &s.q) {
+            fail(i, FailureKind::Shape, format!("t = {:.3} s: {why}", s.t));
+        }
+        let world = match track.world() {
+            Ok(w) => w,
+            Err(why) => {
+                fail(i, FailureKind::Shape, why);
+                break;
+            }
         };
-        if problem
+        let item_obstacle = match s.kind {
+            SegmentKind::Pick | SegmentKind::Release => s.item.and_then(|i| world.item_obstacle(i)),
+            _ => None,
+        };
+        let allow = s.kind.contacts(item_obstacle);
+        if world
             .world
             .in_collision_with(base, &s.q, &s.rho, &mut cd, allow)
         {
-            let r = problem.world.report(base, &s.q, &s.rho, &mut cd);
-            let pair = r
-                .contacts
-                .first()
-                .map(|c| format!("`{}` touches `{}`", c.a, c.b))
-                .unwrap_or_default();
+            let pair = super::task_check::first_pair(world, base, &s.q, &s.rho, allow);
             fail(
                 i,
                 FailureKind::Collision,
@@ -430,6 +458,16 @@ struct TrajectoryFile {
     qdd: Vec<Vec<Real>>,
     rho: Vec<Vec<Real>>,
     segment: Vec<usize>,
+    /// Stage names, and each sample's stage.
+    #[serde(default)]
+    stages: Vec<String>,
+    #[serde(default)]
+    stage: Vec<usize>,
+    /// Item names, and each sample's item (null: none).
+    #[serde(default)]
+    items: Vec<String>,
+    #[serde(default)]
+    item: Vec<Option<usize>>,
     kind: Vec<SegmentKind>,
     /// Caging grasp per sample (null off the handle).
     grasp: Vec<Option<usize>>,
@@ -440,7 +478,7 @@ impl Trajectory {
     pub fn to_json(&self) -> String {
         let f = TrajectoryFile {
             format: "cage-trajectory".into(),
-            version: 1,
+            version: 2,
             cage_version: env!("CARGO_PKG_VERSION").into(),
             joint_names: self.joint_names.clone(),
             object_joints: self.object_joints.clone(),
@@ -454,6 +492,10 @@ impl Trajectory {
             qdd: self.samples.iter().map(|s| s.qdd.clone()).collect(),
             rho: self.samples.iter().map(|s| s.rho.clone()).collect(),
             segment: self.samples.iter().map(|s| s.segment).collect(),
+            stages: self.stages.clone(),
+            stage: self.samples.iter().map(|s| s.stage).collect(),
+            items: self.items.clone(),
+            item: self.samples.iter().map(|s| s.item).collect(),
             kind: self.samples.iter().map(|s| s.kind).collect(),
             grasp: self.samples.iter().map(|s| s.grasp).collect(),
         };
@@ -468,9 +510,9 @@ impl Trajectory {
         };
         let f: TrajectoryFile =
             serde_json::from_str(text).map_err(|e| bad(format!("not a trajectory file: {e}")))?;
-        if f.format != "cage-trajectory" || f.version != 1 {
+        if f.format != "cage-trajectory" || !(1..=2).contains(&f.version) {
             return Err(bad(format!(
-                "format `{}` version {} (this cage reads `cage-trajectory` version 1)",
+                "format `{}` version {} (this cage reads `cage-trajectory` versions 1 and 2)",
                 f.format, f.version
             )));
         }
@@ -486,6 +528,7 @@ impl Trajectory {
         ]
         .iter()
         .any(|&m| m != n)
+            || (f.version >= 2 && (f.stage.len() != n || f.item.len() != n))
         {
             return Err(bad("fields of different lengths".into()));
         }
@@ -497,7 +540,9 @@ impl Trajectory {
                 qdd: f.qdd[i].clone(),
                 rho: f.rho[i].clone(),
                 segment: f.segment[i],
+                stage: f.stage.get(i).copied().unwrap_or(0),
                 kind: f.kind[i],
+                item: f.item.get(i).copied().flatten(),
                 grasp: f.grasp[i],
             })
             .collect();
@@ -505,6 +550,8 @@ impl Trajectory {
             samples,
             joint_names: f.joint_names,
             object_joints: f.object_joints,
+            stages: f.stages,
+            items: f.items,
             segments: f.segments,
             velocity: f.velocity_limits,
             acceleration: f.acceleration_limit,
@@ -512,9 +559,10 @@ impl Trajectory {
         })
     }
 
-    /// CSV: `t, segment, kind, <object joints>, <q>, <qd>, <qdd>, grasp` per sample.
+    /// CSV: `t, segment, stage, kind, item, <object joints>, <q>, <qd>, <qdd>, grasp` per
+    /// sample (stage and item by name).
     pub fn to_csv(&self) -> String {
-        let mut s = String::from("t,segment,kind");
+        let mut s = String::from("t,segment,stage,kind,item");
         for n in &self.object_joints {
             s.push_str(&format!(",{n}"));
         }
@@ -526,11 +574,18 @@ impl Trajectory {
         s.push_str(",grasp\n");
         for x in &self.samples {
             let kind = serde_json::to_value(x.kind).expect("serializable");
+            let name = |names: &[String], i: Option<usize>| {
+                i.and_then(|i| names.get(i))
+                    .map(|n| super::task::csv_field(n))
+                    .unwrap_or_default()
+            };
             s.push_str(&format!(
-                "{},{},{}",
+                "{},{},{},{},{}",
                 x.t,
                 x.segment,
-                kind.as_str().unwrap_or("")
+                name(&self.stages, Some(x.stage)),
+                kind.as_str().unwrap_or(""),
+                name(&self.items, x.item)
             ));
             for v in x.rho.iter().chain(&x.q).chain(&x.qd).chain(&x.qdd) {
                 s.push_str(&format!(",{v}"));

@@ -226,9 +226,10 @@ def plan(
 
 def task(
     scene: Scene,
-    q_start: _ArrayLike,
+    q_start: Optional[_ArrayLike] = None,
     grasps: Optional[GraspSet] = None,
     end: Any = None,
+    stages: Optional[Sequence[dict[str, Any]]] = None,
     planner: Optional[str] = None,
     seed: int = 0,
     time_limit: Optional[float] = None,

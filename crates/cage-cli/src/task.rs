@@ -1,0 +1,322 @@
+//! `cage task`: the scene's whole task (its `[[stages]]`, or open the object), planned from
+//! the robot's configuration, validated, timed, validated again, written as a trajectory.
+//! Also what `cage plan --start-q/--end` runs.
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Result, bail};
+use cage_core::grasp::GraspSet;
+use cage_core::planning::{
+    End, PlanRequest, PlannerKind, Stage, TaskRequest, TaskSettings, Termination,
+    ValidationOptions, plan_task, time_task, validate_task, validate_trajectory,
+};
+use cage_core::scene::Scene;
+use clap::Args;
+
+use crate::plan::{load_grasps, planner_arg, seconds_arg, termination};
+use crate::{Format, Global};
+
+#[derive(Args)]
+pub struct TaskArgs {
+    /// Scene file (TOML); its [[stages]] are the task (none: open the object).
+    scene: PathBuf,
+    /// Write the timed trajectory: .json (versioned) or .csv (one row per sample).
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// Also write the planned task (its segments): .json or .csv.
+    #[arg(long)]
+    plan: Option<PathBuf>,
+    /// Overwrite existing output files.
+    #[arg(long)]
+    force: bool,
+    /// The robot's configuration now, one value per planned joint (default: home).
+    #[arg(long, num_args = 1.., allow_negative_numbers = true, value_name = "Q")]
+    start_q: Option<Vec<f64>>,
+    /// Where the robot ends: `home` (default), `stay`, or a configuration.
+    #[arg(long, num_args = 1.., allow_negative_numbers = true, value_name = "home|stay|Q")]
+    end: Option<Vec<String>>,
+    /// discrete, randomized or fixed (default: the scene's [planner] planner).
+    #[arg(long, value_parser = planner_arg)]
+    planner: Option<PlannerKind>,
+    /// Grasp set file (default: the cache beside the scene, generated when missing).
+    #[arg(long)]
+    grasps: Option<PathBuf>,
+    /// Seed of the planners (the caging plans and the free motions).
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Time limit of each caging plan, e.g. 5s (default: the scene's).
+    #[arg(long, value_parser = seconds_arg)]
+    time_limit: Option<f64>,
+    /// Sampling period of the trajectory, e.g. 4ms (default: the scene's [limits], 4 ms).
+    #[arg(long, value_parser = seconds_arg)]
+    period: Option<f64>,
+    /// Do not smooth the caging plans.
+    #[arg(long)]
+    no_smooth: bool,
+}
+
+impl TaskArgs {
+    pub fn scene(&self) -> &PathBuf {
+        &self.scene
+    }
+}
+
+/// A whole task as the CLI asks for it.
+pub(crate) struct Whole {
+    pub start_q: Option<Vec<f64>>,
+    pub end: End,
+    /// Empty: open the object to the task's goal.
+    pub stages: Vec<Stage>,
+    pub smooth: bool,
+    pub task_file: Option<PathBuf>,
+    pub trajectory: Option<PathBuf>,
+    pub period: Option<f64>,
+}
+
+/// `--end`: `home`, `stay` or a configuration (absent: stay).
+pub(crate) fn end_arg(v: Option<&[String]>) -> Result<End> {
+    let Some(v) = v else {
+        return Ok(End::Stay);
+    };
+    if v.len() == 1 && v[0].eq_ignore_ascii_case("home") {
+        return Ok(End::Home);
+    }
+    if v.len() == 1 && v[0].eq_ignore_ascii_case("stay") {
+        return Ok(End::Stay);
+    }
+    let q = v
+        .iter()
+        .map(|x| {
+            x.parse::<f64>().map_err(|_| {
+                anyhow::anyhow!(
+                    "--end {}: `{x}` is neither `home`, `stay` nor a number",
+                    v.join(" ")
+                )
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Ok(End::At(q))
+}
+
+/// Refuses an output path that exists (without `--force`) or has another extension.
+fn check_output(p: &Option<PathBuf>, force: bool, what: &str) -> Result<()> {
+    if let Some(o) = p {
+        if o.exists() && !force {
+            bail!("{} exists; pass --force to overwrite it", o.display());
+        }
+        if !matches!(o.extension().and_then(|e| e.to_str()), Some("json" | "csv")) {
+            bail!("{}: the {what} file must end in .json or .csv", o.display());
+        }
+    }
+    Ok(())
+}
+
+pub fn run(a: &TaskArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Result<ExitCode> {
+    check_output(&a.output, a.force, "trajectory")?;
+    check_output(&a.plan, a.force, "task")?;
+    let mut settings = s.planner.clone();
+    if let Some(t) = a.time_limit {
+        settings.time_limit = t;
+    }
+    let req = PlanRequest {
+        planner: a.planner.unwrap_or(settings.planner),
+        base: None,
+        seed: a.seed,
+        settings,
+    };
+    let end = match &a.end {
+        None => End::Home,
+        Some(v) => end_arg(Some(v))?,
+    };
+    let grasps = load_grasps(s, a.grasps.as_ref(), g)?;
+    let term = termination(g);
+    let whole = Whole {
+        start_q: Some(a.start_q.clone().unwrap_or_else(|| s.home.clone())),
+        end,
+        stages: s.stages.clone(),
+        smooth: !a.no_smooth,
+        task_file: a.plan.clone(),
+        trajectory: Some(a.output.clone().unwrap_or_default()),
+        period: a.period,
+    };
+    run_whole(&whole, s, g, &grasps, req, &term, out)
+}
+
+/// Plans, validates, times (when `w.trajectory` is given: an empty path times without
+/// writing), validates the trajectory, writes, summarizes.
+pub(crate) fn run_whole(
+    w: &Whole,
+    s: &Scene,
+    g: &Global,
+    grasps: &GraspSet,
+    plan: PlanRequest,
+    term: &Termination,
+    out: &mut impl Write,
+) -> Result<ExitCode> {
+    let q_end = match &w.end {
+        End::Stay => None,
+        End::Home => Some(s.home.clone()),
+        End::At(q) => Some(q.clone()),
+    };
+    let req = TaskRequest {
+        plan,
+        q_start: w.start_q.clone(),
+        stages: w.stages.clone(),
+        end: w.end.clone(),
+        settings: TaskSettings {
+            smooth: w.smooth,
+            ..TaskSettings::default()
+        },
+    };
+    let t = plan_task(s, grasps, &req, term)?;
+    let report = t.status.is_solved().then(|| {
+        validate_task(
+            s,
+            grasps,
+            &t,
+            w.start_q.as_deref(),
+            q_end.as_deref(),
+            &ValidationOptions::from(&req.plan.settings),
+        )
+    });
+    let mut valid = report.as_ref().is_none_or(|r| r.is_valid());
+    let timed = match (&w.trajectory, t.status.is_solved() && valid) {
+        (Some(path), true) => {
+            let mut settings = s.limits.clone();
+            if let Some(p) = w.period {
+                settings.period = p;
+            }
+            let traj = time_task(s, &t, &settings)?;
+            let r = validate_trajectory(s, &traj, &t.base, w.start_q.as_deref());
+            valid &= r.is_valid();
+            Some((traj, r, path.clone()))
+        }
+        _ => None,
+    };
+    // Nothing is written unless everything validated.
+    if valid {
+        if let Some(o) = &w.task_file
+            && t.status.is_solved()
+        {
+            t.save(o, &s.object.tree.joint_names())?;
+        }
+        if let Some((traj, _, path)) = &timed
+            && !path.as_os_str().is_empty()
+        {
+            traj.save(path)?;
+        }
+    }
+    let lengths = t.segment_lengths();
+    let stage_name = |k: usize| t.stages.get(k).map_or("", |s| s.name.as_str());
+    if g.format == Format::Json {
+        let segs: Vec<_> = t
+            .segments
+            .iter()
+            .zip(&lengths)
+            .map(|(sg, l)| {
+                serde_json::json!({
+                    "stage": stage_name(sg.stage), "kind": sg.kind,
+                    "waypoints": sg.q.len(), "length": l,
+                })
+            })
+            .collect();
+        let v = serde_json::json!({
+            "scene": s.name,
+            "planner": req.plan.planner.name(),
+            "status": t.status.name().replace('_', " "),
+            "reason": t.status.reason(),
+            "seconds": t.seconds,
+            "stages": t.stages.iter().map(|s| &s.name).collect::<Vec<_>>(),
+            "segments": segs,
+            "smoothing": t.smoothing,
+            "valid": report.as_ref().map(|r| r.is_valid()),
+            "failures": report.as_ref().map(|r| &r.failures),
+            "task_file": w.task_file,
+            "trajectory": timed.as_ref().map(|(tr, r, path)| serde_json::json!({
+                "file": (!path.as_os_str().is_empty()).then_some(path),
+                "duration": tr.duration(), "samples": tr.samples.len(),
+                "valid": r.is_valid(), "failures": r.failures,
+            })),
+        });
+        writeln!(out, "{}", serde_json::to_string_pretty(&v)?)?;
+    } else {
+        if t.status.is_solved() {
+            writeln!(
+                out,
+                "task on {}: {} stages solved in {:.1} ms with the {} planner",
+                s.name,
+                t.stages.len(),
+                t.seconds * 1e3,
+                req.plan.planner
+            )?;
+        } else {
+            writeln!(
+                out,
+                "task on {}: {}: {}",
+                s.name,
+                t.status.name().replace('_', " "),
+                t.status.reason()
+            )?;
+        }
+        for (sg, l) in t.segments.iter().zip(&lengths) {
+            let kind = serde_json::to_value(sg.kind)?;
+            writeln!(
+                out,
+                "  {:<14} {:<8} {:>4} waypoints, {:.2} rad",
+                stage_name(sg.stage),
+                kind.as_str().unwrap_or(""),
+                sg.q.len(),
+                l
+            )?;
+        }
+        for r in t.smoothing.iter().flatten() {
+            writeln!(
+                out,
+                "  smoothing: grasp switches {} -> {}, caging path {:.2} -> {:.2} rad",
+                r.switches_before, r.switches_after, r.length_before, r.length_after
+            )?;
+        }
+        if let Some(r) = &report {
+            if r.is_valid() {
+                writeln!(
+                    out,
+                    "validated: every segment joined, in limits and collision-free (items where the task put them); every caging plan valid"
+                )?;
+            } else {
+                writeln!(out, "INVALID TASK (a planner bug; please report it): {r}")?;
+            }
+        }
+        if let Some((traj, r, _)) = &timed {
+            writeln!(
+                out,
+                "trajectory: {:.2} s, {} samples every {} ms{}",
+                traj.duration(),
+                traj.samples.len(),
+                traj.period * 1e3,
+                if r.is_valid() {
+                    "; every sample within the position, velocity and acceleration limits and collision-free".to_string()
+                } else {
+                    format!("; INVALID: {r}")
+                }
+            )?;
+        }
+        if !g.quiet && valid {
+            for p in [&w.task_file, &timed.as_ref().map(|x| x.2.clone())]
+                .into_iter()
+                .flatten()
+                .filter(|p| !p.as_os_str().is_empty())
+            {
+                if t.status.is_solved() {
+                    eprintln!("wrote {}", p.display());
+                }
+            }
+        }
+    }
+    Ok(if t.status.is_solved() && valid {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}

@@ -1,0 +1,174 @@
+//! Straight Cartesian lines of the hand: onto and off a caging grasp or an item's grip,
+//! each configuration solved near the one before and checked.
+//!
+//! Entry points (crate-internal): [`back_off`] (the first of a list of directions along
+//! which the hand backs off a pose), [`back_off_directions`], [`release`] (backing off a
+//! caging step, or a nearby grasp of it when the step itself cannot).
+
+use super::Step;
+use super::search::{Search, dist};
+use super::task::TaskSettings;
+use crate::collision::Contacts;
+use crate::grasp::GraspSet;
+use crate::math::{Pose, Real, pose_from_xyz_rpy};
+
+/// Directions (in the tip frame) the hand backs off a grasp along, in the order tried: out
+/// along the approach axis first, then the 25 other directions of the cube's faces, edges
+/// and corners, the ones leaning out of the palm first (a hand whose fingers wrap the
+/// handle may slide off its end, or lift off it; an arm near a joint limit may need to).
+/// `first` (tip frame), when given, is tried before all of them.
+pub(crate) fn back_off_directions(first: Option<[Real; 3]>) -> Vec<[Real; 3]> {
+    let mut dirs: Vec<[Real; 3]> = Vec::new();
+    for x in [-1.0, 0.0, 1.0] {
+        for y in [-1.0, 0.0, 1.0] {
+            for z in [-1.0, 0.0, 1.0] {
+                let n: Real = ((x * x + y * y + z * z) as Real).sqrt();
+                if n > 0.0 {
+                    dirs.push([x / n, y / n, z / n]);
+                }
+            }
+        }
+    }
+    // Most negative z (out of the palm) first; ties in a fixed order.
+    dirs.sort_by(|a, b| a[2].partial_cmp(&b[2]).unwrap_or(std::cmp::Ordering::Equal));
+    if let Some(f) = first {
+        dirs.insert(0, f);
+    }
+    dirs
+}
+
+/// The straight back-off from the hand at `tip` (the arm at `q_grasp`): the first of
+/// `dirs` along which [`straight_line`] works (contacts `allow` ignored on the way, none at
+/// the far end), or the reason the first direction failed. Grasp first.
+pub(crate) fn back_off(
+    s: &mut Search<'_>,
+    q_grasp: &[Real],
+    rho: &[Real],
+    tip: &Pose,
+    settings: &TaskSettings,
+    allow: Contacts,
+    dirs: &[[Real; 3]],
+) -> std::result::Result<Vec<Vec<Real>>, String> {
+    let mut first_reason = None;
+    let before = std::mem::replace(&mut s.allow, allow);
+    for &dir in dirs {
+        match straight_line(s, q_grasp, rho, tip, dir, settings) {
+            Ok(line) => {
+                s.allow = before;
+                return Ok(line);
+            }
+            Err(why) => {
+                first_reason.get_or_insert(why);
+            }
+        }
+    }
+    s.allow = before;
+    Err(format!(
+        "{} (along the first direction; no other of {} directions works either)",
+        first_reason.unwrap_or_default(),
+        dirs.len()
+    ))
+}
+
+/// The arm configurations along the straight line from the tip at `tip` (the arm at
+/// `q_grasp`) moved by `settings.approach` along `dir` (tip frame), each solved near the one
+/// before and checked: within the joint step, collision-free along the edge. Grasp first.
+fn straight_line(
+    s: &mut Search<'_>,
+    q_grasp: &[Real],
+    rho: &[Real],
+    tip: &Pose,
+    dir: [Real; 3],
+    settings: &TaskSettings,
+) -> std::result::Result<Vec<Vec<Real>>, String> {
+    let distance = settings.approach;
+    let n = (distance / settings.approach_step).ceil() as usize;
+    let mut out = vec![q_grasp.to_vec()];
+    let mut q = vec![0.0; s.dof];
+    for k in 1..=n {
+        let d = distance * k as Real / n as Real;
+        let target = tip * pose_from_xyz_rpy([dir[0] * d, dir[1] * d, dir[2] * d], [0.0; 3]);
+        let prev = out.last().expect("nonempty").clone();
+        if !s.ik_near(&target, rho, &prev, &mut q) {
+            return Err(format!(
+                "no collision-free IK solution {:.3} m back from the grasp",
+                d
+            ));
+        }
+        if dist(&prev, &q) > settings.approach_joint_step {
+            return Err(format!(
+                "the arm would jump {:.3} rad between {:.3} and {:.3} m back from the grasp",
+                dist(&prev, &q),
+                d - distance / n as Real,
+                d
+            ));
+        }
+        if !s.edge_free(&prev, rho, &q, rho) {
+            return Err(format!(
+                "the hand collides backing off between {:.3} and {:.3} m",
+                d - distance / n as Real,
+                d
+            ));
+        }
+        out.push(q.clone());
+    }
+    // The far end starts or ends a free motion: the hand must be clear of everything there.
+    let end = out.last().expect("nonempty").clone();
+    let allow = std::mem::replace(&mut s.allow, Contacts::All);
+    let clear = s.config_free(&end, rho);
+    s.allow = allow;
+    if !clear {
+        return Err(format!(
+            "{distance:.3} m back from the grasp the hand still touches something"
+        ));
+    }
+    Ok(out)
+}
+
+/// The straight back-off from a caging step (grasp first): from the step itself, or, when
+/// no direction works there (an arm at a joint limit), from another grasp of `pool` at the
+/// same object configuration that the arm reaches within the bounds — a regrasp step, which
+/// the caller adds to the caging plan.
+pub(crate) fn release(
+    s: &mut Search<'_>,
+    grasps: &GraspSet,
+    step: &Step,
+    pool: &[usize],
+    (eps1, eps2): (Real, Real),
+    settings: &TaskSettings,
+) -> std::result::Result<(Option<Step>, Vec<Vec<Real>>), String> {
+    let task = s.task(&step.rho);
+    let hand = task * grasps.grasps[step.grasp];
+    let dirs = back_off_directions(None);
+    let on = Contacts::HandOnHandle;
+    let why = match back_off(s, &step.q, &step.rho, &hand, settings, on, &dirs) {
+        Ok(line) => return Ok((None, line)),
+        Err(why) => why,
+    };
+    let mut others: Vec<(Real, usize)> = pool
+        .iter()
+        .filter(|&&g| g != step.grasp)
+        .map(|&g| (s.hand_distance(&hand, &(task * grasps.grasps[g])), g))
+        .filter(|(d, _)| *d < eps1)
+        .collect();
+    others.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal));
+    let mut q = vec![0.0; s.dof];
+    for (_, g) in others {
+        let target = task * grasps.grasps[g];
+        if !s.ik_near(&target, &step.rho, &step.q, &mut q)
+            || dist(&q, &step.q) >= eps2
+            || !s.edge_free(&step.q, &step.rho, &q, &step.rho)
+        {
+            continue;
+        }
+        if let Ok(line) = back_off(s, &q, &step.rho, &target, settings, on, &dirs) {
+            let regrasp = Step {
+                rho: step.rho.clone(),
+                q: q.clone(),
+                grasp: g,
+            };
+            return Ok((Some(regrasp), line));
+        }
+    }
+    Err(format!("{why}; no nearby grasp frees the hand either"))
+}

@@ -1,0 +1,448 @@
+//! The independent re-check of a whole task, and where its items are along it.
+//!
+//! Entry points: [`validate_task`] (every segment against the world of its moment: the
+//! items where the task has put them, the held one in the hand); crate-internal
+//! [`ItemTrack`] (the items' states followed along a task's segments or a trajectory's
+//! samples, the worlds that go with them), shared with the trajectory validator.
+
+use super::search::fmt_rho;
+use super::stage::{StageKind, check_stages};
+use super::task::{SegmentKind, TaskPlan};
+use super::validate::{Failure, FailureKind, Report, ValidationOptions, validate};
+use crate::collision::Contacts;
+use crate::grasp::GraspSet;
+use crate::item::ItemState;
+use crate::math::{Pose, Real};
+use crate::model::KinData;
+use crate::problem::Problem;
+
+/// How far the tip may be from an item's grip when it picks the item up (m, rad).
+const GRIP_TOLERANCE: (Real, Real) = (1e-4, 1e-3);
+
+/// The items' states along a task, from the arm's configurations alone: an item is picked
+/// up where it rests (the tip must be at its grip there) and rests where the tip leaves it.
+pub(crate) struct ItemTrack<'a> {
+    problem: &'a Problem,
+    base: Pose,
+    pub states: Vec<ItemState>,
+    pub held: Option<usize>,
+    worlds: Vec<(Vec<ItemState>, Problem)>,
+    data: KinData,
+}
+
+impl<'a> ItemTrack<'a> {
+    pub fn new(problem: &'a Problem, base: Pose) -> Self {
+        ItemTrack {
+            problem,
+            base,
+            states: problem
+                .items
+                .iter()
+                .map(|i| ItemState::Resting(i.pose))
+                .collect(),
+            held: None,
+            worlds: Vec::new(),
+            data: problem.robot.data(),
+        }
+    }
+
+    /// The tip's world pose at `q`.
+    pub fn tip(&mut self, q: &[Real]) -> Pose {
+        self.problem
+            .robot
+            .forward_kinematics(q, &self.base, &mut self.data)
+    }
+
+    /// The hand holds `held` from here on, the arm at `q`: picks an item up (the tip at its
+    /// grip) or leaves one resting where it is. The reason when it cannot.
+    pub fn hold(&mut self, held: Option<usize>, q: &[Real]) -> Result<(), String> {
+        if held == self.held {
+            return Ok(());
+        }
+        let tip = self.tip(q);
+        if let Some(i) = self.held {
+            let item = &self.problem.items[i];
+            self.states[i] = ItemState::Resting(item.pose_in_hand(&tip));
+            self.held = None;
+        }
+        if let Some(i) = held {
+            let Some(item) = self.problem.items.get(i) else {
+                return Err(format!("item {i} does not exist"));
+            };
+            let ItemState::Resting(at) = self.states[i] else {
+                return Err(format!("`{}` is already in the hand", item.name));
+            };
+            let want = item.tip_at(&at);
+            let (dp, da) = pose_error(&tip, &want);
+            if dp > GRIP_TOLERANCE.0 || da > GRIP_TOLERANCE.1 {
+                return Err(format!(
+                    "the hand picks `{}` up {dp:.5} m / {da:.5} rad away from its grip",
+                    item.name
+                ));
+            }
+            self.states[i] = ItemState::Held;
+            self.held = Some(i);
+        }
+        Ok(())
+    }
+
+    /// The world as the items are now.
+    pub fn world(&mut self) -> Result<&Problem, String> {
+        if self.problem.items.is_empty() {
+            return Ok(self.problem);
+        }
+        let at = match self.worlds.iter().position(|(s, _)| *s == self.states) {
+            Some(k) => k,
+            None => {
+                let w = self
+                    .problem
+                    .with_items(&self.states)
+                    .map_err(|e| e.to_string())?;
+                self.worlds.push((self.states.clone(), w));
+                self.worlds.len() - 1
+            }
+        };
+        Ok(&self.worlds[at].1)
+    }
+}
+
+/// Distance and angle between two poses.
+pub(crate) fn pose_error(a: &Pose, b: &Pose) -> (Real, Real) {
+    let d = a.inverse() * b;
+    (d.translation.vector.norm(), d.rotation.angle())
+}
+
+/// Re-checks a task, independently of the planners: its stages against the problem; every
+/// segment starting where the one before ended, belonging to the stages in order; each
+/// caging plan with [`validate`] in the world of its moment, starting where the object is
+/// and reaching its stage's target, equal to its caging segment; every other segment
+/// keeping the object still, every waypoint within the joint limits and collision-free and
+/// every edge collision-free at `opts.edge_resolution` against the items where they are
+/// (the held one moving with the hand, checked against everything); an item picked up at
+/// its grip and put at its `carry` target; the first configuration `q_start` and the last
+/// `q_end` when given.
+pub fn validate_task(
+    problem: &Problem,
+    grasps: &GraspSet,
+    task: &TaskPlan,
+    q_start: Option<&[Real]>,
+    q_end: Option<&[Real]>,
+    opts: &ValidationOptions,
+) -> Report {
+    let mut failures = Vec::new();
+    let mut fail = |step: usize, kind: FailureKind, detail: String| {
+        failures.push(Failure { step, kind, detail })
+    };
+    if let Err(e) = check_stages(problem, &task.stages) {
+        fail(0, FailureKind::Shape, format!("the stages: {e}"));
+    }
+    let base = task.base;
+    let tree = &problem.robot.tree;
+    let mut track = ItemTrack::new(problem, base);
+    let mut rho_now = problem.start.clone();
+    let mut caging_index = 0usize;
+    let mut stage_now = 0usize;
+    let mut index = 0usize;
+    let mut prev_end: Option<(Vec<Real>, Vec<Real>)> = None;
+    for (k, seg) in task.segments.iter().enumerate() {
+        let what = format!("segment {k} ({:?}, stage {})", seg.kind, seg.stage);
+        if seg.q.is_empty() || seg.q.len() != seg.rho.len() || seg.q.len() != seg.grasp.len() {
+            fail(
+                index,
+                FailureKind::Shape,
+                format!("{what}: empty or ragged"),
+            );
+            continue;
+        }
+        if seg.stage < stage_now || seg.stage >= task.stages.len().max(1) {
+            fail(
+                index,
+                FailureKind::Shape,
+                format!("{what}: stages out of order"),
+            );
+        }
+        stage_now = seg.stage;
+        let stage = task.stages.get(seg.stage).map(|s| &s.kind);
+        if let Some((q, rho)) = &prev_end
+            && (seg.q[0] != *q || seg.rho[0] != *rho)
+        {
+            fail(
+                index,
+                FailureKind::JointJump,
+                format!("{what} does not start where the segment before ended"),
+            );
+        }
+        if seg.rho[0] != rho_now {
+            fail(
+                index,
+                FailureKind::Shape,
+                format!(
+                    "{what} starts with the object at {}, where it is {}",
+                    fmt_rho(&seg.rho[0]),
+                    fmt_rho(&rho_now)
+                ),
+            );
+        }
+        // Which item the hand holds, and which it reaches or leaves.
+        if let Some(i) = seg.item {
+            let expected = match stage {
+                Some(StageKind::Carry { item, .. }) => {
+                    problem.items.iter().position(|it| &it.name == item)
+                }
+                Some(StageKind::Release) => track.held,
+                Some(StageKind::Move { .. }) => track.held,
+                _ => None,
+            };
+            if expected != Some(i) {
+                fail(
+                    index,
+                    FailureKind::Shape,
+                    format!("{what}: item {i} does not belong to this stage"),
+                );
+            }
+        }
+        if let Err(why) = track.hold(seg.held(), &seg.q[0]) {
+            fail(index, FailureKind::Shape, format!("{what}: {why}"));
+        }
+        let world = match track.world() {
+            Ok(w) => w,
+            Err(why) => {
+                fail(index, FailureKind::Shape, format!("{what}: {why}"));
+                break;
+            }
+        };
+        if seg.kind == SegmentKind::Caging {
+            let Some(plan) = task.caging.get(caging_index) else {
+                fail(
+                    index,
+                    FailureKind::Shape,
+                    format!("{what} has no caging plan"),
+                );
+                break;
+            };
+            caging_index += 1;
+            let same = seg.q.len() == plan.steps.len()
+                && seg.q.iter().zip(&plan.steps).all(|(q, s)| *q == s.q)
+                && seg.rho.iter().zip(&plan.steps).all(|(r, s)| *r == s.rho);
+            if !same {
+                fail(
+                    index,
+                    FailureKind::Shape,
+                    format!("{what} is not its caging plan"),
+                );
+            }
+            let target = stage.and_then(|s| s.caging_target());
+            match target {
+                None => fail(
+                    index,
+                    FailureKind::Shape,
+                    format!("{what}: a caging segment in a stage that does not cage"),
+                ),
+                Some(to) => match world.with_task(rho_now.clone(), to.to_vec()) {
+                    Err(e) => fail(index, FailureKind::Shape, format!("{what}: {e}")),
+                    Ok(p) => {
+                        for mut f in validate(&p, grasps, plan, opts).failures {
+                            f.step += index;
+                            f.detail = format!("{what}: {}", f.detail);
+                            failures_push(&mut fail, f);
+                        }
+                        rho_now = to.to_vec();
+                    }
+                },
+            }
+        } else {
+            let item_obstacle = match seg.kind {
+                SegmentKind::Pick | SegmentKind::Release => {
+                    seg.item.and_then(|i| world.item_obstacle(i))
+                }
+                _ => None,
+            };
+            let allow = seg.kind.contacts(item_obstacle);
+            check_free_segment(world, &base, seg, allow, opts, index, &what, &mut fail);
+        }
+        // A carry ends with the item at its target.
+        if seg.kind == SegmentKind::Place
+            && let (Some(StageKind::Carry { to, .. }), Some(i)) = (stage, seg.item)
+            && task
+                .segments
+                .get(k + 1)
+                .is_none_or(|n| n.stage != seg.stage)
+        {
+            let tip = track.tip(seg.q.last().expect("nonempty"));
+            let at = problem.items[i].pose_in_hand(&tip);
+            let (dp, da) = pose_error(&at, to);
+            if dp > GRIP_TOLERANCE.0 || da > GRIP_TOLERANCE.1 {
+                fail(
+                    index + seg.q.len() - 1,
+                    FailureKind::GoalMismatch,
+                    format!(
+                        "{what}: `{}` ends {dp:.5} m / {da:.5} rad from its target",
+                        problem.items[i].name
+                    ),
+                );
+            }
+        }
+        index += seg.q.len();
+        prev_end = Some((
+            seg.q.last().expect("nonempty").clone(),
+            seg.rho.last().expect("nonempty").clone(),
+        ));
+    }
+    if task.status.is_solved() {
+        let stages_seen: std::collections::BTreeSet<usize> =
+            task.segments.iter().map(|s| s.stage).collect();
+        if stages_seen.len() != task.stages.len() {
+            fail(
+                index,
+                FailureKind::Shape,
+                format!(
+                    "segments cover {} of the {} stages",
+                    stages_seen.len(),
+                    task.stages.len()
+                ),
+            );
+        }
+        if caging_index != task.caging.len() {
+            fail(
+                index,
+                FailureKind::Shape,
+                format!(
+                    "{} caging plans for {} caging segments",
+                    task.caging.len(),
+                    caging_index
+                ),
+            );
+        }
+    }
+    let _ = tree;
+    let first = task.segments.first().and_then(|s| s.q.first());
+    let last = task.segments.last().and_then(|s| s.q.last());
+    if let Some(q) = q_start
+        && first.is_some_and(|f| f.as_slice() != q)
+    {
+        fail(
+            0,
+            FailureKind::StartMismatch,
+            "the task does not start at the start configuration".into(),
+        );
+    }
+    if let Some(q) = q_end
+        && last.is_some_and(|l| l.as_slice() != q)
+    {
+        fail(
+            index,
+            FailureKind::GoalMismatch,
+            "the task does not end at the end configuration".into(),
+        );
+    }
+    Report { failures }
+}
+
+fn failures_push(fail: &mut impl FnMut(usize, FailureKind, String), f: Failure) {
+    fail(f.step, f.kind, f.detail);
+}
+
+/// A segment off the handle: the object still, every waypoint in the limits and
+/// collision-free, every edge collision-free at the resolution.
+#[allow(clippy::too_many_arguments)]
+fn check_free_segment(
+    world: &Problem,
+    base: &Pose,
+    seg: &super::Segment,
+    allow: Contacts,
+    opts: &ValidationOptions,
+    index: usize,
+    what: &str,
+    fail: &mut impl FnMut(usize, FailureKind, String),
+) {
+    let tree = &world.robot.tree;
+    let mut cd = world.world.data();
+    for (i, (q, rho)) in seg.q.iter().zip(&seg.rho).enumerate() {
+        if !tree.within_limits(q) {
+            fail(
+                index + i,
+                FailureKind::JointLimits,
+                format!("{what}, waypoint {i}"),
+            );
+        }
+        if world.world.in_collision_with(base, q, rho, &mut cd, allow) {
+            fail(
+                index + i,
+                FailureKind::Collision,
+                format!(
+                    "{what}, waypoint {i}: {}",
+                    first_pair(world, base, q, rho, allow)
+                ),
+            );
+        }
+        if i == 0 {
+            continue;
+        }
+        let a = &seg.q[i - 1];
+        if seg.rho[i - 1] != *rho {
+            fail(
+                index + i,
+                FailureKind::Shape,
+                format!("{what}: the object moves"),
+            );
+        }
+        let span = a
+            .iter()
+            .zip(q)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, Real::max);
+        let n = (span / opts.edge_resolution).ceil() as usize;
+        let mut p = vec![0.0; a.len()];
+        for m in 1..n {
+            let t = m as Real / n as Real;
+            for (v, (x, y)) in p.iter_mut().zip(a.iter().zip(q)) {
+                *v = x + t * (y - x);
+            }
+            if world.world.in_collision_with(base, &p, rho, &mut cd, allow) {
+                fail(
+                    index + i,
+                    FailureKind::EdgeCollision,
+                    format!(
+                        "{what}, between waypoints {} and {i} at rho = {}: {}",
+                        i - 1,
+                        fmt_rho(rho),
+                        first_pair(world, base, &p, rho, allow)
+                    ),
+                );
+                break;
+            }
+        }
+    }
+}
+
+/// The first colliding pair that `allow` does not permit, for messages.
+pub(crate) fn first_pair(
+    world: &Problem,
+    base: &Pose,
+    q: &[Real],
+    rho: &[Real],
+    allow: Contacts,
+) -> String {
+    let mut cd = world.world.data();
+    let r = world.world.report(base, q, rho, &mut cd);
+    let handle = &world.object.tree.links[world.object.handle].name;
+    let hand: Vec<&str> = world
+        .robot
+        .hand
+        .iter()
+        .map(|&l| world.robot.tree.links[l].name.as_str())
+        .collect();
+    let item = match allow {
+        Contacts::HandOnObstacle(e) => world.world.obstacles.get(e).map(|o| o.name.as_str()),
+        _ => None,
+    };
+    r.contacts
+        .iter()
+        .find(|c| {
+            let hand_on = hand.contains(&c.a.as_str());
+            !((allow == Contacts::HandOnHandle && hand_on && &c.b == handle)
+                || (hand_on && item == Some(c.b.as_str())))
+        })
+        .map(|c| format!("`{}` touches `{}`", c.a, c.b))
+        .unwrap_or_default()
+}
