@@ -139,6 +139,7 @@ pub fn run(a: &PlanArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Result<
             task_file: a.output.clone(),
             trajectory: a.trajectory.clone(),
             period: a.period,
+            picture: None,
         };
         return crate::task::run_whole(&whole, s, g, &grasps, req, &term, out);
     }

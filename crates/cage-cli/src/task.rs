@@ -12,6 +12,7 @@ use cage_core::planning::{
     End, PlanRequest, PlannerKind, Stage, TaskRequest, TaskSettings, Termination,
     ValidationOptions, plan_task, time_task, validate_task, validate_trajectory,
 };
+use cage_core::render::{View, task_picture, write_image};
 use cage_core::scene::Scene;
 use clap::Args;
 
@@ -55,6 +56,12 @@ pub struct TaskArgs {
     /// Do not smooth the caging plans.
     #[arg(long)]
     no_smooth: bool,
+    /// Draw the task, one panel per stage (.svg or .png).
+    #[arg(long)]
+    picture: Option<PathBuf>,
+    /// The pictures' view: front, side or top.
+    #[arg(long, default_value = "top", requires = "picture")]
+    view: String,
 }
 
 impl TaskArgs {
@@ -73,6 +80,8 @@ pub(crate) struct Whole {
     pub task_file: Option<PathBuf>,
     pub trajectory: Option<PathBuf>,
     pub period: Option<f64>,
+    /// Draw the task (one panel per stage) in this view.
+    pub picture: Option<(PathBuf, View)>,
 }
 
 /// `--end`: `home`, `stay` or a configuration (absent: stay).
@@ -116,6 +125,18 @@ fn check_output(p: &Option<PathBuf>, force: bool, what: &str) -> Result<()> {
 pub fn run(a: &TaskArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Result<ExitCode> {
     check_output(&a.output, a.force, "trajectory")?;
     check_output(&a.plan, a.force, "task")?;
+    let view = match View::parse_list(&a.view)?.as_slice() {
+        [v] => *v,
+        _ => bail!("--view {}: one of front, side, top", a.view),
+    };
+    if let Some(p) = &a.picture {
+        if p.exists() && !a.force {
+            bail!("{} exists; pass --force to overwrite it", p.display());
+        }
+        if !matches!(p.extension().and_then(|e| e.to_str()), Some("svg" | "png")) {
+            bail!("{}: the picture must end in .svg or .png", p.display());
+        }
+    }
     let mut settings = s.planner.clone();
     if let Some(t) = a.time_limit {
         settings.time_limit = t;
@@ -126,8 +147,10 @@ pub fn run(a: &TaskArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Result<
         seed: a.seed,
         settings,
     };
+    // A scene with stages says where the task ends; without, the task goes home.
     let end = match &a.end {
-        None => End::Home,
+        None if s.stages.is_empty() => End::Home,
+        None => End::Stay,
         Some(v) => end_arg(Some(v))?,
     };
     let grasps = load_grasps(s, a.grasps.as_ref(), g)?;
@@ -140,6 +163,7 @@ pub fn run(a: &TaskArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Result<
         task_file: a.plan.clone(),
         trajectory: Some(a.output.clone().unwrap_or_default()),
         period: a.period,
+        picture: a.picture.clone().map(|p| (p, view)),
     };
     run_whole(&whole, s, g, &grasps, req, &term, out)
 }
@@ -207,6 +231,12 @@ pub(crate) fn run_whole(
         {
             traj.save(path)?;
         }
+        if let Some((path, view)) = &w.picture
+            && t.status.is_solved()
+        {
+            let svg = task_picture(s, &t, *view, 3)?;
+            write_image(&svg, path)?;
+        }
     }
     let lengths = t.segment_lengths();
     let stage_name = |k: usize| t.stages.get(k).map_or("", |s| s.name.as_str());
@@ -260,11 +290,12 @@ pub(crate) fn run_whole(
                 t.status.reason()
             )?;
         }
+        let width = t.stages.iter().map(|s| s.name.chars().count()).max().unwrap_or(0);
         for (sg, l) in t.segments.iter().zip(&lengths) {
             let kind = serde_json::to_value(sg.kind)?;
             writeln!(
                 out,
-                "  {:<14} {:<8} {:>4} waypoints, {:.2} rad",
+                "  {:<width$}  {:<8} {:>4} waypoints, {:.2} rad",
                 stage_name(sg.stage),
                 kind.as_str().unwrap_or(""),
                 sg.q.len(),
@@ -303,7 +334,11 @@ pub(crate) fn run_whole(
             )?;
         }
         if !g.quiet && valid {
-            for p in [&w.task_file, &timed.as_ref().map(|x| x.2.clone())]
+            for p in [
+                &w.task_file,
+                &timed.as_ref().map(|x| x.2.clone()),
+                &w.picture.as_ref().map(|x| x.0.clone()),
+            ]
                 .into_iter()
                 .flatten()
                 .filter(|p| !p.as_os_str().is_empty())

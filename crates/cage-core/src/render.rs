@@ -1,7 +1,8 @@
 //! Orthographic pictures of a scene's collision geometry.
 //!
 //! Entry points: [`scene_picture`] (a problem at (q, rho), optionally with the hand alone at
-//! a grasp), [`grasp_picture`] (a grasp set around the handle), [`render_svg`] /
+//! a grasp), [`grasp_picture`] (a grasp set around the handle), [`task_picture`] (a whole
+//! task, one panel per stage), [`render_panels`] (panels in a grid), [`render_svg`] /
 //! [`render_svg_with`] (SVG text from layers and markers), [`write_image`] (`.svg`, or
 //! `.png` rasterized by resvg; written atomically), [`View`], [`Layer`]. Each shape is
 //! projected to the view plane and drawn as the convex outline of its projection, far to
@@ -195,13 +196,43 @@ pub fn render_svg_with(
     title: &str,
     focus: Option<(nalgebra::Point3<Real>, Real)>,
 ) -> String {
+    let panels: Vec<Panel<'_, '_>> = views
+        .iter()
+        .map(|&view| Panel {
+            layers,
+            view,
+            caption: view.name().to_string(),
+        })
+        .collect();
+    render_panels(&panels, markers, title, focus, panels.len())
+}
+
+/// One panel of [`render_panels`]: layers seen in a view, with a caption.
+pub struct Panel<'p, 'a> {
+    pub layers: &'p [Layer<'a>],
+    pub view: View,
+    pub caption: String,
+}
+
+/// Panels in a grid of `columns`, with a common scale (fitting every panel, or the
+/// `focus`: centre and half size in m), the markers drawn in every panel.
+pub fn render_panels(
+    panels: &[Panel<'_, '_>],
+    markers: &[Marker],
+    title: &str,
+    focus: Option<(nalgebra::Point3<Real>, Real)>,
+    columns: usize,
+) -> String {
     const PANEL: Real = 520.0;
     const PAD: Real = 30.0;
-    // Project every layer in every view.
+    let columns = columns.clamp(1, panels.len().max(1));
+    let rows = panels.len().div_ceil(columns).max(1);
+    // Project every panel's layers in its view.
     let mut projected: Vec<Vec<(Real, Vec<[Real; 2]>)>> = Vec::new();
     let mut extent: Real = 1e-3;
     let mut boxes = Vec::new();
-    for &v in views {
+    for panel in panels {
+        let (v, layers) = (panel.view, panel.layers);
         let (right, up, toward) = v.axes();
         let mut polys = Vec::new();
         let (mut lo, mut hi) = ([Real::INFINITY; 2], [Real::NEG_INFINITY; 2]);
@@ -232,8 +263,8 @@ pub fn render_svg_with(
         projected.push(polys);
     }
     let scale = (PANEL - 2.0 * PAD) / extent;
-    let width = PANEL * views.len() as Real;
-    let height = PANEL + 30.0;
+    let width = PANEL * columns as Real;
+    let height = (PANEL + 30.0) * rows as Real;
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -245,18 +276,21 @@ pub fn render_svg_with(
         r##"<text x="10" y="20" font-size="15" fill="#222">{}</text>"##,
         xml_escape(title)
     );
-    for (i, (v, polys)) in views.iter().zip(&projected).enumerate() {
+    for (i, (panel, polys)) in panels.iter().zip(&projected).enumerate() {
+        let (v, layers) = (&panel.view, panel.layers);
         let (lo, hi) = boxes[i];
-        let ox = i as Real * PANEL;
+        let ox = (i % columns) as Real * PANEL;
+        let oy = (i / columns) as Real * (PANEL + 30.0);
         let cx = (lo[0] + hi[0]) / 2.0;
         let cy = (lo[1] + hi[1]) / 2.0;
         let tx = |x: Real| ox + PANEL / 2.0 + (x - cx) * scale;
-        let ty = |y: Real| 30.0 + PANEL / 2.0 - (y - cy) * scale;
+        let ty = |y: Real| oy + 30.0 + PANEL / 2.0 - (y - cy) * scale;
         // Everything drawn in a panel is clipped to it (a focused view cuts large objects).
         let _ = writeln!(
             s,
-            r##"<clipPath id="panel{i}"><rect x="{}" y="30" width="{}" height="{}"/></clipPath><g clip-path="url(#panel{i})">"##,
+            r##"<clipPath id="panel{i}"><rect x="{}" y="{}" width="{}" height="{}"/></clipPath><g clip-path="url(#panel{i})">"##,
             ox + 2.0,
+            oy + 30.0,
             PANEL - 4.0,
             PANEL - 4.0
         );
@@ -264,8 +298,8 @@ pub fn render_svg_with(
             s,
             r##"<text x="{}" y="{}" font-size="13" fill="#555">{}</text>"##,
             ox + 10.0,
-            48.0,
-            v.name()
+            oy + 48.0,
+            xml_escape(&panel.caption)
         );
         let mut order: Vec<usize> = (0..polys.len()).collect();
         order.sort_by(|&a, &b| polys[a].0.total_cmp(&polys[b].0));
@@ -309,8 +343,9 @@ pub fn render_svg_with(
         s.push_str("</g>\n");
         let _ = writeln!(
             s,
-            r##"<rect x="{}" y="30" width="{}" height="{}" fill="none" stroke="#ddd"/>"##,
+            r##"<rect x="{}" y="{}" width="{}" height="{}" fill="none" stroke="#ddd"/>"##,
             ox + 2.0,
+            oy + 30.0,
             PANEL - 4.0,
             PANEL - 4.0
         );
@@ -319,7 +354,7 @@ pub fn render_svg_with(
             .into_iter()
             .find(|b| b * scale < PANEL / 3.0)
             .unwrap_or(0.01);
-        let (bx, by) = (ox + 15.0, PANEL + 15.0);
+        let (bx, by) = (ox + 15.0, oy + PANEL + 15.0);
         let _ = writeln!(
             s,
             r##"<line x1="{bx}" y1="{by}" x2="{}" y2="{by}" stroke="#222" stroke-width="2"/>"##,
@@ -525,6 +560,68 @@ pub fn scene_picture(
         round(rho)
     );
     Ok(render_svg(&layers, &opts.views, &title))
+}
+
+/// A picture of a whole task, one panel per stage: everything where the stage leaves it
+/// (the arm, the object, the items; a held item in the hand), seen in `view`, in a grid of
+/// `columns`.
+pub fn task_picture(
+    problem: &crate::problem::Problem,
+    task: &crate::planning::TaskPlan,
+    view: View,
+    columns: usize,
+) -> Result<String> {
+    let frames = task.stage_frames(problem);
+    let worlds: Vec<crate::problem::Problem> = frames
+        .iter()
+        .map(|f| {
+            if problem.items.is_empty() {
+                Ok(problem.clone())
+            } else {
+                problem.with_items(&f.items)
+            }
+        })
+        .collect::<Result<_>>()?;
+    let datas: Vec<crate::collision::CollisionData> = frames
+        .iter()
+        .zip(&worlds)
+        .map(|(f, w)| {
+            let mut d = w.world.data();
+            w.world.place(&task.base, &f.q, &f.rho, &mut d);
+            d
+        })
+        .collect();
+    // Items stand out (they are obstacles while they rest).
+    let is_item = |owner: &str| problem.items.iter().any(|i| i.name == owner);
+    let layers: Vec<Vec<Layer<'_>>> = worlds
+        .iter()
+        .zip(&datas)
+        .map(|(w, d)| {
+            let mut l = scene_layers(&w.world, d, None);
+            for layer in &mut l {
+                if layer.shape.group == Group::Environment && is_item(&layer.shape.owner) {
+                    (layer.fill, layer.stroke, layer.opacity) = ("#c0392b", "#7b241c", 0.9);
+                }
+            }
+            l
+        })
+        .collect();
+    let panels: Vec<Panel<'_, '_>> = frames
+        .iter()
+        .zip(&layers)
+        .enumerate()
+        .map(|(n, (f, l))| Panel {
+            layers: l,
+            view,
+            caption: format!(
+                "{}. {}",
+                n + 1,
+                task.stages.get(f.stage).map_or("", |s| s.name.as_str())
+            ),
+        })
+        .collect();
+    let title = format!("{} — the task, stage by stage ({})", problem.name, view.name());
+    Ok(render_panels(&panels, &[], &title, None, columns))
 }
 
 /// A picture of a grasp set around the handle at `rho` (the paper's Figs. 1 and 3): the object

@@ -56,7 +56,8 @@ pub struct TaskSettings {
     pub approach_joint_step: Real,
     /// [true] Smooth the caging plans (fewer grasp switches, see [`smooth`]).
     pub smooth: bool,
-    /// [8] IK solutions tried for an item's grip, nearest the arm first.
+    /// [256] IK solutions kept for an item's grip at the pick and at the place (nearest
+    /// the arm first); pairs of them are ranked by their joint distance.
     pub grip_solutions: usize,
     /// The free motions.
     pub motion: MotionSettings,
@@ -69,7 +70,7 @@ impl Default for TaskSettings {
             approach_step: 0.005,
             approach_joint_step: 0.2,
             smooth: true,
-            grip_solutions: 8,
+            grip_solutions: 256,
             motion: MotionSettings::default(),
         }
     }
@@ -93,7 +94,7 @@ impl TaskSettings {
             "grip_solutions",
             self.grip_solutions as Real,
             1.0,
-            1000.0,
+            1e5,
         )?;
         self.motion.validate()
     }
@@ -382,6 +383,9 @@ fn check_items_at_rest(problem: &Problem) -> Result<()> {
 
 type Outcome = std::result::Result<(), PlanStatus>;
 
+/// How many (pick, place) configuration pairs a `carry` tries the free motions for.
+pub const CARRY_PAIRS: usize = 3;
+
 fn no(reason: String) -> Outcome {
     Err(PlanStatus::NoSolution { reason })
 }
@@ -573,7 +577,6 @@ impl Run<'_> {
             }
         }
         out.sort_by(|a, b| dist(a, near).total_cmp(&dist(b, near)));
-        out.truncate(self.req.settings.grip_solutions);
         Ok(out)
     }
 
@@ -600,7 +603,12 @@ impl Run<'_> {
         Ok(Ok(()))
     }
 
-    /// A `carry` stage: pick item `i` up, lift it, carry it, put it at `to`.
+    /// A `carry` stage: pick item `i` up, lift it, carry it, put it at `to`. The arm's
+    /// configurations at the pick and at the place are chosen together: of the IK
+    /// solutions for each, the pairs nearest each other in joint space first (a carry
+    /// that changes the arm's branch is a long, narrow free motion), each with its straight
+    /// lines checked; the first [`CARRY_PAIRS`] pairs whose lines work are tried for the
+    /// free motions.
     fn carry(&mut self, k: usize, i: usize, to: &Pose) -> Result<Outcome> {
         let item = self.problem.items[i].clone();
         let ItemState::Resting(at) = self.states[i] else {
@@ -610,99 +618,127 @@ impl Run<'_> {
         let preq = self.plan_request(k);
         let local = Termination::new(None, None);
         let q0 = self.q_now();
-        // The pick: the grip reached by a straight approach (the fingers may touch the item).
         let resting = self.world()?;
-        let e = resting
-            .item_obstacle(i)
-            .expect("a resting item is an obstacle");
-        let grip = item.tip_at(&at);
-        let on_item = Contacts::HandOnObstacle(e);
-        let dirs = back_off_directions(None);
-        let mut pick = None;
-        let mut why = String::from("no IK solution reaches the grip collision-free");
-        {
-            let mut s = Search::new(&resting, self.grasps, &preq, &local)?;
-            for q in self.solutions(&resting, k, &grip, &q0, on_item)? {
-                match back_off(&mut s, &q, &self.rho, &grip, &settings, on_item, &dirs) {
-                    Ok(line) => {
-                        pick = Some(line);
-                        break;
-                    }
-                    Err(w) => why = w,
-                }
-            }
-        }
-        let Some(mut pick) = pick else {
-            return Ok(no(format!("approach onto `{}`: {why}", item.name)));
-        };
-        pick.reverse();
-        // In the hand: lifted off (straight up first), placed by a straight line.
+        let e = resting.item_obstacle(i).expect("a resting item is an obstacle");
         self.states[i] = ItemState::Held;
-        let holding = self.world()?;
-        let q_pick = pick.last().expect("nonempty").clone();
-        let up = grip.rotation.inverse() * nalgebra::Vector3::z();
-        let lift = {
-            let mut s = Search::new(&holding, self.grasps, &preq, &local)?;
-            let dirs = back_off_directions(Some([up.x, up.y, up.z]));
-            match back_off(
-                &mut s,
-                &q_pick,
-                &self.rho,
-                &grip,
-                &settings,
-                Contacts::All,
-                &dirs,
-            ) {
-                Ok(line) => line,
-                Err(w) => return Ok(no(format!("lifting `{}`: {w}", item.name))),
-            }
-        };
+        let holding = self.world();
+        self.states[i] = ItemState::Resting(at);
+        let holding = holding?;
+        let grip = item.tip_at(&at);
         let place_tip = item.tip_at(to);
-        let q_lifted = lift.last().expect("nonempty").clone();
-        let mut place = None;
-        let mut why = String::from("no collision-free IK solution holds it there");
-        {
-            let mut s = Search::new(&holding, self.grasps, &preq, &local)?;
-            let sols = self.solutions(&holding, k, &place_tip, &q_lifted, Contacts::All)?;
-            for q in sols {
-                match back_off(
-                    &mut s,
-                    &q,
-                    &self.rho,
-                    &place_tip,
-                    &settings,
-                    Contacts::All,
-                    &dirs,
-                ) {
-                    Ok(line) => {
-                        place = Some(line);
-                        break;
-                    }
-                    Err(w) => why = w,
-                }
+        // The fingers may touch the item on the straight line onto it.
+        let on_item = Contacts::HandOnObstacle(e);
+        let mut picks = self.solutions(&resting, k, &grip, &q0, on_item)?;
+        let mut places = self.solutions(&holding, k, &place_tip, &q0, Contacts::All)?;
+        picks.truncate(self.req.settings.grip_solutions);
+        places.truncate(self.req.settings.grip_solutions);
+        if picks.is_empty() {
+            return Ok(no(format!(
+                "no IK solution reaches `{}`'s grip collision-free",
+                item.name
+            )));
+        }
+        if places.is_empty() {
+            return Ok(no(format!(
+                "no collision-free IK solution holds `{}` at its target",
+                item.name
+            )));
+        }
+        let mut pairs: Vec<(Real, usize, usize)> = Vec::new();
+        for (a, p) in picks.iter().enumerate() {
+            for (b, q) in places.iter().enumerate() {
+                pairs.push((dist(p, q) + 0.25 * dist(&q0, p), a, b));
             }
         }
-        let Some(mut place) = place else {
-            return Ok(no(format!("putting `{}` at its target: {why}", item.name)));
-        };
-        place.reverse();
-        if let Err(e) = self.free_motion(&resting, k, &q0, &pick[0], "to the item")? {
-            return Ok(Err(e));
-        }
+        pairs.sort_by(|x, y| x.0.total_cmp(&y.0).then((x.1, x.2).cmp(&(y.1, y.2))));
+        let dirs = back_off_directions(None);
+        let up = grip.rotation.inverse() * nalgebra::Vector3::z();
+        let lift_dirs = back_off_directions(Some([up.x, up.y, up.z]));
+        type Line = Option<std::result::Result<Vec<Vec<Real>>, String>>;
+        let mut pick_lines: Vec<Line> = vec![None; picks.len()];
+        let mut lift_lines: Vec<Line> = vec![None; picks.len()];
+        let mut place_lines: Vec<Line> = vec![None; places.len()];
+        let mut s_rest = Search::new(&resting, self.grasps, &preq, &local)?;
+        let mut s_hold = Search::new(&holding, self.grasps, &preq, &local)?;
         let rho = self.rho.clone();
-        self.segments
-            .push(Segment::free(SegmentKind::Pick, k, Some(i), pick, &rho));
-        self.held = Some(i);
-        self.segments
-            .push(Segment::free(SegmentKind::Lift, k, Some(i), lift, &rho));
-        let what = format!("carrying `{}`", item.name);
-        if let Err(e) = self.free_motion(&holding, k, &q_lifted, &place[0], &what)? {
-            return Ok(Err(e));
+        let mut why = String::new();
+        let mut tried = 0;
+        for (_, a, b) in pairs {
+            let pick = pick_lines[a].get_or_insert_with(|| {
+                back_off(&mut s_rest, &picks[a], &rho, &grip, &settings, on_item, &dirs)
+                    .map_err(|w| format!("approach onto `{}`: {w}", item.name))
+            });
+            let pick = match pick {
+                Ok(l) => l.clone(),
+                Err(w) => {
+                    why = w.clone();
+                    continue;
+                }
+            };
+            let lift = lift_lines[a].get_or_insert_with(|| {
+                back_off(&mut s_hold, &picks[a], &rho, &grip, &settings, Contacts::All, &lift_dirs)
+                    .map_err(|w| format!("lifting `{}`: {w}", item.name))
+            });
+            let lift = match lift {
+                Ok(l) => l.clone(),
+                Err(w) => {
+                    why = w.clone();
+                    continue;
+                }
+            };
+            let place = place_lines[b].get_or_insert_with(|| {
+                back_off(&mut s_hold, &places[b], &rho, &place_tip, &settings, Contacts::All, &dirs)
+                    .map_err(|w| format!("putting `{}` at its target: {w}", item.name))
+            });
+            let mut place = match place {
+                Ok(l) => l.clone(),
+                Err(w) => {
+                    why = w.clone();
+                    continue;
+                }
+            };
+            if tried == CARRY_PAIRS {
+                break;
+            }
+            tried += 1;
+            let mut pick = pick;
+            pick.reverse();
+            place.reverse();
+            let mark = (self.segments.len(), self.motions);
+            let q_lifted = lift.last().expect("nonempty").clone();
+            let to_item = self.free_motion(&resting, k, &q0, &pick[0], "to the item")?;
+            match to_item {
+                Err(PlanStatus::NoSolution { reason }) => {
+                    why = reason;
+                    self.segments.truncate(mark.0);
+                    continue;
+                }
+                Err(other) => return Ok(Err(other)),
+                Ok(()) => {}
+            }
+            self.segments
+                .push(Segment::free(SegmentKind::Pick, k, Some(i), pick, &rho));
+            self.held = Some(i);
+            self.segments
+                .push(Segment::free(SegmentKind::Lift, k, Some(i), lift, &rho));
+            let what = format!("carrying `{}`", item.name);
+            match self.free_motion(&holding, k, &q_lifted, &place[0], &what)? {
+                Err(PlanStatus::NoSolution { reason }) => {
+                    why = reason;
+                    self.held = None;
+                    self.segments.truncate(mark.0);
+                    continue;
+                }
+                Err(other) => return Ok(Err(other)),
+                Ok(()) => {}
+            }
+            self.q = Some(place.last().expect("nonempty").clone());
+            self.segments
+                .push(Segment::free(SegmentKind::Place, k, Some(i), place, &rho));
+            self.states[i] = ItemState::Held;
+            return Ok(Ok(()));
         }
-        self.q = Some(place.last().expect("nonempty").clone());
-        self.segments
-            .push(Segment::free(SegmentKind::Place, k, Some(i), place, &rho));
-        Ok(Ok(()))
+        Ok(no(why))
     }
 
     /// A `release` stage: the item rests where the hand holds it; the hand backs off.

@@ -446,3 +446,43 @@ pub(crate) fn first_pair(
         .map(|c| format!("`{}` touches `{}`", c.a, c.b))
         .unwrap_or_default()
 }
+
+/// Where everything is at one moment of a task.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TaskFrame {
+    /// The stage that just ended.
+    pub stage: usize,
+    pub q: Vec<Real>,
+    pub rho: Vec<Real>,
+    /// Every item's state (see [`Problem::with_items`]).
+    pub items: Vec<ItemState>,
+}
+
+impl TaskPlan {
+    /// The state at the end of every stage, in order (the task's pictures, one frame per
+    /// stage), the items followed from the arm's configurations as the validator does.
+    pub fn stage_frames(&self, problem: &Problem) -> Vec<TaskFrame> {
+        let mut track = ItemTrack::new(problem, self.base);
+        let mut out: Vec<TaskFrame> = Vec::new();
+        for (k, seg) in self.segments.iter().enumerate() {
+            let (Some(q0), Some(q), Some(rho)) = (seg.q.first(), seg.q.last(), seg.rho.last())
+            else {
+                continue;
+            };
+            let _ = track.hold(seg.held(), q0);
+            let last_of_stage = self
+                .segments
+                .get(k + 1)
+                .is_none_or(|n| n.stage != seg.stage);
+            if last_of_stage {
+                out.push(TaskFrame {
+                    stage: seg.stage,
+                    q: q.clone(),
+                    rho: rho.clone(),
+                    items: track.states.clone(),
+                });
+            }
+        }
+        out
+    }
+}
