@@ -290,7 +290,12 @@ pub(crate) fn run_whole(
                 t.status.reason()
             )?;
         }
-        let width = t.stages.iter().map(|s| s.name.chars().count()).max().unwrap_or(0);
+        let width = t
+            .stages
+            .iter()
+            .map(|s| s.name.chars().count())
+            .max()
+            .unwrap_or(0);
         for (sg, l) in t.segments.iter().zip(&lengths) {
             let kind = serde_json::to_value(sg.kind)?;
             writeln!(
@@ -339,9 +344,9 @@ pub(crate) fn run_whole(
                 &timed.as_ref().map(|x| x.2.clone()),
                 &w.picture.as_ref().map(|x| x.0.clone()),
             ]
-                .into_iter()
-                .flatten()
-                .filter(|p| !p.as_os_str().is_empty())
+            .into_iter()
+            .flatten()
+            .filter(|p| !p.as_os_str().is_empty())
             {
                 if t.status.is_solved() {
                     eprintln!("wrote {}", p.display());

@@ -620,7 +620,11 @@ pub fn task_picture(
             ),
         })
         .collect();
-    let title = format!("{} — the task, stage by stage ({})", problem.name, view.name());
+    let title = format!(
+        "{} — the task, stage by stage ({})",
+        problem.name,
+        view.name()
+    );
     Ok(render_panels(&panels, &[], &title, None, columns))
 }
 

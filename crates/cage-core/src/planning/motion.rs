@@ -196,6 +196,11 @@ fn extend(tree: &mut Tree, target: &[Real], step: Real, check: &mut Checker<'_>)
 /// other tree towards it) and random shortcutting. Bad input (wrong lengths, values outside
 /// the limits, bad settings) is an error; a start or goal in collision, or no path within
 /// the iterations or the termination, is a [`MotionFailure`] saying so.
+///
+/// Edges are checked at the settings' resolution while searching; the path found is then
+/// checked at a quarter of it, and where an edge fails there (a corner of the hand clipping
+/// a thin panel between two checks: a timed trajectory sampled elsewhere along the edge
+/// would find it), the motion is planned again at the finer resolution.
 #[allow(clippy::too_many_arguments)]
 pub fn plan_motion(
     problem: &Problem,
@@ -208,6 +213,39 @@ pub fn plan_motion(
     term: &Termination,
 ) -> Result<std::result::Result<Motion, MotionFailure>> {
     settings.validate()?;
+    let m = plan_motion_at(problem, base, rho, from, to, settings, rng, term)?;
+    let Ok(found) = &m else {
+        return Ok(m);
+    };
+    let fine = settings.edge_resolution / 4.0;
+    let mut check = Checker {
+        problem,
+        base,
+        rho,
+        res: fine,
+        scratch: problem.edge_scratch(),
+    };
+    if found.path.windows(2).all(|w| check.edge(&w[0], &w[1])) {
+        return Ok(m);
+    }
+    let finer = MotionSettings {
+        edge_resolution: fine,
+        ..settings.clone()
+    };
+    plan_motion_at(problem, base, rho, from, to, &finer, rng, term)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn plan_motion_at(
+    problem: &Problem,
+    base: &Pose,
+    rho: &[Real],
+    from: &[Real],
+    to: &[Real],
+    settings: &MotionSettings,
+    rng: &mut Pcg64Mcg,
+    term: &Termination,
+) -> Result<std::result::Result<Motion, MotionFailure>> {
     let tree = &problem.robot.tree;
     tree.check_q(from, "motion start")?;
     tree.check_q(to, "motion goal")?;

@@ -89,13 +89,7 @@ impl TaskSettings {
             1e-3,
             3.2,
         )?;
-        check_range(
-            f,
-            "grip_solutions",
-            self.grip_solutions as Real,
-            1.0,
-            1e5,
-        )?;
+        check_range(f, "grip_solutions", self.grip_solutions as Real, 1.0, 1e5)?;
         self.motion.validate()
     }
 }
@@ -619,7 +613,9 @@ impl Run<'_> {
         let local = Termination::new(None, None);
         let q0 = self.q_now();
         let resting = self.world()?;
-        let e = resting.item_obstacle(i).expect("a resting item is an obstacle");
+        let e = resting
+            .item_obstacle(i)
+            .expect("a resting item is an obstacle");
         self.states[i] = ItemState::Held;
         let holding = self.world();
         self.states[i] = ItemState::Resting(at);
@@ -665,8 +661,16 @@ impl Run<'_> {
         let mut tried = 0;
         for (_, a, b) in pairs {
             let pick = pick_lines[a].get_or_insert_with(|| {
-                back_off(&mut s_rest, &picks[a], &rho, &grip, &settings, on_item, &dirs)
-                    .map_err(|w| format!("approach onto `{}`: {w}", item.name))
+                back_off(
+                    &mut s_rest,
+                    &picks[a],
+                    &rho,
+                    &grip,
+                    &settings,
+                    on_item,
+                    &dirs,
+                )
+                .map_err(|w| format!("approach onto `{}`: {w}", item.name))
             });
             let pick = match pick {
                 Ok(l) => l.clone(),
@@ -676,8 +680,16 @@ impl Run<'_> {
                 }
             };
             let lift = lift_lines[a].get_or_insert_with(|| {
-                back_off(&mut s_hold, &picks[a], &rho, &grip, &settings, Contacts::All, &lift_dirs)
-                    .map_err(|w| format!("lifting `{}`: {w}", item.name))
+                back_off(
+                    &mut s_hold,
+                    &picks[a],
+                    &rho,
+                    &grip,
+                    &settings,
+                    Contacts::All,
+                    &lift_dirs,
+                )
+                .map_err(|w| format!("lifting `{}`: {w}", item.name))
             });
             let lift = match lift {
                 Ok(l) => l.clone(),
@@ -687,8 +699,16 @@ impl Run<'_> {
                 }
             };
             let place = place_lines[b].get_or_insert_with(|| {
-                back_off(&mut s_hold, &places[b], &rho, &place_tip, &settings, Contacts::All, &dirs)
-                    .map_err(|w| format!("putting `{}` at its target: {w}", item.name))
+                back_off(
+                    &mut s_hold,
+                    &places[b],
+                    &rho,
+                    &place_tip,
+                    &settings,
+                    Contacts::All,
+                    &dirs,
+                )
+                .map_err(|w| format!("putting `{}` at its target: {w}", item.name))
             });
             let mut place = match place {
                 Ok(l) => l.clone(),

@@ -166,6 +166,11 @@ impl Trajectory {
     }
 }
 
+/// Whether scratch space made for another world does not fit this one.
+fn cd_len_differs(cd: &crate::collision::CollisionData, world: &Problem) -> bool {
+    cd.robot_poses().len() != world.robot.tree.links.len()
+}
+
 /// Times every segment of a solved task (see the module doc).
 pub fn time_task(
     problem: &Problem,
@@ -184,134 +189,171 @@ pub fn time_task(
     let mut samples: Vec<TrajectorySample> = Vec::new();
     let mut segments = Vec::new();
     let mut t0 = 0.0;
-    for (k, seg) in task.segments.iter().enumerate() {
-        let caging = seg.kind == SegmentKind::Caging;
-        let kdim = if caging { seg.rho[0].len() } else { 0 };
-        let points: Vec<Vec<Real>> = seg
-            .q
-            .iter()
-            .zip(&seg.rho)
-            .map(|(q, r)| {
-                let mut p = q.clone();
-                if caging {
-                    p.extend_from_slice(r);
-                }
-                p
-            })
-            .collect();
-        // Dense waypoints along the straight edges, each keeping its edge's grasp.
-        let mut dense: Vec<Vec<Real>> = vec![points[0].clone()];
-        let mut dense_grasp: Vec<Option<usize>> = vec![seg.grasp[0]];
-        for (w, g) in points.windows(2).zip(seg.grasp.iter().skip(1)) {
-            let span = w[0]
+    let mut track = super::task_check::ItemTrack::new(problem, task.base);
+    let mut cd = problem.world.data();
+    'segments: for (k, seg) in task.segments.iter().enumerate() {
+        // Where the items are along this segment, and the contacts it may make.
+        let _ = track.hold(seg.held(), &seg.q[0]);
+        let world = track
+            .world()
+            .map_err(|message| Error::Invalid {
+                what: "trajectory".into(),
+                message,
+            })?
+            .clone();
+        let item_obstacle = match seg.kind {
+            SegmentKind::Pick | SegmentKind::Release => {
+                seg.item.and_then(|i| world.item_obstacle(i))
+            }
+            _ => None,
+        };
+        let allow = seg.kind.contacts(item_obstacle);
+        if cd_len_differs(&cd, &world) {
+            cd = world.world.data();
+        }
+        // The spline through the densified waypoints can cut a corner of the validated
+        // polyline: where a sample collides, densify further (at most 4 halvings).
+        let mut densify = settings.densify;
+        let mut attempt = 0;
+        let (seg_samples, duration, scale) = loop {
+            let caging = seg.kind == SegmentKind::Caging;
+            let kdim = if caging { seg.rho[0].len() } else { 0 };
+            let points: Vec<Vec<Real>> = seg
+                .q
                 .iter()
-                .zip(&w[1])
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0, Real::max);
-            let m = (span / settings.densify).ceil().max(1.0) as usize;
-            for i in 1..=m {
-                let t = i as Real / m as Real;
-                dense.push(
-                    w[0].iter()
-                        .zip(&w[1])
-                        .map(|(a, b)| a + t * (b - a))
-                        .collect(),
-                );
-                dense_grasp.push(if i == m {
-                    *g
-                } else {
-                    dense_grasp[dense_grasp.len() - 1]
-                });
-            }
-        }
-        let points = dense;
-        let spline = match Spline::new(&points, None) {
-            Ok(s) => s,
-            // A segment that does not move (a free motion from a configuration to itself).
-            Err(_) => continue,
-        };
-        let mut vel = velocity.clone();
-        let mut acc = vec![settings.acceleration; dof];
-        vel.extend(std::iter::repeat_n(settings.object_speed, kdim));
-        acc.extend(std::iter::repeat_n(settings.object_acceleration, kdim));
-        let limits = Limits {
-            velocity: vel.clone(),
-            acceleration: acc.clone(),
-        };
-        let intervals = (settings.intervals_per_waypoint * (points.len() - 1)).max(100);
-        let timing = parameterize(&spline, &limits, intervals)?;
-        let raw = timing.sample(&spline, settings.period / 4.0);
-        // The uniform slow-down that keeps every limit at every sample.
-        let mut scale: Real = 1.0;
-        for smp in &raw {
-            for j in 0..vel.len() {
-                scale = scale
-                    .max(smp.qd[j].abs() / vel[j])
-                    .max((smp.qdd[j].abs() / acc[j]).sqrt());
-            }
-        }
-        let mut scale = if scale > 1.0 {
-            scale * (1.0 + 1e-9)
-        } else {
-            1.0
-        };
-        // Knot index of each path parameter, for the grasp of a caging sample.
-        let knot_of = |s: Real| -> usize {
-            match spline.s.binary_search_by(|x| x.total_cmp(&s)) {
-                Ok(i) => i,
-                Err(i) => i.saturating_sub(1),
-            }
-            .min(points.len() - 1)
-        };
-        let dim = points[0].len();
-        let (mut q, mut dq, mut ddq) = (vec![0.0; dim], vec![0.0; dim], vec![0.0; dim]);
-        // Sample; should a sample still exceed a limit (it falls between the checked
-        // points), slow down by that much more and sample again.
-        let mut seg_samples: Vec<TrajectorySample> = Vec::new();
-        let mut duration = 0.0;
-        for _ in 0..20 {
-            seg_samples.clear();
-            duration = timing.duration() * scale;
-            let n = (duration / settings.period).ceil().max(1.0) as usize;
-            let mut worst: Real = 1.0;
-            for m in 0..=n {
-                let t = (m as Real * settings.period).min(duration);
-                let (s, sd, sdd) = timing.at(t / scale);
-                spline.eval(s, &mut q, &mut dq, &mut ddq);
-                let (sd, sdd) = (sd / scale, sdd / (scale * scale));
-                let qd: Vec<Real> = dq.iter().map(|d| d * sd).collect();
-                let qdd: Vec<Real> = dq
+                .zip(&seg.rho)
+                .map(|(q, r)| {
+                    let mut p = q.clone();
+                    if caging {
+                        p.extend_from_slice(r);
+                    }
+                    p
+                })
+                .collect();
+            // Dense waypoints along the straight edges, each keeping its edge's grasp.
+            let mut dense: Vec<Vec<Real>> = vec![points[0].clone()];
+            let mut dense_grasp: Vec<Option<usize>> = vec![seg.grasp[0]];
+            for (w, g) in points.windows(2).zip(seg.grasp.iter().skip(1)) {
+                let span = w[0]
                     .iter()
-                    .zip(&ddq)
-                    .map(|(d, dd)| dd * sd * sd + d * sdd)
-                    .collect();
-                for j in 0..vel.len() {
-                    worst = worst
-                        .max(qd[j].abs() / vel[j])
-                        .max((qdd[j].abs() / acc[j]).sqrt());
-                }
-                seg_samples.push(TrajectorySample {
-                    t: t0 + t,
-                    q: q[..dof].to_vec(),
-                    qd: qd[..dof].to_vec(),
-                    qdd: qdd[..dof].to_vec(),
-                    rho: if caging {
-                        q[dof..].to_vec()
+                    .zip(&w[1])
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, Real::max);
+                let m = (span / densify).ceil().max(1.0) as usize;
+                for i in 1..=m {
+                    let t = i as Real / m as Real;
+                    dense.push(
+                        w[0].iter()
+                            .zip(&w[1])
+                            .map(|(a, b)| a + t * (b - a))
+                            .collect(),
+                    );
+                    dense_grasp.push(if i == m {
+                        *g
                     } else {
-                        seg.rho[0].clone()
-                    },
-                    segment: k,
-                    stage: seg.stage,
-                    kind: seg.kind,
-                    item: seg.item,
-                    grasp: dense_grasp[knot_of(s)],
-                });
+                        dense_grasp[dense_grasp.len() - 1]
+                    });
+                }
             }
-            if worst <= 1.0 + 1e-9 {
-                break;
+            let points = dense;
+            let spline = match Spline::new(&points, None) {
+                Ok(s) => s,
+                // A segment that does not move (a free motion from a configuration to itself).
+                Err(_) => continue 'segments,
+            };
+            let mut vel = velocity.clone();
+            let mut acc = vec![settings.acceleration; dof];
+            vel.extend(std::iter::repeat_n(settings.object_speed, kdim));
+            acc.extend(std::iter::repeat_n(settings.object_acceleration, kdim));
+            let limits = Limits {
+                velocity: vel.clone(),
+                acceleration: acc.clone(),
+            };
+            let intervals = (settings.intervals_per_waypoint * (points.len() - 1)).max(100);
+            let timing = parameterize(&spline, &limits, intervals)?;
+            let raw = timing.sample(&spline, settings.period / 4.0);
+            // The uniform slow-down that keeps every limit at every sample.
+            let mut scale: Real = 1.0;
+            for smp in &raw {
+                for j in 0..vel.len() {
+                    scale = scale
+                        .max(smp.qd[j].abs() / vel[j])
+                        .max((smp.qdd[j].abs() / acc[j]).sqrt());
+                }
             }
-            scale *= worst * (1.0 + 1e-6);
-        }
+            let mut scale = if scale > 1.0 {
+                scale * (1.0 + 1e-9)
+            } else {
+                1.0
+            };
+            // Knot index of each path parameter, for the grasp of a caging sample.
+            let knot_of = |s: Real| -> usize {
+                match spline.s.binary_search_by(|x| x.total_cmp(&s)) {
+                    Ok(i) => i,
+                    Err(i) => i.saturating_sub(1),
+                }
+                .min(points.len() - 1)
+            };
+            let dim = points[0].len();
+            let (mut q, mut dq, mut ddq) = (vec![0.0; dim], vec![0.0; dim], vec![0.0; dim]);
+            // Sample; should a sample still exceed a limit (it falls between the checked
+            // points), slow down by that much more and sample again.
+            let mut seg_samples: Vec<TrajectorySample> = Vec::new();
+            let mut duration = 0.0;
+            for _ in 0..20 {
+                seg_samples.clear();
+                duration = timing.duration() * scale;
+                let n = (duration / settings.period).ceil().max(1.0) as usize;
+                let mut worst: Real = 1.0;
+                for m in 0..=n {
+                    let t = (m as Real * settings.period).min(duration);
+                    let (s, sd, sdd) = timing.at(t / scale);
+                    spline.eval(s, &mut q, &mut dq, &mut ddq);
+                    let (sd, sdd) = (sd / scale, sdd / (scale * scale));
+                    let qd: Vec<Real> = dq.iter().map(|d| d * sd).collect();
+                    let qdd: Vec<Real> = dq
+                        .iter()
+                        .zip(&ddq)
+                        .map(|(d, dd)| dd * sd * sd + d * sdd)
+                        .collect();
+                    for j in 0..vel.len() {
+                        worst = worst
+                            .max(qd[j].abs() / vel[j])
+                            .max((qdd[j].abs() / acc[j]).sqrt());
+                    }
+                    seg_samples.push(TrajectorySample {
+                        t: t0 + t,
+                        q: q[..dof].to_vec(),
+                        qd: qd[..dof].to_vec(),
+                        qdd: qdd[..dof].to_vec(),
+                        rho: if caging {
+                            q[dof..].to_vec()
+                        } else {
+                            seg.rho[0].clone()
+                        },
+                        segment: k,
+                        stage: seg.stage,
+                        kind: seg.kind,
+                        item: seg.item,
+                        grasp: dense_grasp[knot_of(s)],
+                    });
+                }
+                if worst <= 1.0 + 1e-9 {
+                    break;
+                }
+                scale *= worst * (1.0 + 1e-6);
+            }
+            let hit = seg_samples.iter().any(|x| {
+                world
+                    .world
+                    .in_collision_with(&task.base, &x.q, &x.rho, &mut cd, allow)
+            });
+            if !hit || attempt == 4 {
+                break (seg_samples, duration, scale);
+            }
+            attempt += 1;
+            densify /= 2.0;
+        };
         samples.extend(seg_samples);
         segments.push((t0, duration, scale));
         t0 += duration;
