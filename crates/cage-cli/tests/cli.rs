@@ -608,7 +608,7 @@ fn plan_with_a_start_and_an_end_plans_the_whole_task() {
     );
     let csv = std::fs::read_to_string(&traj).unwrap();
     assert!(
-        csv.starts_with("t,segment,kind,cupboard_hinge,puma_joint1"),
+        csv.starts_with("t,segment,stage,kind,item,cupboard_hinge,puma_joint1"),
         "{}",
         &csv[..80]
     );
@@ -634,4 +634,98 @@ fn plan_with_a_start_and_an_end_plans_the_whole_task() {
             "{err}"
         );
     }
+}
+
+#[test]
+fn task_plans_the_scenes_stages_and_writes_only_when_valid() {
+    let traj = tmp("cup.json");
+    let task = tmp("cup-task.csv");
+    let pic = tmp("cup.svg");
+    let out = cage()
+        .arg("task")
+        .arg(scene("wam-cabinet-cup"))
+        .arg("-o")
+        .arg(&traj)
+        .arg("--plan")
+        .arg(&task)
+        .arg("--picture")
+        .arg(&pic)
+        .args(["--view", "side"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for k in [
+        "5 stages solved",
+        "pick",
+        "lift",
+        "place",
+        "release",
+        "validated",
+        "trajectory:",
+    ] {
+        assert!(text.contains(k), "{k}: {text}");
+    }
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&traj).unwrap()).unwrap();
+    assert_eq!(v["format"], "cage-trajectory");
+    assert_eq!(v["items"][0], "mug");
+    assert_eq!(v["stages"].as_array().unwrap().len(), 5);
+    let csv = std::fs::read_to_string(&task).unwrap();
+    assert!(
+        csv.starts_with("segment,stage,kind,item,right_door_hinge"),
+        "{}",
+        &csv[..60]
+    );
+    assert!(
+        std::fs::read_to_string(&pic)
+            .unwrap()
+            .contains("let go of the mug")
+    );
+    // Never overwritten silently.
+    let out = cage()
+        .arg("task")
+        .arg(scene("wam-cabinet-cup"))
+        .arg("-o")
+        .arg(&traj)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--force"));
+    for p in [&traj, &task, &pic] {
+        std::fs::remove_file(p).ok();
+    }
+    // A bad stage: exit 2 naming it, nothing written.
+    let dir = tmp("stages");
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(scene("wam-cabinet-cup"))
+        .unwrap()
+        .replace("kind = \"release\"", "kind = \"drop\"")
+        .replace(
+            "\"../",
+            &format!(
+                "\"{}/",
+                scene("x").parent().unwrap().parent().unwrap().display()
+            ),
+        );
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, text).unwrap();
+    let out_file = dir.join("traj.json");
+    let out = cage()
+        .arg("task")
+        .arg(&bad)
+        .arg("-o")
+        .arg(&out_file)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("stages[2]") && err.contains("drop"), "{err}");
+    assert!(!out_file.exists());
+    std::fs::remove_dir_all(&dir).ok();
 }

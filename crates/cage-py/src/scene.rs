@@ -289,6 +289,19 @@ impl PyScene {
     }
 
     /// The object's actuated joint names (the order of rho).
+    /// The scene's `[[stages]]` (what `cage.task` plans by default), as dicts:
+    /// `{name, <kind>: {...}}`; empty: one `open`.
+    #[getter]
+    fn stages<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        crate::convert::to_py(py, &self.scene.stages)
+    }
+
+    /// The scene's movable items' names.
+    #[getter]
+    fn items(&self) -> Vec<String> {
+        self.scene.items.iter().map(|i| i.name.clone()).collect()
+    }
+
     #[getter]
     fn object_joint_names(&self) -> Vec<String> {
         self.scene.object.tree.joint_names()
