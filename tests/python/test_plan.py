@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import cage
-from conftest import scene_path
+from conftest import SCENES, scene_path
 
 
 @pytest.fixture(scope="module")
@@ -198,8 +198,9 @@ def test_whole_task_from_the_robots_configuration(manus):
     caging = t["segments"][2]
     assert caging["q"].shape[1] == 6 and (caging["grasp"] >= 0).all()
     assert (t["segments"][1]["grasp"] == -1).all()
-    sm = t["smoothing"]
+    (sm,) = t["smoothing"]
     assert sm["switches_after"] <= sm["switches_before"]
+    assert t["stages"] == ["open"]
     # Joined: each segment starts where the one before ended.
     for a, b in zip(t["segments"], t["segments"][1:]):
         np.testing.assert_array_equal(a["q"][-1], b["q"][0])
@@ -214,3 +215,36 @@ def test_whole_task_from_the_robots_configuration(manus):
         cage.task(s, np.zeros(3), g)
     with pytest.raises(cage.InvalidValueError, match="home"):
         cage.task(s, s.home, g, end="there")
+
+
+def test_fig8_stages_from_the_scene_and_from_dicts():
+    s = cage.Scene.load(scene_path("wam-cabinet-cup"))
+    g = cage.GraspSet.load(s, SCENES / "wam-cabinet-cup.grasps.json")
+    assert s.items == ["mug"]
+    assert [next(k for k in st if k != "name") for st in s.stages] == [
+        "open", "carry", "release", "close", "move"]
+    t = cage.task(s, grasps=g, period=0.004)
+    assert t["status"] == "solved" and t["valid"], (t["reason"], t["failures"])
+    assert t["stages"] == [st["name"] for st in s.stages]
+    kinds = [seg["kind"] for seg in t["segments"]]
+    for k in ["pick", "lift", "place", "release"]:
+        assert kinds.count(k) == 1, kinds
+    held = [seg["item"] for seg in t["segments"] if seg["kind"] in ("lift", "place")]
+    assert held == [0, 0]
+    timed = t["trajectory"]
+    assert timed["valid"], timed["failures"]
+    assert np.all(np.diff(timed["stage"]) >= 0) and timed["stage"][-1] == len(s.stages) - 1
+    np.testing.assert_allclose(timed["q"][-1], s.home, atol=1e-9)
+    # The same stages as dicts (scene keys): open and close only.
+    t = cage.task(s, grasps=g, stages=[{"kind": "open", "to": [1.2]}, {"kind": "close"}])
+    assert t["status"] == "solved" and t["valid"], t["reason"]
+    assert t["stages"] == ["open", "close"]
+    # Bad stages name the stage and the field.
+    with pytest.raises(cage.InvalidValueError, match="leaves the object"):
+        cage.task(s, grasps=g, stages=[{"kind": "close"}])
+    with pytest.raises(cage.UnknownNameError, match="stage kind"):
+        cage.task(s, grasps=g, stages=[{"kind": "fly"}])
+    with pytest.raises(cage.CageError, match="needs `item`"):
+        cage.task(s, grasps=g, stages=[{"kind": "carry", "to": {"xyz": [0.8, -0.4, 1.0]}}])
+    with pytest.raises(cage.InvalidValueError, match="stage dicts"):
+        cage.task(s, grasps=g, stages=[{"kind": "open", "speed": 3}])
