@@ -1,7 +1,8 @@
 //! The whole task's pieces at each scene's nominal base, one thread: smoothing a randomized
 //! plan, one free motion (home to the approach's pre-grasp configuration), and the whole
 //! task from home back to home (or to a configuration free at the goal); the time
-//! parameterization of a 200-waypoint 7-joint path. Run:
+//! parameterization of a 200-waypoint 7-joint path; the paper's Fig. 8 task (every stage)
+//! and its timing. Run:
 //! `cargo bench --bench task`.
 
 use std::hint::black_box;
@@ -80,6 +81,46 @@ fn task(c: &mut Criterion) {
     group.finish();
 }
 
+/// The paper's Fig. 8 (`wam-cabinet-cup`): every stage planned (the whole task), and its
+/// time parameterization.
+fn stages(c: &mut Criterion) {
+    use cage::planning::time_task;
+    let s = cage::scene::Scene::load(common::scene_path("wam-cabinet-cup"), &Default::default())
+        .unwrap();
+    let g = cage::grasp::GraspSet::load(&s, &s.grasp_cache_path().unwrap()).unwrap();
+    let term = Termination::new(None, None);
+    let req = TaskRequest {
+        plan: PlanRequest::new(s.planner.planner, &s.planner),
+        q_start: Some(s.home.clone()),
+        stages: s.stages.clone(),
+        end: End::Stay,
+        settings: TaskSettings::default(),
+    };
+    let t = plan_task(&s, &g, &req, &term).unwrap();
+    assert!(t.status.is_solved(), "{:?}", t.status);
+    let mut group = c.benchmark_group("stages");
+    group
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(8))
+        .warm_up_time(Duration::from_millis(500));
+    group.bench_function("whole/wam-cabinet-cup", |b| {
+        b.iter(|| black_box(plan_task(&s, &g, &req, &term).unwrap()))
+    });
+    // The stages without their caging plans' search: each caging stage's plan alone.
+    for (k, to) in [(0usize, s.goal.clone()), (3, s.start.clone())] {
+        let from = if k == 0 { s.start.clone() } else { s.goal.clone() };
+        let p = s.with_task(from, to).unwrap();
+        let preq = PlanRequest::new(s.planner.planner, &s.planner);
+        group.bench_function(format!("caging/wam-cabinet-cup/stage-{k}"), |b| {
+            b.iter(|| black_box(plan(&p, &g, &preq, &term).unwrap()))
+        });
+    }
+    group.bench_function("timing/wam-cabinet-cup", |b| {
+        b.iter(|| black_box(time_task(&s, &t, &s.limits).unwrap()))
+    });
+    group.finish();
+}
+
 fn timing(c: &mut Criterion) {
     use cage::planning::{Limits, Spline, parameterize};
     use rand::{Rng, SeedableRng};
@@ -109,5 +150,5 @@ fn timing(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, task, timing);
+criterion_group!(benches, task, stages, timing);
 criterion_main!(benches);

@@ -100,6 +100,7 @@ impl<'a> Search<'a> {
             near_limit: Some(eps2),
             sample_radius: req.settings.null_step.max(1e-3),
             sample_tries: 4,
+            numeric_fallback: false,
             ..problem.ik_options.clone()
         };
         let local = Ik::new(problem.robot.clone(), &local_opts)?;
