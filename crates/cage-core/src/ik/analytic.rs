@@ -407,28 +407,45 @@ impl IkSolver for SphericalWristIk {
         sols.clear();
         let mut q_ref = vec![0.0; self.model.dof()];
         let found = if let Some(&f) = self.free.first() {
-            // Free joint at the seed's value first, then further out in both directions.
+            // Free joint at the seed's value first, then further out in both directions. A
+            // direction stops once every solution at a value in it is beyond `near_limit`:
+            // along the self-motion the distance from the seed grows with the free joint's
+            // change (it is at least that change), so values further out cannot come back
+            // within the limit.
             let j = &self.model.tree.active[f];
+            let limit = self.opts.near_limit.map_or(Real::INFINITY, |w| w * w);
             let mut found = false;
             let range = self
                 .opts
                 .near_window
                 .unwrap_or(j.upper - j.lower)
                 .min(j.upper - j.lower);
+            let mut alive = [true, true];
             for k in 0..=(range / self.opts.free_step) as usize {
-                for s in [1.0, -1.0] {
+                for (d, s) in [1.0, -1.0].into_iter().enumerate() {
                     let v = seed_c[f] + s * k as Real * self.opts.free_step;
-                    if v < j.lower || v > j.upper || (k == 0 && s < 0.0) {
+                    if !alive[d] || v < j.lower || v > j.upper || (k == 0 && s < 0.0) {
+                        alive[d] &= k == 0 || (v >= j.lower && v <= j.upper);
                         continue;
                     }
                     q_ref[f] = v;
+                    let before = sols.len();
                     self.solve_at_free(target, &q_ref, ws, &mut |_| true, &mut sols);
+                    if k > 0
+                        && sols.len() > before
+                        && (before..sols.len()).all(|i| dist2(sols.get(i), &seed_c) > limit)
+                    {
+                        alive[d] = false;
+                    }
                 }
                 if !sols.is_empty() && self.best_near(&seed_c, &sols, accept, out) {
                     found = true;
                     break;
                 }
                 sols.clear();
+                if !alive[0] && !alive[1] {
+                    break;
+                }
             }
             found
         } else {
