@@ -108,7 +108,11 @@ fn stages(c: &mut Criterion) {
     });
     // The stages without their caging plans' search: each caging stage's plan alone.
     for (k, to) in [(0usize, s.goal.clone()), (3, s.start.clone())] {
-        let from = if k == 0 { s.start.clone() } else { s.goal.clone() };
+        let from = if k == 0 {
+            s.start.clone()
+        } else {
+            s.goal.clone()
+        };
         let p = s.with_task(from, to).unwrap();
         let preq = PlanRequest::new(s.planner.planner, &s.planner);
         group.bench_function(format!("caging/wam-cabinet-cup/stage-{k}"), |b| {

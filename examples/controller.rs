@@ -56,7 +56,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 return Err(format!("no plan: {}", task.status.reason()).into());
             }
             let traj = time_task(&scene, &task, &scene.limits)?;
-            let p = std::env::temp_dir().join(format!("cage-controller-{}.json", std::process::id()));
+            let p =
+                std::env::temp_dir().join(format!("cage-controller-{}.json", std::process::id()));
             traj.save(&p)?;
             p
         }

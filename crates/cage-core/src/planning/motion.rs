@@ -198,9 +198,10 @@ fn extend(tree: &mut Tree, target: &[Real], step: Real, check: &mut Checker<'_>)
 /// the iterations or the termination, is a [`MotionFailure`] saying so.
 ///
 /// Edges are checked at the settings' resolution while searching; the path found is then
-/// checked at a quarter of it, and where an edge fails there (a corner of the hand clipping
+/// checked at a quarter of it, and an edge that fails there (a corner of the hand clipping
 /// a thin panel between two checks: a timed trajectory sampled elsewhere along the edge
-/// would find it), the motion is planned again at the finer resolution.
+/// would find it) is replaced by a motion between its ends planned at the finer resolution
+/// (the whole motion is planned again at it when that fails).
 #[allow(clippy::too_many_arguments)]
 pub fn plan_motion(
     problem: &Problem,
@@ -232,7 +233,26 @@ pub fn plan_motion(
         edge_resolution: fine,
         ..settings.clone()
     };
-    plan_motion_at(problem, base, rho, from, to, &finer, rng, term)
+    // Repair each edge that fails at the finer resolution by a motion between its ends
+    // planned at that resolution; when one cannot be repaired, plan the whole motion again.
+    let Ok(mut motion) = m else {
+        unreachable!("checked above")
+    };
+    let mut path = vec![motion.path[0].clone()];
+    for w in motion.path.windows(2) {
+        if check.edge(&w[0], &w[1]) {
+            path.push(w[1].clone());
+            continue;
+        }
+        match plan_motion_at(problem, base, rho, &w[0], &w[1], &finer, rng, term)? {
+            Ok(sub) => path.extend(sub.path.into_iter().skip(1)),
+            Err(_) => return plan_motion_at(problem, base, rho, from, to, &finer, rng, term),
+        }
+    }
+    motion.length = path_length(&path);
+    motion.path = path;
+    motion.collision_checks += check.scratch.checks;
+    Ok(Ok(motion))
 }
 
 #[allow(clippy::too_many_arguments)]
