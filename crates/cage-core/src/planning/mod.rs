@@ -35,7 +35,7 @@ pub use search::start_blocked;
 pub use smooth::{SmoothReport, smooth};
 pub use stage::{Stage, StageKind, Target, check_stages};
 pub use task::{End, Segment, SegmentKind, TaskPlan, TaskRequest, TaskSettings, plan_task};
-pub use task_check::{TaskFrame, validate_task};
+pub use task_check::{GRAZE, TaskFrame, validate_task};
 pub use timing::{Limits, Sample, Spline, Timing, parameterize};
 pub use trajectory::{
     Trajectory, TrajectorySample, TrajectorySettings, time_task, validate_trajectory,

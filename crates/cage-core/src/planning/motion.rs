@@ -198,7 +198,7 @@ fn extend(tree: &mut Tree, target: &[Real], step: Real, check: &mut Checker<'_>)
 /// the iterations or the termination, is a [`MotionFailure`] saying so.
 ///
 /// Edges are checked at the settings' resolution while searching; the path found is then
-/// checked at a quarter of it, and an edge that fails there (a corner of the hand clipping
+/// checked at a tenth of it, and an edge that fails there (a corner of the hand clipping
 /// a thin panel between two checks: a timed trajectory sampled elsewhere along the edge
 /// would find it) is replaced by a motion between its ends planned at the finer resolution
 /// (the whole motion is planned again at it when that fails).
@@ -218,7 +218,7 @@ pub fn plan_motion(
     let Ok(found) = &m else {
         return Ok(m);
     };
-    let fine = settings.edge_resolution / 4.0;
+    let fine = settings.edge_resolution / 10.0;
     let mut check = Checker {
         problem,
         base,
@@ -313,6 +313,14 @@ fn plan_motion_at(
                   rng: &mut Pcg64Mcg| {
         let length_found = path_length(&path);
         shortcut(&mut path, settings.shortcut_tries, check, rng);
+        // Shortcut points are interpolated along edges: keep the ends exact (a shortcut
+        // ending at an edge's far end may carry a rounding error of 1e-13).
+        if let Some(first) = path.first_mut() {
+            first.copy_from_slice(from);
+        }
+        if let Some(last) = path.last_mut() {
+            last.copy_from_slice(to);
+        }
         Ok(Ok(Motion {
             length: path_length(&path),
             length_found,

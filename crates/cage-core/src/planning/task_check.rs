@@ -423,6 +423,19 @@ pub(crate) fn first_pair(
     rho: &[Real],
     allow: Contacts,
 ) -> String {
+    deepest_contact(world, base, q, rho, allow)
+        .map(|c| format!("`{}` touches `{}` ({:.2} mm deep)", c.a, c.b, -c.distance * 1e3))
+        .unwrap_or_default()
+}
+
+/// The deepest colliding pair that `allow` does not permit.
+pub(crate) fn deepest_contact(
+    world: &Problem,
+    base: &Pose,
+    q: &[Real],
+    rho: &[Real],
+    allow: Contacts,
+) -> Option<crate::collision::Contact> {
     let mut cd = world.world.data();
     let r = world.world.report(base, q, rho, &mut cd);
     let handle = &world.object.tree.links[world.object.handle].name;
@@ -436,15 +449,35 @@ pub(crate) fn first_pair(
         Contacts::HandOnObstacle(e) => world.world.obstacles.get(e).map(|o| o.name.as_str()),
         _ => None,
     };
-    r.contacts
-        .iter()
-        .find(|c| {
-            let hand_on = hand.contains(&c.a.as_str());
-            !((allow == Contacts::HandOnHandle && hand_on && &c.b == handle)
-                || (hand_on && item == Some(c.b.as_str())))
-        })
-        .map(|c| format!("`{}` touches `{}`", c.a, c.b))
-        .unwrap_or_default()
+    r.contacts.into_iter().find(|c| {
+        let hand_on = hand.contains(&c.a.as_str());
+        !((allow == Contacts::HandOnHandle && hand_on && &c.b == handle)
+            || (hand_on && item == Some(c.b.as_str())))
+    })
+}
+
+/// Penetration (m) below which a trajectory sample's contact is a graze, not a collision:
+/// edges are checked at discrete points (free motions finally at 0.001 rad: a millimetre of
+/// fingertip travel on a one-metre arm), and a surface the path passes tangentially can be
+/// touched between two of them by up to about half that spacing.
+pub const GRAZE: Real = 5e-4;
+
+/// Whether a trajectory sample collides: a contact `allow` does not permit, deeper than
+/// [`GRAZE`]; the pair and depth when it does.
+pub(crate) fn sample_collision(
+    world: &Problem,
+    base: &Pose,
+    q: &[Real],
+    rho: &[Real],
+    cd: &mut crate::collision::CollisionData,
+    allow: Contacts,
+) -> Option<String> {
+    if !world.world.in_collision_with(base, q, rho, cd, allow) {
+        return None;
+    }
+    let c = deepest_contact(world, base, q, rho, allow)?;
+    (-c.distance > GRAZE)
+        .then(|| format!("`{}` touches `{}` ({:.2} mm deep)", c.a, c.b, -c.distance * 1e3))
 }
 
 /// Where everything is at one moment of a task.

@@ -375,8 +375,10 @@ pub fn time_task(
 /// (by at most the period); positions within the joint limits, velocities and accelerations
 /// within theirs (relative tolerance 1e-6); successive positions consistent with the
 /// velocities (no jump larger than the velocity limit allows over the time step); no
-/// collision with the object where it is at that sample (on approach and retreat the hand
-/// may touch the handle); the first sample at `q_start` when given, at rest.
+/// collision with the obstacles, the object and the items where they are at that sample
+/// (on approach and retreat the hand may touch the handle, on the pick and the release the
+/// item; a contact shallower than [`super::GRAZE`], 0.5 mm, is a graze between two edge
+/// checks, not a collision); the first sample at `q_start` when given, at rest.
 pub fn validate_trajectory(
     problem: &Problem,
     traj: &Trajectory,
@@ -456,11 +458,9 @@ pub fn validate_trajectory(
             _ => None,
         };
         let allow = s.kind.contacts(item_obstacle);
-        if world
-            .world
-            .in_collision_with(base, &s.q, &s.rho, &mut cd, allow)
+        if let Some(pair) =
+            super::task_check::sample_collision(world, base, &s.q, &s.rho, &mut cd, allow)
         {
-            let pair = super::task_check::first_pair(world, base, &s.q, &s.rho, allow);
             fail(
                 i,
                 FailureKind::Collision,
