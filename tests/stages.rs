@@ -55,10 +55,10 @@ fn carry_target(s: &Scene) -> cage::Pose {
 }
 
 #[test]
-fn the_fig8_task_plans_validates_and_times_on_two_seeds() {
+fn the_fig8_task_plans_validates_and_times_on_five_seeds() {
     let (s, g) = cup();
     let o = ValidationOptions::from(&s.planner);
-    for seed in [0, 1] {
+    for seed in 0..5 {
         let t = plan(&s, &g, seed);
         let r = validate_task(&s, &g, &t, Some(&s.home), Some(&s.home), &o);
         assert!(r.is_valid(), "seed {seed}: {r}");

@@ -198,7 +198,7 @@ fn extend(tree: &mut Tree, target: &[Real], step: Real, check: &mut Checker<'_>)
 /// the iterations or the termination, is a [`MotionFailure`] saying so.
 ///
 /// Edges are checked at the settings' resolution while searching; the path found is then
-/// checked at a tenth of it, and an edge that fails there (a corner of the hand clipping
+/// checked at a quarter of it, and an edge that fails there (a corner of the hand clipping
 /// a thin panel between two checks: a timed trajectory sampled elsewhere along the edge
 /// would find it) is replaced by a motion between its ends planned at the finer resolution
 /// (the whole motion is planned again at it when that fails).
@@ -218,7 +218,7 @@ pub fn plan_motion(
     let Ok(found) = &m else {
         return Ok(m);
     };
-    let fine = settings.edge_resolution / 10.0;
+    let fine = settings.edge_resolution / 4.0;
     let mut check = Checker {
         problem,
         base,

@@ -117,7 +117,8 @@ pub(crate) fn pose_error(a: &Pose, b: &Pose) -> (Real, Real) {
 /// caging plan with [`validate`] in the world of its moment, starting where the object is
 /// and reaching its stage's target, equal to its caging segment; every other segment
 /// keeping the object still, every waypoint within the joint limits and collision-free and
-/// every edge collision-free at `opts.edge_resolution` against the items where they are
+/// every edge collision-free at `opts.edge_resolution` (contacts shallower than
+/// [`GRAZE`] between waypoints are grazes) against the items where they are
 /// (the held one moving with the hand, checked against everything); an item picked up at
 /// its grip and put at its `carry` target; the first configuration `q_start` and the last
 /// `q_end` when given.
@@ -398,15 +399,16 @@ fn check_free_segment(
             for (v, (x, y)) in p.iter_mut().zip(a.iter().zip(q)) {
                 *v = x + t * (y - x);
             }
-            if world.world.in_collision_with(base, &p, rho, &mut cd, allow) {
+            // Between waypoints, a contact shallower than GRAZE is one the planner's own
+            // (differently placed) edge checks could not see: a graze, not a collision.
+            if let Some(pair) = sample_collision(world, base, &p, rho, &mut cd, allow) {
                 fail(
                     index + i,
                     FailureKind::EdgeCollision,
                     format!(
-                        "{what}, between waypoints {} and {i} at rho = {}: {}",
+                        "{what}, between waypoints {} and {i} at rho = {}: {pair}",
                         i - 1,
                         fmt_rho(rho),
-                        first_pair(world, base, &p, rho, allow)
                     ),
                 );
                 break;
@@ -424,7 +426,14 @@ pub(crate) fn first_pair(
     allow: Contacts,
 ) -> String {
     deepest_contact(world, base, q, rho, allow)
-        .map(|c| format!("`{}` touches `{}` ({:.2} mm deep)", c.a, c.b, -c.distance * 1e3))
+        .map(|c| {
+            format!(
+                "`{}` touches `{}` ({:.2} mm deep)",
+                c.a,
+                c.b,
+                -c.distance * 1e3
+            )
+        })
         .unwrap_or_default()
 }
 
@@ -476,8 +485,14 @@ pub(crate) fn sample_collision(
         return None;
     }
     let c = deepest_contact(world, base, q, rho, allow)?;
-    (-c.distance > GRAZE)
-        .then(|| format!("`{}` touches `{}` ({:.2} mm deep)", c.a, c.b, -c.distance * 1e3))
+    (-c.distance > GRAZE).then(|| {
+        format!(
+            "`{}` touches `{}` ({:.2} mm deep)",
+            c.a,
+            c.b,
+            -c.distance * 1e3
+        )
+    })
 }
 
 /// Where everything is at one moment of a task.
