@@ -249,6 +249,7 @@ pub fn plan_motion(
             Err(_) => return plan_motion_at(problem, base, rho, from, to, &finer, rng, term),
         }
     }
+    tidy(&mut path, from, to);
     motion.length = path_length(&path);
     motion.path = path;
     motion.collision_checks += check.scratch.checks;
@@ -313,14 +314,7 @@ fn plan_motion_at(
                   rng: &mut Pcg64Mcg| {
         let length_found = path_length(&path);
         shortcut(&mut path, settings.shortcut_tries, check, rng);
-        // Shortcut points are interpolated along edges: keep the ends exact (a shortcut
-        // ending at an edge's far end may carry a rounding error of 1e-13).
-        if let Some(first) = path.first_mut() {
-            first.copy_from_slice(from);
-        }
-        if let Some(last) = path.last_mut() {
-            last.copy_from_slice(to);
-        }
+        tidy(&mut path, from, to);
         Ok(Ok(Motion {
             length: path_length(&path),
             length_found,
@@ -389,6 +383,28 @@ fn plan_motion_at(
         settings.max_iterations,
         &check,
     )
+}
+
+/// Waypoints closer than 1e-6 (rad or m) to the one kept before them are dropped (a
+/// shortcut point interpolated next to a waypoint, a tree node next to its root: near-
+/// duplicates make a spline through the path crawl), and the ends are exactly `from` and
+/// `to` (an interpolated copy of an end may carry a rounding error of 1e-13).
+fn tidy(path: &mut Vec<Vec<Real>>, from: &[Real], to: &[Real]) {
+    let mut out: Vec<Vec<Real>> = Vec::with_capacity(path.len());
+    for q in path.drain(..) {
+        if out.last().is_none_or(|p| dist(p, &q) >= 1e-6) {
+            out.push(q);
+        }
+    }
+    if out.len() >= 2 && dist(&out[out.len() - 1], to) < 1e-6 {
+        out.pop();
+    }
+    if out.is_empty() {
+        out.push(from.to_vec());
+    }
+    out[0] = from.to_vec();
+    out.push(to.to_vec());
+    *path = out;
 }
 
 /// Random shortcutting: pick two points on the path (anywhere along its edges) and join

@@ -344,9 +344,10 @@ pub fn time_task(
                 scale *= worst * (1.0 + 1e-6);
             }
             let hit = seg_samples.iter().any(|x| {
-                world
-                    .world
-                    .in_collision_with(&task.base, &x.q, &x.rho, &mut cd, allow)
+                super::task_check::sample_collision(
+                    &world, &task.base, &x.q, &x.rho, &mut cd, allow,
+                )
+                .is_some()
             });
             if !hit || attempt == 4 {
                 break (seg_samples, duration, scale);
