@@ -94,6 +94,12 @@ fn print_check(out: &mut impl Write, r: &CheckReport) -> std::io::Result<()> {
             r.task.object_environment_pairs_checked
         )?,
     }
+    if !r.task.stages.is_empty() {
+        writeln!(out, "stages (cage task): {}", r.task.stages.join(", "))?;
+    }
+    if !r.task.items.is_empty() {
+        writeln!(out, "items: {}", r.task.items.join(", "))?;
+    }
     let c = &r.collision;
     writeln!(
         out,

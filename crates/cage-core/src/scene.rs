@@ -730,6 +730,12 @@ impl Scene {
                 step: self.step,
                 object_environment_pairs_checked: self.world.object_environment_pairs(),
                 collision: self.task_collision().cloned(),
+                stages: self
+                    .stages
+                    .iter()
+                    .map(|st| format!("{} ({})", st.name, st.kind.label()))
+                    .collect(),
+                items: self.items.iter().map(|i| i.name.clone()).collect(),
             },
             collision: CollisionSummary {
                 margin: self.world.margin,
@@ -966,6 +972,9 @@ pub struct TaskSummary {
     pub object_environment_pairs_checked: usize,
     /// Where the object itself runs into an obstacle along the task (none: it moves freely).
     pub collision: Option<TaskCollision>,
+    /// The whole task's stages (`[[stages]]`, names and kinds) and the movable items.
+    pub stages: Vec<String>,
+    pub items: Vec<String>,
 }
 
 #[derive(Debug, Clone, Serialize)]
