@@ -2,8 +2,8 @@
 //! each configuration solved near the one before and checked.
 //!
 //! Entry points (crate-internal): [`back_off`] (the first of a list of directions along
-//! which the hand backs off a pose), [`back_off_directions`], [`release`] (backing off a
-//! caging step, or a nearby grasp of it when the step itself cannot).
+//! which the hand backs off a pose), [`back_off_directions`], [`Releases`] (the ways off a
+//! caging step: the step itself, then nearby grasps of it), [`release`] (the first).
 
 use super::Step;
 use super::search::{Search, dist};
@@ -125,50 +125,99 @@ fn straight_line(
     Ok(out)
 }
 
-/// The straight back-off from a caging step (grasp first): from the step itself, or, when
-/// no direction works there (an arm at a joint limit), from another grasp of `pool` at the
-/// same object configuration that the arm reaches within the bounds — a regrasp step, which
-/// the caller adds to the caging plan.
+/// The straight back-offs from a caging step (grasp first), in order: from the step itself,
+/// then from each other grasp of a pool at the same object configuration that the arm
+/// reaches within the bounds (nearest hand first) — a regrasp step, which the caller adds to
+/// the caging plan. Computed one at a time ([`Releases::next`]), so that a caller who can
+/// use the first pays for the first.
+pub(crate) struct Releases {
+    step: Step,
+    /// (hand distance, grasp) of the other candidates, nearest first; `None` before the
+    /// step itself was tried.
+    others: Option<Vec<(Real, usize)>>,
+    next: usize,
+    /// Why the step itself could not back off.
+    why: String,
+}
+
+impl Releases {
+    pub fn new(step: &Step) -> Self {
+        Releases {
+            step: step.clone(),
+            others: None,
+            next: 0,
+            why: String::new(),
+        }
+    }
+
+    /// The next working back-off, or the reason none (more) works.
+    pub fn next(
+        &mut self,
+        s: &mut Search<'_>,
+        grasps: &GraspSet,
+        pool: &[usize],
+        (eps1, eps2): (Real, Real),
+        settings: &TaskSettings,
+    ) -> std::result::Result<(Option<Step>, Vec<Vec<Real>>), String> {
+        let step = self.step.clone();
+        let task = s.task(&step.rho);
+        let hand = task * grasps.grasps[step.grasp];
+        let dirs = back_off_directions(None);
+        let on = Contacts::HandOnHandle;
+        if self.others.is_none() {
+            let mut others: Vec<(Real, usize)> = pool
+                .iter()
+                .filter(|&&g| g != step.grasp)
+                .map(|&g| (s.hand_distance(&hand, &(task * grasps.grasps[g])), g))
+                .filter(|(d, _)| *d < eps1)
+                .collect();
+            others.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal));
+            self.others = Some(others);
+            match back_off(s, &step.q, &step.rho, &hand, settings, on, &dirs) {
+                Ok(line) => return Ok((None, line)),
+                Err(why) => self.why = why,
+            }
+        }
+        let others = self.others.as_ref().expect("set above");
+        let mut q = vec![0.0; s.dof];
+        while self.next < others.len() {
+            let g = others[self.next].1;
+            self.next += 1;
+            let target = task * grasps.grasps[g];
+            if !s.ik_near(&target, &step.rho, &step.q, &mut q)
+                || dist(&q, &step.q) >= eps2
+                || !s.edge_free(&step.q, &step.rho, &q, &step.rho)
+            {
+                continue;
+            }
+            if let Ok(line) = back_off(s, &q, &step.rho, &target, settings, on, &dirs) {
+                let regrasp = Step {
+                    rho: step.rho.clone(),
+                    q: q.clone(),
+                    grasp: g,
+                };
+                return Ok((Some(regrasp), line));
+            }
+        }
+        Err(format!(
+            "{}; no nearby grasp frees the hand either",
+            if self.why.is_empty() {
+                "the step's own back-off did not lead on"
+            } else {
+                &self.why
+            }
+        ))
+    }
+}
+
+/// The first straight back-off from a caging step (see [`Releases`]).
 pub(crate) fn release(
     s: &mut Search<'_>,
     grasps: &GraspSet,
     step: &Step,
     pool: &[usize],
-    (eps1, eps2): (Real, Real),
+    eps: (Real, Real),
     settings: &TaskSettings,
 ) -> std::result::Result<(Option<Step>, Vec<Vec<Real>>), String> {
-    let task = s.task(&step.rho);
-    let hand = task * grasps.grasps[step.grasp];
-    let dirs = back_off_directions(None);
-    let on = Contacts::HandOnHandle;
-    let why = match back_off(s, &step.q, &step.rho, &hand, settings, on, &dirs) {
-        Ok(line) => return Ok((None, line)),
-        Err(why) => why,
-    };
-    let mut others: Vec<(Real, usize)> = pool
-        .iter()
-        .filter(|&&g| g != step.grasp)
-        .map(|&g| (s.hand_distance(&hand, &(task * grasps.grasps[g])), g))
-        .filter(|(d, _)| *d < eps1)
-        .collect();
-    others.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal));
-    let mut q = vec![0.0; s.dof];
-    for (_, g) in others {
-        let target = task * grasps.grasps[g];
-        if !s.ik_near(&target, &step.rho, &step.q, &mut q)
-            || dist(&q, &step.q) >= eps2
-            || !s.edge_free(&step.q, &step.rho, &q, &step.rho)
-        {
-            continue;
-        }
-        if let Ok(line) = back_off(s, &q, &step.rho, &target, settings, on, &dirs) {
-            let regrasp = Step {
-                rho: step.rho.clone(),
-                q: q.clone(),
-                grasp: g,
-            };
-            return Ok((Some(regrasp), line));
-        }
-    }
-    Err(format!("{why}; no nearby grasp frees the hand either"))
+    Releases::new(step).next(s, grasps, pool, eps, settings)
 }

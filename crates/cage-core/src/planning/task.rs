@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 use super::motion::{MotionSettings, plan_motion};
 use super::search::{Search, dist};
 use super::stage::{Stage, StageKind, Target, check_stages};
-use super::straight::{back_off, back_off_directions, release};
+use super::straight::{Releases, back_off, back_off_directions, release};
 use super::{Plan, PlanRequest, PlanStatus, SmoothReport, Termination, plan, smooth};
 use crate::collision::Contacts;
 use crate::error::{Error, Result, check_range};
@@ -377,6 +377,10 @@ fn check_items_at_rest(problem: &Problem) -> Result<()> {
 
 type Outcome = std::result::Result<(), PlanStatus>;
 
+/// How many ways onto the handle (the plan's first step, then nearby grasps of it) a caging
+/// stage tries the free motion to the pre-grasp pose for.
+pub const APPROACHES: usize = 3;
+
 /// How many (pick, place) configuration pairs a `carry` tries the free motions for.
 pub const CARRY_PAIRS: usize = 3;
 
@@ -477,21 +481,17 @@ impl Run<'_> {
         let settings = &self.req.settings;
         // The straight lines first (they may add a regrasp step to the caging plan), then
         // the free motion.
-        let approach = match &self.q {
+        // The approach: from the plan's first step, or from a nearby grasp of it (a
+        // regrasp step) when the step's back-off or the free motion to its pre-grasp pose
+        // fails — up to APPROACHES ways onto the handle, tried in order below.
+        let all: Vec<usize> = (0..self.grasps.grasps.len()).collect();
+        let mut approaches = Releases::new(&caging.steps[0]);
+        let first_approach = match &self.q {
             None => None,
-            Some(_) => {
-                let all: Vec<usize> = (0..self.grasps.grasps.len()).collect();
-                match release(&mut s, self.grasps, &caging.steps[0], &all, eps, settings) {
-                    Err(why) => return Ok(no(format!("approach: {why}"))),
-                    Ok((regrasp, mut line)) => {
-                        if let Some(step) = regrasp {
-                            caging.steps.insert(0, step);
-                        }
-                        line.reverse();
-                        Some(line)
-                    }
-                }
-            }
+            Some(_) => match approaches.next(&mut s, self.grasps, &all, eps, settings) {
+                Err(why) => return Ok(no(format!("approach: {why}"))),
+                Ok(a) => Some(a),
+            },
         };
         let retreat = if last {
             None
@@ -518,14 +518,37 @@ impl Run<'_> {
                 }
             }
         };
-        drop(s);
-        if let (Some(q0), Some(line)) = (self.q.clone(), approach) {
-            if let Err(e) = self.free_motion(&world, k, &q0, &line[0], "to the pre-grasp pose")? {
-                return Ok(Err(e));
+        if let (Some(q0), Some(mut option)) = (self.q.clone(), first_approach) {
+            let mut tried = 1;
+            loop {
+                let (regrasp, mut line) = option;
+                line.reverse();
+                let mark = self.segments.len();
+                match self.free_motion(&world, k, &q0, &line[0], "to the pre-grasp pose")? {
+                    Ok(()) => {
+                        if let Some(step) = regrasp {
+                            caging.steps.insert(0, step);
+                        }
+                        let seg = Segment::free(SegmentKind::Approach, k, None, line, &self.rho);
+                        self.segments.push(seg);
+                        break;
+                    }
+                    Err(e) => {
+                        self.segments.truncate(mark);
+                        let next = (tried < APPROACHES)
+                            .then(|| approaches.next(&mut s, self.grasps, &all, eps, settings));
+                        match next {
+                            Some(Ok(o)) => {
+                                tried += 1;
+                                option = o;
+                            }
+                            _ => return Ok(Err(e)),
+                        }
+                    }
+                }
             }
-            let seg = Segment::free(SegmentKind::Approach, k, None, line, &self.rho);
-            self.segments.push(seg);
         }
+        drop(s);
         let steps = &caging.steps;
         self.segments.push(Segment {
             kind: SegmentKind::Caging,
