@@ -116,6 +116,14 @@ impl Problem {
         }
     }
 
+    /// Every item where it first rests (the states a task starts from).
+    pub fn initial_item_states(&self) -> Vec<ItemState> {
+        self.items
+            .iter()
+            .map(|i| ItemState::Resting(i.pose))
+            .collect()
+    }
+
     /// The static obstacles (the world's obstacles without the items resting among them).
     pub fn fixed_obstacles(&self) -> &[Obstacle] {
         let n = self.world.obstacles.len() - self.items.len();

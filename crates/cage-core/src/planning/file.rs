@@ -111,12 +111,7 @@ impl Plan {
 
     /// CSV: `step, <object joints>, <arm joints>, grasp`, one row per step.
     pub fn to_csv(&self, object_joints: &[String]) -> String {
-        let mut s = String::from("step");
-        for n in object_joints.iter().chain(&self.joint_names) {
-            s.push(',');
-            s.push_str(n);
-        }
-        s.push_str(",grasp\n");
+        let mut s = csv_header("step", object_joints, &self.joint_names);
         for (i, st) in self.steps.iter().enumerate() {
             s.push_str(&i.to_string());
             for v in st.rho.iter().chain(&st.q) {
@@ -127,4 +122,15 @@ impl Plan {
         }
         s
     }
+}
+
+/// A CSV header: `first`, the object's joints, the arm's joints, `grasp`.
+pub(crate) fn csv_header(first: &str, object_joints: &[String], joint_names: &[String]) -> String {
+    let mut s = String::from(first);
+    for n in object_joints.iter().chain(joint_names) {
+        s.push(',');
+        s.push_str(n);
+    }
+    s.push_str(",grasp\n");
+    s
 }

@@ -285,11 +285,7 @@ pub fn plan_task(
         req,
         term,
         base,
-        states: problem
-            .items
-            .iter()
-            .map(|i| ItemState::Resting(i.pose))
-            .collect(),
+        states: problem.initial_item_states(),
         q: req.q_start.clone(),
         rho: problem.start.clone(),
         held: None,
@@ -865,12 +861,8 @@ impl TaskPlan {
 
     /// CSV: `segment, stage, kind, item, <object joints>, <arm joints>, grasp` per waypoint.
     pub fn to_csv(&self, object_joints: &[String]) -> String {
-        let mut s = String::from("segment,stage,kind,item");
-        for n in object_joints.iter().chain(&self.joint_names) {
-            s.push(',');
-            s.push_str(n);
-        }
-        s.push_str(",grasp\n");
+        let mut s =
+            super::file::csv_header("segment,stage,kind,item", object_joints, &self.joint_names);
         let opt = |v: Option<usize>| v.map(|g| g.to_string()).unwrap_or_default();
         for (k, seg) in self.segments.iter().enumerate() {
             let kind = serde_json::to_value(seg.kind).expect("serializable");

@@ -35,11 +35,7 @@ impl<'a> ItemTrack<'a> {
         ItemTrack {
             problem,
             base,
-            states: problem
-                .items
-                .iter()
-                .map(|i| ItemState::Resting(i.pose))
-                .collect(),
+            states: problem.initial_item_states(),
             held: None,
             worlds: Vec::new(),
             data: problem.robot.data(),
