@@ -309,6 +309,18 @@ pub fn time_task(
                     let t = (m as Real * settings.period).min(duration);
                     let (s, sd, sdd) = timing.at(t / scale);
                     spline.eval(s, &mut q, &mut dq, &mut ddq);
+                    // A waypoint on a joint limit comes back from the spline a rounding
+                    // error (1e-16) outside it: put it back.
+                    for (v, j) in q.iter_mut().zip(&problem.robot.tree.active) {
+                        if j.kind != crate::model::JointKind::Continuous {
+                            let (lo, hi) = (j.lower, j.upper);
+                            if *v < lo && *v > lo - 1e-9 {
+                                *v = lo;
+                            } else if *v > hi && *v < hi + 1e-9 {
+                                *v = hi;
+                            }
+                        }
+                    }
                     let (sd, sdd) = (sd / scale, sdd / (scale * scale));
                     let qd: Vec<Real> = dq.iter().map(|d| d * sd).collect();
                     let qdd: Vec<Real> = dq
