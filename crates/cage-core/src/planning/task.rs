@@ -237,6 +237,14 @@ impl TaskPlan {
     }
 }
 
+/// A straight line computed on first use, kept for the next.
+fn cached(
+    slot: &mut Option<std::result::Result<Vec<Vec<Real>>, String>>,
+    compute: impl FnOnce() -> std::result::Result<Vec<Vec<Real>>, String>,
+) -> std::result::Result<Vec<Vec<Real>>, String> {
+    slot.get_or_insert_with(compute).clone()
+}
+
 /// The seed of stage `k`'s caging plan: the request's for the first, a mix for the rest.
 fn stage_seed(seed: u64, k: usize) -> u64 {
     if k == 0 {
@@ -679,60 +687,52 @@ impl Run<'_> {
         let mut why = String::new();
         let mut tried = 0;
         for (_, a, b) in pairs {
-            let pick = pick_lines[a].get_or_insert_with(|| {
-                back_off(
-                    &mut s_rest,
-                    &picks[a],
-                    &rho,
-                    &grip,
-                    &settings,
-                    on_item,
-                    &dirs,
-                )
-                .map_err(|w| format!("approach onto `{}`: {w}", item.name))
-            });
-            let pick = match pick {
-                Ok(l) => l.clone(),
+            // The three straight lines of this pair, each computed once over all pairs.
+            let lines = (|| -> std::result::Result<_, String> {
+                let pick = cached(&mut pick_lines[a], || {
+                    back_off(
+                        &mut s_rest,
+                        &picks[a],
+                        &rho,
+                        &grip,
+                        &settings,
+                        on_item,
+                        &dirs,
+                    )
+                    .map_err(|w| format!("approach onto `{}`: {w}", item.name))
+                })?;
+                let lift = cached(&mut lift_lines[a], || {
+                    let all = Contacts::All;
+                    back_off(
+                        &mut s_hold,
+                        &picks[a],
+                        &rho,
+                        &grip,
+                        &settings,
+                        all,
+                        &lift_dirs,
+                    )
+                    .map_err(|w| format!("lifting `{}`: {w}", item.name))
+                })?;
+                let place = cached(&mut place_lines[b], || {
+                    let all = Contacts::All;
+                    back_off(
+                        &mut s_hold,
+                        &places[b],
+                        &rho,
+                        &place_tip,
+                        &settings,
+                        all,
+                        &dirs,
+                    )
+                    .map_err(|w| format!("putting `{}` at its target: {w}", item.name))
+                })?;
+                Ok((pick, lift, place))
+            })();
+            let (pick, lift, mut place) = match lines {
+                Ok(l) => l,
                 Err(w) => {
-                    why = w.clone();
-                    continue;
-                }
-            };
-            let lift = lift_lines[a].get_or_insert_with(|| {
-                back_off(
-                    &mut s_hold,
-                    &picks[a],
-                    &rho,
-                    &grip,
-                    &settings,
-                    Contacts::All,
-                    &lift_dirs,
-                )
-                .map_err(|w| format!("lifting `{}`: {w}", item.name))
-            });
-            let lift = match lift {
-                Ok(l) => l.clone(),
-                Err(w) => {
-                    why = w.clone();
-                    continue;
-                }
-            };
-            let place = place_lines[b].get_or_insert_with(|| {
-                back_off(
-                    &mut s_hold,
-                    &places[b],
-                    &rho,
-                    &place_tip,
-                    &settings,
-                    Contacts::All,
-                    &dirs,
-                )
-                .map_err(|w| format!("putting `{}` at its target: {w}", item.name))
-            });
-            let mut place = match place {
-                Ok(l) => l.clone(),
-                Err(w) => {
-                    why = w.clone();
+                    why = w;
                     continue;
                 }
             };
