@@ -8,7 +8,8 @@
 //! task: what every algorithm takes), [`caging`] (the cage, robustness and contact
 //! tests), [`grasp`] (grasp sets: generation, files, the cache policy), [`planning`] (the
 //! planners, plans, the validator, plan files), [`experiment`] (many base placements,
-//! Tables I/II, records). At the edge: [`scene`] (scene files → a problem and settings),
+//! Tables I/II, records), [`sim`] (physics execution: does the door open; the base error a
+//! plan survives). At the edge: [`scene`] (scene files → a problem and settings),
 //! and with the `render` feature (default) [`render`] (orthographic pictures) and
 //! [`figures`] (feasibility maps, time histograms).
 pub mod caging;
@@ -31,6 +32,7 @@ pub mod problem;
 pub mod render;
 pub mod rng;
 pub mod scene;
+pub mod sim;
 
 pub use error::{Error, Result};
 pub use math::{Pose, Real};

@@ -237,6 +237,89 @@ impl TaskPlan {
     }
 }
 
+/// A solved caging plan as a task that starts at its pre-grasp pose: the straight approach
+/// onto the plan's first grasp (or a nearby grasp of it, a regrasp step), then the plan —
+/// what a robot that already stands at the pre-grasp pose executes, and what
+/// [`crate::sim`] plays for a plan file. The plan's own base and planner; the status says
+/// why when no straight approach works. `planner_settings` gives the bounds (ε1, ε2) of a
+/// regrasp step.
+pub fn task_from_plan(
+    problem: &Problem,
+    grasps: &GraspSet,
+    plan: &Plan,
+    planner_settings: &super::PlannerSettings,
+    settings: &TaskSettings,
+) -> Result<TaskPlan> {
+    settings.validate()?;
+    let started = std::time::Instant::now();
+    let planner = super::PlannerKind::parse(&plan.planner)?;
+    let preq = PlanRequest {
+        planner,
+        base: Some(plan.base),
+        seed: plan.seed,
+        settings: planner_settings.clone(),
+    };
+    let goal = plan
+        .steps
+        .last()
+        .map(|s| s.rho.clone())
+        .unwrap_or_else(|| problem.goal.clone());
+    let mut task = TaskPlan {
+        status: plan.status.clone(),
+        stages: vec![Stage::open(goal)],
+        caging: vec![plan.clone()],
+        smoothing: vec![None],
+        segments: Vec::new(),
+        base: plan.base,
+        planner: plan.planner.clone(),
+        seed: plan.seed,
+        joint_names: plan.joint_names.clone(),
+        seconds: 0.0,
+    };
+    if !plan.status.is_solved() || plan.steps.is_empty() {
+        return Ok(task);
+    }
+    let local = Termination::new(None, None);
+    let mut s = Search::new(problem, grasps, &preq, &local)?;
+    let eps = (
+        preq.settings.bounds.epsilon1,
+        preq.settings.epsilon2(planner),
+    );
+    let all: Vec<usize> = (0..grasps.grasps.len()).collect();
+    let mut steps = plan.steps.clone();
+    match Releases::new(&steps[0]).next(&mut s, grasps, &all, eps, settings) {
+        Err(why) => {
+            task.status = PlanStatus::NoSolution {
+                reason: format!("approach: {why}"),
+            };
+        }
+        Ok((regrasp, mut line)) => {
+            line.reverse();
+            if let Some(step) = regrasp {
+                steps.insert(0, step);
+            }
+            task.segments.push(Segment::free(
+                SegmentKind::Approach,
+                0,
+                None,
+                line,
+                &steps[0].rho,
+            ));
+            task.segments.push(Segment {
+                kind: SegmentKind::Caging,
+                stage: 0,
+                item: None,
+                q: steps.iter().map(|s| s.q.clone()).collect(),
+                rho: steps.iter().map(|s| s.rho.clone()).collect(),
+                grasp: steps.iter().map(|s| Some(s.grasp)).collect(),
+            });
+            task.caging[0].steps = steps;
+        }
+    }
+    task.seconds = started.elapsed().as_secs_f64();
+    Ok(task)
+}
+
 /// A straight line computed on first use, kept for the next.
 fn cached(
     slot: &mut Option<std::result::Result<Vec<Vec<Real>>, String>>,

@@ -1,0 +1,1 @@
+//! The base error a plan survives (filled below).
