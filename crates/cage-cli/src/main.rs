@@ -11,6 +11,7 @@ mod ik;
 mod place;
 mod plan;
 mod render;
+mod simulate;
 mod task;
 
 use std::path::PathBuf;
@@ -82,6 +83,10 @@ enum Command {
     Place(place::PlaceArgs),
     /// Draw the scene's collision geometry in orthographic views (SVG or PNG).
     Render(render::RenderArgs),
+    /// Play a plan (or trajectory; none: plan the scene) in physics: does the object reach
+    /// its goal? `--base-error`: the base error it survives, open and closed loop, beside
+    /// the fixed-grasp plan. Exit 0 when it does, 1 when not.
+    Simulate(simulate::SimulateArgs),
 }
 
 pub(crate) fn load(scene: &PathBuf, g: &Global) -> Result<Scene> {
@@ -136,6 +141,7 @@ fn run(cli: &Cli) -> Result<ExitCode> {
         Command::Experiment(a) => experiment::run(a, &load(a.scene(), g)?, g, &mut out),
         Command::Place(a) => place::run(a, &load(a.scene(), g)?, g, &mut out),
         Command::Render(a) => render::run(a, g, &mut out),
+        Command::Simulate(a) => simulate::run(a, &load(a.scene(), g)?, g, &mut out),
     }
 }
 

@@ -35,6 +35,8 @@ pub enum Stream {
     Randomized,
     /// Free motion `segment` of a whole task (RRT-Connect and shortcutting).
     Motion { segment: usize },
+    /// A base-error study's draws (`trial` = 0) and trial `trial - 1`'s measurement noise.
+    BaseError { trial: usize },
 }
 
 impl Stream {
@@ -53,6 +55,7 @@ impl Stream {
             Stream::Query => (DOMAIN_BASE + 2, 0),
             Stream::Randomized => (DOMAIN_BASE + 3, 0),
             Stream::Motion { segment } => (DOMAIN_BASE + 4, segment as u64),
+            Stream::BaseError { trial } => (DOMAIN_BASE + 5, trial as u64),
         }
     }
 }
@@ -96,6 +99,7 @@ mod tests {
         for t in 0..1000 {
             all.push(Stream::Placement { trial: t });
             all.push(Stream::TrialSeed { trial: t });
+            all.push(Stream::BaseError { trial: t });
         }
         for d in all {
             assert!(seen.insert(d.keys()), "{d:?} shares its keys");

@@ -364,6 +364,9 @@ pub struct SceneFile {
     /// Limits and sampling of timed trajectories (see [`TrajectorySettings`]).
     #[serde(default)]
     pub limits: TrajectorySettings,
+    /// How plans are played in physics (see [`crate::sim::SimSettings`]).
+    #[serde(default)]
+    pub sim: crate::sim::SimSettings,
     pub seed_grasp: SeedGraspSpec,
     #[serde(default)]
     pub placement: PlacementRegion,
@@ -408,6 +411,8 @@ pub struct Scene {
     pub stages: Vec<Stage>,
     /// `[limits]`: limits and sampling of timed trajectories.
     pub limits: TrajectorySettings,
+    /// `[sim]`: physics execution.
+    pub sim: crate::sim::SimSettings,
 }
 
 impl std::ops::Deref for Scene {
@@ -535,6 +540,9 @@ impl Scene {
         spec.limits
             .validate(problem.robot.dof())
             .map_err(|e| in_section(e, &file, "limits"))?;
+        spec.sim
+            .validate(&problem)
+            .map_err(|e| in_section(e, &file, "sim"))?;
         let stages = spec
             .stages
             .iter()
@@ -548,6 +556,7 @@ impl Scene {
         Ok(Scene {
             stages,
             limits: spec.limits,
+            sim: spec.sim,
             name,
             path: Some(path),
             seed_grasp,
@@ -571,6 +580,7 @@ impl Scene {
             placement: PlacementRegion::default(),
             stages: Vec::new(),
             limits: TrajectorySettings::default(),
+            sim: crate::sim::SimSettings::default(),
         }
     }
 
