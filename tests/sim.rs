@@ -145,16 +145,26 @@ fn bad_input_is_refused_before_anything_moves() {
     let mut bad = s.sim.clone();
     bad.effort.insert("elbow".into(), 10.0);
     let e = simulate(&s, &t, &p.base, &bad).unwrap_err().to_string();
-    assert!(e.contains("effort.elbow") && e.contains("no planned joint"), "{e}");
+    assert!(
+        e.contains("effort.elbow") && e.contains("no planned joint"),
+        "{e}"
+    );
     let mut bad = s.sim.clone();
     bad.effort.insert("panda_joint1".into(), -5.0);
     let e = simulate(&s, &t, &p.base, &bad).unwrap_err().to_string();
     assert!(e.contains("effort.panda_joint1"), "{e}");
     // Another robot's plan and trajectory.
     let (wam, wg) = scene_and_grasps("wam-harder");
-    let e = plan_trajectory(&wam, &wg, &p, &wam.planner, &TaskSettings::default(), &wam.limits)
-        .unwrap_err()
-        .to_string();
+    let e = plan_trajectory(
+        &wam,
+        &wg,
+        &p,
+        &wam.planner,
+        &TaskSettings::default(),
+        &wam.limits,
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("another robot"), "{e}");
     let e = simulate(&wam, &t, &wam.base_pose, &wam.sim)
         .unwrap_err()
@@ -163,8 +173,15 @@ fn bad_input_is_refused_before_anything_moves() {
     // The same robot, another scene's geometry: the validator refuses the plan.
     let (easy, eg) = scene_and_grasps("wam-easy");
     let hp = planned(&wam, &wg, PlannerKind::Discrete);
-    let e = plan_trajectory(&easy, &eg, &hp, &easy.planner, &TaskSettings::default(), &easy.limits)
-        .unwrap_err()
-        .to_string();
+    let e = plan_trajectory(
+        &easy,
+        &eg,
+        &hp,
+        &easy.planner,
+        &TaskSettings::default(),
+        &easy.limits,
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("not a valid plan for this scene"), "{e}");
 }

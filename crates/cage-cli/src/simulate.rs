@@ -9,9 +9,7 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
 use cage_core::grasp::GraspSet;
-use cage_core::planning::{
-    Plan, PlanRequest, PlannerKind, TaskSettings, Trajectory, plan, smooth,
-};
+use cage_core::planning::{Plan, PlanRequest, PlannerKind, TaskSettings, Trajectory, plan, smooth};
 use cage_core::scene::Scene;
 use cage_core::sim::study::{Offset, Study, StudySettings, Subject, base_error};
 use cage_core::sim::{SimOutcome, SimSettings, plan_trajectory, simulate};
@@ -89,9 +87,7 @@ fn read_input(path: &PathBuf) -> Result<Input> {
     match v.get("format").and_then(|f| f.as_str()) {
         Some("cage-plan") => Ok(Input::Plan(Plan::from_json(&text, &file)?)),
         Some("cage-trajectory") => Ok(Input::Trajectory(Trajectory::from_json(&text, &file)?)),
-        other => bail!(
-            "{file}: format {other:?} is neither `cage-plan` nor `cage-trajectory`"
-        ),
+        other => bail!("{file}: format {other:?} is neither `cage-plan` nor `cage-trajectory`"),
     }
 }
 
@@ -109,7 +105,13 @@ fn settings(a: &SimulateArgs, s: &Scene) -> Result<SimSettings> {
 }
 
 /// Plans the scene with `kind` (smoothed, as `cage plan` does).
-fn plan_here(s: &Scene, grasps: &GraspSet, kind: PlannerKind, seed: u64, g: &Global) -> Result<Plan> {
+fn plan_here(
+    s: &Scene,
+    grasps: &GraspSet,
+    kind: PlannerKind,
+    seed: u64,
+    g: &Global,
+) -> Result<Plan> {
     let req = PlanRequest {
         planner: kind,
         base: None,
@@ -244,7 +246,11 @@ pub fn run(a: &SimulateArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Res
                 limits: &s.limits,
                 sim: &set,
             };
-            let loops: &[bool] = if a.closed_loop { &[false, true] } else { &[false] };
+            let loops: &[bool] = if a.closed_loop {
+                &[false, true]
+            } else {
+                &[false]
+            };
             for &closed_loop in loops {
                 let st = StudySettings {
                     draws: a.draws,
@@ -276,7 +282,11 @@ pub fn run(a: &SimulateArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Res
             print_studies(out, &studies)?;
         }
         let ok = studies.iter().all(|st| st.nominal.success);
-        return Ok(if ok { ExitCode::SUCCESS } else { ExitCode::from(1) });
+        return Ok(if ok {
+            ExitCode::SUCCESS
+        } else {
+            ExitCode::from(1)
+        });
     }
     let (what, traj, base) = match input {
         Some(Input::Trajectory(t)) => ("trajectory".to_string(), t, s.base_pose),

@@ -13,6 +13,7 @@ mod object;
 mod plan;
 mod robot;
 mod scene;
+mod sim;
 mod task;
 
 use crate::convert::pose_arg;
@@ -67,6 +68,7 @@ fn _cage(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<plan::PyPlan>()?;
     m.add_function(wrap_pyfunction!(plan::plan, m)?)?;
     m.add_function(wrap_pyfunction!(task::task, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(task::time_parameterize, m)?)?;
     m.add_function(wrap_pyfunction!(plan::experiment, m)?)?;
     m.add_function(wrap_pyfunction!(plan::place, m)?)?;

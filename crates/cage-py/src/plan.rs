@@ -22,7 +22,7 @@ use crate::errors::{IntoPy, exception_for};
 use crate::grasps::PyGraspSet;
 use crate::scene::PyScene;
 
-fn invalid(py: Python<'_>, what: &str, message: String) -> PyErr {
+pub(crate) fn invalid(py: Python<'_>, what: &str, message: String) -> PyErr {
     exception_for(
         py,
         &cage_core::Error::Invalid {
@@ -35,7 +35,7 @@ fn invalid(py: Python<'_>, what: &str, message: String) -> PyErr {
 /// A planning result: status and reason, the path as arrays, counters; `save` writes it.
 #[pyclass(name = "Plan", module = "cage", frozen)]
 pub(crate) struct PyPlan {
-    plan: Plan,
+    pub(crate) plan: Plan,
     scene: Arc<Scene>,
     grasps: Option<Arc<GraspSet>>,
     /// The validator's failures (empty: valid); `None` when not validated.
@@ -249,7 +249,7 @@ pub(crate) fn base_arg(
 
 /// `add` merged into `base`, tables key by key (so `{"randomized": {"moves": 5}}` keeps the
 /// other randomized settings).
-fn merge(base: &mut serde_json::Value, add: serde_json::Value) {
+pub(crate) fn merge(base: &mut serde_json::Value, add: serde_json::Value) {
     match (base, add) {
         (serde_json::Value::Object(b), serde_json::Value::Object(a)) => {
             for (k, v) in a {

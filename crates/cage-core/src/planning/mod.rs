@@ -34,7 +34,9 @@ pub(crate) use search::fmt_rho;
 pub use search::start_blocked;
 pub use smooth::{SmoothReport, smooth};
 pub use stage::{Stage, StageKind, Target, check_stages};
-pub use task::{End, Segment, SegmentKind, TaskPlan, TaskRequest, TaskSettings, plan_task, task_from_plan};
+pub use task::{
+    End, Segment, SegmentKind, TaskPlan, TaskRequest, TaskSettings, plan_task, task_from_plan,
+};
 pub use task_check::{GRAZE, TaskFrame, validate_task};
 pub use timing::{Limits, Sample, Spline, Timing, parameterize};
 pub use trajectory::{

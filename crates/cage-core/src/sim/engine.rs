@@ -101,7 +101,10 @@ impl Articulation {
             // A right-handed frame with x along the joint axis.
             let x_to_axis = nalgebra::UnitQuaternion::rotation_between(&Vector::x(), &axis)
                 .unwrap_or_else(|| {
-                    nalgebra::UnitQuaternion::from_axis_angle(&Vector::z_axis(), std::f64::consts::PI)
+                    nalgebra::UnitQuaternion::from_axis_angle(
+                        &Vector::z_axis(),
+                        std::f64::consts::PI,
+                    )
                 });
             let align = Pose::from_parts(nalgebra::Translation3::identity(), x_to_axis);
             let frame1 = parent_pose.inv_mul(&poses[l]) * align;
@@ -157,7 +160,9 @@ impl Articulation {
                     .collision_groups(groups)
                     .user_data(tag(l))
                     .build();
-                let h = w.colliders.insert_with_parent(collider, body, &mut w.bodies);
+                let h = w
+                    .colliders
+                    .insert_with_parent(collider, body, &mut w.bodies);
                 w.tagged.push((tag(l), h));
             }
         }
@@ -284,8 +289,11 @@ impl Engine {
             InteractionGroups::new(G_OBJECT, G_ROBOT),
             |l| if l == handle { HANDLE } else { OBJECT },
             |_, axis, b| {
-                b.motor_model(axis, MotorModel::ForceBased)
-                    .motor_velocity(axis, 0.0, settings.damping)
+                b.motor_model(axis, MotorModel::ForceBased).motor_velocity(
+                    axis,
+                    0.0,
+                    settings.damping,
+                )
             },
             &mut sets,
         );
@@ -344,7 +352,9 @@ impl Engine {
     pub fn step(&mut self, q: &[Real], qd: &[Real]) -> StepContacts {
         for ((j, &q), &qd) in self.robot.joints.iter().zip(q).zip(qd) {
             let joint = self.sets.impulse.get_mut(j.handle, true).expect("inserted");
-            joint.data.set_motor(j.axis, q - j.q0, qd, self.stiffness, self.damping);
+            joint
+                .data
+                .set_motor(j.axis, q - j.q0, qd, self.stiffness, self.damping);
         }
         self.pipeline.step(
             &self.gravity,
@@ -379,7 +389,8 @@ impl Engine {
         };
         for &(tag, h) in &self.sets.tagged {
             if tag == HAND {
-                self.sets.colliders[h].set_collision_groups(InteractionGroups::new(G_ROBOT, filter));
+                self.sets.colliders[h]
+                    .set_collision_groups(InteractionGroups::new(G_ROBOT, filter));
             }
         }
     }

@@ -11,9 +11,9 @@
 //! error a plan survives, open and closed loop). Building blocks: [`Engine`] (the physics
 //! world), [`Recorder`] and [`play`].
 
-pub mod settings;
 #[cfg(feature = "sim")]
 mod engine;
+pub mod settings;
 #[cfg(feature = "sim")]
 pub mod study;
 
@@ -33,8 +33,8 @@ mod run {
     use crate::math::{Pose, Real};
     use crate::model::JointKind;
     use crate::planning::{
-        Plan, PlannerSettings, SegmentKind, TaskSettings, Trajectory, TrajectorySettings, ValidationOptions,
-        task_from_plan, time_task, validate,
+        Plan, PlannerSettings, SegmentKind, TaskSettings, Trajectory, TrajectorySettings,
+        ValidationOptions, task_from_plan, time_task, validate,
     };
     use crate::problem::Problem;
 
@@ -136,8 +136,8 @@ mod run {
             q[i] = a.q[i] + w * (b.q[i] - a.q[i]);
             qd[i] = a.qd[i] + w * (b.qd[i] - a.qd[i]);
         }
-        for i in 0..rho.len() {
-            rho[i] = a.rho[i] + w * (b.rho[i] - a.rho[i]);
+        for ((r, x), y) in rho.iter_mut().zip(&a.rho).zip(&b.rho) {
+            *r = x + w * (y - x);
         }
     }
 
@@ -188,7 +188,7 @@ mod run {
                 }
             }
             rec.steps += 1;
-            if rec.steps % rec.every == 0 {
+            if rec.steps.is_multiple_of(rec.every) {
                 rec.trace.t.push(engine.t);
                 rec.trace.rho_plan.push(rho_plan.clone());
                 rec.trace.rho.push(rho.clone());
@@ -222,10 +222,13 @@ mod run {
             return Err(bad("it has no samples".into()));
         }
         for (i, s) in traj.samples.iter().enumerate() {
-            let finite = s.t.is_finite()
-                && s.q.iter().chain(&s.qd).chain(&s.rho).all(|v| v.is_finite());
+            let finite =
+                s.t.is_finite() && s.q.iter().chain(&s.qd).chain(&s.rho).all(|v| v.is_finite());
             if !finite {
-                return Err(bad(format!("sample {i} (t = {}) has a non-finite value", s.t)));
+                return Err(bad(format!(
+                    "sample {i} (t = {}) has a non-finite value",
+                    s.t
+                )));
             }
             if s.q.len() != names.len() || s.qd.len() != names.len() || s.rho.len() != object.len()
             {

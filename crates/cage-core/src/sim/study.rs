@@ -17,8 +17,8 @@ use crate::error::{Result, check_range};
 use crate::grasp::GraspSet;
 use crate::math::{Pose, Real};
 use crate::planning::{
-    End, Plan, PlanRequest, PlannerKind, PlannerSettings, TaskRequest, TaskSettings,
-    Termination, Trajectory, TrajectorySettings, plan_task, time_task,
+    End, Plan, PlanRequest, PlannerKind, PlannerSettings, TaskRequest, TaskSettings, Termination,
+    Trajectory, TrajectorySettings, plan_task, time_task,
 };
 use crate::problem::Problem;
 use crate::rng::{Stream, stream};
@@ -177,7 +177,12 @@ impl Subject<'_> {
                 end: End::Stay,
                 settings: self.task.clone(),
             };
-            let task = plan_task(self.problem, self.grasps, &req, &Termination::new(None, None))?;
+            let task = plan_task(
+                self.problem,
+                self.grasps,
+                &req,
+                &Termination::new(None, None),
+            )?;
             replan_seconds = Some(started.elapsed().as_secs_f64());
             if !task.status.is_solved() {
                 return Ok(Trial {
@@ -197,7 +202,11 @@ impl Subject<'_> {
             offset: o,
             success: out.success,
             final_rho: out.final_rho,
-            reason: if out.success { String::new() } else { out.reason },
+            reason: if out.success {
+                String::new()
+            } else {
+                out.reason
+            },
             replan_seconds,
         })
     }

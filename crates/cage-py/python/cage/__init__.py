@@ -40,6 +40,7 @@ from ._cage import (
     matrix_to_xyz_quat_wxyz,
     place,
     plan,
+    simulate,
     task,
     time_parameterize,
 )
@@ -66,6 +67,7 @@ __all__ = [
     "matrix_to_xyz_quat_wxyz",
     "place",
     "plan",
+    "simulate",
     "task",
     "time_parameterize",
 ]

@@ -10,7 +10,7 @@ __version__: str
 __all__ = [
     "CageError", "CageIOError", "UrdfError", "SceneError", "MeshError", "UnknownNameError",
     "ModelError", "InvalidValueError", "GraspFileError", "PlanFileError", "RobotModel", "Scene",
-    "ObjectModel", "IkResult", "GraspSet", "Plan", "plan", "task", "time_parameterize", "experiment", "place",
+    "ObjectModel", "IkResult", "GraspSet", "Plan", "plan", "simulate", "task", "time_parameterize", "experiment", "place",
     "matrix_to_xyz_quat_wxyz", "__version__",
 ]
 
@@ -241,6 +241,20 @@ def task(
     smooth: bool = True,
     period: Optional[float] = None,
 ) -> dict[str, Any]: ...
+
+def simulate(
+    scene: Scene,
+    plan: Any = None,
+    grasps: Optional[GraspSet] = None,
+    planner: Optional[str] = None,
+    seed: int = 0,
+    offset: Optional[Sequence[float]] = None,
+    settings: Optional[dict[str, Any]] = None,
+    base_error: bool = False,
+    draws: int = 100,
+    closed_loop: bool = False,
+    noise: Optional[Sequence[float]] = None,
+) -> Any: ...
 
 def time_parameterize(
     waypoints: _ArrayLike,
