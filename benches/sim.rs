@@ -24,11 +24,12 @@ fn sim(c: &mut Criterion) {
         let req = PlanRequest::new(PlannerKind::Discrete, &s.planner);
         let raw = plan(&s, &g, &req, &Termination::new(None, None)).unwrap();
         let p = smooth(&s, &g, &raw, &req).unwrap().0;
-        let t = plan_trajectory(&s, &g, &p, &s.planner, &TaskSettings::default(), &s.limits)
-            .unwrap();
-        group.bench_function(format!("plan/{name}/discrete/{}steps", p.steps.len()), |b| {
-            b.iter(|| black_box(simulate(&s, &t, &p.base, &s.sim).unwrap()))
-        });
+        let t =
+            plan_trajectory(&s, &g, &p, &s.planner, &TaskSettings::default(), &s.limits).unwrap();
+        group.bench_function(
+            format!("plan/{name}/discrete/{}steps", p.steps.len()),
+            |b| b.iter(|| black_box(simulate(&s, &t, &p.base, &s.sim).unwrap())),
+        );
         let first = &t.samples[0];
         let mut e = Engine::new(&s, &p.base, &first.q, &first.rho, &s.sim).unwrap();
         let zero = vec![0.0; first.q.len()];

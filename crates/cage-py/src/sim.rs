@@ -28,7 +28,9 @@ use crate::scene::PyScene;
 /// dict: `success`, `reason`, `final_rho`, `goal`, `max_lag`, `tracking_error`,
 /// `peak_force`, `arm_force`, `max_penetration`, `duration`, `steps`, `seconds`, and
 /// `trace` with numpy arrays `t` (n,), `rho_plan` and `rho` (n, k), `tracking` and `force`
-/// (n,). With `base_error=True`, a list of studies instead (the plan, and beside a plan
+/// (n,), `trajectory` (what was played: `t`, `q`, `qd`, `rho`, `passing` — the hand passes
+/// the handle on the straight lines — and `joint_names`) and `base` (the true base, [x, y,
+/// z, qw, qx, qy, qz]). With `base_error=True`, a list of studies instead (the plan, and beside a plan
 /// made here the fixed-grasp plan; open loop, and closed loop when asked): `survived`
 /// (largest error per direction), `bands` (draws and successes at ±1, ±2, ±5 cm, ±1°, ±3°),
 /// `ladder`, `draws`, `replan_median`.
@@ -214,5 +216,30 @@ pub(crate) fn simulate<'py>(
     t.set_item("tracking", Array1::from(trace.tracking).into_pyarray(py))?;
     t.set_item("force", Array1::from(trace.force).into_pyarray(py))?;
     d.set_item("trace", t)?;
+    // The trajectory played (what a second engine needs to play the same thing).
+    let tr = PyDict::new(py);
+    let smp = &traj.samples;
+    tr.set_item(
+        "t",
+        Array1::from_iter(smp.iter().map(|x| x.t)).into_pyarray(py),
+    )?;
+    let q: Vec<Vec<f64>> = smp.iter().map(|x| x.q.clone()).collect();
+    let qd: Vec<Vec<f64>> = smp.iter().map(|x| x.qd.clone()).collect();
+    let rho: Vec<Vec<f64>> = smp.iter().map(|x| x.rho.clone()).collect();
+    tr.set_item("q", rows(&q).into_pyarray(py))?;
+    tr.set_item("qd", rows(&qd).into_pyarray(py))?;
+    tr.set_item("rho", rows(&rho).into_pyarray(py))?;
+    let passing = smp.iter().map(|x| {
+        matches!(
+            x.kind,
+            cage_core::planning::SegmentKind::Approach | cage_core::planning::SegmentKind::Retreat
+        )
+    });
+    tr.set_item("passing", Array1::from_iter(passing).into_pyarray(py))?;
+    tr.set_item("joint_names", traj.joint_names.clone())?;
+    d.set_item("trajectory", tr)?;
+    let b = truth.translation.vector;
+    let qw = truth.rotation.quaternion();
+    d.set_item("base", [b.x, b.y, b.z, qw.w, qw.i, qw.j, qw.k])?;
     Ok(d.into_any())
 }
