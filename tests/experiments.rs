@@ -151,6 +151,7 @@ fn rec(trial: usize, x: f64, planner: PlannerKind, ok: bool, seconds: f64) -> Re
         expansions: 0,
         ik_calls: 0,
         collision_checks: 0,
+        executes: None,
     }
 }
 

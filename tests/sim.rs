@@ -4,7 +4,8 @@
 //! base-error study on 1 and 2 threads too); bad input is refused before anything moves.
 mod common;
 
-use cage::grasp::GraspSet;
+use cage::experiment::{ExperimentOptions, SimulateOptions, Summary};
+use cage::grasp::{GraspSet, NoProgress};
 use cage::planning::{
     Plan, PlanRequest, PlannerKind, TaskSettings, Termination, Trajectory, plan, smooth,
 };
@@ -184,4 +185,46 @@ fn bad_input_is_refused_before_anything_moves() {
     .unwrap_err()
     .to_string();
     assert!(e.contains("not a valid plan for this scene"), "{e}");
+}
+
+#[test]
+fn experiments_record_whether_each_solved_plan_executes() {
+    let (s, g) = scene_and_grasps("panda-drawer");
+    let opts = ExperimentOptions {
+        trials: 8,
+        planners: vec![PlannerKind::Discrete, PlannerKind::Fixed],
+        simulate: Some(SimulateOptions {
+            sim: s.sim.clone(),
+            limits: s.limits.clone(),
+        }),
+        ..s.experiment_options(ExperimentOptions::default())
+    };
+    let recs = cage::experiment::run(
+        &s,
+        &g,
+        &opts,
+        &s.planner,
+        &Default::default(),
+        &|_| Ok(()),
+        &NoProgress,
+    )
+    .unwrap();
+    assert!(recs.iter().any(|r| r.solved()));
+    for r in &recs {
+        assert_eq!(r.executes.is_some(), r.solved(), "{r:?}");
+    }
+    let summary = Summary::new(&s, &g, &recs);
+    let md = summary.to_markdown();
+    assert!(md.contains("executes in physics"), "{md}");
+    for p in &summary.planners {
+        let e = p.executes.expect("simulated");
+        assert!(e <= p.successes);
+    }
+    // Without `simulate` the records carry nothing, and the identity is as before.
+    let plain = ExperimentOptions {
+        simulate: None,
+        ..opts.clone()
+    };
+    let v = serde_json::to_value(&plain).unwrap();
+    assert!(v.get("simulate").is_none());
 }

@@ -78,3 +78,14 @@ def test_cli_simulate(tmp_path: pathlib.Path) -> None:
     assert json.loads(out.read_text())["success"]
     r = subprocess.run([exe, "-q", "simulate", scene, str(plan), "-o", str(out)], capture_output=True, text=True)
     assert r.returncode == 2 and "--force" in r.stderr
+
+
+def test_experiment_records_whether_plans_execute(drawer: cage.Scene) -> None:
+    records, summary = cage.experiment(drawer, trials=4, planners=["discrete", "fixed"], simulate=True)
+    rows = records.to_dict("records") if hasattr(records, "to_dict") else records
+    for r in rows:
+        v = r.get("executes")
+        present = v is not None and not (isinstance(v, float) and v != v)  # NaN in a DataFrame
+        assert present == (r["status"] == "solved")
+    assert "executes in physics" in summary["markdown"]
+    assert all(p["executes"] is not None for p in summary["planners"])

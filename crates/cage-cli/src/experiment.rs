@@ -92,6 +92,10 @@ pub struct ExperimentArgs {
     /// Replace what the output folder holds.
     #[arg(long)]
     force: bool,
+    /// Also play every solved plan in physics (the scene's [sim]); Table I gains
+    /// "executes in physics".
+    #[arg(long)]
+    simulate: bool,
 }
 
 impl ExperimentArgs {
@@ -101,7 +105,13 @@ impl ExperimentArgs {
 }
 
 pub fn run(a: &ExperimentArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Result<ExitCode> {
-    let opts = a.trials.options(s, ExperimentOptions::default())?;
+    let mut opts = a.trials.options(s, ExperimentOptions::default())?;
+    if a.simulate {
+        opts.simulate = Some(cage_core::experiment::SimulateOptions {
+            sim: s.sim.clone(),
+            limits: s.limits.clone(),
+        });
+    }
     let grasps = load_grasps(s, g)?;
     let dir = a
         .output

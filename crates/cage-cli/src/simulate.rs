@@ -58,6 +58,9 @@ pub struct SimulateArgs {
     /// Friction coefficient of every contact (default: the scene's [sim]).
     #[arg(long, allow_negative_numbers = true)]
     friction: Option<f64>,
+    /// Draw the object's simulated value against the plan's, and the hand force (.svg, .png).
+    #[arg(long, conflicts_with = "base_error")]
+    plot: Option<PathBuf>,
     /// Write the outcome (or the studies) as JSON.
     #[arg(short, long)]
     output: Option<PathBuf>,
@@ -210,6 +213,14 @@ pub fn run(a: &SimulateArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Res
     {
         bail!("{} exists; pass --force to overwrite it", o.display());
     }
+    if let Some(p) = &a.plot {
+        if p.exists() && !a.force {
+            bail!("{} exists; pass --force to overwrite it", p.display());
+        }
+        if !matches!(p.extension().and_then(|e| e.to_str()), Some("svg" | "png")) {
+            bail!("{}: the plot must end in .svg or .png", p.display());
+        }
+    }
     let set = settings(a, s)?;
     let task = TaskSettings::default();
     let input = a.input.as_ref().map(read_input).transpose()?;
@@ -316,6 +327,10 @@ pub fn run(a: &SimulateArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Res
         None => base,
     };
     let o = simulate(s, &traj, &truth, &set)?;
+    if let Some(p) = &a.plot {
+        let svg = cage_core::figures::sim_trace(&o, &s.object.tree.joint_names())?;
+        cage_core::render::write_image(&svg, p)?;
+    }
     if let Some(f) = &a.output {
         cage_core::io::write_atomic(f, serde_json::to_string_pretty(&o)?.as_bytes())?;
     }

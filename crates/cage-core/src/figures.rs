@@ -2,7 +2,8 @@
 //!
 //! Entry points: [`feasibility_map`] (paper Fig. 6: base positions coloured by outcome, one
 //! panel per planner, the object and the nominal base marked) and [`time_histogram`] (the
-//! distribution of planning times per planner). Text uses a system sans-serif font, found
+//! distribution of planning times per planner), and with `sim` [`sim_trace`] (a simulation's
+//! object against its plan). Text uses a system sans-serif font, found
 //! once through fontdb; without one the figures are refused with a clear error.
 
 use std::sync::OnceLock;
@@ -270,6 +271,98 @@ pub fn time_histogram(records: &[Record], planners: &[PlannerKind]) -> Result<St
                 .draw()
                 .map_err(draw_err)?;
         }
+        root.present().map_err(draw_err)?;
+    }
+    Ok(svg)
+}
+
+/// A simulation's object trace: each task joint's simulated value against the plan's over
+/// time, and the hand–object force below (SVG).
+#[cfg(feature = "sim")]
+pub fn sim_trace(o: &crate::sim::SimOutcome, object_joints: &[String]) -> Result<String> {
+    ensure_font()?;
+    let tr = &o.trace;
+    let t_end = tr.t.last().copied().unwrap_or(1.0).max(1e-3);
+    let (lo, hi) = tr
+        .rho
+        .iter()
+        .chain(&tr.rho_plan)
+        .flatten()
+        .fold((Real::MAX, Real::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+    let (lo, hi) = if lo > hi { (0.0, 1.0) } else { (lo, hi) };
+    let pad = 0.05 * (hi - lo).max(1e-3);
+    let fmax = tr.force.iter().copied().fold(0.0, Real::max).max(1.0);
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (720, 480)).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err)?;
+        let (top, bottom) = root.split_vertically(320);
+        let mut chart = ChartBuilder::on(&top)
+            .caption(
+                format!(
+                    "object: simulated vs planned — {}",
+                    if o.success {
+                        "reaches the goal"
+                    } else {
+                        "FAILS"
+                    }
+                ),
+                (FONT, 15),
+            )
+            .margin(8)
+            .x_label_area_size(30)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0.0..t_end, (lo - pad)..(hi + pad))
+            .map_err(draw_err)?;
+        chart
+            .configure_mesh()
+            .x_desc("t (s)")
+            .y_desc("object joint")
+            .label_style((FONT, 11))
+            .draw()
+            .map_err(draw_err)?;
+        for (j, name) in object_joints.iter().enumerate() {
+            chart
+                .draw_series(LineSeries::new(
+                    tr.t.iter().zip(&tr.rho_plan).map(|(&t, r)| (t, r[j])),
+                    BLACK.stroke_width(1),
+                ))
+                .map_err(draw_err)?
+                .label(format!("{name}: plan"))
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], BLACK));
+            chart
+                .draw_series(LineSeries::new(
+                    tr.t.iter().zip(&tr.rho).map(|(&t, r)| (t, r[j])),
+                    SOLVED.stroke_width(2),
+                ))
+                .map_err(draw_err)?
+                .label(format!("{name}: simulated"))
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], SOLVED));
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .label_font((FONT, 11))
+            .background_style(WHITE.mix(0.8))
+            .draw()
+            .map_err(draw_err)?;
+        let mut f = ChartBuilder::on(&bottom)
+            .margin(8)
+            .x_label_area_size(30)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0.0..t_end, 0.0..fmax * 1.05)
+            .map_err(draw_err)?;
+        f.configure_mesh()
+            .x_desc("t (s)")
+            .y_desc("hand force (N)")
+            .label_style((FONT, 11))
+            .draw()
+            .map_err(draw_err)?;
+        f.draw_series(LineSeries::new(
+            tr.t.iter().zip(&tr.force).map(|(&t, &v)| (t, v)),
+            FAILED.stroke_width(1),
+        ))
+        .map_err(draw_err)?;
         root.present().map_err(draw_err)?;
     }
     Ok(svg)

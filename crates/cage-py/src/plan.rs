@@ -492,9 +492,11 @@ fn run_trials(
 /// list of dicts; the summary a dict with Tables I and II (and `markdown`). With `out`, the
 /// records stream to `out/records.jsonl` as trials finish, with `summary.md` and the
 /// figures beside them, as `cage experiment -o out` does; `resume=True` continues an
-/// interrupted run there, `force=True` replaces what the folder holds.
+/// interrupted run there, `force=True` replaces what the folder holds. `simulate=True`
+/// plays every solved plan in physics (the scene's `[sim]`): each record gains `executes`,
+/// each planner's summary `executes` (successes that execute).
 #[pyfunction]
-#[pyo3(signature = (scene, grasps=None, trials=None, grid=None, planners=None, seed=0, time_limit=None, max_expansions=None, out=None, resume=false, force=false))]
+#[pyo3(signature = (scene, grasps=None, trials=None, grid=None, planners=None, seed=0, time_limit=None, max_expansions=None, out=None, resume=false, force=false, simulate=false))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn experiment<'py>(
     py: Python<'py>,
@@ -509,8 +511,9 @@ pub(crate) fn experiment<'py>(
     out: Option<PathBuf>,
     resume: bool,
     force: bool,
+    simulate: bool,
 ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
-    let o = experiment_options(
+    let mut o = experiment_options(
         py,
         &scene.scene,
         cage_core::experiment::ExperimentOptions::default(),
@@ -521,6 +524,12 @@ pub(crate) fn experiment<'py>(
         time_limit,
         max_expansions,
     )?;
+    if simulate {
+        o.simulate = Some(cage_core::experiment::SimulateOptions {
+            sim: scene.scene.sim.clone(),
+            limits: scene.scene.limits.clone(),
+        });
+    }
     let store = out.as_deref().map(|dir| Store { dir, resume, force });
     let (set, recs) = run_trials(py, scene, grasps, &o, store)?;
     let summary = cage_core::experiment::Summary::new(&scene.scene, &set, &recs);

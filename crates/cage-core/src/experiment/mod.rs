@@ -99,6 +99,18 @@ pub struct ExperimentOptions {
     pub max_expansions: Option<usize>,
     /// [the default region] Where the base is placed (a scene's `[placement]`).
     pub region: PlacementRegion,
+    /// [none] Play every solved plan in physics (feature `sim`) with these settings, and
+    /// record whether it executes (Table I's "executes in physics").
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub simulate: Option<SimulateOptions>,
+}
+
+/// How an experiment plays its solved plans in physics (a scene's `[sim]` and `[limits]`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulateOptions {
+    pub sim: crate::sim::SimSettings,
+    pub limits: crate::planning::TrajectorySettings,
 }
 
 impl Default for ExperimentOptions {
@@ -112,6 +124,7 @@ impl Default for ExperimentOptions {
             time_limit: 2.0,
             max_expansions: None,
             region: PlacementRegion::default(),
+            simulate: None,
         }
     }
 }
@@ -259,6 +272,10 @@ pub struct Record {
     pub expansions: usize,
     pub ik_calls: usize,
     pub collision_checks: usize,
+    /// Whether the solved plan, played in physics from its pre-grasp pose, brings the object
+    /// to its goal (`None`: not simulated; experiments without `simulate`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub executes: Option<bool>,
 }
 
 impl Record {
@@ -299,6 +316,7 @@ pub fn run_trial(
         let plan_ = plan(problem, grasps, &req, &Termination::new(None, None))?;
         let mut status = plan_.status.name();
         let mut reason = plan_.status.reason().to_string();
+        let mut executes = None;
         if plan_.status.is_solved() {
             let r = validate(
                 problem,
@@ -309,6 +327,14 @@ pub fn run_trial(
             if !r.is_valid() {
                 status = "no_solution";
                 reason = format!("the plan failed validation (a planner bug): {r}");
+            } else if let Some(sim) = &opts.simulate {
+                executes = Some(executes_in_physics(
+                    problem,
+                    grasps,
+                    &plan_,
+                    &req.settings,
+                    sim,
+                )?);
             }
         }
         let path_length = plan_
@@ -331,9 +357,43 @@ pub fn run_trial(
             expansions: plan_.stats.expansions,
             ik_calls: plan_.stats.ik_calls,
             collision_checks: plan_.stats.collision_checks,
+            executes,
         });
     }
     Ok(out)
+}
+
+/// Whether a valid plan, played in physics from its pre-grasp pose at its own base, brings
+/// the object to its goal (no straight approach onto its first grasp: it does not).
+#[cfg(feature = "sim")]
+fn executes_in_physics(
+    problem: &Problem,
+    grasps: &GraspSet,
+    plan_: &crate::planning::Plan,
+    settings: &PlannerSettings,
+    sim: &SimulateOptions,
+) -> Result<bool> {
+    let task = crate::planning::TaskSettings::default();
+    let t = crate::planning::task_from_plan(problem, grasps, plan_, settings, &task)?;
+    if !t.status.is_solved() {
+        return Ok(false);
+    }
+    let traj = crate::planning::time_task(problem, &t, &sim.limits)?;
+    Ok(crate::sim::simulate(problem, &traj, &plan_.base, &sim.sim)?.success)
+}
+
+#[cfg(not(feature = "sim"))]
+fn executes_in_physics(
+    _: &Problem,
+    _: &GraspSet,
+    _: &crate::planning::Plan,
+    _: &PlannerSettings,
+    _: &SimulateOptions,
+) -> Result<bool> {
+    Err(Error::Invalid {
+        what: "experiment".into(),
+        message: "`simulate` needs cage-core's `sim` feature".into(),
+    })
 }
 
 /// Runs the trials not in `done`, in parallel (the current rayon pool). `sink` gets each
@@ -400,6 +460,8 @@ pub struct PlannerSummary {
     /// Table II: (successes − fixed successes) / fixed successes, in percent; `None` for the
     /// fixed baseline itself, when it was not run, or when it never succeeded.
     pub increase_over_fixed_percent: Option<Real>,
+    /// Successes whose plan executes in physics (`None`: not simulated).
+    pub executes: Option<usize>,
 }
 
 /// The summary of an experiment.
@@ -483,6 +545,10 @@ impl Summary {
                     failure_mean_s: fm,
                     failure_median_s: fmed,
                     increase_over_fixed_percent: increase,
+                    executes: v
+                        .iter()
+                        .any(|r| r.executes.is_some())
+                        .then(|| v.iter().filter(|r| r.executes == Some(true)).count()),
                 }
             })
             .collect();
@@ -503,13 +569,16 @@ impl Summary {
             self.scene, self.trials, self.grasps, self.contact_grasps
         );
         s += "## Table I: planning time (ms)\n\n";
-        s += "| planner | successes | success mean | success median | failures | failure mean | failure median | paper mean success / failure (s, 2008) |\n";
-        s += "|---|---|---|---|---|---|---|---|\n";
+        s += "| planner | successes | success mean | success median | failures | failure mean | failure median | executes in physics | paper mean success / failure (s, 2008) |\n";
+        s += "|---|---|---|---|---|---|---|---|---|\n";
         for p in &self.planners {
             let paper = paper_figures(&self.scene, p.planner)
                 .map_or("—".to_string(), |(a, b, _)| format!("{a} / {b}"));
+            let executes = p
+                .executes
+                .map_or("—".to_string(), |e| format!("{e} of {}", p.successes));
             s += &format!(
-                "| {} | {} of {} | {} | {} | {} | {} | {} | {} |\n",
+                "| {} | {} of {} | {} | {} | {} | {} | {} | {} | {} |\n",
                 p.planner,
                 p.successes,
                 p.trials,
@@ -518,6 +587,7 @@ impl Summary {
                 p.trials - p.successes,
                 ms(p.failure_mean_s),
                 ms(p.failure_median_s),
+                executes,
                 paper
             );
         }

@@ -277,6 +277,7 @@ def experiment(
     out: Optional[_Path] = None,
     resume: bool = False,
     force: bool = False,
+    simulate: bool = False,
 ) -> tuple[Any, dict[str, Any]]: ...
 
 def place(
