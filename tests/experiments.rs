@@ -152,6 +152,7 @@ fn rec(trial: usize, x: f64, planner: PlannerKind, ok: bool, seconds: f64) -> Re
         ik_calls: 0,
         collision_checks: 0,
         executes: None,
+        sim_reason: None,
     }
 }
 

@@ -43,9 +43,12 @@ fn every_bundled_plan_opens_its_object_in_physics() {
             let o = simulate(&s, &t, &p.base, &s.sim).unwrap();
             // The object really moved with the hand: it ends at the goal and followed the
             // plan on the way (not only at the end).
-            let lag_ok = o.max_lag.iter().all(|&l| l < 0.25);
+            let lag_ok = o.peaks.max_lag.iter().all(|&l| l < 0.25);
             if !o.success || !lag_ok {
-                failures.push(format!("{name} {kind}: {} (lag {:?})", o.reason, o.max_lag));
+                failures.push(format!(
+                    "{name} {kind}: {} (lag {:?})",
+                    o.reason, o.peaks.max_lag
+                ));
             }
             assert!(o.steps > 100 && o.duration > t.duration());
             assert_eq!(o.trace.t.len(), o.trace.rho.len());

@@ -139,12 +139,12 @@ fn print_outcome(out: &mut impl Write, what: &str, o: &SimOutcome) -> Result<()>
         out,
         "  lag {:.3?} (largest at {:.2} s), tracking error {:.4}, peak hand–object force {:.1} N, \
          arm contact {:.1} N, penetration {:.1} mm; {:.1} s simulated in {} steps, {:.1} ms",
-        o.max_lag,
-        o.max_lag_time,
-        o.tracking_error,
-        o.peak_force,
-        o.arm_force,
-        o.max_penetration * 1e3,
+        o.peaks.max_lag,
+        o.peaks.max_lag_time,
+        o.peaks.tracking_error,
+        o.peaks.peak_force,
+        o.peaks.arm_force,
+        o.peaks.max_penetration * 1e3,
         o.duration,
         o.steps,
         o.seconds * 1e3

@@ -276,6 +276,9 @@ pub struct Record {
     /// to its goal (`None`: not simulated; experiments without `simulate`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub executes: Option<bool>,
+    /// Why it does not (the simulation's reason), when it does not.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sim_reason: Option<String>,
 }
 
 impl Record {
@@ -316,7 +319,7 @@ pub fn run_trial(
         let plan_ = plan(problem, grasps, &req, &Termination::new(None, None))?;
         let mut status = plan_.status.name();
         let mut reason = plan_.status.reason().to_string();
-        let mut executes = None;
+        let (mut executes, mut sim_reason) = (None, None);
         if plan_.status.is_solved() {
             let r = validate(
                 problem,
@@ -328,13 +331,9 @@ pub fn run_trial(
                 status = "no_solution";
                 reason = format!("the plan failed validation (a planner bug): {r}");
             } else if let Some(sim) = &opts.simulate {
-                executes = Some(executes_in_physics(
-                    problem,
-                    grasps,
-                    &plan_,
-                    &req.settings,
-                    sim,
-                )?);
+                let (ok, why) = executes_in_physics(problem, grasps, &plan_, &req.settings, sim)?;
+                executes = Some(ok);
+                sim_reason = (!ok).then_some(why);
             }
         }
         let path_length = plan_
@@ -358,13 +357,15 @@ pub fn run_trial(
             ik_calls: plan_.stats.ik_calls,
             collision_checks: plan_.stats.collision_checks,
             executes,
+            sim_reason,
         });
     }
     Ok(out)
 }
 
 /// Whether a valid plan, played in physics from its pre-grasp pose at its own base, brings
-/// the object to its goal (no straight approach onto its first grasp: it does not).
+/// the object to its goal (no straight approach onto its first grasp: it does not), and
+/// why not.
 #[cfg(feature = "sim")]
 fn executes_in_physics(
     problem: &Problem,
@@ -372,14 +373,15 @@ fn executes_in_physics(
     plan_: &crate::planning::Plan,
     settings: &PlannerSettings,
     sim: &SimulateOptions,
-) -> Result<bool> {
+) -> Result<(bool, String)> {
     let task = crate::planning::TaskSettings::default();
     let t = crate::planning::task_from_plan(problem, grasps, plan_, settings, &task)?;
     if !t.status.is_solved() {
-        return Ok(false);
+        return Ok((false, t.status.reason().to_string()));
     }
     let traj = crate::planning::time_task(problem, &t, &sim.limits)?;
-    Ok(crate::sim::simulate(problem, &traj, &plan_.base, &sim.sim)?.success)
+    let o = crate::sim::simulate(problem, &traj, &plan_.base, &sim.sim)?;
+    Ok((o.success, o.reason))
 }
 
 #[cfg(not(feature = "sim"))]
@@ -389,7 +391,7 @@ fn executes_in_physics(
     _: &crate::planning::Plan,
     _: &PlannerSettings,
     _: &SimulateOptions,
-) -> Result<bool> {
+) -> Result<(bool, String)> {
     Err(Error::Invalid {
         what: "experiment".into(),
         message: "`simulate` needs cage-core's `sim` feature".into(),

@@ -62,17 +62,9 @@ mod run {
         pub final_rho: Vec<Real>,
         /// The trajectory's last object configuration.
         pub goal: Vec<Real>,
-        /// Largest |rho_plan − rho| along the way, per task joint, and when.
-        pub max_lag: Vec<Real>,
-        pub max_lag_time: Real,
-        /// Largest |q_target − q| of any arm joint along the way (rad or m).
-        pub tracking_error: Real,
-        /// Peak normal force between the hand and the handle (N).
-        pub peak_force: Real,
-        /// Peak normal force between the arm (not the hand) and anything (N).
-        pub arm_force: Real,
-        /// Deepest penetration of the robot into the object or an obstacle (m).
-        pub max_penetration: Real,
+        /// The largest lag, tracking error, forces and penetration along the way.
+        #[serde(flatten)]
+        pub peaks: Peaks,
         /// Simulated time (s) and physics steps.
         pub duration: Real,
         pub steps: usize,
@@ -81,16 +73,27 @@ mod run {
         pub trace: SimTrace,
     }
 
-    /// Accumulates a simulation's figures and trace while trajectories are played.
+    /// The worst moments of a simulation.
+    #[derive(Debug, Clone, Default, PartialEq, Serialize)]
+    pub struct Peaks {
+        /// Largest |rho_plan − rho| along the way, per task joint, and when.
+        pub max_lag: Vec<Real>,
+        pub max_lag_time: Real,
+        /// Largest |q_target − q| of any arm joint along the way (rad or m).
+        pub tracking_error: Real,
+        /// Peak normal force between the hand and the object (N).
+        pub peak_force: Real,
+        /// Peak normal force between the arm (not the hand) and anything (N).
+        pub arm_force: Real,
+        /// Deepest penetration of the robot into the object or an obstacle (m).
+        pub max_penetration: Real,
+    }
+
+    /// Accumulates a simulation's peaks and trace while trajectories are played.
     #[derive(Debug, Clone, Default)]
     pub struct Recorder {
         pub trace: SimTrace,
-        pub max_lag: Vec<Real>,
-        pub max_lag_time: Real,
-        pub tracking_error: Real,
-        pub peak_force: Real,
-        pub arm_force: Real,
-        pub max_penetration: Real,
+        pub peaks: Peaks,
         pub steps: usize,
         /// Trace every this many steps.
         every: usize,
@@ -99,7 +102,10 @@ mod run {
     impl Recorder {
         pub fn new(k: usize, every: usize) -> Recorder {
             Recorder {
-                max_lag: vec![0.0; k],
+                peaks: Peaks {
+                    max_lag: vec![0.0; k],
+                    ..Peaks::default()
+                },
                 every: every.max(1),
                 ..Recorder::default()
             }
@@ -176,15 +182,16 @@ mod run {
                 .zip(&q_sim)
                 .map(|(a, b)| (a - b).abs())
                 .fold(0.0, Real::max);
-            rec.tracking_error = rec.tracking_error.max(track);
-            rec.peak_force = rec.peak_force.max(c.hand_object_force);
-            rec.arm_force = rec.arm_force.max(c.arm_force);
-            rec.max_penetration = rec.max_penetration.max(c.penetration);
+            let pk = &mut rec.peaks;
+            pk.tracking_error = pk.tracking_error.max(track);
+            pk.peak_force = pk.peak_force.max(c.hand_object_force);
+            pk.arm_force = pk.arm_force.max(c.arm_force);
+            pk.max_penetration = pk.max_penetration.max(c.penetration);
             for j in 0..k {
                 let lag = (rho_plan[j] - rho[j]).abs();
-                if lag > rec.max_lag[j] {
-                    rec.max_lag[j] = lag;
-                    rec.max_lag_time = engine.t;
+                if lag > pk.max_lag[j] {
+                    pk.max_lag[j] = lag;
+                    pk.max_lag_time = engine.t;
                 }
             }
             rec.steps += 1;
@@ -275,9 +282,9 @@ mod run {
                  largest lag {:.3?} at t = {:.2} s, largest tracking error {:.3}",
                 settings.angle_tolerance.to_degrees(),
                 settings.distance_tolerance,
-                rec.max_lag,
-                rec.max_lag_time,
-                rec.tracking_error
+                rec.peaks.max_lag,
+                rec.peaks.max_lag_time,
+                rec.peaks.tracking_error
             )
         };
         SimOutcome {
@@ -285,12 +292,7 @@ mod run {
             reason,
             final_rho,
             goal,
-            max_lag: rec.max_lag,
-            max_lag_time: rec.max_lag_time,
-            tracking_error: rec.tracking_error,
-            peak_force: rec.peak_force,
-            arm_force: rec.arm_force,
-            max_penetration: rec.max_penetration,
+            peaks: rec.peaks,
             duration,
             steps: rec.steps,
             seconds: started.elapsed().as_secs_f64(),
@@ -372,6 +374,6 @@ mod run {
 
 #[cfg(feature = "sim")]
 pub use run::{
-    Recorder, SimOutcome, SimTrace, check_trajectory, outcome, plan_trajectory, play, reached,
-    simulate,
+    Peaks, Recorder, SimOutcome, SimTrace, check_trajectory, outcome, plan_trajectory, play,
+    reached, simulate,
 };
