@@ -316,7 +316,7 @@ impl Engine {
         object.read(&sets.bodies, &mut r);
         let params = IntegrationParameters {
             dt: settings.dt,
-            num_solver_iterations: 8,
+            num_solver_iterations: 4,
             ..IntegrationParameters::default()
         };
         let gravity = if settings.gravity {
@@ -351,7 +351,7 @@ impl Engine {
     /// One time step with the arm's joint servos aimed at `q` moving at `qd`.
     pub fn step(&mut self, q: &[Real], qd: &[Real]) -> StepContacts {
         for ((j, &q), &qd) in self.robot.joints.iter().zip(q).zip(qd) {
-            let joint = self.sets.impulse.get_mut(j.handle, true).expect("inserted");
+            let joint = self.sets.impulse.get_mut(j.handle, false).expect("inserted");
             joint
                 .data
                 .set_motor(j.axis, q - j.q0, qd, self.stiffness, self.damping);
