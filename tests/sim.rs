@@ -231,3 +231,17 @@ fn experiments_record_whether_each_solved_plan_executes() {
     let v = serde_json::to_value(&plain).unwrap();
     assert!(v.get("simulate").is_none());
 }
+
+#[test]
+fn with_gravity_the_arm_is_compensated_and_still_opens_the_door() {
+    let (s, g) = scene_and_grasps("wam-easy");
+    let p = planned(&s, &g, PlannerKind::Discrete);
+    let t = trajectory(&s, &g, &p);
+    let set = SimSettings {
+        gravity: true,
+        ..s.sim.clone()
+    };
+    let o = simulate(&s, &t, &p.base, &set).unwrap();
+    assert!(o.success, "{}", o.reason);
+    assert!(o.peaks.tracking_error < 0.05, "{:?}", o.peaks);
+}

@@ -258,3 +258,31 @@ fn every_scene_gives_a_timed_trajectory_that_keeps_every_limit() {
     let e = time_task(&s, &t, &bad).unwrap_err().to_string();
     assert!(e.contains("acceleration"), "{e}");
 }
+
+/// A task re-planned after the approach starts with the fingers around the handle: the hand
+/// backs off it first (a `retreat` segment), and the whole task still validates.
+#[test]
+fn a_start_with_the_hand_on_the_handle_backs_off_first() {
+    use cage::planning::plan;
+    for name in SCENES {
+        let (s, g) = scene(name);
+        let preq = PlanRequest::new(PlannerKind::Discrete, &s.planner);
+        let p = plan(&s, &g, &preq, &Termination::new(None, None)).unwrap();
+        assert!(p.status.is_solved(), "{name}: {:?}", p.status);
+        let q0 = p.steps[0].q.clone();
+        let req = request(&s, q0.clone(), End::Stay);
+        let t = plan_task(&s, &g, &req, &Termination::new(None, None)).unwrap();
+        assert!(t.status.is_solved(), "{name}: {:?}", t.status);
+        // The first grasp of a plan cages the handle (or touches it): the hand backs off it.
+        assert_eq!(t.segments[0].kind, SegmentKind::Retreat, "{name}");
+        let r = validate_task(
+            &s,
+            &g,
+            &t,
+            Some(&q0),
+            None,
+            &ValidationOptions::from(&s.planner),
+        );
+        assert!(r.is_valid(), "{name}: {r}");
+    }
+}

@@ -19,6 +19,7 @@ use super::search::{Search, dist};
 use super::stage::{Stage, StageKind, Target, check_stages};
 use super::straight::{Releases, back_off, back_off_directions, release};
 use super::{Plan, PlanRequest, PlanStatus, SmoothReport, Termination, plan, smooth};
+use crate::caging::cages;
 use crate::collision::Contacts;
 use crate::error::{Error, Result, check_range};
 use crate::grasp::GraspSet;
@@ -386,6 +387,22 @@ pub fn plan_task(
         motions: 0,
     };
     let mut status = PlanStatus::Solved;
+    // A hand that starts on the handle (a task re-planned after the approach, fingers still
+    // open around it) backs off it first, as the retreat of a caging stage does.
+    if let Some(why) = run.off_the_handle()? {
+        return Ok(TaskPlan {
+            status: PlanStatus::NoSolution { reason: why },
+            stages,
+            caging: Vec::new(),
+            smoothing: Vec::new(),
+            segments: Vec::new(),
+            base,
+            planner: req.plan.planner.name().into(),
+            seed: req.plan.seed,
+            joint_names: tree.joint_names(),
+            seconds: started.elapsed().as_secs_f64(),
+        });
+    }
     for (k, st) in stages.iter().enumerate() {
         let last = k + 1 == stages.len();
         let outcome = match &st.kind {
@@ -543,6 +560,64 @@ impl Run<'_> {
                 Ok(())
             }
         })
+    }
+
+    /// When the hand starts on the handle — touching nothing but the handle, or caging it
+    /// (the grasp set's cage test at the hand's pose; a free motion cannot leave a cage) —
+    /// the straight back-off from it (a first `retreat` segment); the reason when it cannot
+    /// back off. Nothing when the hand starts off the handle (or the start collides
+    /// otherwise: the first free motion reports that).
+    fn off_the_handle(&mut self) -> Result<Option<String>> {
+        let Some(q0) = self.q.clone() else {
+            return Ok(None);
+        };
+        let world = self.world()?.clone();
+        let preq = self.plan_request(0);
+        let local = Termination::new(None, None);
+        let mut s = Search::new(&world, self.grasps, &preq, &local)?;
+        let mut data = world.robot.data();
+        let tip = world.robot.tip_kinematics(&q0, &self.base, &mut data);
+        if s.config_free(&q0, &self.rho) {
+            let mut cd = world.world.data();
+            world.world.place_object(&self.rho, &mut cd);
+            let g = cd.object_poses()[world.world.object.handle].inverse() * tip;
+            let mut rng = stream(self.req.plan.seed, Stream::Query);
+            if !cages(
+                &world.world,
+                &g,
+                &self.rho,
+                &self.grasps.options.cage,
+                &mut rng,
+                &mut cd,
+            ) {
+                return Ok(None);
+            }
+        } else {
+            s.allow = Contacts::HandOnHandle;
+            if !s.config_free(&q0, &self.rho) {
+                return Ok(None);
+            }
+        }
+        let dirs = back_off_directions(None);
+        match back_off(
+            &mut s,
+            &q0,
+            &self.rho,
+            &tip,
+            &self.req.settings,
+            Contacts::HandOnHandle,
+            &dirs,
+        ) {
+            Err(why) => Ok(Some(format!(
+                "the start configuration has the hand on the handle and it cannot back off: {why}"
+            ))),
+            Ok(line) => {
+                self.q = Some(line.last().expect("nonempty").clone());
+                let seg = Segment::free(SegmentKind::Retreat, 0, None, line, &self.rho);
+                self.segments.push(seg);
+                Ok(None)
+            }
+        }
     }
 
     /// An `open` or `close` stage.

@@ -60,6 +60,7 @@ impl Articulation {
         friction: Real,
         groups: InteractionGroups,
         tag: impl Fn(usize) -> u128,
+        gravity_scale: Real,
         motor: impl Fn(usize, JointAxis, GenericJointBuilder) -> GenericJointBuilder,
         w: &mut Sets,
     ) -> Articulation {
@@ -77,6 +78,7 @@ impl Articulation {
             let body = w.bodies.insert(
                 RigidBodyBuilder::dynamic()
                     .can_sleep(false)
+                    .gravity_scale(gravity_scale)
                     .pose(poses[l])
                     // A body without shapes still needs mass for the joint solver.
                     .additional_mass_properties(MassProperties::new(
@@ -272,6 +274,8 @@ impl Engine {
             settings.friction,
             robot_groups,
             |l| if hand.contains(&l) { HAND } else { ARM },
+            // The arm's controller compensates its weight (as arm controllers do).
+            0.0,
             |a, axis, b| {
                 b.motor_model(axis, MotorModel::AccelerationBased)
                     .set_motor(axis, 0.0, 0.0, stiffness, damping)
@@ -288,6 +292,7 @@ impl Engine {
             settings.friction,
             InteractionGroups::new(G_OBJECT, G_ROBOT),
             |l| if l == handle { HANDLE } else { OBJECT },
+            1.0,
             |_, axis, b| {
                 b.motor_model(axis, MotorModel::ForceBased).motor_velocity(
                     axis,
@@ -351,7 +356,11 @@ impl Engine {
     /// One time step with the arm's joint servos aimed at `q` moving at `qd`.
     pub fn step(&mut self, q: &[Real], qd: &[Real]) -> StepContacts {
         for ((j, &q), &qd) in self.robot.joints.iter().zip(q).zip(qd) {
-            let joint = self.sets.impulse.get_mut(j.handle, false).expect("inserted");
+            let joint = self
+                .sets
+                .impulse
+                .get_mut(j.handle, false)
+                .expect("inserted");
             joint
                 .data
                 .set_motor(j.axis, q - j.q0, qd, self.stiffness, self.damping);

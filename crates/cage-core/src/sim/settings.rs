@@ -15,7 +15,9 @@ use crate::problem::Problem;
 pub struct SimSettings {
     /// [0.004] Physics time step (s).
     pub dt: Real,
-    /// [false] Gravity (-9.81 m/s² along world z). Off: the paper's quasi-static setting.
+    /// [false] Gravity (-9.81 m/s² along world z) on the object; the arm's servos compensate
+    /// the arm's own weight, as arm controllers do (not counted against the torque limits).
+    /// Off: the paper's quasi-static setting.
     pub gravity: bool,
     /// [2.0] Viscous damping of the object's task joints (N·m·s/rad or N·s/m).
     pub damping: Real,
