@@ -9,8 +9,10 @@
 //! joint space and if the edge (arm and object interpolated together) is free; a redundant
 //! arm also gets the free joint moved by ±`null_step`, tried only when the nearest fails.
 //! Roots take turns in rounds of bounded search (4n expansions each, ×4 per round) so that
-//! one bad root cannot hold the search. Proven failures (level, grasp, arm configuration)
-//! and grasps without IK at a level (found by the feasibility pass) are memoized.
+//! one bad root cannot hold the search. Proven failures (level, grasp, arm configuration),
+//! grasps without IK at a level (found by the feasibility pass), and failed children per
+//! parent configuration cell (level, grasp, variant, cell: checked before the child's IK
+//! solve) are memoized.
 
 use std::collections::HashSet;
 
@@ -41,6 +43,10 @@ struct Discrete<'a> {
     /// Grasps known to have no collision-free IK, per level.
     unreachable: Vec<Vec<bool>>,
     failed: HashSet<(u32, u32, u64)>,
+    /// Children proven to fail from a parent arm configuration's memo cell: (level, grasp,
+    /// variant, cell). The child's IK depends on the parent's configuration only, not on
+    /// the parent's grasp, so this skips the IK solve that `failed` can only skip after.
+    child_failed: HashSet<(u32, u32, u8, u64)>,
     /// The path being built: grasp and arm configuration per level.
     path_g: Vec<usize>,
     path_q: Vec<Real>,
@@ -71,6 +77,7 @@ pub(crate) fn plan_discrete(
         world: vec![Vec::new(); n],
         unreachable: vec![vec![false; m]; n],
         failed: HashSet::new(),
+        child_failed: HashSet::new(),
         path_g: vec![0; n],
         path_q: vec![0.0; n * dof],
         cands: vec![Vec::with_capacity(m); n],
@@ -268,10 +275,15 @@ impl Discrete<'_> {
         let mut out = Outcome::Failed;
         let tried = cands.len().min(self.s.opts.discrete.max_children);
         let variants = self.s.variants();
+        let parent_cell = q_key(&self.path_q[j * dof..(j + 1) * dof], MEMO_CELL);
         'grasps: for &(_, k) in &cands[..tried] {
             let k = k as usize;
             let target = self.world[p][k];
             for v in 0..variants {
+                let ckey = (p as u32, k as u32, v as u8, parent_cell);
+                if self.child_failed.contains(&ckey) {
+                    continue;
+                }
                 let (q, cq) = (
                     &self.path_q[j * dof..(j + 1) * dof],
                     &mut self.cand_q[p * dof..(p + 1) * dof],
@@ -284,9 +296,19 @@ impl Discrete<'_> {
                     self.s.opts.bounds.epsilon2,
                     cq,
                 ) {
-                    // Nothing near q (not proof that the grasp has no IK at this level).
-                    None => continue 'grasps,
-                    Some(false) => continue,
+                    // Nothing near q (not proof that the grasp has no IK at this level):
+                    // no variant of this grasp from this cell.
+                    None => {
+                        for w in 0..variants {
+                            self.child_failed
+                                .insert((p as u32, k as u32, w as u8, parent_cell));
+                        }
+                        continue 'grasps;
+                    }
+                    Some(false) => {
+                        self.child_failed.insert(ckey);
+                        continue;
+                    }
                     Some(true) => {}
                 }
                 let cq = &self.cand_q[p * dof..(p + 1) * dof];
@@ -294,17 +316,21 @@ impl Discrete<'_> {
                     .failed
                     .contains(&(p as u32, k as u32, q_key(cq, MEMO_CELL)))
                 {
+                    self.child_failed.insert(ckey);
                     continue;
                 }
                 let q = &self.path_q[j * dof..(j + 1) * dof];
                 if !self.s.edge_free(cq, &self.levels[p], q, &self.levels[j]) {
+                    self.child_failed.insert(ckey);
                     continue;
                 }
                 self.path_q[p * dof..(p + 1) * dof]
                     .copy_from_slice(&self.cand_q[p * dof..(p + 1) * dof]);
                 self.path_g[p] = k;
                 match self.dfs(p) {
-                    Outcome::Failed => {}
+                    Outcome::Failed => {
+                        self.child_failed.insert(ckey);
+                    }
                     o => {
                         out = o;
                         break 'grasps;
