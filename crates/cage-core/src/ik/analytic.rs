@@ -401,11 +401,16 @@ impl IkSolver for SphericalWristIk {
         accept: &mut Accept<'_>,
         out: &mut [Real],
     ) -> IkReport {
-        let mut seed_c = seed.to_vec();
+        // The workspace's buffers (no allocation per call); returned below.
+        let mut seed_c = std::mem::take(&mut ws.trial);
+        seed_c.clear();
+        seed_c.extend_from_slice(seed);
         clamp_into_limits(&self.model, &mut seed_c);
         let mut sols = std::mem::take(&mut ws.scratch);
         sols.clear();
-        let mut q_ref = vec![0.0; self.model.dof()];
+        let mut q_ref = std::mem::take(&mut ws.best);
+        q_ref.clear();
+        q_ref.resize(self.model.dof(), 0.0);
         let found = if let Some(&f) = self.free.first() {
             // Free joint at the seed's value first, then further out in both directions. A
             // direction stops once every solution at a value in it is beyond `near_limit`:
@@ -453,6 +458,8 @@ impl IkSolver for SphericalWristIk {
             self.best_near(&seed_c, &sols, accept, out)
         };
         ws.scratch = sols;
+        ws.trial = seed_c;
+        ws.best = q_ref;
         if !found && let Some(num) = &self.fallback {
             return num.solve_near(target, seed, ws, accept, out);
         }
