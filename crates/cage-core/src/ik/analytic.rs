@@ -30,9 +30,15 @@ pub struct SphericalWristIk {
     /// For a redundant arm, the numeric solver that `solve_near` and `sample` fall back on
     /// when the free-joint sweep misses a narrow self-motion range.
     fallback: Option<super::NumericIk>,
+    /// The frame with every joint at zero, and the first free joint's axis (direction,
+    /// point) there: the frame at any free value is this one moved by that joint's screw
+    /// motion (product of exponentials), so no forward kinematics runs per solve.
+    zero: Frame,
+    free_axis: Option<(Vec3, Vec3)>,
 }
 
 /// The twists of the solved joints at a reference configuration.
+#[derive(Clone)]
 struct Frame {
     w: [Vec3; 6],
     r: [Vec3; 6],
@@ -85,18 +91,61 @@ impl SphericalWristIk {
         let solved = Self::structure(&model, &free)?;
         let fallback = (!free.is_empty() && opts.numeric_fallback)
             .then(|| super::NumericIk::new(model.clone(), opts.clone(), free.clone()));
+        let mut kin = model.data();
+        let q0 = vec![0.0; model.dof()];
+        let zero = frame(&model, &solved, &q0, &mut kin)
+            .ok_or("axes 1 and 2 (or 4 and 5) are parallel at the zero configuration")?;
+        let free_axis = free.first().map(|&f| {
+            let link = model.tree.active[f].link;
+            let pose = &kin.poses[link];
+            (
+                pose.rotation * model.tree.joint_axis(link),
+                pose.translation.vector,
+            )
+        });
         Ok(SphericalWristIk {
             model,
             opts,
             free,
             solved,
             fallback,
+            zero,
+            free_axis,
         })
     }
 
     /// Free joint indices.
     pub fn free(&self) -> &[usize] {
         &self.free
+    }
+
+    /// The frame with the solved joints at zero and the free joint at its value in
+    /// `q_ref`: the zero frame's parts beyond the free joint moved by its screw motion.
+    fn frame_at(&self, q_ref: &[Real]) -> Option<Frame> {
+        let (Some(&f), Some((wf, rf))) = (self.free.first(), self.free_axis) else {
+            return Some(self.zero.clone());
+        };
+        let e = exp_pose(&wf, &rf, q_ref[f]);
+        let z = &self.zero;
+        let mut w = z.w;
+        let mut r = z.r;
+        for (k, &j) in self.solved.iter().enumerate() {
+            if j > f {
+                w[k] = e.rotation * z.w[k];
+                r[k] = (e * nalgebra::Point3::from(z.r[k])).coords;
+            }
+        }
+        let m = e * z.m;
+        let (s1, s2) = closest_points(&r[0], &w[0], &r[1], &w[1])?;
+        let (w1, w2) = closest_points(&r[3], &w[3], &r[4], &w[4])?;
+        Some(Frame {
+            w,
+            r,
+            m,
+            m_inv: m.inverse(),
+            shoulder: (s1 + s2) / 2.0,
+            wrist: (w1 + w2) / 2.0,
+        })
     }
 
     fn structure(model: &RobotModel, free: &[usize]) -> Result<[usize; 6], String> {
@@ -159,8 +208,7 @@ impl SphericalWristIk {
         accept: &mut Accept<'_>,
         out: &mut Solutions,
     ) {
-        let model = &*self.model;
-        let Some(fr) = frame(model, &self.solved, q_ref, &mut ws.kin) else {
+        let Some(fr) = self.frame_at(q_ref) else {
             return;
         };
         let g_all = target * fr.m_inv; // = e1 e2 e3 e4 e5 e6
@@ -475,10 +523,14 @@ impl IkSolver for SphericalWristIk {
         accept: &mut Accept<'_>,
         out: &mut [Real],
     ) -> IkReport {
-        let mut near_c = near.to_vec();
+        let mut near_c = std::mem::take(&mut ws.trial);
+        near_c.clear();
+        near_c.extend_from_slice(near);
         clamp_into_limits(&self.model, &mut near_c);
         let mut sols = std::mem::take(&mut ws.scratch);
-        let mut q_ref = vec![0.0; self.model.dof()];
+        let mut q_ref = std::mem::take(&mut ws.best);
+        q_ref.clear();
+        q_ref.resize(self.model.dof(), 0.0);
         let mut found = false;
         for _ in 0..self.opts.sample_tries.max(1) {
             sols.clear();
@@ -497,6 +549,8 @@ impl IkSolver for SphericalWristIk {
             }
         }
         ws.scratch = sols;
+        ws.trial = near_c;
+        ws.best = q_ref;
         if !found && let Some(num) = &self.fallback {
             return num.sample(target, near, rng, ws, accept, out);
         }
