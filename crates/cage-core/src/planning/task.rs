@@ -571,7 +571,7 @@ impl Run<'_> {
         let Some(q0) = self.q.clone() else {
             return Ok(None);
         };
-        let world = self.world()?.clone();
+        let world = self.world()?;
         let preq = self.plan_request(0);
         let local = Termination::new(None, None);
         let mut s = Search::new(&world, self.grasps, &preq, &local)?;
