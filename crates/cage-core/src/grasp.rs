@@ -626,13 +626,19 @@ impl GraspSet {
     /// Reads a set and refuses one made for other geometry (or another format version).
     pub fn load(problem: &Problem, path: &Path) -> Result<GraspSet> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-        let file = path.display().to_string();
+        GraspSet::from_json(problem, &text, &path.display().to_string())
+    }
+
+    /// Reads [`GraspSet::to_json`]'s text (refusing other geometry, as [`GraspSet::load`]
+    /// does); `file` names the text in errors.
+    pub fn from_json(problem: &Problem, text: &str, file: &str) -> Result<GraspSet> {
+        let file = file.to_string();
         let bad = |message: String| Error::GraspFile {
             file: file.clone(),
             message,
         };
         let f: GraspFile =
-            serde_json::from_str(&text).map_err(|e| bad(format!("not a grasp file: {e}")))?;
+            serde_json::from_str(text).map_err(|e| bad(format!("not a grasp file: {e}")))?;
         if f.format != FORMAT || f.version != VERSION {
             return Err(bad(format!(
                 "format `{}` version {} (this cage reads `{FORMAT}` version {VERSION})",

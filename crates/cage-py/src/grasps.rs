@@ -64,6 +64,21 @@ impl PyGraspSet {
         })
     }
 
+    /// The set as the text `save` writes (to send it to another process).
+    fn to_json(&self) -> String {
+        self.set.to_json(&self.scene)
+    }
+
+    /// A set from `to_json`'s text, refused when made for other geometry than `scene`'s.
+    #[staticmethod]
+    fn from_json(py: Python<'_>, scene: &PyScene, text: &str) -> PyResult<Self> {
+        let set = GraspSet::from_json(&scene.scene, text, "<grasp set text>").py(py)?;
+        Ok(PyGraspSet {
+            set,
+            scene: scene.scene.clone(),
+        })
+    }
+
     /// Write the set (versioned JSON, quaternions w, x, y, z).
     fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
         self.set.save(&self.scene, &path).py(py)

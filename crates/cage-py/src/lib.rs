@@ -4,13 +4,16 @@
 //! released, results come back as new numpy arrays (structured results through
 //! pythonize). Modules by role: `errors` (the exception tree), `convert` (arrays and
 //! poses), `robot` (`RobotModel`, `IkResult`), `scene` (`Scene`), `grasps` (`GraspSet`),
-//! `plan` (`Plan`, `plan`), `experiment` (`experiment`, `place`).
+//! `plan` (`Plan`, `plan`), `task` (`task`, `time_parameterize`), `sim` (`simulate`),
+//! `experiment` (`experiment`, `place`, `run_shard`), `playback` (`motion`).
 
 mod convert;
 mod errors;
+mod experiment;
 mod grasps;
 mod object;
 mod plan;
+mod playback;
 mod robot;
 mod scene;
 mod sim;
@@ -70,8 +73,10 @@ fn _cage(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(task::task, m)?)?;
     m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(task::time_parameterize, m)?)?;
-    m.add_function(wrap_pyfunction!(plan::experiment, m)?)?;
-    m.add_function(wrap_pyfunction!(plan::place, m)?)?;
+    m.add_function(wrap_pyfunction!(experiment::experiment, m)?)?;
+    m.add_function(wrap_pyfunction!(experiment::place, m)?)?;
+    m.add_function(wrap_pyfunction!(experiment::run_shard, m)?)?;
+    m.add_function(wrap_pyfunction!(playback::motion, m)?)?;
     m.add_function(wrap_pyfunction!(matrix_to_xyz_quat_wxyz, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

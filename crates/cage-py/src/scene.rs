@@ -478,6 +478,65 @@ impl PyScene {
         Ok(list)
     }
 
+    /// The pose of every shape `shapes` lists (same order) at each of N configurations:
+    /// `qs` (N, dof), `rhos` (N, k) (default: start), one `base` (default: nominal). An
+    /// (N, shapes, 4, 4) array: what a viewer or recording moves along a plan.
+    #[pyo3(signature = (qs, rhos=None, base=None))]
+    fn shape_poses<'py>(
+        &self,
+        py: Python<'py>,
+        qs: PyReadonlyArray2<'py, f64>,
+        rhos: Option<PyReadonlyArray2<'py, f64>>,
+        base: Option<PyReadonlyArray2<'py, f64>>,
+    ) -> PyResult<Bound<'py, numpy::PyArray4<f64>>> {
+        let qs = qs.as_array();
+        let n = qs.nrows();
+        let rhos: Vec<Vec<f64>> = match &rhos {
+            Some(r) => {
+                let r = r.as_array();
+                if r.nrows() != n {
+                    return Err(exception_for(
+                        py,
+                        &cage_core::Error::Dimension {
+                            what: "rhos (N, k): rows, one per row of qs".into(),
+                            expected: n,
+                            got: r.nrows(),
+                        },
+                    ));
+                }
+                r.rows().into_iter().map(|x| x.to_vec()).collect()
+            }
+            None => vec![self.scene.start.clone(); n],
+        };
+        let base = self.base_or_nominal(py, base)?;
+        let mut data = self.scene.world.data();
+        let mut out: Option<numpy::ndarray::Array4<f64>> = None;
+        for (i, rho) in rhos.iter().enumerate() {
+            let q: Vec<f64> = qs.row(i).to_vec();
+            self.scene
+                .robot
+                .tree
+                .check_q(&q, &format!("qs[{i}]"))
+                .py(py)?;
+            self.scene
+                .object
+                .check_rho(rho, &format!("rhos[{i}]"))
+                .py(py)?;
+            self.scene.world.place(&base, &q, rho, &mut data);
+            let placed = self.scene.world.placed_shapes(&data);
+            let arr =
+                out.get_or_insert_with(|| numpy::ndarray::Array4::zeros((n, placed.len(), 4, 4)));
+            for (j, s) in placed.iter().enumerate() {
+                arr.slice_mut(numpy::ndarray::s![i, j, .., ..])
+                    .assign(&matrix_array(&s.pose));
+            }
+        }
+        let count = self.scene.world.placed_shapes(&data).len();
+        Ok(out
+            .unwrap_or_else(|| numpy::ndarray::Array4::zeros((0, count, 4, 4)))
+            .into_pyarray(py))
+    }
+
     /// The allowed-collision matrix: (link, link, reason) tuples never checked.
     #[getter]
     fn allowed_pairs<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyTuple>>> {

@@ -29,7 +29,7 @@ fn rows(v: &[Vec<f64>]) -> Array2<f64> {
 /// `open`), each caging stage by free motion to a pre-grasp pose, the straight approach,
 /// the caging plan (smoothed unless `smooth=False`) and the retreat; then with `end`
 /// ("home" or a configuration) free motion there. Runs with the GIL released. Returns a
-/// dict: `status`, `reason`, `valid`, `failures`, `seconds`, `stages` (names), `smoothing`
+/// dict: `status`, `reason`, `valid`, `failures`, `seconds`, `base` (4x4), `stages` (names), `smoothing`
 /// (per caging stage: switches and path length before/after) and `segments`, each `{stage,
 /// kind, item, q (n, dof), rho (n, k), grasp (n,) with -1 off the handle}`. With `period`
 /// (s), also `trajectory`: the task timed under the scene's `[limits]` (TOPP-RA) and
@@ -163,6 +163,10 @@ pub(crate) fn task<'py>(
         to_py(py, &report.map(|r| r.failures).unwrap_or_default())?,
     )?;
     d.set_item("seconds", t.seconds)?;
+    d.set_item(
+        "base",
+        crate::convert::matrix_array(&t.base).into_pyarray(py),
+    )?;
     d.set_item("smoothing", to_py(py, &t.smoothing)?)?;
     let names: Vec<&str> = t.stages.iter().map(|s| s.name.as_str()).collect();
     d.set_item("stages", names)?;

@@ -398,19 +398,14 @@ fn executes_in_physics(
     })
 }
 
-/// Runs the trials not in `done`, in parallel (the current rayon pool). `sink` gets each
-/// trial's records as the trial finishes (any order); an error from it (a records file
-/// that cannot be written) stops the run and is returned. The returned records are in
-/// trial order. `progress` counts trials.
-pub fn run(
+/// The placements an experiment still has to run: those not in `done`, in trial order.
+/// Refuses a region where every placement puts the robot inside something.
+pub fn pending(
     problem: &Problem,
-    grasps: &GraspSet,
     opts: &ExperimentOptions,
     planner_opts: &PlannerSettings,
     done: &HashSet<usize>,
-    sink: &(dyn Fn(&[Record]) -> Result<()> + Sync),
-    progress: &dyn Progress,
-) -> Result<Vec<Record>> {
+) -> Result<Vec<Placement>> {
     opts.validate()?;
     planner_opts.validate(problem.robot.dof())?;
     let all = placements(problem, opts);
@@ -431,10 +426,26 @@ pub fn run(
             ),
         });
     }
-    let todo: Vec<Placement> = all
+    Ok(all
         .into_iter()
         .filter(|p| !done.contains(&p.trial))
-        .collect();
+        .collect())
+}
+
+/// Runs the trials not in `done`, in parallel (the current rayon pool). `sink` gets each
+/// trial's records as the trial finishes (any order); an error from it (a records file
+/// that cannot be written) stops the run and is returned. The returned records are in
+/// trial order. `progress` counts trials.
+pub fn run(
+    problem: &Problem,
+    grasps: &GraspSet,
+    opts: &ExperimentOptions,
+    planner_opts: &PlannerSettings,
+    done: &HashSet<usize>,
+    sink: &(dyn Fn(&[Record]) -> Result<()> + Sync),
+    progress: &dyn Progress,
+) -> Result<Vec<Record>> {
+    let todo = pending(problem, opts, planner_opts, done)?;
     progress.start("trials", todo.len() as u64);
     let mut recs: Vec<Vec<Record>> = todo
         .par_iter()
@@ -447,6 +458,74 @@ pub fn run(
         .collect::<Result<_>>()?;
     recs.sort_by_key(|r| r.first().map_or(0, |x| x.trial));
     Ok(recs.into_iter().flatten().collect())
+}
+
+/// The records of the trials `trials` (indices into [`placements`]), run in parallel (the
+/// current rayon pool), in the given order: what a worker of a distributed run computes
+/// for its shard. Each trial has its own seed, so the records equal those of [`run`].
+pub fn run_shard(
+    problem: &Problem,
+    grasps: &GraspSet,
+    opts: &ExperimentOptions,
+    planner_opts: &PlannerSettings,
+    trials: &[usize],
+) -> Result<Vec<Record>> {
+    opts.validate()?;
+    planner_opts.validate(problem.robot.dof())?;
+    let all = placements(problem, opts);
+    if let Some(&t) = trials.iter().find(|&&t| t >= all.len()) {
+        return Err(Error::Invalid {
+            what: "trials".into(),
+            message: format!("trial {t} is outside the experiment's {} trials", all.len()),
+        });
+    }
+    let recs: Vec<Vec<Record>> = trials
+        .par_iter()
+        .map(|&t| run_trial(problem, grasps, &all[t], opts, planner_opts))
+        .collect::<Result<_>>()?;
+    Ok(recs.into_iter().flatten().collect())
+}
+
+/// Checks one trial's records returned by an executor outside this process (a Ray worker)
+/// before they are stored: a pending trial not yet received, one record per planner in the
+/// options' order, at the trial's own placement. Returns the trial.
+pub fn check_shard_records(
+    opts: &ExperimentOptions,
+    pending: &std::collections::HashMap<usize, Placement>,
+    received: &HashSet<usize>,
+    recs: &[Record],
+) -> Result<usize> {
+    let bad = |message: String| Error::Invalid {
+        what: "records from the experiment's executor".into(),
+        message,
+    };
+    let Some(first) = recs.first() else {
+        return Err(bad("an empty batch of records".into()));
+    };
+    let t = first.trial;
+    let Some(p) = pending.get(&t) else {
+        return Err(bad(format!("trial {t} was not asked for")));
+    };
+    if received.contains(&t) {
+        return Err(bad(format!("trial {t} came back twice")));
+    }
+    let planners: Vec<PlannerKind> = recs.iter().map(|r| r.planner).collect();
+    if planners != opts.planners {
+        return Err(bad(format!(
+            "trial {t} has records for {planners:?}, expected {:?}",
+            opts.planners
+        )));
+    }
+    if recs
+        .iter()
+        .any(|r| r.trial != t || r.x != p.x || r.y != p.y || r.yaw != p.yaw)
+    {
+        return Err(bad(format!(
+            "trial {t}'s records are not at its placement ({}, {}, {})",
+            p.x, p.y, p.yaw
+        )));
+    }
+    Ok(t)
 }
 
 /// Table I and II figures of one planner.

@@ -14,6 +14,14 @@ Plan the task (grasp set loaded from the cache beside the scene, or generated)::
     result.q, result.rho, result.grasp_index      # (n, dof), (n, k), (n,) arrays
     result.save("plan.json")
 
+Watch it in the browser, record it, run sweeps on a cluster (extras ``cage[view]``,
+``cage[ray]``)::
+
+    viewer = cage.view(scene, plan=result)        # viser on http://localhost:8080
+    cage.record(scene, result, "plan.rrd")        # a rerun recording
+    cage.experiment(scene, trials=2000, executor="ray")
+    cage.scenes.path("wam-easy")                  # the bundled scenes, inside the package
+
 Poses are 4x4 homogeneous matrices; where a quaternion appears it is in
 **w, x, y, z** order (pybullet and ROS use x, y, z, w).
 Every error raised for bad input derives from :class:`cage.CageError`.
@@ -38,12 +46,18 @@ from ._cage import (
     __version__,
     experiment,
     matrix_to_xyz_quat_wxyz,
+    motion,
     place,
     plan,
+    run_shard,
     simulate,
     task,
     time_parameterize,
 )
+from . import scenes
+from ._extras import MissingDependencyError
+from .record import record
+from .view import Viewer, view
 
 __all__ = [
     "CageError",
@@ -65,9 +79,16 @@ __all__ = [
     "__version__",
     "experiment",
     "matrix_to_xyz_quat_wxyz",
+    "MissingDependencyError",
+    "motion",
     "place",
     "plan",
+    "record",
+    "run_shard",
+    "scenes",
     "simulate",
     "task",
     "time_parameterize",
+    "view",
+    "Viewer",
 ]

@@ -1,0 +1,449 @@
+//! `cage.experiment` and `cage.place`: trials over base placements with the GIL released,
+//! records streamed to a folder, and trials run by an executor outside this process (Ray).
+//!
+//! Entry points: [`experiment`] (local rayon run, or `executor=` "ray" or a callable that
+//! runs shards and yields their records), [`run_shard`] (what a worker runs: given trials of
+//! an experiment, their records), [`place`] (rank placements).
+
+use std::collections::{HashMap, HashSet};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use cage_core::experiment::{ExperimentOptions, Record, RecordStore};
+use cage_core::grasp::{GraspSet, NoProgress};
+use cage_core::planning::PlannerKind;
+use cage_core::scene::Scene;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::convert::to_py;
+use crate::errors::IntoPy;
+use crate::grasps::PyGraspSet;
+use crate::plan::invalid;
+use crate::scene::PyScene;
+
+/// The experiment options from Python arguments.
+#[allow(clippy::too_many_arguments)]
+fn experiment_options(
+    py: Python<'_>,
+    scene: &Scene,
+    defaults: ExperimentOptions,
+    trials: Option<usize>,
+    grid: Option<(usize, usize, usize)>,
+    planners: Option<Vec<String>>,
+    seed: u64,
+    time_limit: Option<f64>,
+    max_expansions: Option<usize>,
+) -> PyResult<ExperimentOptions> {
+    use cage_core::experiment::Sampling;
+    let mut o = scene.experiment_options(defaults);
+    o.seed = seed;
+    o.max_expansions = max_expansions;
+    if let Some(t) = time_limit {
+        o.time_limit = t;
+    }
+    if let Some(n) = trials {
+        o.sampling = Sampling::Random;
+        o.trials = n;
+    }
+    if let Some((a, b, c)) = grid {
+        o.sampling = Sampling::Grid;
+        o.grid = [a, b, c];
+    }
+    if let Some(p) = planners {
+        let mut seen = std::collections::HashSet::new();
+        o.planners = p
+            .iter()
+            .map(|s| PlannerKind::parse(s))
+            .collect::<cage_core::Result<Vec<_>>>()
+            .py(py)?;
+        o.planners.retain(|k| seen.insert(*k));
+    }
+    o.validate().py(py)?;
+    Ok(o)
+}
+
+/// Where `experiment` keeps its records: a folder, resumed or replaced.
+struct Store<'a> {
+    dir: &'a Path,
+    resume: bool,
+    force: bool,
+}
+
+/// Who runs the trials: this process's rayon pool, or a Python callable
+/// `executor(spec, trials)` yielding lists of record dicts (the Ray executor is one).
+enum Executor<'py> {
+    Local,
+    External(Bound<'py, PyAny>),
+}
+
+impl<'py> Executor<'py> {
+    fn from_arg(py: Python<'py>, arg: Option<Bound<'py, PyAny>>) -> PyResult<Self> {
+        let Some(a) = arg else {
+            return Ok(Executor::Local);
+        };
+        if let Ok(name) = a.extract::<String>() {
+            return match name.as_str() {
+                "local" => Ok(Executor::Local),
+                "ray" => Ok(Executor::External(
+                    py.import("cage.distributed")?
+                        .getattr("RayExecutor")?
+                        .call0()?,
+                )),
+                other => Err(invalid(
+                    py,
+                    "executor",
+                    format!(
+                        "unknown executor `{other}`; expected \"local\", \"ray\" or a callable"
+                    ),
+                )),
+            };
+        }
+        if a.is_callable() {
+            return Ok(Executor::External(a));
+        }
+        Err(invalid(
+            py,
+            "executor",
+            format!(
+                "expected \"local\", \"ray\" or a callable, got {}",
+                a.get_type().name()?
+            ),
+        ))
+    }
+}
+
+/// The grasp set an experiment uses: the one given, or the scene's (cached beside it).
+fn grasp_set(
+    py: Python<'_>,
+    scene: &PyScene,
+    grasps: Option<&PyGraspSet>,
+) -> PyResult<Arc<GraspSet>> {
+    let sc = scene.scene.clone();
+    Ok(match grasps {
+        Some(g) => Arc::new(g.set.clone()),
+        None => Arc::new(py.detach(|| sc.grasp_set(0, false, &NoProgress)).py(py)?.0),
+    })
+}
+
+/// Writes an experiment folder's summary and figures from all its records.
+fn write_outputs(
+    dir: &Path,
+    sc: &Scene,
+    set: &GraspSet,
+    o: &ExperimentOptions,
+    all: &[Record],
+) -> cage_core::Result<()> {
+    let md = cage_core::experiment::Summary::new(sc, set, all).to_markdown();
+    cage_core::io::write_atomic(&dir.join("summary.md"), md.as_bytes())?;
+    for (name, fig) in [
+        (
+            "feasibility",
+            cage_core::figures::feasibility_map(sc, all, &o.planners),
+        ),
+        (
+            "times",
+            cage_core::figures::time_histogram(all, &o.planners),
+        ),
+    ] {
+        let svg = fig?;
+        cage_core::render::write_image(&svg, &dir.join(format!("{name}.svg")))?;
+        cage_core::render::write_image(&svg, &dir.join(format!("{name}.png")))?;
+    }
+    Ok(())
+}
+
+fn run_trials(
+    py: Python<'_>,
+    scene: &PyScene,
+    grasps: Option<&PyGraspSet>,
+    o: &ExperimentOptions,
+    store: Option<Store<'_>>,
+    executor: Executor<'_>,
+) -> PyResult<(Arc<GraspSet>, Vec<Record>)> {
+    let sc = scene.scene.clone();
+    let set = grasp_set(py, scene, grasps)?;
+    let opened = match &store {
+        None => None,
+        Some(st) => {
+            let id = cage_core::experiment::identity(&sc, &sc.source(), &set, o, &sc.planner);
+            Some(
+                py.detach(|| RecordStore::open(st.dir, &id, o.planners.len(), st.resume, st.force))
+                    .py(py)?,
+            )
+        }
+    };
+    let mut all = match (&executor, &opened) {
+        (Executor::Local, None) => py
+            .detach(|| {
+                cage_core::experiment::run(
+                    &sc,
+                    &set,
+                    o,
+                    &sc.planner,
+                    &HashSet::new(),
+                    &|_| Ok(()),
+                    &NoProgress,
+                )
+            })
+            .py(py)?,
+        (Executor::Local, Some(store)) => py
+            .detach(|| {
+                cage_core::experiment::run_stored(&sc, &set, o, &sc.planner, store, &NoProgress)
+            })
+            .py(py)?,
+        (Executor::External(ex), store) => {
+            let mut all = run_external(py, &sc, &set, o, ex, store.as_ref())?;
+            if let Some(s) = store {
+                all.extend(s.done().iter().cloned());
+            }
+            all
+        }
+    };
+    all.sort_by_key(|r| (r.trial, r.planner));
+    if let (Some(st), Some(_)) = (&store, &opened) {
+        py.detach(|| write_outputs(st.dir, &sc, &set, o, &all))
+            .py(py)?;
+    }
+    Ok((set, all))
+}
+
+/// The trials not in the store, run by `executor(spec, trials)`: each batch of records it
+/// yields is checked (asked for, not seen before, one record per planner at the trial's
+/// placement) and stored as it arrives, so an executor that fails part-way leaves every
+/// finished trial in the folder for `resume=True`.
+fn run_external(
+    py: Python<'_>,
+    sc: &Arc<Scene>,
+    set: &GraspSet,
+    o: &ExperimentOptions,
+    executor: &Bound<'_, PyAny>,
+    store: Option<&RecordStore>,
+) -> PyResult<Vec<Record>> {
+    let Some(path) = sc.path.as_ref() else {
+        return Err(invalid(
+            py,
+            "executor",
+            format!(
+                "scene `{}` was built in code and has no file for the executor's workers to load; write it to a scene file, or use the local executor",
+                sc.name
+            ),
+        ));
+    };
+    let done: HashSet<usize> = store
+        .map(|s| s.done().iter().map(|r| r.trial).collect())
+        .unwrap_or_default();
+    let todo = py
+        .detach(|| cage_core::experiment::pending(sc, o, &sc.planner, &done))
+        .py(py)?;
+    let trials: Vec<usize> = todo.iter().map(|p| p.trial).collect();
+    let pending: HashMap<usize, cage_core::experiment::Placement> =
+        todo.iter().map(|p| (p.trial, *p)).collect();
+    let spec = PyDict::new(py);
+    let abs = std::fs::canonicalize(path).unwrap_or_else(|_| path.clone());
+    spec.set_item("scene", abs)?;
+    spec.set_item("grasps", set.to_json(sc))?;
+    spec.set_item(
+        "options",
+        serde_json::to_string(o).expect("serializable options"),
+    )?;
+    spec.set_item(
+        "planners",
+        o.planners.iter().map(|k| k.name()).collect::<Vec<_>>(),
+    )?;
+    spec.set_item("version", env!("CARGO_PKG_VERSION"))?;
+    let mut received = HashSet::new();
+    let mut out = Vec::new();
+    if !trials.is_empty() {
+        for batch in executor.call1((spec, trials.clone()))?.try_iter()? {
+            let recs: Vec<Record> = pythonize::depythonize(&batch?)
+                .map_err(|e| invalid(py, "records from the executor", e.to_string()))?;
+            for chunk in recs.chunk_by(|a, b| a.trial == b.trial) {
+                let t = cage_core::experiment::check_shard_records(o, &pending, &received, chunk)
+                    .py(py)?;
+                if let Some(s) = store {
+                    s.append(chunk).py(py)?;
+                }
+                received.insert(t);
+                out.extend_from_slice(chunk);
+            }
+        }
+    }
+    if received.len() != trials.len() {
+        let missing: Vec<String> = trials
+            .iter()
+            .filter(|t| !received.contains(t))
+            .take(5)
+            .map(|t| t.to_string())
+            .collect();
+        return Err(invalid(
+            py,
+            "executor",
+            format!(
+                "finished without records for {} of {} trials (e.g. {}){}",
+                trials.len() - received.len(),
+                trials.len(),
+                missing.join(", "),
+                if store.is_some() {
+                    "; the records received are stored, resume=True runs the rest"
+                } else {
+                    ""
+                }
+            ),
+        ));
+    }
+    Ok(out)
+}
+
+/// Run the planners over many base placements of the scene's `[placement]` region (random
+/// `trials`, default 200, or a `grid` of (nx, ny, nyaw)), in parallel with the GIL released;
+/// `time_limit` per planner per trial (default 2 s; defaults shared with `cage experiment`). Returns
+/// `(records, summary)`: the records as a pandas DataFrame when pandas is installed, else a
+/// list of dicts; the summary a dict with Tables I and II (and `markdown`). With `out`, the
+/// records stream to `out/records.jsonl` as trials finish, with `summary.md` and the
+/// figures beside them, as `cage experiment -o out` does; `resume=True` continues an
+/// interrupted run there, `force=True` replaces what the folder holds. `simulate=True`
+/// plays every solved plan in physics (the scene's `[sim]`): each record gains `executes`,
+/// each planner's summary `executes` (successes that execute). `executor="ray"` runs the
+/// trials as Ray tasks on whatever cluster `ray.init()` reaches (`cage.distributed`), or a
+/// callable `executor(spec, trials)` yields lists of record dicts; the records equal the
+/// local run's (each trial has its own seed) and stream to `out` as they arrive.
+#[pyfunction]
+#[pyo3(signature = (scene, grasps=None, trials=None, grid=None, planners=None, seed=0, time_limit=None, max_expansions=None, out=None, resume=false, force=false, simulate=false, executor=None))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn experiment<'py>(
+    py: Python<'py>,
+    scene: &PyScene,
+    grasps: Option<&PyGraspSet>,
+    trials: Option<usize>,
+    grid: Option<(usize, usize, usize)>,
+    planners: Option<Vec<String>>,
+    seed: u64,
+    time_limit: Option<f64>,
+    max_expansions: Option<usize>,
+    out: Option<PathBuf>,
+    resume: bool,
+    force: bool,
+    simulate: bool,
+    executor: Option<Bound<'py, PyAny>>,
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    let mut o = experiment_options(
+        py,
+        &scene.scene,
+        ExperimentOptions::default(),
+        trials,
+        grid,
+        planners,
+        seed,
+        time_limit,
+        max_expansions,
+    )?;
+    if simulate {
+        o.simulate = Some(cage_core::experiment::SimulateOptions {
+            sim: scene.scene.sim.clone(),
+            limits: scene.scene.limits.clone(),
+        });
+    }
+    let executor = Executor::from_arg(py, executor)?;
+    let store = out.as_deref().map(|dir| Store { dir, resume, force });
+    let (set, recs) = run_trials(py, scene, grasps, &o, store, executor)?;
+    let summary = cage_core::experiment::Summary::new(&scene.scene, &set, &recs);
+    let list = to_py(py, &recs)?;
+    let records = match py.import("pandas") {
+        Ok(pd) => pd.call_method1("DataFrame", (list,))?,
+        Err(_) => list,
+    };
+    let s = to_py(py, &summary)?;
+    s.set_item("markdown", summary.to_markdown())?;
+    Ok((records, s))
+}
+
+/// Where should the robot stand? Runs the relaxed planners over a grid of placements
+/// (default 9 × 9 × 5, 1 s per planner: the defaults of `cage place`), or ranks the
+/// `records` of an `experiment` (a DataFrame or a list of dicts) instead, and returns the
+/// feasible placements, the most robust first: dicts with x, y, yaw, clearance (to the
+/// nearest infeasible placement, yaw counted as `yaw_scale` m/rad), the fastest planner
+/// there and its time.
+#[pyfunction]
+#[pyo3(signature = (scene, grasps=None, top=5, grid=None, planners=None, seed=0, time_limit=None, yaw_scale=0.3, records=None))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn place<'py>(
+    py: Python<'py>,
+    scene: &PyScene,
+    grasps: Option<&PyGraspSet>,
+    top: usize,
+    grid: Option<(usize, usize, usize)>,
+    planners: Option<Vec<String>>,
+    seed: u64,
+    time_limit: Option<f64>,
+    yaw_scale: f64,
+    records: Option<Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let recs: Vec<Record> = match records {
+        Some(r) => {
+            let rows = if r.hasattr("to_dict")? {
+                r.call_method1("to_dict", ("records",))?
+            } else {
+                r
+            };
+            pythonize::depythonize(&rows).map_err(|e| invalid(py, "records", e.to_string()))?
+        }
+        None => {
+            let o = experiment_options(
+                py,
+                &scene.scene,
+                ExperimentOptions::place_defaults(),
+                None,
+                grid,
+                planners,
+                seed,
+                time_limit,
+                None,
+            )?;
+            run_trials(py, scene, grasps, &o, None, Executor::Local)?.1
+        }
+    };
+    let ranked = cage_core::experiment::rank_placements(&recs, yaw_scale);
+    let out: Vec<serde_json::Value> = ranked
+        .iter()
+        .take(top)
+        .map(|r| {
+            serde_json::json!({
+                "x": r.placement.x, "y": r.placement.y, "yaw": r.placement.yaw,
+                "clearance": if r.clearance.is_finite() { Some(r.clearance) } else { None },
+                "planner": r.planner.name(), "seconds": r.seconds,
+            })
+        })
+        .collect();
+    to_py(py, &out)
+}
+
+/// The records of some trials of an experiment (what a distributed worker runs): `options`
+/// is the experiment's options as JSON (the `spec["options"]` an executor is given),
+/// `trials` their indices, run on `threads` threads (default: all). Returns a list of
+/// record dicts, one per planner per trial, in the given order.
+#[pyfunction]
+#[pyo3(signature = (scene, grasps, options, trials, threads=None))]
+pub(crate) fn run_shard<'py>(
+    py: Python<'py>,
+    scene: &PyScene,
+    grasps: &PyGraspSet,
+    options: &str,
+    trials: Vec<usize>,
+    threads: Option<usize>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let o: ExperimentOptions =
+        serde_json::from_str(options).map_err(|e| invalid(py, "options", e.to_string()))?;
+    let sc = scene.scene.clone();
+    let set = grasps.set.clone();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build()
+        .map_err(|e| invalid(py, "threads", e.to_string()))?;
+    let recs = py
+        .detach(|| {
+            pool.install(|| cage_core::experiment::run_shard(&sc, &set, &o, &sc.planner, &trials))
+        })
+        .py(py)?;
+    to_py(py, &recs)
+}

@@ -1,0 +1,200 @@
+//! Motion to play back (the viewer and recordings): a plan, a trajectory or a whole task
+//! as times, arm and object configurations and the base, and every collision shape's pose
+//! along it.
+//!
+//! Entry points: [`motion`] (`cage._cage.motion`), `Scene.shape_poses` (in `scene`).
+
+use std::path::PathBuf;
+
+use cage_core::planning::{Plan, Trajectory};
+use numpy::IntoPyArray;
+use numpy::ndarray::{Array1, Array2};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::convert::matrix_array;
+use crate::errors::IntoPy;
+use crate::plan::{PyPlan, invalid};
+use crate::scene::PyScene;
+
+/// Seconds between the steps of a plan, which has no timing of its own, when played back.
+const PLAN_STEP_SECONDS: f64 = 0.05;
+
+/// `motion` of a plan: its steps, `PLAN_STEP_SECONDS` apart, at its own base.
+fn from_plan<'py>(py: Python<'py>, p: &Plan) -> PyResult<Bound<'py, PyDict>> {
+    let n = p.steps.len();
+    let dof = p.steps.first().map_or(0, |s| s.q.len());
+    let k = p.steps.first().map_or(0, |s| s.rho.len());
+    let d = PyDict::new(py);
+    d.set_item("kind", "plan")?;
+    d.set_item(
+        "t",
+        Array1::from_shape_fn(n, |i| i as f64 * PLAN_STEP_SECONDS).into_pyarray(py),
+    )?;
+    d.set_item(
+        "q",
+        Array2::from_shape_fn((n, dof), |(i, j)| p.steps[i].q[j]).into_pyarray(py),
+    )?;
+    d.set_item(
+        "rho",
+        Array2::from_shape_fn((n, k), |(i, j)| p.steps[i].rho[j]).into_pyarray(py),
+    )?;
+    d.set_item(
+        "grasp",
+        Array1::from_iter(p.steps.iter().map(|s| s.grasp as i64)).into_pyarray(py),
+    )?;
+    d.set_item("base", matrix_array(&p.base).into_pyarray(py))?;
+    Ok(d)
+}
+
+/// `motion` of a trajectory: its samples, at the scene's nominal base.
+fn from_trajectory<'py>(
+    py: Python<'py>,
+    scene: &PyScene,
+    t: &Trajectory,
+) -> PyResult<Bound<'py, PyDict>> {
+    let s = &t.samples;
+    let n = s.len();
+    let dof = s.first().map_or(0, |x| x.q.len());
+    let k = s.first().map_or(0, |x| x.rho.len());
+    let d = PyDict::new(py);
+    d.set_item("kind", "trajectory")?;
+    d.set_item(
+        "t",
+        Array1::from_iter(s.iter().map(|x| x.t)).into_pyarray(py),
+    )?;
+    d.set_item(
+        "q",
+        Array2::from_shape_fn((n, dof), |(i, j)| s[i].q[j]).into_pyarray(py),
+    )?;
+    d.set_item(
+        "rho",
+        Array2::from_shape_fn((n, k), |(i, j)| s[i].rho[j]).into_pyarray(py),
+    )?;
+    d.set_item(
+        "grasp",
+        Array1::from_iter(s.iter().map(|x| x.grasp.map_or(-1, |g| g as i64))).into_pyarray(py),
+    )?;
+    d.set_item(
+        "base",
+        matrix_array(&scene.scene.base_pose).into_pyarray(py),
+    )?;
+    Ok(d)
+}
+
+/// What to play back, as a dict: `kind` ("plan", "trajectory" or "task"), `t` (n,) seconds,
+/// `q` (n, dof), `rho` (n, k), `grasp` (n,) (-1 off the handle) and `base` (4x4). `plan`
+/// is a `cage.Plan` (steps 0.05 s apart, at its own base), the dict `cage.task` returns
+/// (its timed trajectory, at its base), or the path of a plan file or a trajectory file
+/// (`cage plan --trajectory`; at the scene's nominal base). Every configuration is checked
+/// against the scene (joint count, limits of the object).
+#[pyfunction]
+pub(crate) fn motion<'py>(
+    py: Python<'py>,
+    scene: &PyScene,
+    plan: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = if let Ok(p) = plan.cast::<PyPlan>() {
+        from_plan(py, &p.get().plan)?
+    } else if let Ok(task) = plan.cast::<PyDict>() {
+        let Some(traj) = task.get_item("trajectory")? else {
+            return Err(invalid(
+                py,
+                "plan",
+                "a dict without `trajectory`: pass what cage.task returns (with its trajectory), a cage.Plan or a file".into(),
+            ));
+        };
+        let d = PyDict::new(py);
+        d.set_item("kind", "task")?;
+        for key in ["t", "q", "rho", "grasp"] {
+            let v = traj.get_item(key).map_err(|_| {
+                invalid(py, "plan", format!("the task's trajectory has no `{key}`"))
+            })?;
+            d.set_item(key, v)?;
+        }
+        let base = match task.get_item("base")? {
+            Some(b) => b,
+            None => matrix_array(&scene.scene.base_pose)
+                .into_pyarray(py)
+                .into_any(),
+        };
+        d.set_item("base", base)?;
+        d
+    } else {
+        let path: PathBuf = plan.extract().map_err(|_| {
+            invalid(
+                py,
+                "plan",
+                format!(
+                    "expected a cage.Plan, the dict cage.task returns, or a file path; got {}",
+                    plan.get_type()
+                        .name()
+                        .map(|n| n.to_string())
+                        .unwrap_or_default()
+                ),
+            )
+        })?;
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| cage_core::Error::Io {
+                path: path.clone(),
+                source: e,
+            })
+            .py(py)?;
+        let file = path.display().to_string();
+        if text.contains("\"cage-trajectory\"") {
+            let t = Trajectory::from_json(&text, &file).py(py)?;
+            from_trajectory(py, scene, &t)?
+        } else if text.contains("\"cage-task\"") {
+            return Err(invalid(
+                py,
+                "plan",
+                format!(
+                    "{file} is a task file; play its timed trajectory instead (`cage plan --trajectory traj.json`, or the dict cage.task returns)"
+                ),
+            ));
+        } else {
+            from_plan(py, &Plan::from_json(&text, &file).py(py)?)?
+        }
+    };
+    check_against_scene(py, scene, &d)?;
+    Ok(d)
+}
+
+/// Refuses motion made for another robot or object (joint counts), or outside the limits.
+fn check_against_scene(py: Python<'_>, scene: &PyScene, d: &Bound<'_, PyDict>) -> PyResult<()> {
+    let sc = &scene.scene;
+    let q: numpy::PyReadonlyArray2<'_, f64> = d
+        .get_item("q")?
+        .expect("set above")
+        .extract()
+        .map_err(|e| invalid(py, "plan", format!("q: {e}")))?;
+    let rho: numpy::PyReadonlyArray2<'_, f64> = d
+        .get_item("rho")?
+        .expect("set above")
+        .extract()
+        .map_err(|e| invalid(py, "plan", format!("rho: {e}")))?;
+    let (q, rho) = (q.as_array(), rho.as_array());
+    if q.nrows() != rho.nrows() || q.nrows() == 0 {
+        return Err(invalid(
+            py,
+            "plan",
+            format!(
+                "{} arm and {} object configurations; expected the same number, at least one",
+                q.nrows(),
+                rho.nrows()
+            ),
+        ));
+    }
+    for i in 0..q.nrows() {
+        let qi: Vec<f64> = q.row(i).to_vec();
+        sc.robot
+            .tree
+            .check_q(&qi, &format!("plan step {i}: q"))
+            .py(py)?;
+        let ri: Vec<f64> = rho.row(i).to_vec();
+        sc.object
+            .check_rho(&ri, &format!("plan step {i}: rho"))
+            .py(py)?;
+    }
+    Ok(())
+}
