@@ -285,6 +285,10 @@ fn files_round_trip_and_stale_ones_are_refused() {
         assert!(dt < 1e-12 && da < 1e-9);
     }
     assert_eq!(back.contact, set.contact);
+    // A set read from a file and written again reads back bit for bit (what a distributed
+    // experiment ships to its workers).
+    let again = GraspSet::from_json(&s, &back.to_json(&s), "again").unwrap();
+    assert_eq!(again.grasps, back.grasps);
     assert!(back.made_with(&small(), 3) && !back.made_with(&small(), 4));
     let text = std::fs::read_to_string(&p).unwrap();
     assert!(text.contains("\"quaternion_order\": \"wxyz\""));

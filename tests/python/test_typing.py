@@ -12,3 +12,9 @@ def test_typed_usage_runs():
     assert out["status"] == "solved" and out["steps"] > 1
     assert out["caged"] is True
     assert "no-such-scene" in out["missing"]
+
+
+def test_typed_playback_tour_runs():
+    out = usage.tour_of_playback()
+    assert "manus-door" in out["names"] and out["kind"] == "plan"
+    assert out["frames"] > 1 and out["grasps"] > 10

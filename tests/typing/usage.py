@@ -32,3 +32,15 @@ def tour() -> dict[str, object]:
 
 if __name__ == "__main__":
     print(tour())
+
+
+def tour_of_playback() -> dict[str, object]:
+    """The viewer's and recorder's inputs, and the bundled scenes (no server started here)."""
+    scene: cage.Scene = cage.scenes.load("manus-door")
+    names: list[str] = cage.scenes.names()
+    result: cage.Plan = cage.plan(scene, planner="discrete")
+    motion: dict[str, object] = cage.motion(scene, result)
+    poses: npt.NDArray[np.float64] = scene.shape_poses(result.q, result.rho, result.base)
+    text: str = cage.GraspSet.load(scene, cage.scenes.path("manus-door").with_suffix(".grasps.json")).to_json()
+    back: cage.GraspSet = cage.GraspSet.from_json(scene, text)
+    return {"names": names, "kind": motion["kind"], "frames": poses.shape[0], "grasps": len(back)}

@@ -10,6 +10,7 @@ mod grasps;
 mod ik;
 mod place;
 mod plan;
+mod python;
 mod render;
 mod simulate;
 mod task;
@@ -87,6 +88,13 @@ enum Command {
     /// its goal? `--base-error`: the base error it survives, open and closed loop, beside
     /// the fixed-grasp plan. Exit 0 when it does, 1 when not.
     Simulate(simulate::SimulateArgs),
+    /// Watch the scene (and a plan, grasp set or experiment) in the browser: a viser server
+    /// with a time slider and play button. Runs in cage's Python package (`cage[view]`;
+    /// the Python is CAGE_PYTHON, else python3).
+    View(python::ViewArgs),
+    /// Write a plan or trajectory as a rerun recording (.rrd; open it with `rerun`). Runs in
+    /// cage's Python package (`cage[view]`).
+    Record(python::RecordArgs),
 }
 
 pub(crate) fn load(scene: &PathBuf, g: &Global) -> Result<Scene> {
@@ -142,6 +150,8 @@ fn run(cli: &Cli) -> Result<ExitCode> {
         Command::Place(a) => place::run(a, &load(a.scene(), g)?, g, &mut out),
         Command::Render(a) => render::run(a, g, &mut out),
         Command::Simulate(a) => simulate::run(a, &load(a.scene(), g)?, g, &mut out),
+        Command::View(a) => python::view(a, g),
+        Command::Record(a) => python::record(a, g),
     }
 }
 

@@ -54,7 +54,7 @@ from ._cage import (
     task,
     time_parameterize,
 )
-from . import scenes
+from . import distributed, scenes
 from ._extras import MissingDependencyError
 from .record import record
 from .view import Viewer, view
@@ -85,6 +85,7 @@ __all__ = [
     "plan",
     "record",
     "run_shard",
+    "distributed",
     "scenes",
     "simulate",
     "task",

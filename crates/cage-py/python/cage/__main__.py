@@ -17,14 +17,16 @@ from typing import Optional, Sequence
 from . import _cage, scenes
 
 
-def _scene(arg: str) -> "_cage.Scene":
+def _scene(arg: str, package_paths: Sequence[str]) -> "_cage.Scene":
     if os.path.exists(arg) or arg.endswith(".toml"):
-        return _cage.Scene.load(arg)
+        return _cage.Scene.load(arg, package_paths=list(package_paths) or None)
     return scenes.load(arg)
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     p = argparse.ArgumentParser(prog="python -m cage", description="cage's viewer and recordings")
+    p.add_argument("--package-path", action="append", default=[], dest="package_paths",
+                   help="folder searched for package:// URIs (repeatable)")
     sub = p.add_subparsers(dest="command", required=True)
     v = sub.add_parser("view", help="open the browser viewer (viser)")
     v.add_argument("scene")
@@ -45,7 +47,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         if a.command == "version":
             print(_cage.__version__)
             return 0
-        scene = _scene(a.scene)
+        scene = _scene(a.scene, a.package_paths)
         grasps = _cage.GraspSet.load(scene, a.grasps) if a.grasps else None
         if a.command == "view":
             from .view import view

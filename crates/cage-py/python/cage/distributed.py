@@ -31,6 +31,12 @@ from ._extras import need
 _LOADED: dict[tuple[str, int], tuple[Any, Any]] = {}
 
 
+def _short(e: BaseException, limit: int = 400) -> str:
+    """An exception's message, cut to `limit` characters (Ray's can list every object id)."""
+    text = str(e)
+    return text if len(text) <= limit else text[:limit] + " ..."
+
+
 def _scene_ref(path: str) -> dict[str, str]:
     """How a worker finds the scene: a bundled scene by name, any other by path."""
     p = pathlib.Path(path).resolve()
@@ -115,14 +121,16 @@ class RayExecutor:
                 try:
                     ready, _ = ray.wait(list(pending), num_returns=1)
                 except Exception as e:
-                    raise _cage.CageError(f"the Ray cluster failed mid-run: {e}; records received so far are kept") from None
+                    raise _cage.CageError(
+                        f"the Ray cluster failed mid-run: {_short(e)}; records received so far are kept"
+                    ) from None
                 for ref in ready:
                     shard = pending.pop(ref)
                     try:
                         recs = ray.get(ref)
                     except ray.exceptions.RayError as e:
                         raise _cage.CageError(
-                            f"the Ray task for trials {shard[0]}..{shard[-1]} failed after {self.max_retries} retries: {e}; "
+                            f"the Ray task for trials {shard[0]}..{shard[-1]} failed after {self.max_retries} retries: {_short(e)}; "
                             "records received so far are kept"
                         ) from None
                     done += len(shard)
@@ -132,6 +140,9 @@ class RayExecutor:
                     yield recs
         finally:
             for ref in pending:
-                ray.cancel(ref)
+                try:
+                    ray.cancel(ref)
+                except Exception:  # the cluster is gone: nothing left to cancel
+                    pass
             if self.progress:
                 print(file=sys.stderr)

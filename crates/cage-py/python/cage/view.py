@@ -7,7 +7,8 @@ as orange dots); an experiment's placements as coloured markers on the floor (bl
 rigid baseline solves there too, green: only the relaxed planners, red: none).
 
 Entry points: :func:`view` (start a server, return a :class:`Viewer`), :class:`Viewer`
-(``url``, ``frame``, ``set_frame``, ``play``, ``pause``, ``wait``, ``close``).
+(``url``, ``frame``, ``set_frame``, ``set_visible``, ``play``, ``pause``, ``wait``,
+``close``).
 """
 from __future__ import annotations
 
@@ -54,6 +55,7 @@ class Viewer:
         sc.set_up_direction("+z")
         sc.add_grid("/floor", width=4.0, height=4.0, cell_size=0.1, section_size=0.5, position=(0.0, 0.0, 0.0))
         self._nodes = []
+        self._meshes = meshes
         for i, m in enumerate(meshes):
             self._nodes.append(
                 sc.add_mesh_simple(f"/{m.group}/{m.owner}/{i}", m.vertices, m.faces, color=m.color, flat_shading=True)
@@ -73,14 +75,19 @@ class Viewer:
                 seg = np.stack([pos, tips], axis=1)
                 sc.add_line_segments("/placements_heading", seg, colors=np.repeat(col[:, None, :], 2, axis=1),
                                      thickness=0.004)
-        # Look at the whole scene at the first frame, from the front left and above.
-        centres = self.playback.poses[0, :, :3, 3]
-        lo, hi = centres.min(axis=0), centres.max(axis=0)
-        centre = 0.5 * (lo + hi)
-        reach = max(float(np.linalg.norm(hi - lo)), 0.5)
+        # Look at the robot and the handle from the side of the line between them, a little
+        # from the robot's side and above, far enough to see both.
+        base = self.playback.base[:3, 3]
+        handle = scene.task_frame(self.playback.rho[0])[:3, 3]
+        centre = 0.5 * (base + handle) + np.array([0.0, 0.0, 0.4])
+        along = base - handle
+        along[2] = 0.0
+        along = along / max(float(np.linalg.norm(along)), 1e-9)
+        side = np.array([-along[1], along[0], 0.0])
+        reach = max(float(np.linalg.norm(base - handle)), 0.6)
         cam = self.server.initial_camera
         cam.look_at = tuple(centre)
-        cam.position = tuple(centre + reach * np.array([0.8, -0.8, 0.6]))
+        cam.position = tuple(centre + reach * (1.6 * side + 0.9 * along + np.array([0.0, 0.0, 0.9])))
         cam.up = (0.0, 0.0, 1.0)
         n = len(self.playback.t)
         gui = self.server.gui
@@ -89,13 +96,14 @@ class Viewer:
         self._play = gui.add_button("play / pause", disabled=n < 2)
         self._speed = gui.add_slider("speed", min=0.1, max=4.0, step=0.1, initial_value=1.0)
 
-        @self._slider.on_update
-        def _(_: Any) -> None:
+        def on_slider(_: Any) -> None:
             self._show(int(self._slider.value))
 
-        @self._play.on_click
-        def _(_: Any) -> None:
+        def on_play(_: Any) -> None:
             self._playing = not self._playing
+
+        self._slider.on_update(on_slider)
+        self._play.on_click(on_play)
 
         self._show(0)
         self._thread = threading.Thread(target=self._run, name="cage-view-player", daemon=True)
@@ -125,6 +133,15 @@ class Viewer:
         """Show frame i (moves the slider, and so robot and object)."""
         self._slider.value = min(max(int(i), 0), self.frames - 1)
         self._show(int(self._slider.value))
+
+    def set_visible(self, group: str, visible: bool) -> None:
+        """Shows or hides one group of shapes: "robot", "object" or "environment"."""
+        groups = {"robot", "object", "environment"}
+        if group not in groups:
+            raise _cage.InvalidValueError(f"group: `{group}`; expected one of {sorted(groups)}")
+        for node, m in zip(self._nodes, self._meshes):
+            if m.group == group:
+                node.visible = visible
 
     def play(self) -> None:
         self._playing = True

@@ -1,0 +1,89 @@
+"""cage.record: a rerun recording that loads back with one pose per shape per step."""
+from collections import Counter
+import subprocess
+import os
+
+import numpy as np
+import pytest
+
+import cage
+from conftest import scene_path
+
+rr = pytest.importorskip("rerun")
+from rerun.chunk import RrdReader  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def manus():
+    s = cage.Scene.load(scene_path("manus-door"))
+    g = cage.GraspSet.load(s, scene_path("manus-door").with_suffix(".grasps.json"))
+    return s, g
+
+
+def rows(path):
+    """Transform rows (time-indexed) and static chunks per entity in an .rrd file."""
+    moving, static = Counter(), Counter()
+    for ch in RrdReader(path).stream():
+        (static if ch.is_static else moving)[ch.entity_path.lstrip("/")] += ch.num_rows
+    return moving, static
+
+
+def test_a_plan_records_every_shape_at_every_step(manus, tmp_path):
+    s, g = manus
+    p = cage.plan(s, g)
+    out = cage.record(s, p, tmp_path / "plan.rrd", grasps=g)
+    assert out["frames"] == len(p) and out["shapes"] == len(s.shapes(s.home))
+    moving, static = rows(tmp_path / "plan.rrd")
+    shapes = s.shapes(s.home)
+    for i, sh in enumerate(shapes):
+        entity = f"world/{sh['group']}/{sh['owner']}/{i}"
+        assert moving[entity] == len(p), entity
+        assert static[entity] >= 1, entity  # its mesh
+    # Every robot link with geometry has a pose per step.
+    links = {sh["owner"] for sh in shapes if sh["group"] == "robot"}
+    assert links <= set(s.robot.link_names) and len(links) >= 6
+    assert static["world/grasps"] >= 1
+    # The poses recorded are the scene's own: the last step's first robot shape.
+    last = s.shapes(p.q[-1], p.rho[-1], p.base)
+    poses = s.shape_poses(p.q, p.rho, p.base)
+    assert np.allclose(poses[-1, 0], last[0]["pose"])
+    # Nothing the user has is overwritten silently.
+    with pytest.raises(cage.CageIOError, match="exists"):
+        cage.record(s, p, tmp_path / "plan.rrd")
+    cage.record(s, p, tmp_path / "plan.rrd", overwrite=True)
+
+
+def test_the_cli_records_a_trajectory_file(manus, tmp_path):
+    s, _ = manus
+    cli = os.environ.get("CAGE_BIN", "target/release/cage")
+    traj = tmp_path / "traj.json"
+    subprocess.run([cli, "task", str(scene_path("manus-door")), "-q", "-o", str(traj)], check=True,
+                   stdout=subprocess.DEVNULL)
+    env = {**os.environ, "CAGE_PYTHON": os.environ.get("CAGE_PYTHON", __import__("sys").executable)}
+    r = subprocess.run([cli, "record", str(scene_path("manus-door")), str(traj), "-o", str(tmp_path / "t.rrd")],
+                       env=env, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    m = cage.motion(s, str(traj))
+    assert m["kind"] == "trajectory"
+    moving, _ = rows(tmp_path / "t.rrd")
+    assert set(moving.values()) >= {len(m["t"])}
+    # Again without --force: refused, exit 2, the recording kept.
+    size = (tmp_path / "t.rrd").stat().st_size
+    r = subprocess.run([cli, "record", str(scene_path("manus-door")), str(traj), "-o", str(tmp_path / "t.rrd")],
+                       env=env, capture_output=True, text=True)
+    assert r.returncode == 2 and "--force" in r.stderr
+    assert (tmp_path / "t.rrd").stat().st_size == size
+    # A Python without cage: a clear error naming the fix.
+    r = subprocess.run([cli, "view", str(scene_path("manus-door"))], env={**env, "CAGE_PYTHON": "/nonexistent/python"},
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and "CAGE_PYTHON" in r.stderr
+
+
+def test_a_task_file_is_refused_with_what_to_pass_instead(manus, tmp_path):
+    s, _ = manus
+    t = tmp_path / "task.json"
+    t.write_text('{"format": "cage-task"}')
+    with pytest.raises(cage.InvalidValueError, match="trajectory"):
+        cage.motion(s, str(t))
+    with pytest.raises(cage.InvalidValueError, match="without `trajectory`"):
+        cage.motion(s, {"q": 1})
