@@ -85,5 +85,20 @@ def test_a_task_file_is_refused_with_what_to_pass_instead(manus, tmp_path):
     t.write_text('{"format": "cage-task"}')
     with pytest.raises(cage.InvalidValueError, match="trajectory"):
         cage.motion(s, str(t))
-    with pytest.raises(cage.InvalidValueError, match="without `trajectory`"):
+    with pytest.raises(cage.InvalidValueError, match="without `trajectory` or `segments`"):
         cage.motion(s, {"q": 1})
+
+
+def test_a_whole_task_plays_timed_or_by_its_waypoints(manus, tmp_path):
+    s, g = manus
+    task = cage.task(s, grasps=g, end="home")
+    assert task["status"] == "solved"
+    m = cage.motion(s, task)
+    assert m["kind"] == "task"
+    assert len(m["t"]) == sum(len(seg["q"]) for seg in task["segments"])
+    assert np.allclose(m["base"], task["base"])
+    timed = cage.task(s, grasps=g, end="home", period=0.02)
+    mt = cage.motion(s, timed)
+    assert np.array_equal(mt["t"], timed["trajectory"]["t"]) and mt["t"][-1] > 0
+    out = cage.record(s, timed, tmp_path / "task.rrd")
+    assert out["frames"] == len(mt["t"]) and abs(out["duration"] - mt["t"][-1]) < 1e-12

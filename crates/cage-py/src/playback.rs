@@ -85,7 +85,8 @@ fn from_trajectory<'py>(
 /// What to play back, as a dict: `kind` ("plan", "trajectory" or "task"), `t` (n,) seconds,
 /// `q` (n, dof), `rho` (n, k), `grasp` (n,) (-1 off the handle) and `base` (4x4). `plan`
 /// is a `cage.Plan` (steps 0.05 s apart, at its own base), the dict `cage.task` returns
-/// (its timed trajectory, at its base), or the path of a plan file or a trajectory file
+/// (its timed trajectory, or without `period` its segments' waypoints 0.05 s apart, at its
+/// base), or the path of a plan file or a trajectory file
 /// (`cage plan --trajectory`; at the scene's nominal base). Every configuration is checked
 /// against the scene (joint count, limits of the object).
 #[pyfunction]
@@ -97,20 +98,65 @@ pub(crate) fn motion<'py>(
     let d = if let Ok(p) = plan.cast::<PyPlan>() {
         from_plan(py, &p.get().plan)?
     } else if let Ok(task) = plan.cast::<PyDict>() {
-        let Some(traj) = task.get_item("trajectory")? else {
+        let d = PyDict::new(py);
+        d.set_item("kind", "task")?;
+        if let Some(traj) = task.get_item("trajectory")? {
+            for key in ["t", "q", "rho", "grasp"] {
+                let v = traj.get_item(key).map_err(|_| {
+                    invalid(py, "plan", format!("the task's trajectory has no `{key}`"))
+                })?;
+                d.set_item(key, v)?;
+            }
+        } else if let Some(segs) = task.get_item("segments")? {
+            // An untimed task: its segments' waypoints one after another.
+            let (mut q, mut rho, mut grasp) = (Vec::new(), Vec::new(), Vec::new());
+            for (i, seg) in segs.try_iter()?.enumerate() {
+                let seg = seg?;
+                let field = |key: &str| -> PyResult<Bound<'py, PyAny>> {
+                    seg.get_item(key).map_err(|_| {
+                        invalid(py, "plan", format!("the task's segment {i} has no `{key}`"))
+                    })
+                };
+                let sq: numpy::PyReadonlyArray2<'_, f64> = field("q")?.extract()?;
+                let sr: numpy::PyReadonlyArray2<'_, f64> = field("rho")?.extract()?;
+                let sg: numpy::PyReadonlyArray1<'_, i64> = field("grasp")?.extract()?;
+                q.extend(sq.as_array().rows().into_iter().map(|r| r.to_vec()));
+                rho.extend(sr.as_array().rows().into_iter().map(|r| r.to_vec()));
+                grasp.extend(sg.as_array().iter().copied());
+            }
+            let n = q.len();
+            let dof = q.first().map_or(0, |r| r.len());
+            let k = rho.first().map_or(0, |r| r.len());
+            if rho.len() != n
+                || grasp.len() != n
+                || q.iter().any(|r| r.len() != dof)
+                || rho.iter().any(|r| r.len() != k)
+            {
+                return Err(invalid(
+                    py,
+                    "plan",
+                    "the task's segments have rows of different lengths".into(),
+                ));
+            }
+            d.set_item(
+                "t",
+                Array1::from_shape_fn(n, |i| i as f64 * PLAN_STEP_SECONDS).into_pyarray(py),
+            )?;
+            d.set_item(
+                "q",
+                Array2::from_shape_fn((n, dof), |(i, j)| q[i][j]).into_pyarray(py),
+            )?;
+            d.set_item(
+                "rho",
+                Array2::from_shape_fn((n, k), |(i, j)| rho[i][j]).into_pyarray(py),
+            )?;
+            d.set_item("grasp", Array1::from(grasp).into_pyarray(py))?;
+        } else {
             return Err(invalid(
                 py,
                 "plan",
-                "a dict without `trajectory`: pass what cage.task returns (with its trajectory), a cage.Plan or a file".into(),
+                "a dict without `trajectory` or `segments`: pass what cage.task returns, a cage.Plan or a file".into(),
             ));
-        };
-        let d = PyDict::new(py);
-        d.set_item("kind", "task")?;
-        for key in ["t", "q", "rho", "grasp"] {
-            let v = traj.get_item(key).map_err(|_| {
-                invalid(py, "plan", format!("the task's trajectory has no `{key}`"))
-            })?;
-            d.set_item(key, v)?;
         }
         let base = match task.get_item("base")? {
             Some(b) => b,
