@@ -666,8 +666,11 @@ impl GraspSet {
             .enumerate()
             .map(|(i, g)| {
                 crate::error::check_finite(&file, &format!("grasps[{i}]"), g)?;
-                pose_from_xyz_quat_wxyz([g[0], g[1], g[2]], [g[3], g[4], g[5], g[6]])
-                    .map_err(|e| bad(format!("grasps[{i}]: {e}")))
+                crate::math::pose_from_stored_xyz_quat_wxyz(
+                    [g[0], g[1], g[2]],
+                    [g[3], g[4], g[5], g[6]],
+                )
+                .map_err(|e| bad(format!("grasps[{i}]: {e}")))
             })
             .collect::<Result<Vec<_>>>()?;
         if let Some(&i) = f.contact.iter().find(|&&i| i >= grasps.len()) {

@@ -29,8 +29,21 @@ pub fn pose_from_xyz_rpy(xyz: [Real; 3], rpy: [Real; 3]) -> Pose {
     )
 }
 
-/// A pose from a translation and a quaternion in **w, x, y, z** order (normalized here,
-/// unless of unit norm to rounding already: then kept exactly).
+/// A pose cage wrote itself (a grasp file): as [`pose_from_xyz_quat_wxyz`], except that a
+/// quaternion of unit norm to rounding is kept bit for bit, so that a pose written and read
+/// back is the same pose (normalizing again can move it by an ulp).
+pub fn pose_from_stored_xyz_quat_wxyz(xyz: [Real; 3], wxyz: [Real; 4]) -> Result<Pose> {
+    let q = Quaternion::new(wxyz[0], wxyz[1], wxyz[2], wxyz[3]);
+    if (q.norm() - 1.0).abs() <= 4.0 * Real::EPSILON {
+        return Ok(Pose::from_parts(
+            Translation3::new(xyz[0], xyz[1], xyz[2]),
+            UnitQuaternion::new_unchecked(q),
+        ));
+    }
+    pose_from_xyz_quat_wxyz(xyz, wxyz)
+}
+
+/// A pose from a translation and a quaternion in **w, x, y, z** order (normalized here).
 pub fn pose_from_xyz_quat_wxyz(xyz: [Real; 3], wxyz: [Real; 4]) -> Result<Pose> {
     let q = Quaternion::new(wxyz[0], wxyz[1], wxyz[2], wxyz[3]);
     let n = q.norm();
@@ -40,17 +53,9 @@ pub fn pose_from_xyz_quat_wxyz(xyz: [Real; 3], wxyz: [Real; 4]) -> Result<Pose> 
             message: format!("{wxyz:?} has norm {n}; it cannot be normalized"),
         });
     }
-    // A quaternion already of unit norm to rounding (one cage wrote) is kept bit for bit,
-    // so that a pose written and read back is the same pose (normalizing again can move
-    // it by an ulp, and plans from a shipped grasp set would then differ).
-    let unit = if (n - 1.0).abs() <= 4.0 * Real::EPSILON {
-        UnitQuaternion::new_unchecked(q)
-    } else {
-        UnitQuaternion::from_quaternion(q)
-    };
     Ok(Pose::from_parts(
         Translation3::new(xyz[0], xyz[1], xyz[2]),
-        unit,
+        UnitQuaternion::from_quaternion(q),
     ))
 }
 
