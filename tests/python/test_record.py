@@ -102,3 +102,28 @@ def test_a_whole_task_plays_timed_or_by_its_waypoints(manus, tmp_path):
     assert np.array_equal(mt["t"], timed["trajectory"]["t"]) and mt["t"][-1] > 0
     out = cage.record(s, timed, tmp_path / "task.rrd")
     assert out["frames"] == len(mt["t"]) and abs(out["duration"] - mt["t"][-1]) < 1e-12
+
+
+def test_a_carried_item_moves_with_the_hand_in_playback(tmp_path):
+    s = cage.Scene.load(scene_path("wam-cabinet-cup"))
+    assert s.items
+    task = cage.task(s, period=0.02)
+    assert task["status"] == "solved", task["reason"]
+    m = cage.motion(s, task)
+    held = np.asarray(m["held"])
+    poses = np.asarray(m["item_poses"])
+    assert poses.shape == (len(m["t"]), len(s.items), 4, 4)
+    assert (held >= 0).any() and held[0] == -1
+    # While held, the item keeps its pose in the tip frame; before, it rests where it was.
+    tips = np.array([s.robot.tip_pose(q, m["base"]) for q in m["q"]])
+    rel = np.einsum("nij,njk->nik", np.linalg.inv(tips[held == 0]), poses[held == 0, 0])
+    assert np.allclose(rel, rel[0], atol=1e-9)
+    first = int(np.argmax(held == 0))
+    assert np.allclose(poses[:first, 0], poses[0, 0])
+    assert not np.allclose(poses[-1, 0], poses[0, 0], atol=1e-3)  # carried somewhere else
+    # The recording and the viewer's meshes include the item's shapes.
+    out = cage.record(s, task, tmp_path / "cup.rrd")
+    assert out["shapes"] == len(s.shapes(s.home)) + len(s.item_shapes())
+    moving, _ = rows(tmp_path / "cup.rrd")
+    item_entities = [e for e in moving if e.startswith("world/item/")]
+    assert item_entities and all(moving[e] == len(m["t"]) for e in item_entities)

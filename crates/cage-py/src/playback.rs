@@ -43,6 +43,7 @@ fn from_plan<'py>(py: Python<'py>, p: &Plan) -> PyResult<Bound<'py, PyDict>> {
         "grasp",
         Array1::from_iter(p.steps.iter().map(|s| s.grasp as i64)).into_pyarray(py),
     )?;
+    d.set_item("held", Array1::from_elem(n, -1i64).into_pyarray(py))?;
     d.set_item("base", matrix_array(&p.base).into_pyarray(py))?;
     Ok(d)
 }
@@ -76,6 +77,10 @@ fn from_trajectory<'py>(
         Array1::from_iter(s.iter().map(|x| x.grasp.map_or(-1, |g| g as i64))).into_pyarray(py),
     )?;
     d.set_item(
+        "held",
+        Array1::from_iter(s.iter().map(|x| x.held().map_or(-1, |g| g as i64))).into_pyarray(py),
+    )?;
+    d.set_item(
         "base",
         matrix_array(&scene.scene.base_pose).into_pyarray(py),
     )?;
@@ -83,25 +88,48 @@ fn from_trajectory<'py>(
 }
 
 /// What to play back, as a dict: `kind` ("plan", "trajectory" or "task"), `t` (n,) seconds,
-/// `q` (n, dof), `rho` (n, k), `grasp` (n,) (-1 off the handle) and `base` (4x4). `plan`
-/// is a `cage.Plan` (steps 0.05 s apart, at its own base), the dict `cage.task` returns
+/// `q` (n, dof), `rho` (n, k), `grasp` (n,) (-1 off the handle), `held` (n,) (the item in
+/// the hand, -1 none), `base` (4x4) and `item_poses` (n, items, 4, 4): where the scene's
+/// items are, picked up and put down as the motion holds them. `plan`
+/// is a `cage.Plan` (steps 0.05 s apart, at its own base), None (the scene standing still: home,
+/// the object at its start, the nominal base), the dict `cage.task` returns
 /// (its timed trajectory, or without `period` its segments' waypoints 0.05 s apart, at its
 /// base), or the path of a plan file or a trajectory file
 /// (`cage plan --trajectory`; at the scene's nominal base). Every configuration is checked
 /// against the scene (joint count, limits of the object).
 #[pyfunction]
+#[pyo3(signature = (scene, plan=None))]
 pub(crate) fn motion<'py>(
     py: Python<'py>,
     scene: &PyScene,
-    plan: &Bound<'py, PyAny>,
+    plan: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let Some(plan) = plan else {
+        let sc = &scene.scene;
+        let d = PyDict::new(py);
+        d.set_item("kind", "scene")?;
+        d.set_item("t", Array1::from_elem(1, 0.0).into_pyarray(py))?;
+        d.set_item(
+            "q",
+            Array2::from_shape_fn((1, sc.home.len()), |(_, j)| sc.home[j]).into_pyarray(py),
+        )?;
+        d.set_item(
+            "rho",
+            Array2::from_shape_fn((1, sc.start.len()), |(_, j)| sc.start[j]).into_pyarray(py),
+        )?;
+        d.set_item("grasp", Array1::from_elem(1, -1i64).into_pyarray(py))?;
+        d.set_item("held", Array1::from_elem(1, -1i64).into_pyarray(py))?;
+        d.set_item("base", matrix_array(&sc.base_pose).into_pyarray(py))?;
+        add_item_poses(py, scene, &d)?;
+        return Ok(d);
+    };
     let d = if let Ok(p) = plan.cast::<PyPlan>() {
         from_plan(py, &p.get().plan)?
     } else if let Ok(task) = plan.cast::<PyDict>() {
         let d = PyDict::new(py);
         d.set_item("kind", "task")?;
         if let Some(traj) = task.get_item("trajectory")? {
-            for key in ["t", "q", "rho", "grasp"] {
+            for key in ["t", "q", "rho", "grasp", "held"] {
                 let v = traj.get_item(key).map_err(|_| {
                     invalid(py, "plan", format!("the task's trajectory has no `{key}`"))
                 })?;
@@ -109,7 +137,8 @@ pub(crate) fn motion<'py>(
             }
         } else if let Some(segs) = task.get_item("segments")? {
             // An untimed task: its segments' waypoints one after another.
-            let (mut q, mut rho, mut grasp) = (Vec::new(), Vec::new(), Vec::new());
+            let (mut q, mut rho, mut grasp, mut held) =
+                (Vec::new(), Vec::new(), Vec::new(), Vec::new());
             for (i, seg) in segs.try_iter()?.enumerate() {
                 let seg = seg?;
                 let field = |key: &str| -> PyResult<Bound<'py, PyAny>> {
@@ -123,6 +152,8 @@ pub(crate) fn motion<'py>(
                 q.extend(sq.as_array().rows().into_iter().map(|r| r.to_vec()));
                 rho.extend(sr.as_array().rows().into_iter().map(|r| r.to_vec()));
                 grasp.extend(sg.as_array().iter().copied());
+                let h: Option<i64> = field("held")?.extract()?;
+                held.extend(std::iter::repeat_n(h.unwrap_or(-1), sg.as_array().len()));
             }
             let n = q.len();
             let dof = q.first().map_or(0, |r| r.len());
@@ -151,6 +182,7 @@ pub(crate) fn motion<'py>(
                 Array2::from_shape_fn((n, k), |(i, j)| rho[i][j]).into_pyarray(py),
             )?;
             d.set_item("grasp", Array1::from(grasp).into_pyarray(py))?;
+            d.set_item("held", Array1::from(held).into_pyarray(py))?;
         } else {
             return Err(invalid(
                 py,
@@ -203,7 +235,53 @@ pub(crate) fn motion<'py>(
         }
     };
     check_against_scene(py, scene, &d)?;
+    add_item_poses(py, scene, &d)?;
     Ok(d)
+}
+
+/// `item_poses` (n, items, 4, 4): where the scene's items are along the motion, the held
+/// one in the hand (an empty second axis for a scene without items).
+fn add_item_poses(py: Python<'_>, scene: &PyScene, d: &Bound<'_, PyDict>) -> PyResult<()> {
+    let sc = &scene.scene;
+    let q: numpy::PyReadonlyArray2<'_, f64> = d.get_item("q")?.expect("set above").extract()?;
+    let held: numpy::PyReadonlyArray1<'_, i64> = d
+        .get_item("held")?
+        .expect("set above")
+        .extract()
+        .map_err(|e| invalid(py, "plan", format!("held: {e}")))?;
+    let base: numpy::PyReadonlyArray2<'_, f64> = d
+        .get_item("base")?
+        .expect("set above")
+        .extract()
+        .map_err(|e| invalid(py, "plan", format!("base: {e}")))?;
+    let base = crate::convert::pose_arg(py, &base, "base")?;
+    let qs: Vec<Vec<f64>> = q
+        .as_array()
+        .rows()
+        .into_iter()
+        .map(|r| r.to_vec())
+        .collect();
+    let held: Vec<Option<usize>> = held
+        .as_array()
+        .iter()
+        .map(|&h| usize::try_from(h).ok())
+        .collect();
+    let n = qs.len();
+    let m = sc.items.len();
+    let mut out = numpy::ndarray::Array4::<f64>::zeros((n, m, 4, 4));
+    if m > 0 {
+        let poses = py
+            .detach(|| cage_core::planning::item_poses(sc, &base, &qs, &held))
+            .py(py)?;
+        for (i, row) in poses.iter().enumerate() {
+            for (j, p) in row.iter().enumerate() {
+                out.slice_mut(numpy::ndarray::s![i, j, .., ..])
+                    .assign(&matrix_array(p));
+            }
+        }
+    }
+    d.set_item("item_poses", out.into_pyarray(py))?;
+    Ok(())
 }
 
 /// Refuses motion made for another robot or object (joint counts), or outside the limits.

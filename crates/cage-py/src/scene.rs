@@ -65,6 +65,41 @@ impl PyScene {
     }
 }
 
+/// One shape as a dict: {group, owner, kind, pose (4x4), and radius/length/half_extents or
+/// vertices/faces}.
+fn shape_dict<'py>(
+    py: Python<'py>,
+    group: &str,
+    owner: &str,
+    kind: &ShapeKind,
+    pose: &Pose,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("group", group)?;
+    d.set_item("owner", owner)?;
+    d.set_item("kind", kind.name())?;
+    d.set_item("pose", matrix_array(pose).into_pyarray(py))?;
+    match kind {
+        ShapeKind::Box { half_extents } => d.set_item("half_extents", half_extents.to_vec())?,
+        ShapeKind::Cylinder { radius, length } | ShapeKind::Capsule { radius, length } => {
+            d.set_item("radius", radius)?;
+            d.set_item("length", length)?;
+        }
+        ShapeKind::Sphere { radius } => d.set_item("radius", radius)?,
+        ShapeKind::Convex { vertices, faces } | ShapeKind::Trimesh { vertices, faces } => {
+            d.set_item(
+                "vertices",
+                vertices.iter().map(|v| v.to_vec()).collect::<Vec<_>>(),
+            )?;
+            d.set_item(
+                "faces",
+                faces.iter().map(|f| f.to_vec()).collect::<Vec<_>>(),
+            )?;
+        }
+    }
+    Ok(d)
+}
+
 pub(crate) fn group_name(g: Group) -> &'static str {
     match g {
         Group::Robot => "robot",
@@ -448,32 +483,33 @@ impl PyScene {
         self.scene.world.place(&base, &q, &rho, &mut data);
         let list = PyList::empty(py);
         for s in self.scene.world.placed_shapes(&data) {
-            let d = PyDict::new(py);
-            d.set_item("group", group_name(s.group))?;
-            d.set_item("owner", &s.owner)?;
-            d.set_item("kind", s.kind.name())?;
-            d.set_item("pose", matrix_array(&s.pose).into_pyarray(py))?;
-            match s.kind {
-                ShapeKind::Box { half_extents } => {
-                    d.set_item("half_extents", half_extents.to_vec())?
-                }
-                ShapeKind::Cylinder { radius, length } | ShapeKind::Capsule { radius, length } => {
-                    d.set_item("radius", radius)?;
-                    d.set_item("length", length)?;
-                }
-                ShapeKind::Sphere { radius } => d.set_item("radius", radius)?,
-                ShapeKind::Convex { vertices, faces } | ShapeKind::Trimesh { vertices, faces } => {
-                    d.set_item(
-                        "vertices",
-                        vertices.iter().map(|v| v.to_vec()).collect::<Vec<_>>(),
-                    )?;
-                    d.set_item(
-                        "faces",
-                        faces.iter().map(|f| f.to_vec()).collect::<Vec<_>>(),
-                    )?;
-                }
+            list.append(shape_dict(
+                py,
+                group_name(s.group),
+                &s.owner,
+                s.kind,
+                &s.pose,
+            )?)?;
+        }
+        Ok(list)
+    }
+
+    /// The shapes of the scene's movable items (`[[items]]`), each in its item's frame: a
+    /// list of dicts as `shapes` gives, with group "item", owner the item's name, and
+    /// `pose` the shape's origin in the item frame (the item's world pose comes from
+    /// `cage.motion`'s `item_poses`).
+    fn item_shapes<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let list = PyList::empty(py);
+        for item in self.scene.items.iter() {
+            for c in &item.colliders {
+                list.append(shape_dict(
+                    py,
+                    "item",
+                    &item.name,
+                    &c.spec.kind,
+                    &c.spec.origin,
+                )?)?;
             }
-            list.append(d)?;
         }
         Ok(list)
     }

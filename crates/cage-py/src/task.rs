@@ -31,9 +31,10 @@ fn rows(v: &[Vec<f64>]) -> Array2<f64> {
 /// ("home" or a configuration) free motion there. Runs with the GIL released. Returns a
 /// dict: `status`, `reason`, `valid`, `failures`, `seconds`, `base` (4x4), `stages` (names), `smoothing`
 /// (per caging stage: switches and path length before/after) and `segments`, each `{stage,
-/// kind, item, q (n, dof), rho (n, k), grasp (n,) with -1 off the handle}`. With `period`
-/// (s), also `trajectory`: the task timed under the scene's `[limits]` (TOPP-RA) and
-/// sampled, `{t, q, qd, qdd, rho, segment, stage, grasp, valid, failures}`.
+/// kind, item, held (the item in the hand, or None), q (n, dof), rho (n, k), grasp (n,)
+/// with -1 off the handle}`. With `period` (s), also `trajectory`: the task timed under the
+/// scene's `[limits]` (TOPP-RA) and sampled, `{t, q, qd, qdd, rho, segment, stage, grasp,
+/// held (-1: none), valid, failures}`.
 #[pyfunction]
 #[pyo3(signature = (scene, q_start=None, grasps=None, end=None, stages=None, planner=None, seed=0, time_limit=None, base=None, smooth=true, period=None))]
 #[allow(clippy::too_many_arguments)]
@@ -176,6 +177,7 @@ pub(crate) fn task<'py>(
         e.set_item("stage", s.stage)?;
         e.set_item("kind", to_py(py, &s.kind)?)?;
         e.set_item("item", s.item)?;
+        e.set_item("held", s.held())?;
         e.set_item("q", rows(&s.q).into_pyarray(py))?;
         e.set_item("rho", rows(&s.rho).into_pyarray(py))?;
         let g: Vec<i64> = s.grasp.iter().map(|g| g.map_or(-1, |x| x as i64)).collect();
@@ -210,6 +212,12 @@ pub(crate) fn task<'py>(
             .map(|s| s.grasp.map_or(-1, |x| x as i64))
             .collect();
         e.set_item("grasp", numpy::ndarray::Array1::from(g).into_pyarray(py))?;
+        let held: Vec<i64> = traj
+            .samples
+            .iter()
+            .map(|s| s.held().map_or(-1, |x| x as i64))
+            .collect();
+        e.set_item("held", numpy::ndarray::Array1::from(held).into_pyarray(py))?;
         e.set_item("valid", r.is_valid())?;
         e.set_item("failures", to_py(py, &r.failures)?)?;
         e.set_item(

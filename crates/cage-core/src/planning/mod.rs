@@ -37,7 +37,7 @@ pub use stage::{Stage, StageKind, Target, check_stages};
 pub use task::{
     End, Segment, SegmentKind, TaskPlan, TaskRequest, TaskSettings, plan_task, task_from_plan,
 };
-pub use task_check::{GRAZE, TaskFrame, validate_task};
+pub use task_check::{GRAZE, TaskFrame, item_poses, validate_task};
 pub use timing::{Limits, Sample, Spline, Timing, parameterize};
 pub use trajectory::{
     Trajectory, TrajectorySample, TrajectorySettings, time_task, validate_trajectory,

@@ -102,6 +102,48 @@ impl<'a> ItemTrack<'a> {
     }
 }
 
+/// Where each item is along a motion, as the validators follow them: the arm at `qs[i]`
+/// holds item `held[i]` (None: nothing) at step i, starting from the problem's resting
+/// poses; an item is picked up at its grip and rests where the hand leaves it. Per step,
+/// each item's world pose (the order of `problem.items`). Refuses a pick-up away from the
+/// item's grip, naming the step.
+pub fn item_poses(
+    problem: &Problem,
+    base: &Pose,
+    qs: &[Vec<Real>],
+    held: &[Option<usize>],
+) -> crate::Result<Vec<Vec<Pose>>> {
+    if qs.len() != held.len() {
+        return Err(crate::Error::Dimension {
+            what: "held items, one per configuration".into(),
+            expected: qs.len(),
+            got: held.len(),
+        });
+    }
+    let mut track = ItemTrack::new(problem, *base);
+    let mut out = Vec::with_capacity(qs.len());
+    for (i, (q, h)) in qs.iter().zip(held).enumerate() {
+        problem.robot.tree.check_q(q, &format!("step {i}: q"))?;
+        track.hold(*h, q).map_err(|message| crate::Error::Invalid {
+            what: format!("step {i}"),
+            message,
+        })?;
+        let tip = track.tip(q);
+        out.push(
+            problem
+                .items
+                .iter()
+                .zip(&track.states)
+                .map(|(item, s)| match s {
+                    ItemState::Resting(p) => *p,
+                    ItemState::Held => item.pose_in_hand(&tip),
+                })
+                .collect(),
+        );
+    }
+    Ok(out)
+}
+
 /// Distance and angle between two poses.
 pub(crate) fn pose_error(a: &Pose, b: &Pose) -> (Real, Real) {
     let d = a.inverse() * b;

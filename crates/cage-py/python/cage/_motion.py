@@ -24,6 +24,7 @@ HAND = (235, 140, 40)
 OBJECT = (170, 120, 80)
 HANDLE = (200, 60, 60)
 ENVIRONMENT = (120, 120, 120)
+ITEM = (70, 140, 200)
 
 
 @dataclass
@@ -99,15 +100,18 @@ def _mesh_of(s: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
 
 
 def shape_meshes(scene: "_cage.Scene") -> list[ShapeMesh]:
-    """Every collision shape of the scene (the order of ``Scene.shapes``) as a mesh."""
+    """Every collision shape of the scene as a mesh: those ``Scene.shapes`` lists, in its
+    order, then the items' (``Scene.item_shapes``)."""
     hand = set(scene.robot.hand_links)
     out = []
-    for s in scene.shapes(scene.home):
+    for s in [*scene.shapes(scene.home), *scene.item_shapes()]:
         v, f = _mesh_of(s)
         if s["group"] == "robot":
             color = HAND if s["owner"] in hand else ARM
         elif s["group"] == "object":
             color = OBJECT
+        elif s["group"] == "item":
+            color = ITEM
         else:
             color = ENVIRONMENT
         out.append(ShapeMesh(s["group"], s["owner"], s["kind"], v.astype(np.float32), f.astype(np.uint32), color))
@@ -130,24 +134,24 @@ class Playback:
 
 def playback(scene: "_cage.Scene", plan: Any = None) -> Playback:
     """The motion of `plan` (a Plan, the dict `cage.task` returns, a plan or trajectory file),
-    or the scene standing still at home with the object at its start when `plan` is None."""
-    if plan is None:
-        m = {
-            "kind": "scene",
-            "t": np.zeros(1),
-            "q": scene.home[None, :],
-            "rho": scene.start[None, :],
-            "grasp": np.array([-1]),
-            "base": scene.base_pose,
-        }
-    else:
-        if isinstance(plan, os.PathLike):
-            plan = os.fspath(plan)
-        m = _cage.motion(scene, plan)
+    or the scene standing still at home with the object at its start when `plan` is None;
+    with every shape's pose per frame, in the order of :func:`shape_meshes` (the items
+    carried where the motion holds them)."""
+    if isinstance(plan, os.PathLike):
+        plan = os.fspath(plan)
+    m = _cage.motion(scene, plan)
     q = np.ascontiguousarray(m["q"], dtype=float)
     rho = np.ascontiguousarray(m["rho"], dtype=float)
     base = np.asarray(m["base"], dtype=float)
     poses = scene.shape_poses(q, rho, base)
+    items = scene.item_shapes()
+    if items:
+        names = scene.items
+        item_poses = np.asarray(m["item_poses"], dtype=float)
+        extra = np.stack(
+            [np.einsum("nij,jk->nik", item_poses[:, names.index(s["owner"])], s["pose"]) for s in items], axis=1
+        )
+        poses = np.concatenate([poses, extra], axis=1)
     return Playback(str(m["kind"]), np.asarray(m["t"], dtype=float), q, rho, np.asarray(m["grasp"]), base, poses)
 
 
