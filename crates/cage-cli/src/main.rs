@@ -107,6 +107,14 @@ pub(crate) fn load(scene: &PathBuf, g: &Global) -> Result<Scene> {
 }
 
 fn main() -> ExitCode {
+    // The mesh-file library panics on some malformed files; cage catches those and reports
+    // an error naming the file, so they need no panic message of their own.
+    let default_hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        if !cage_core::geometry::in_mesh_reader() {
+            default_hook(info);
+        }
+    }));
     let cli = Cli::parse();
     match run(&cli) {
         Ok(code) => code,

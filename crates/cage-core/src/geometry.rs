@@ -3,6 +3,8 @@
 //! Entry points: [`ShapeSpec`] (URDF convention: cylinders and capsules along z),
 //! [`Collider`] (the spec plus the parry shape and its AABB in the link frame), [`MeshMode`],
 //! [`resolve_uri`] (relative paths, `file://`, `package://NAME/...` from a search path),
+//! [`load_mesh`] / [`load_mesh_bytes`] (STL, OBJ, COLLADA, bounded by [`MAX_MESH_BYTES`]
+//! and [`MAX_MESH_TRIANGLES`]; the reader's panics become errors, see [`in_mesh_reader`]),
 //! [`mesh_shape`] (the one mesh file → collision shape path, for links and obstacles).
 //!
 //! parry's cylinders and capsules lie along y; the one rotation that converts them lives in
@@ -250,33 +252,118 @@ pub fn mesh_shape(
     })
 }
 
-/// Loads a mesh file (STL, OBJ, COLLADA) as vertices and triangles, scaled.
+/// The largest mesh file cage reads (bytes): a collision mesh is never this large, and a
+/// bigger file is refused before it is read.
+pub const MAX_MESH_BYTES: u64 = 256 << 20;
+/// The most triangles one mesh file may hold (all its meshes together).
+pub const MAX_MESH_TRIANGLES: usize = 2_000_000;
+
+/// Loads a mesh file (STL, OBJ, COLLADA) as vertices and triangles, scaled. Files over
+/// [`MAX_MESH_BYTES`] or [`MAX_MESH_TRIANGLES`] are refused.
 pub fn load_mesh(path: &Path, scale: [Real; 3]) -> std::result::Result<TriangleSoup, String> {
-    let loader = mesh_loader::Loader::default();
-    let scene = loader
-        .load(path)
-        .map_err(|e| format!("{} ({})", e, path.display()))?;
-    let mut vertices = Vec::new();
-    let mut faces = Vec::new();
+    let size = std::fs::metadata(path)
+        .map_err(|e| format!("{e} ({})", path.display()))?
+        .len();
+    if size > MAX_MESH_BYTES {
+        return Err(format!(
+            "{} is {size} bytes, over the {MAX_MESH_BYTES} cage reads for a mesh (decimate it)",
+            path.display()
+        ));
+    }
+    let bytes = std::fs::read(path).map_err(|e| format!("{e} ({})", path.display()))?;
+    load_mesh_bytes(&bytes, path, scale)
+}
+
+/// [`load_mesh`] on bytes already read; `path` names them and its extension gives the
+/// format. Every face index is checked against its mesh's vertices, every vertex is finite.
+pub fn load_mesh_bytes(
+    bytes: &[u8],
+    path: &Path,
+    scale: [Real; 3],
+) -> std::result::Result<TriangleSoup, String> {
+    let scene = read_mesh_scene(bytes, path)?;
+    let triangles: usize = scene.meshes.iter().map(|m| m.faces.len()).sum();
+    if triangles > MAX_MESH_TRIANGLES {
+        return Err(format!(
+            "{} has {triangles} triangles, over the {MAX_MESH_TRIANGLES} cage accepts for a mesh (decimate it)",
+            path.display()
+        ));
+    }
+    let mut vertices: Vec<[Real; 3]> = Vec::new();
+    let mut faces = Vec::with_capacity(triangles);
     for mesh in &scene.meshes {
-        let offset = vertices.len() as u32;
-        vertices.extend(mesh.vertices.iter().map(|v| {
-            [
+        let offset = vertices.len();
+        let n = mesh.vertices.len();
+        if let Some(f) = mesh
+            .faces
+            .iter()
+            .find(|f| f.iter().any(|&i| i as usize >= n))
+        {
+            return Err(format!(
+                "{}: a face {:?} names a vertex beyond the mesh's {n}",
+                path.display(),
+                f
+            ));
+        }
+        if offset + n > u32::MAX as usize {
+            return Err(format!("{}: too many vertices", path.display()));
+        }
+        for v in &mesh.vertices {
+            let p = [
                 v[0] as Real * scale[0],
                 v[1] as Real * scale[1],
                 v[2] as Real * scale[2],
-            ]
-        }));
-        faces.extend(
-            mesh.faces
-                .iter()
-                .map(|f| [f[0] + offset, f[1] + offset, f[2] + offset]),
-        );
+            ];
+            if p.iter().any(|x| !x.is_finite()) {
+                return Err(format!(
+                    "{}: a vertex {:?} is not finite",
+                    path.display(),
+                    v
+                ));
+            }
+            vertices.push(p);
+        }
+        let o = offset as u32;
+        faces.extend(mesh.faces.iter().map(|f| [f[0] + o, f[1] + o, f[2] + o]));
     }
     if vertices.is_empty() {
         return Err(format!("no vertices in {}", path.display()));
     }
     Ok((vertices, faces))
+}
+
+thread_local! {
+    static IN_MESH_READER: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Whether this thread is inside the mesh-file reader, where a panic of the reading library
+/// (mesh-loader panics on some malformed COLLADA files) is caught and becomes an error. A
+/// panic hook (the CLI's, the fuzz targets') can use it to stay quiet about those.
+pub fn in_mesh_reader() -> bool {
+    IN_MESH_READER.with(|c| c.get())
+}
+
+/// mesh-loader on bytes, with its panics turned into errors.
+fn read_mesh_scene(bytes: &[u8], path: &Path) -> std::result::Result<mesh_loader::Scene, String> {
+    IN_MESH_READER.with(|c| c.set(true));
+    let read =
+        std::panic::catch_unwind(|| mesh_loader::Loader::default().load_from_slice(bytes, path));
+    IN_MESH_READER.with(|c| c.set(false));
+    match read {
+        Ok(Ok(scene)) => Ok(scene),
+        Ok(Err(e)) => Err(format!("{} ({})", e, path.display())),
+        Err(panic) => {
+            let why = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_default();
+            Err(format!(
+                "{}: the mesh reader could not make sense of this file ({why}); re-export it, e.g. as binary STL",
+                path.display()
+            ))
+        }
+    }
 }
 
 /// The convex hull of a point set, as vertices and outward triangles.

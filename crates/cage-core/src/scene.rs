@@ -427,8 +427,15 @@ impl Scene {
     pub fn load(path: impl AsRef<Path>, opts: &SceneOptions) -> Result<Self> {
         let path = path.as_ref();
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        Self::from_toml(&text, path, opts)
+    }
+
+    /// A scene from TOML text, as if it were the file `path` (relative paths in it resolve
+    /// from `path`'s folder; the file itself is not read).
+    pub fn from_toml(text: &str, path: impl AsRef<Path>, opts: &SceneOptions) -> Result<Self> {
+        let path = path.as_ref();
         let file = path.display().to_string();
-        let spec = parse_scene(&text, &file)?;
+        let spec = parse_scene(text, &file)?;
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         let name = spec.name.clone().unwrap_or_else(|| {
             path.file_stem()
