@@ -395,3 +395,144 @@ fn flat_planner_keys_of_format_1_are_refused_naming_their_new_place() {
     assert_eq!(s.planner.fixed.epsilon2, 0.25);
     assert_eq!(s.planner.bounds.epsilon1, 0.3);
 }
+
+/// The cube as a binary STL (12 triangles), for mesh files the tests place.
+fn cube_stl() -> Vec<u8> {
+    let v = |i: usize| [(i >> 2 & 1) as f32, (i >> 1 & 1) as f32, (i & 1) as f32];
+    let faces = [
+        [0, 1, 3],
+        [0, 3, 2],
+        [4, 6, 7],
+        [4, 7, 5],
+        [0, 4, 5],
+        [0, 5, 1],
+        [2, 3, 7],
+        [2, 7, 6],
+        [0, 2, 6],
+        [0, 6, 4],
+        [1, 5, 7],
+        [1, 7, 3],
+    ];
+    let mut out = vec![0u8; 80];
+    out.extend((faces.len() as u32).to_le_bytes());
+    for f in faces {
+        out.extend([0u8; 12]);
+        for i in f {
+            for x in v(i) {
+                out.extend((x * 0.05).to_le_bytes());
+            }
+        }
+        out.extend([0u8; 2]);
+    }
+    out
+}
+
+fn with_mesh(uri: &str) -> Edit {
+    let mut e = Edit::default();
+    e.arm = e.arm.replace(
+        r#"<box size="0.05 0.05 0.05"/>"#,
+        &format!(r#"<mesh filename="{uri}"/>"#),
+    );
+    e
+}
+
+#[test]
+fn no_command_runs_from_a_file_and_no_file_outside_its_folders_is_read() {
+    // A mesh path that a shell would run: it is a file name, nothing runs.
+    let marker = std::env::temp_dir().join(format!("cage-hostile-{}", std::process::id()));
+    let uri = format!("$(touch {})", marker.display());
+    let e = expect_err("shell", with_mesh(&uri), &["hand", "does not exist"]);
+    assert!(matches!(e, Error::Mesh { .. }));
+    assert!(!marker.exists(), "a command in a mesh path ran");
+    // Backticks and xacro-style substitutions are names too.
+    expect_err(
+        "xacro",
+        with_mesh("$(find my_robot)/meshes/palm.stl"),
+        &["does not exist"],
+    );
+    // `package://..` is not a package name.
+    let e = expect_err(
+        "package-dotdot",
+        with_mesh("package://../../etc/passwd"),
+        &["package://../../etc/passwd", "hand"],
+    );
+    assert!(matches!(e, Error::Package { .. }), "{e}");
+    // A real package whose path climbs out of it, and a relative path out of the URDF's
+    // folder: refused, naming where it resolves.
+    let c = Case::new("climb");
+    std::fs::create_dir_all(c.dir.join("pkgs/mypkg")).unwrap();
+    std::fs::write(c.dir.join("outside.stl"), cube_stl()).unwrap();
+    std::fs::create_dir_all(c.dir.join("scene")).unwrap();
+    let mut e = with_mesh("package://mypkg/../../outside.stl");
+    e.scene = format!("package_paths = [\"../pkgs\"]\n{}", e.scene);
+    for (name, text) in [
+        ("arm.urdf", &e.arm),
+        ("door.urdf", &e.door),
+        ("scene.toml", &e.scene),
+    ] {
+        std::fs::write(c.dir.join("scene").join(name), text).unwrap();
+    }
+    let err = Scene::load(c.dir.join("scene/scene.toml"), &SceneOptions::default()).unwrap_err();
+    assert!(err.to_string().contains("outside the folders"), "{err}");
+    let e2 = with_mesh("../outside.stl");
+    std::fs::write(c.dir.join("scene/arm.urdf"), &e2.arm).unwrap();
+    let err = Scene::load(c.dir.join("scene/scene.toml"), &SceneOptions::default()).unwrap_err();
+    assert!(err.to_string().contains("outside the folders"), "{err}");
+    // A symlink inside the folder that points out of it: resolved, then refused.
+    #[cfg(unix)]
+    {
+        std::os::unix::fs::symlink(c.dir.join("outside.stl"), c.dir.join("scene/palm.stl"))
+            .unwrap();
+        let e3 = with_mesh("palm.stl");
+        std::fs::write(c.dir.join("scene/arm.urdf"), &e3.arm).unwrap();
+        let err =
+            Scene::load(c.dir.join("scene/scene.toml"), &SceneOptions::default()).unwrap_err();
+        assert!(err.to_string().contains("outside the folders"), "{err}");
+        // The same mesh inside the folder loads (the check is not refusing everything).
+        std::fs::remove_file(c.dir.join("scene/palm.stl")).unwrap();
+        std::fs::write(c.dir.join("scene/palm.stl"), cube_stl()).unwrap();
+        Scene::load(c.dir.join("scene/scene.toml"), &SceneOptions::default()).unwrap();
+    }
+}
+
+#[test]
+fn huge_files_are_refused_before_they_are_read() {
+    let c = Case::new("huge");
+    // A 1 GB mesh (sparse: nothing is written) is refused by its size.
+    let big = c.dir.join("big.stl");
+    std::fs::File::create(&big)
+        .unwrap()
+        .set_len(1 << 30)
+        .unwrap();
+    let mut e = with_mesh("big.stl");
+    c.write("arm.urdf", &e.arm);
+    c.write("door.urdf", &e.door);
+    let p = c.write("scene.toml", &e.scene);
+    let err = Scene::load(&p, &SceneOptions::default()).unwrap_err();
+    assert!(err.to_string().contains("over the"), "{err}");
+    // 10^7 triangles would be a 500 MB binary STL, refused by size as above; an OBJ under
+    // the size limit with more triangles than cage accepts is refused by the count.
+    let n = cage::geometry::MAX_MESH_TRIANGLES + 1;
+    let mut obj = String::from("v 0 0 0\nv 1 0 0\nv 0 1 0\n");
+    obj.push_str(&"f 1 2 3\n".repeat(n));
+    let err = cage::geometry::load_mesh_bytes(obj.as_bytes(), Path::new("many.obj"), [1.0; 3])
+        .unwrap_err();
+    assert!(err.contains("triangles, over the"), "{err}");
+    // A grasp file of more than a gigabyte, as a file claiming a billion grasps would be.
+    let scene_text = std::mem::take(&mut e.scene);
+    c.write("scene.toml", &scene_text);
+    let grasps = c.dir.join("huge.grasps.json");
+    std::fs::File::create(&grasps)
+        .unwrap()
+        .set_len((1 << 30) + 1)
+        .unwrap();
+    let s = cage::scene::Scene::load(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/manus-door.toml"),
+        &SceneOptions::default(),
+    )
+    .unwrap();
+    let err = cage::grasp::GraspSet::load(&s, &grasps).unwrap_err();
+    assert!(err.to_string().contains("over the"), "{err}");
+    let err = cage::planning::Plan::load(&grasps).unwrap_err();
+    assert!(err.to_string().contains("over the"), "{err}");
+}

@@ -81,9 +81,8 @@ enum Input {
     Trajectory(Trajectory),
 }
 
-fn read_input(path: &PathBuf) -> Result<Input> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+fn read_input(path: &std::path::Path) -> Result<Input> {
+    let text = cage_core::io::read_text(path, cage_core::io::MAX_DATA_FILE_BYTES)?;
     let file = path.display().to_string();
     let v: serde_json::Value = serde_json::from_str(&text)
         .with_context(|| format!("{file}: not JSON (a plan or trajectory .json file)"))?;
@@ -223,7 +222,7 @@ pub fn run(a: &SimulateArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Res
     }
     let set = settings(a, s)?;
     let task = TaskSettings::default();
-    let input = a.input.as_ref().map(read_input).transpose()?;
+    let input = a.input.as_deref().map(read_input).transpose()?;
     let grasps = load_grasps(s, a.grasps.as_ref(), g)?;
     if a.base_error {
         let plans: Vec<Plan> = match input {

@@ -93,7 +93,7 @@ impl Obstacle {
         path: &std::path::Path,
         load: &crate::model::LoadOptions,
     ) -> Result<Vec<Self>> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::io::read_text(path, crate::io::MAX_MODEL_FILE_BYTES)?;
         let tree = KinematicTree::from_urdf_str(
             &text,
             &path.display().to_string(),

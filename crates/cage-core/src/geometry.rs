@@ -195,9 +195,9 @@ pub fn resolve_uri(
 ) -> std::result::Result<PathBuf, (String, String)> {
     if let Some(rest) = uri.strip_prefix("package://") {
         let (package, tail) = rest.split_once('/').unwrap_or((rest, ""));
-        let mut searched: Vec<PathBuf> = package_paths.to_vec();
-        if let Ok(env) = std::env::var("CAGE_PACKAGE_PATH") {
-            searched.extend(env.split(':').filter(|s| !s.is_empty()).map(PathBuf::from));
+        let searched = package_roots(package_paths);
+        if package.is_empty() || package == "." || package == ".." || package.contains('\\') {
+            return Err((package.to_string(), "(not a package name)".into()));
         }
         for dir in &searched {
             let candidate = dir.join(package);
@@ -221,6 +221,48 @@ pub fn resolve_uri(
         Some(b) if p.is_relative() => b.join(p),
         _ => p,
     })
+}
+
+/// The folders `package://` URIs are searched in: `package_paths`, then the
+/// `CAGE_PACKAGE_PATH` environment variable (colon-separated).
+pub fn package_roots(package_paths: &[PathBuf]) -> Vec<PathBuf> {
+    let mut roots: Vec<PathBuf> = package_paths.to_vec();
+    if let Ok(env) = std::env::var("CAGE_PACKAGE_PATH") {
+        roots.extend(env.split(':').filter(|s| !s.is_empty()).map(PathBuf::from));
+    }
+    roots
+}
+
+/// `path` with `..` and symlinks resolved, when it lies inside one of `roots` (resolved the
+/// same way): cage reads mesh files only under the folder of the file that names them and
+/// the package search roots, so that a file cannot make it read `/etc/passwd` or a path a
+/// symlink points outside. The reason when it does not, or when it does not exist.
+pub fn confined(path: &Path, roots: &[PathBuf]) -> std::result::Result<PathBuf, String> {
+    let real = std::fs::canonicalize(path).map_err(|e| match e.kind() {
+        std::io::ErrorKind::NotFound => format!("file {} does not exist", path.display()),
+        _ => format!("file {} cannot be opened ({e})", path.display()),
+    })?;
+    let resolved: Vec<PathBuf> = roots
+        .iter()
+        .filter_map(|r| std::fs::canonicalize(r).ok())
+        .collect();
+    if resolved.iter().any(|r| real.starts_with(r)) {
+        return Ok(real);
+    }
+    Err(format!(
+        "{} resolves to {}, outside the folders cage reads meshes from ({}); put the mesh there or add its folder with --package-path",
+        path.display(),
+        real.display(),
+        if resolved.is_empty() {
+            "none".to_string()
+        } else {
+            resolved
+                .iter()
+                .map(|r| r.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        }
+    ))
 }
 
 /// Vertices and triangles (indices into the vertices).

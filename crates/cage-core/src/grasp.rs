@@ -625,7 +625,7 @@ impl GraspSet {
 
     /// Reads a set and refuses one made for other geometry (or another format version).
     pub fn load(problem: &Problem, path: &Path) -> Result<GraspSet> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::io::read_text(path, crate::io::MAX_DATA_FILE_BYTES)?;
         GraspSet::from_json(problem, &text, &path.display().to_string())
     }
 

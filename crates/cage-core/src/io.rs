@@ -1,4 +1,6 @@
-//! Writing output files safely. Entry points: [`write_atomic`], [`write_json_or_csv`].
+//! Reading input files within bounds, writing output files safely. Entry points:
+//! [`read_text`] (a text file, refused over its kind's size before it is read),
+//! [`write_atomic`], [`write_json_or_csv`].
 //!
 //! Every file cage writes (plans, grasp sets, experiment summaries and identities,
 //! pictures) goes through [`write_atomic`]: the bytes go to a temporary file beside the
@@ -10,6 +12,27 @@ use std::io::Write;
 use std::path::Path;
 
 use crate::error::{Error, Result};
+
+/// The largest scene (TOML) or URDF file cage reads, in bytes.
+pub const MAX_MODEL_FILE_BYTES: u64 = 64 << 20;
+/// The largest grasp, plan, trajectory or records file cage reads, in bytes (a grasp set
+/// of a million grasps takes about 200 MB).
+pub const MAX_DATA_FILE_BYTES: u64 = 1 << 30;
+
+/// Reads a UTF-8 text file, refusing one larger than `max` bytes before reading it (so a
+/// file that claims a billion grasps costs nothing but the check).
+pub fn read_text(path: &Path, max: u64) -> Result<String> {
+    let len = std::fs::metadata(path)
+        .map_err(|e| Error::io(path, e))?
+        .len();
+    if len > max {
+        return Err(Error::Invalid {
+            what: path.display().to_string(),
+            message: format!("{len} bytes, over the {max} cage reads for this kind of file"),
+        });
+    }
+    std::fs::read_to_string(path).map_err(|e| Error::io(path, e))
+}
 
 /// Writes `bytes` to `path` through a temporary file in the same folder and a rename.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {

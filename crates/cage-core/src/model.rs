@@ -800,12 +800,20 @@ fn shape_spec(
                     searched,
                 },
             )?;
-            mesh_shape(&path, scale, opts.mesh_mode).map_err(|message| Error::Mesh {
+            let mesh_err = |message| Error::Mesh {
                 file: source.to_string(),
                 link: link.to_string(),
                 mesh: filename.clone(),
                 message,
-            })?
+            };
+            let here = match base_dir {
+                Some(d) => d.to_path_buf(),
+                None => std::env::current_dir().unwrap_or_default(),
+            };
+            let mut roots = vec![here];
+            roots.extend(crate::geometry::package_roots(&opts.package_paths));
+            let path = crate::geometry::confined(&path, &roots).map_err(mesh_err)?;
+            mesh_shape(&path, scale, opts.mesh_mode).map_err(mesh_err)?
         }
     };
     Ok(ShapeSpec { kind, origin })
@@ -866,7 +874,7 @@ impl RobotModel {
     /// Loads a robot from a URDF file; mesh paths resolve relative to its folder.
     pub fn from_urdf_file(path: impl AsRef<Path>, opts: &RobotOptions) -> Result<Self> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::io::read_text(path, crate::io::MAX_MODEL_FILE_BYTES)?;
         Self::from_urdf_str_at(&text, &path.display().to_string(), path.parent(), opts)
     }
 

@@ -33,7 +33,7 @@ impl ArticulatedObject {
         opts: &LoadOptions,
     ) -> Result<Self> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::io::read_text(path, crate::io::MAX_MODEL_FILE_BYTES)?;
         Self::from_urdf_str_at(
             &text,
             &path.display().to_string(),

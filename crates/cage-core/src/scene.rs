@@ -426,7 +426,7 @@ impl Scene {
     /// Loads a scene file and everything it names.
     pub fn load(path: impl AsRef<Path>, opts: &SceneOptions) -> Result<Self> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::io::read_text(path, crate::io::MAX_MODEL_FILE_BYTES)?;
         Self::from_toml(&text, path, opts)
     }
 
@@ -932,14 +932,17 @@ fn build_obstacle(
         return single(ShapeKind::Sphere { radius: r }).map_err(named);
     }
     if let Some(m) = &o.mesh {
-        let kind =
-            crate::geometry::mesh_shape(&dir.join(m), o.scale.unwrap_or([1.0; 3]), load.mesh_mode)
-                .map_err(|message| Error::Mesh {
-                    file: file.into(),
-                    link: element.clone(),
-                    mesh: m.display().to_string(),
-                    message,
-                })?;
+        let mesh_err = |message| Error::Mesh {
+            file: file.into(),
+            link: element.clone(),
+            mesh: m.display().to_string(),
+            message,
+        };
+        let mut roots = vec![dir.to_path_buf()];
+        roots.extend(crate::geometry::package_roots(&load.package_paths));
+        let path = crate::geometry::confined(&dir.join(m), &roots).map_err(mesh_err)?;
+        let kind = crate::geometry::mesh_shape(&path, o.scale.unwrap_or([1.0; 3]), load.mesh_mode)
+            .map_err(mesh_err)?;
         return single(kind).map_err(named);
     }
     let urdf = o.urdf.as_ref().expect("one kind given");

@@ -184,12 +184,7 @@ impl PyPlan {
     /// Read a plan file written by `save` (or `cage plan -o`) for `scene`.
     #[staticmethod]
     fn load(py: Python<'_>, scene: &PyScene, path: PathBuf) -> PyResult<Self> {
-        let text = std::fs::read_to_string(&path)
-            .map_err(|e| cage_core::Error::Io {
-                path: path.clone(),
-                source: e,
-            })
-            .py(py)?;
+        let text = cage_core::io::read_text(&path, cage_core::io::MAX_DATA_FILE_BYTES).py(py)?;
         let plan = Plan::from_json(&text, &path.display().to_string()).py(py)?;
         Ok(PyPlan {
             plan,

@@ -212,12 +212,7 @@ pub(crate) fn motion<'py>(
                 ),
             )
         })?;
-        let text = std::fs::read_to_string(&path)
-            .map_err(|e| cage_core::Error::Io {
-                path: path.clone(),
-                source: e,
-            })
-            .py(py)?;
+        let text = cage_core::io::read_text(&path, cage_core::io::MAX_DATA_FILE_BYTES).py(py)?;
         let file = path.display().to_string();
         if text.contains("\"cage-trajectory\"") {
             let t = Trajectory::from_json(&text, &file).py(py)?;

@@ -76,9 +76,8 @@ pub(crate) fn simulate<'py>(
                 Some(Input::Plan(pp.get().plan.clone()))
             } else {
                 let path: PathBuf = p.extract()?;
-                let text = std::fs::read_to_string(&path).map_err(|e| {
-                    pyo3::exceptions::PyOSError::new_err(format!("{}: {e}", path.display()))
-                })?;
+                let text =
+                    cage_core::io::read_text(&path, cage_core::io::MAX_DATA_FILE_BYTES).py(py)?;
                 let file = path.display().to_string();
                 if text.contains("\"cage-trajectory\"") {
                     Some(Input::Trajectory(

@@ -160,7 +160,7 @@ impl RecordStore {
 /// Reads the finished trials' records (a trial is finished when every planner has one); a
 /// last line cut short by an interruption is dropped.
 pub fn read_records(path: &Path, planners: usize) -> Result<Vec<Record>> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = crate::io::read_text(path, crate::io::MAX_DATA_FILE_BYTES)?;
     let mut recs: Vec<Record> = Vec::new();
     let lines: Vec<&str> = text.lines().collect();
     for (i, l) in lines.iter().enumerate() {

@@ -105,7 +105,7 @@ impl Plan {
 
     /// Reads a plan file written by [`Plan::save`] (JSON).
     pub fn load(path: &std::path::Path) -> Result<Plan> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::io::read_text(path, crate::io::MAX_DATA_FILE_BYTES)?;
         Plan::from_json(&text, &path.display().to_string())
     }
 
