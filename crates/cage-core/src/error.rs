@@ -94,6 +94,9 @@ pub enum Error {
     /// Anything else about an argument (a pose that is not rigid, an empty list, ...).
     #[error("{what}: {message}")]
     Invalid { what: String, message: String },
+    /// Stopped from outside (Ctrl-C) before it finished; what was done is kept.
+    #[error("interrupted")]
+    Interrupted,
 }
 
 fn known_hint(known: &[String]) -> String {
@@ -131,6 +134,7 @@ impl Error {
             Error::Invalid { .. } => "value",
             Error::GraspFile { .. } => "grasp_file",
             Error::PlanFile { .. } => "plan_file",
+            Error::Interrupted => "interrupted",
         }
     }
 

@@ -173,25 +173,40 @@ fn run_trials(
             )
         }
     };
+    // Ctrl-C stops starting trials; those running finish (and are stored), then the
+    // KeyboardInterrupt is raised.
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let stopped = || stop.load(std::sync::atomic::Ordering::Relaxed);
     let mut all = match (&executor, &opened) {
-        (Executor::Local, None) => py
-            .detach(|| {
-                cage_core::experiment::run(
-                    &sc,
-                    &set,
-                    o,
-                    &sc.planner,
-                    &HashSet::new(),
-                    &|_| Ok(()),
-                    &NoProgress,
-                )
-            })
-            .py(py)?,
-        (Executor::Local, Some(store)) => py
-            .detach(|| {
-                cage_core::experiment::run_stored(&sc, &set, o, &sc.planner, store, &NoProgress)
-            })
-            .py(py)?,
+        (Executor::Local, None) => crate::interrupt::interruptible(py, &stop, || {
+            cage_core::experiment::run(
+                &sc,
+                &set,
+                o,
+                &sc.planner,
+                &HashSet::new(),
+                &|_| {
+                    if stopped() {
+                        return Err(cage_core::Error::Interrupted);
+                    }
+                    Ok(())
+                },
+                &NoProgress,
+            )
+        })?
+        .py(py)?,
+        (Executor::Local, Some(store)) => crate::interrupt::interruptible(py, &stop, || {
+            cage_core::experiment::run_stored_until(
+                &sc,
+                &set,
+                o,
+                &sc.planner,
+                store,
+                &NoProgress,
+                &stopped,
+            )
+        })?
+        .py(py)?,
         (Executor::External(ex), store) => {
             let mut all = run_external(py, &sc, &set, o, ex, store.as_ref())?;
             if let Some(s) = store {

@@ -11,6 +11,7 @@ mod convert;
 mod errors;
 mod experiment;
 mod grasps;
+mod interrupt;
 mod object;
 mod plan;
 mod playback;

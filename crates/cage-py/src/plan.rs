@@ -3,8 +3,6 @@
 
 use std::path::PathBuf;
 use std::sync::Arc;
-use std::sync::atomic::Ordering;
-use std::time::Duration;
 
 use cage_core::grasp::{GraspSet, NoProgress};
 use cage_core::planning::{
@@ -326,31 +324,8 @@ pub(crate) fn plan(
         settings: opts.clone(),
     };
     let term = Termination::new(None, None);
-    let cancel = term.cancel.clone();
-    let (tx, rx) = std::sync::mpsc::channel();
-    // Behind a mutex only so that the GIL-free closures below may borrow it.
-    let rx = std::sync::Mutex::new(rx);
-    let recv = |t: Duration| rx.lock().expect("not poisoned").recv_timeout(t);
-    let result = std::thread::scope(|s| {
-        let (sc2, set2, req2, term2) = (&sc, &set, &req, &term);
-        s.spawn(move || {
-            let _ = tx.send(cage_core::planning::plan(sc2, set2, req2, term2));
-        });
-        loop {
-            match py.detach(|| recv(Duration::from_millis(25))) {
-                Ok(r) => return Ok(r),
-                Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
-                    if let Err(e) = py.check_signals() {
-                        cancel.store(true, Ordering::Relaxed);
-                        let _ = py.detach(|| recv(Duration::from_secs(3600)));
-                        return Err(e);
-                    }
-                }
-                Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
-                    return Err(PyException::new_err("the planner thread panicked"));
-                }
-            }
-        }
+    let result = crate::interrupt::interruptible(py, &term.cancel, || {
+        cage_core::planning::plan(&sc, &set, &req, &term)
     })?;
     let p = result.py(py)?;
     let bounds = ValidationOptions::from(&opts);

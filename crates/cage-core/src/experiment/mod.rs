@@ -19,7 +19,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 mod store;
-pub use store::{FILES, RecordStore, identity, read_records, run_stored};
+pub use store::{FILES, RecordStore, identity, read_records, run_stored, run_stored_until};
 
 use crate::error::{Error, Result};
 use crate::grasp::{GraspSet, Progress};

@@ -4,7 +4,8 @@
 //! Entry points: [`identity`] (what makes two runs the same experiment), [`RecordStore::open`]
 //! (refuses a folder holding something else; with `resume`, keeps the finished trials),
 //! [`RecordStore::append`] (one line per record, flushed: an interruption loses at most the
-//! line being written), [`run_stored`] (run the trials not yet done into the store).
+//! line being written), [`run_stored`] (run the trials not yet done into the store),
+//! [`run_stored_until`] (the same, stopped from outside).
 //! Used the same way by `cage experiment` and Python's `cage.experiment(out=...)`.
 
 use std::collections::{HashMap, HashSet};
@@ -193,6 +194,21 @@ pub fn run_stored(
     store: &RecordStore,
     progress: &dyn Progress,
 ) -> Result<Vec<Record>> {
+    run_stored_until(problem, grasps, opts, settings, store, progress, &|| false)
+}
+
+/// [`run_stored`] that stops starting trials once `stop()` says so (Ctrl-C from Python):
+/// the trials running then finish and are stored, and the run returns
+/// [`Error::Interrupted`]; `resume` continues it.
+pub fn run_stored_until(
+    problem: &Problem,
+    grasps: &GraspSet,
+    opts: &ExperimentOptions,
+    settings: &PlannerSettings,
+    store: &RecordStore,
+    progress: &dyn Progress,
+    stop: &(dyn Fn() -> bool + Sync),
+) -> Result<Vec<Record>> {
     let done: HashSet<usize> = store.done().iter().map(|r| r.trial).collect();
     let new = run(
         problem,
@@ -200,7 +216,13 @@ pub fn run_stored(
         opts,
         settings,
         &done,
-        &|r| store.append(r),
+        &|r| {
+            store.append(r)?;
+            if stop() {
+                return Err(Error::Interrupted);
+            }
+            Ok(())
+        },
         progress,
     )?;
     let mut all: Vec<Record> = store.done().iter().cloned().chain(new).collect();
