@@ -79,6 +79,13 @@ pub enum Sampling {
     Grid,
 }
 
+/// The most trials one experiment runs (random `trials`, or the grid's product).
+pub const MAX_TRIALS: usize = 1_000_000;
+/// The largest expansion limit per planner per trial.
+pub const MAX_EXPANSIONS: usize = 1_000_000_000;
+/// The longest time limit per planner per trial (s).
+pub const MAX_TIME_LIMIT: Real = 3600.0;
+
 /// What an experiment runs. Defaults in brackets.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -162,10 +169,42 @@ impl ExperimentOptions {
             }
             _ => {}
         }
+        let count = match self.sampling {
+            Sampling::Random => Some(self.trials),
+            Sampling::Grid => self.grid.iter().try_fold(1usize, |a, &b| a.checked_mul(b)),
+        };
+        if count.is_none_or(|n| n > MAX_TRIALS) {
+            return bad(
+                if self.sampling == Sampling::Grid {
+                    "grid"
+                } else {
+                    "trials"
+                },
+                format!(
+                    "{} trials: at most {MAX_TRIALS} in one experiment (split it by seed, or resume in parts)",
+                    count.map_or("more than 2^64".to_string(), |n| n.to_string())
+                ),
+            );
+        }
+        if self.max_expansions.is_some_and(|m| m > MAX_EXPANSIONS) {
+            return bad(
+                "max_expansions",
+                format!("at most {MAX_EXPANSIONS} per planner per trial"),
+            );
+        }
         if self.planners.is_empty() {
             return bad("planners", "name at least one planner".into());
         }
         self.region.validate()?;
+        if self.time_limit > MAX_TIME_LIMIT {
+            return bad(
+                "time_limit",
+                format!(
+                    "{} s: at most {MAX_TIME_LIMIT} s per planner per trial (0: none, with max_expansions)",
+                    self.time_limit
+                ),
+            );
+        }
         if !self.time_limit.is_finite() || self.time_limit < 0.0 {
             return bad(
                 "time_limit",
