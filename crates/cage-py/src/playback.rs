@@ -238,17 +238,9 @@ pub(crate) fn motion<'py>(
 /// one in the hand (an empty second axis for a scene without items).
 fn add_item_poses(py: Python<'_>, scene: &PyScene, d: &Bound<'_, PyDict>) -> PyResult<()> {
     let sc = &scene.scene;
-    let q: numpy::PyReadonlyArray2<'_, f64> = d.get_item("q")?.expect("set above").extract()?;
-    let held: numpy::PyReadonlyArray1<'_, i64> = d
-        .get_item("held")?
-        .expect("set above")
-        .extract()
-        .map_err(|e| invalid(py, "plan", format!("held: {e}")))?;
-    let base: numpy::PyReadonlyArray2<'_, f64> = d
-        .get_item("base")?
-        .expect("set above")
-        .extract()
-        .map_err(|e| invalid(py, "plan", format!("base: {e}")))?;
+    let q: numpy::PyReadonlyArray2<'_, f64> = field(py, d, "q")?;
+    let held: numpy::PyReadonlyArray1<'_, i64> = field(py, d, "held")?;
+    let base: numpy::PyReadonlyArray2<'_, f64> = field(py, d, "base")?;
     let base = crate::convert::pose_arg(py, &base, "base")?;
     let qs: Vec<Vec<f64>> = q
         .as_array()
@@ -279,19 +271,23 @@ fn add_item_poses(py: Python<'_>, scene: &PyScene, d: &Bound<'_, PyDict>) -> PyR
     Ok(())
 }
 
+/// Field `key` of a motion dict as `T`, or an error naming the field.
+fn field<'py, T>(py: Python<'py>, d: &Bound<'py, PyDict>, key: &str) -> PyResult<T>
+where
+    T: for<'a> FromPyObject<'a, 'py, Error: Into<PyErr>>,
+{
+    let v = d
+        .get_item(key)?
+        .ok_or_else(|| invalid(py, "plan", format!("no `{key}`")))?;
+    v.extract()
+        .map_err(|e| invalid(py, "plan", format!("{key}: {}", Into::<PyErr>::into(e))))
+}
+
 /// Refuses motion made for another robot or object (joint counts), or outside the limits.
 fn check_against_scene(py: Python<'_>, scene: &PyScene, d: &Bound<'_, PyDict>) -> PyResult<()> {
     let sc = &scene.scene;
-    let q: numpy::PyReadonlyArray2<'_, f64> = d
-        .get_item("q")?
-        .expect("set above")
-        .extract()
-        .map_err(|e| invalid(py, "plan", format!("q: {e}")))?;
-    let rho: numpy::PyReadonlyArray2<'_, f64> = d
-        .get_item("rho")?
-        .expect("set above")
-        .extract()
-        .map_err(|e| invalid(py, "plan", format!("rho: {e}")))?;
+    let q: numpy::PyReadonlyArray2<'_, f64> = field(py, d, "q")?;
+    let rho: numpy::PyReadonlyArray2<'_, f64> = field(py, d, "rho")?;
     let (q, rho) = (q.as_array(), rho.as_array());
     if q.nrows() != rho.nrows() || q.nrows() == 0 {
         return Err(invalid(
