@@ -23,3 +23,23 @@ def erd_share() -> pathlib.Path:
 @pytest.fixture(scope="session")
 def share() -> pathlib.Path:
     return erd_share()
+
+
+@pytest.fixture
+def hide_module(monkeypatch):
+    """hide_module("viser") makes cage's optional imports of that package fail, as when
+    the extra that brings it is not installed."""
+    import importlib
+
+    import cage
+
+    real = importlib.import_module
+    hidden = set()
+
+    def fake(name, *a, **k):
+        if name.split(".")[0] in hidden:
+            raise ImportError(f"No module named '{name}'")
+        return real(name, *a, **k)
+
+    monkeypatch.setattr(cage._extras.importlib, "import_module", fake)
+    return hidden.add

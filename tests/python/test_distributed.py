@@ -131,17 +131,8 @@ def test_an_executor_that_returns_wrong_records_is_refused(manus, tmp_path):
         cage.run_shard(s, g, json.dumps({"trials": 2, "seed": 1}), [5])
 
 
-def test_ray_missing_names_the_extra(manus, monkeypatch):
+def test_ray_missing_names_the_extra(manus, hide_module):
     s, g = manus
-    import importlib
-
-    real = importlib.import_module
-
-    def no_ray(name, *a, **k):
-        if name == "ray":
-            raise ImportError("No module named 'ray'")
-        return real(name, *a, **k)
-
-    monkeypatch.setattr(cage._extras.importlib, "import_module", no_ray)
+    hide_module("ray")
     with pytest.raises(cage.MissingDependencyError, match=r"pip install 'cage\[ray\]'"):
         cage.experiment(s, g, executor="ray", **KW)

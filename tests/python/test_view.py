@@ -110,17 +110,8 @@ def test_bad_plans_are_refused(wam, tmp_path):
         cage.view(s, plan=tmp_path / "missing.json", port=0)
 
 
-def test_view_without_viser_names_the_extra(wam, monkeypatch):
+def test_view_without_viser_names_the_extra(wam, hide_module):
     s, _, _ = wam
-    import importlib
-
-    real = importlib.import_module
-
-    def no_viser(name, *a, **k):
-        if name == "viser":
-            raise ImportError("No module named 'viser'")
-        return real(name, *a, **k)
-
-    monkeypatch.setattr(cage._extras.importlib, "import_module", no_viser)
+    hide_module("viser")
     with pytest.raises(cage.MissingDependencyError, match=r"pip install 'cage\[view\]'"):
         cage.view(s, port=0)

@@ -20,30 +20,44 @@ use crate::scene::PyScene;
 /// Seconds between the steps of a plan, which has no timing of its own, when played back.
 const PLAN_STEP_SECONDS: f64 = 0.05;
 
-/// `motion` of a plan: its steps, `PLAN_STEP_SECONDS` apart, at its own base.
-fn from_plan<'py>(py: Python<'py>, p: &Plan) -> PyResult<Bound<'py, PyDict>> {
-    let n = p.steps.len();
-    let dof = p.steps.first().map_or(0, |s| s.q.len());
-    let k = p.steps.first().map_or(0, |s| s.rho.len());
-    let d = PyDict::new(py);
-    d.set_item("kind", "plan")?;
+/// Sets `t` (the steps `PLAN_STEP_SECONDS` apart), `q` (n, dof), `rho` (n, k), `grasp` and
+/// `held` from per-step rows of equal length.
+fn set_steps(
+    py: Python<'_>,
+    d: &Bound<'_, PyDict>,
+    q: &[&[f64]],
+    rho: &[&[f64]],
+    grasp: Vec<i64>,
+    held: Vec<i64>,
+) -> PyResult<()> {
+    let n = q.len();
+    let dof = q.first().map_or(0, |r| r.len());
+    let k = rho.first().map_or(0, |r| r.len());
     d.set_item(
         "t",
         Array1::from_shape_fn(n, |i| i as f64 * PLAN_STEP_SECONDS).into_pyarray(py),
     )?;
     d.set_item(
         "q",
-        Array2::from_shape_fn((n, dof), |(i, j)| p.steps[i].q[j]).into_pyarray(py),
+        Array2::from_shape_fn((n, dof), |(i, j)| q[i][j]).into_pyarray(py),
     )?;
     d.set_item(
         "rho",
-        Array2::from_shape_fn((n, k), |(i, j)| p.steps[i].rho[j]).into_pyarray(py),
+        Array2::from_shape_fn((n, k), |(i, j)| rho[i][j]).into_pyarray(py),
     )?;
-    d.set_item(
-        "grasp",
-        Array1::from_iter(p.steps.iter().map(|s| s.grasp as i64)).into_pyarray(py),
-    )?;
-    d.set_item("held", Array1::from_elem(n, -1i64).into_pyarray(py))?;
+    d.set_item("grasp", Array1::from(grasp).into_pyarray(py))?;
+    d.set_item("held", Array1::from(held).into_pyarray(py))?;
+    Ok(())
+}
+
+/// `motion` of a plan: its steps, `PLAN_STEP_SECONDS` apart, at its own base.
+fn from_plan<'py>(py: Python<'py>, p: &Plan) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("kind", "plan")?;
+    let q: Vec<&[f64]> = p.steps.iter().map(|s| s.q.as_slice()).collect();
+    let rho: Vec<&[f64]> = p.steps.iter().map(|s| s.rho.as_slice()).collect();
+    let grasp = p.steps.iter().map(|s| s.grasp as i64).collect();
+    set_steps(py, &d, &q, &rho, grasp, vec![-1; p.steps.len()])?;
     d.set_item("base", matrix_array(&p.base).into_pyarray(py))?;
     Ok(d)
 }
@@ -169,20 +183,9 @@ pub(crate) fn motion<'py>(
                     "the task's segments have rows of different lengths".into(),
                 ));
             }
-            d.set_item(
-                "t",
-                Array1::from_shape_fn(n, |i| i as f64 * PLAN_STEP_SECONDS).into_pyarray(py),
-            )?;
-            d.set_item(
-                "q",
-                Array2::from_shape_fn((n, dof), |(i, j)| q[i][j]).into_pyarray(py),
-            )?;
-            d.set_item(
-                "rho",
-                Array2::from_shape_fn((n, k), |(i, j)| rho[i][j]).into_pyarray(py),
-            )?;
-            d.set_item("grasp", Array1::from(grasp).into_pyarray(py))?;
-            d.set_item("held", Array1::from(held).into_pyarray(py))?;
+            let q: Vec<&[f64]> = q.iter().map(Vec::as_slice).collect();
+            let rho: Vec<&[f64]> = rho.iter().map(Vec::as_slice).collect();
+            set_steps(py, &d, &q, &rho, grasp, held)?;
         } else {
             return Err(invalid(
                 py,
