@@ -1,5 +1,6 @@
 //! Experiments over base placements: the paper's qualitative result on our models, the same
-//! records on 1 and 2 threads, resuming, the tables, the ranking, bad input.
+//! records on 1 and 2 threads, resuming, the tables, the ranking, the tally of streamed
+//! records (cells above `MAX_DOTS`, records files read a line at a time), bad input.
 
 mod common;
 
@@ -7,7 +8,8 @@ use std::collections::HashSet;
 
 use cage::experiment::PlacementRegion;
 use cage::experiment::{
-    ExperimentOptions, Record, Sampling, Summary, placements, rank_placements, run,
+    CELLS, ExperimentOptions, MAX_DOTS, Record, Sampling, Summary, Tally, placements,
+    rank_placements, read_records, run,
 };
 use cage::grasp::{GraspSet, NoProgress};
 use cage::planning::PlannerKind;
@@ -190,6 +192,103 @@ fn tables_and_ranking_on_known_records() {
     assert_eq!(xs, vec![0.0, 1.0, 2.0, 3.0]);
     assert!((ranked[0].clearance - 4.0).abs() < 1e-12);
     assert_eq!(ranked[0].planner, Fixed, "the fastest planner there");
+}
+
+/// `n` placements on a line across the region's x at the nominal y: solved left of the
+/// middle, failed right of it, the discrete planner's time growing with the trial.
+fn line_of_records(s: &Scene, n: usize) -> Vec<Record> {
+    let t = s.base_pose.translation.vector;
+    let r = &s.placement;
+    let mut out = Vec::new();
+    for i in 0..n {
+        let u = (i as f64 + 0.5) / n as f64;
+        let x = t.x + r.x[0] + u * (r.x[1] - r.x[0]);
+        let mut a = rec(i, x, PlannerKind::Discrete, u < 0.5, 1e-3 * (i + 1) as f64);
+        a.y = t.y;
+        let mut b = rec(i, x, PlannerKind::Fixed, u < 0.25, 2e-3);
+        b.y = t.y;
+        out.extend([a, b]);
+    }
+    out
+}
+
+#[test]
+fn a_tally_keeps_exact_tables_and_draws_cells_above_max_dots() {
+    let (s, g) = scene("manus-door");
+    let opts = ExperimentOptions {
+        planners: vec![PlannerKind::Discrete, PlannerKind::Fixed],
+        region: s.placement.clone(),
+        ..ExperimentOptions::default()
+    };
+    let count = |svg: &str, pat: &str| svg.matches(pat).count();
+    for n in [MAX_DOTS / 2, 3 * MAX_DOTS] {
+        let recs = line_of_records(&s, n);
+        let mut t = Tally::for_experiment(&s, &g, &opts);
+        // Streamed in any order (as threads finish): the tables do not depend on it.
+        for r in recs.iter().rev() {
+            t.add(r);
+        }
+        let sm = t.summary();
+        assert_eq!(sm, Summary::new(&s, &g, &recs));
+        let d = &sm.planners[0];
+        assert_eq!((sm.trials, d.trials, d.successes), (n, n, n / 2));
+        // Times 1 ms .. n ms: the successes are the first half.
+        let half = (n / 2) as f64;
+        assert!((d.success_mean_s.unwrap() - 1e-3 * (half + 1.0) / 2.0).abs() < 1e-12);
+        assert!((d.success_median_s.unwrap() - 1e-3 * (half + 1.0) / 2.0).abs() < 1e-12);
+        assert_eq!(d.increase_over_fixed_percent, Some(100.0));
+        let svg = cage::figures::feasibility_map(&s, &t).unwrap();
+        if n <= MAX_DOTS {
+            assert_eq!(
+                count(&svg, "<circle"),
+                2 * n,
+                "one dot per placement and planner"
+            );
+            assert!(!svg.contains("share solved per cell"));
+        } else {
+            assert_eq!(count(&svg, "<circle"), 0, "cells, not {n} dots");
+            assert!(svg.contains("share solved per cell"), "the caption says so");
+            // The line of placements crosses CELLS cells in each panel: pure green left of
+            // the middle, pure red right of it (rgb(30,140,60) and rgb(210,70,60)).
+            let green = count(&svg, "#1E8C3C");
+            let red = count(&svg, "#D2463C");
+            assert!(
+                green >= CELLS / 4 && red >= CELLS / 2,
+                "green {green}, red {red}"
+            );
+            assert!(svg.len() < 200_000, "{} bytes", svg.len());
+        }
+        assert!(cage::figures::time_histogram(&t).is_ok());
+    }
+}
+
+#[test]
+fn records_files_are_read_a_line_at_a_time_and_bad_lines_named() {
+    let (s, _) = scene("manus-door");
+    let dir = std::env::temp_dir().join(format!("cage-records-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("records.jsonl");
+    let lines: Vec<String> = line_of_records(&s, 4)
+        .iter()
+        .map(|r| serde_json::to_string(r).unwrap())
+        .collect();
+    // A last line cut short (an interruption) is dropped, with its trial.
+    let cut = format!("{}\n{}", lines[..7].join("\n"), &lines[7][..30]);
+    std::fs::write(&path, &cut).unwrap();
+    let recs = read_records(&path, 2).unwrap();
+    assert_eq!(recs.len(), 6);
+    assert!(recs.iter().all(|r| r.trial < 3));
+    // A bad line in the middle is an error naming it.
+    let bad = format!("{}\nnot json\n{}\n", lines[0], lines[1]);
+    std::fs::write(&path, &bad).unwrap();
+    let e = read_records(&path, 2).unwrap_err().to_string();
+    assert!(e.contains("line 2") && e.contains("not a record"), "{e}");
+    // A line of 2 MB is refused without reading the rest of it into a record.
+    let huge = format!("{}\n{}\n{}\n", lines[0], "x".repeat(2 << 20), lines[1]);
+    std::fs::write(&path, &huge).unwrap();
+    let e = read_records(&path, 2).unwrap_err().to_string();
+    assert!(e.contains("line 2") && e.contains("longer than"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]

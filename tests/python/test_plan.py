@@ -187,6 +187,28 @@ def test_experiment_folder_resumes_as_the_cli_does(manus, tmp_path):
         cage.experiment(s, g, planners=["rrt"])
 
 
+def test_experiment_without_records_in_memory_tallies_the_same_summary(manus, tmp_path):
+    s, g = manus
+    kw = dict(grid=(3, 2, 1), time_limit=0.0, max_expansions=300, seed=4)
+    rows, full = cage.experiment(s, g, **kw)
+    rows = rows.to_dict("records") if hasattr(rows, "to_dict") else rows
+    # No records held: neither returned nor kept, in memory or streamed to a folder.
+    for out in (None, tmp_path / "lean"):
+        none, lean = cage.experiment(s, g, out=out, return_records=False, **kw)
+        assert none is None
+        assert lean["trials"] == full["trials"] == 6
+        for a, b in zip(lean["planners"], full["planners"]):
+            assert (a["planner"], a["trials"], a["successes"]) == (
+                b["planner"], b["trials"], b["successes"])
+        assert [p["successes"] for p in lean["planners"]] == [
+            sum(r["status"] == "solved" for r in rows if r["planner"] == k)
+            for k in ("discrete", "randomized", "fixed")
+        ]
+    lines = (tmp_path / "lean" / "records.jsonl").read_text().splitlines()
+    assert len(lines) == 18
+    assert (tmp_path / "lean" / "summary.md").read_text().startswith("# Experiment")
+
+
 def test_whole_task_from_the_robots_configuration(manus):
     s, g = manus
     t = cage.task(s, s.home, g, end=None, planner="randomized")

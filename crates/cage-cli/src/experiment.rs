@@ -7,9 +7,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Result;
-use cage_core::experiment::{
-    ExperimentOptions, RecordStore, Sampling, Summary, identity, run_stored,
-};
+use cage_core::experiment::{ExperimentOptions, RecordStore, Sampling, identity, run_stored};
 use cage_core::figures::{feasibility_map, time_histogram};
 use cage_core::grasp::GraspSet;
 use cage_core::planning::PlannerKind;
@@ -120,10 +118,10 @@ pub fn run(a: &ExperimentArgs, s: &Scene, g: &Global, out: &mut impl Write) -> R
     let id = identity(&s.problem, &s.source(), &grasps, &opts, &s.planner);
     let store = RecordStore::open(&dir, &id, opts.planners.len(), a.resume, a.force)
         .map_err(|e| anyhow::anyhow!("{e} (--resume, --force, or -o another folder)"))?;
-    if !store.done().is_empty() && !g.quiet {
+    if !store.done_trials().is_empty() && !g.quiet {
         eprintln!(
             "resuming: {} of {} trials already done",
-            store.done().len() / opts.planners.len(),
+            store.done_trials().len(),
             opts.count()
         );
     }
@@ -132,15 +130,15 @@ pub fn run(a: &ExperimentArgs, s: &Scene, g: &Global, out: &mut impl Write) -> R
         .num_threads(a.trials.threads.unwrap_or(0))
         .build()?;
     let t0 = std::time::Instant::now();
-    let all = pool.install(|| run_stored(s, &grasps, &opts, &s.planner, &store, &bar))?;
+    let tally = pool.install(|| run_stored(s, &grasps, &opts, &s.planner, &store, &bar))?;
     bar.done();
     let secs = t0.elapsed().as_secs_f64();
-    let summary = Summary::new(s, &grasps, &all);
+    let summary = tally.summary();
     let md = summary.to_markdown();
     cage_core::io::write_atomic(&dir.join("summary.md"), md.as_bytes())?;
     for (name, fig) in [
-        ("feasibility", feasibility_map(s, &all, &opts.planners)),
-        ("times", time_histogram(&all, &opts.planners)),
+        ("feasibility", feasibility_map(s, &tally)),
+        ("times", time_histogram(&tally)),
     ] {
         match fig {
             Ok(svg) => {

@@ -1,8 +1,10 @@
 //! Experiment figures drawn with plotters (SVG; PNG through [`crate::render::write_image`]).
 //!
 //! Entry points: [`feasibility_map`] (paper Fig. 6: base positions coloured by outcome, one
-//! panel per planner, the object and the nominal base marked) and [`time_histogram`] (the
-//! distribution of planning times per planner), and with `sim` [`sim_trace`] (a simulation's
+//! panel per planner, the object and the nominal base marked; cells of the share solved
+//! above [`crate::experiment::MAX_DOTS`] placements) and [`time_histogram`] (the
+//! distribution of planning times per planner), both from an experiment's
+//! [`Tally`], and with `sim` [`sim_trace`] (a simulation's
 //! object against its plan). Text uses a system sans-serif font, found
 //! once through fontdb; without one the figures are refused with a clear error.
 
@@ -11,7 +13,7 @@ use std::sync::OnceLock;
 use plotters::prelude::*;
 
 use crate::error::{Error, Result};
-use crate::experiment::Record;
+use crate::experiment::{CELLS, Outcome, PlannerTally, Tally};
 use crate::math::Real;
 use crate::planning::PlannerKind;
 use crate::problem::Problem;
@@ -60,12 +62,12 @@ const BLOCKED: RGBColor = RGBColor(160, 160, 160);
 
 /// Paper Fig. 6: one panel per planner, each placement a dot at its (x, y) coloured by the
 /// outcome (a tick shows the yaw), the handle's path (start to goal) and the nominal base.
-pub fn feasibility_map(
-    problem: &Problem,
-    records: &[Record],
-    planners: &[PlannerKind],
-) -> Result<String> {
+/// Above [`crate::experiment::MAX_DOTS`] placements per planner the panel shows the tally's grid of cells
+/// instead, each coloured by the share of its placements (over every yaw) solved, so
+/// that the figure's size does not grow with the experiment.
+pub fn feasibility_map(problem: &Problem, tally: &Tally) -> Result<String> {
     ensure_font()?;
+    let planners = &tally.planners;
     let (mut x0, mut x1, mut y0, mut y1) = (Real::MAX, Real::MIN, Real::MAX, Real::MIN);
     let mut grow = |x: Real, y: Real| {
         x0 = x0.min(x);
@@ -73,8 +75,15 @@ pub fn feasibility_map(
         y0 = y0.min(y);
         y1 = y1.max(y);
     };
-    for r in records {
-        grow(r.x, r.y);
+    for p in tally.per.values() {
+        for d in &p.dots {
+            grow(d.x, d.y);
+        }
+    }
+    if tally.per.values().any(|p| p.records > p.dots.len()) {
+        let e = tally.extent;
+        grow(e[0], e[2]);
+        grow(e[1], e[3]);
     }
     let mut kin = problem.object.data();
     let handle: Vec<(Real, Real)> = (0..=20)
@@ -119,11 +128,18 @@ pub fn feasibility_map(
             )
             .map_err(draw_err)?;
         let areas = body.split_evenly((1, planners.len()));
+        let empty = PlannerTally::default();
         for (area, kind) in areas.iter().zip(planners) {
-            let mine: Vec<&Record> = records.iter().filter(|r| r.planner == *kind).collect();
-            let ok = mine.iter().filter(|r| r.solved()).count();
+            let mine = tally.per.get(kind).unwrap_or(&empty);
+            let ok = mine.solved_seconds.len();
+            let cells = mine.records > mine.dots.len();
+            let caption = if cells {
+                format!("{kind}: {ok} of {} (share solved per cell)", mine.records)
+            } else {
+                format!("{kind}: {ok} of {}", mine.records)
+            };
             let mut chart = ChartBuilder::on(area)
-                .caption(format!("{kind}: {ok} of {}", mine.len()), (FONT, 15))
+                .caption(caption, (FONT, 15))
                 .margin(8)
                 .x_label_area_size(30)
                 .y_label_area_size(40)
@@ -137,30 +153,56 @@ pub fn feasibility_map(
                 .light_line_style(WHITE.mix(0.0))
                 .draw()
                 .map_err(draw_err)?;
-            let tick = span / 60.0;
-            // Failures first, so that a position where some yaw succeeds shows green.
-            let mut mine = mine;
-            mine.sort_by_key(|r| (r.solved(), r.trial));
-            for r in &mine {
-                let c = if r.solved() {
-                    SOLVED
-                } else if r.status == "invalid_start" {
-                    BLOCKED
-                } else {
-                    FAILED
-                };
+            if cells {
+                let [ex0, ex1, ey0, ey1] = tally.extent;
+                let (w, h) = ((ex1 - ex0) / CELLS as Real, (ey1 - ey0) / CELLS as Real);
                 chart
-                    .draw_series(std::iter::once(Circle::new((r.x, r.y), 3, c.filled())))
+                    .draw_series(mine.cells.iter().enumerate().filter_map(|(i, c)| {
+                        let [blocked, failed, solved] = c.map(|n| n as Real);
+                        if blocked + failed + solved == 0.0 {
+                            return None;
+                        }
+                        let colour = if failed + solved == 0.0 {
+                            BLOCKED
+                        } else {
+                            let s = solved / (failed + solved);
+                            let mix =
+                                |a: u8, b: u8| (a as Real + s * (b as Real - a as Real)) as u8;
+                            RGBColor(
+                                mix(FAILED.0, SOLVED.0),
+                                mix(FAILED.1, SOLVED.1),
+                                mix(FAILED.2, SOLVED.2),
+                            )
+                        };
+                        let (ix, iy) = ((i % CELLS) as Real, (i / CELLS) as Real);
+                        let (a, b) = (ex0 + ix * w, ey0 + iy * h);
+                        Some(Rectangle::new([(a, b), (a + w, b + h)], colour.filled()))
+                    }))
                     .map_err(draw_err)?;
-                chart
-                    .draw_series(std::iter::once(PathElement::new(
-                        vec![
-                            (r.x, r.y),
-                            (r.x + tick * r.yaw.cos(), r.y + tick * r.yaw.sin()),
-                        ],
-                        c.stroke_width(1),
-                    )))
-                    .map_err(draw_err)?;
+            } else {
+                let tick = span / 60.0;
+                // Failures first, so that a position where some yaw succeeds shows green.
+                let mut dots = mine.dots.clone();
+                dots.sort_by_key(|d| (d.outcome == Outcome::Solved, d.trial));
+                for d in &dots {
+                    let c = match d.outcome {
+                        Outcome::Solved => SOLVED,
+                        Outcome::Blocked => BLOCKED,
+                        Outcome::Failed => FAILED,
+                    };
+                    chart
+                        .draw_series(std::iter::once(Circle::new((d.x, d.y), 3, c.filled())))
+                        .map_err(draw_err)?;
+                    chart
+                        .draw_series(std::iter::once(PathElement::new(
+                            vec![
+                                (d.x, d.y),
+                                (d.x + tick * d.yaw.cos(), d.y + tick * d.yaw.sin()),
+                            ],
+                            c.stroke_width(1),
+                        )))
+                        .map_err(draw_err)?;
+                }
             }
             chart
                 .draw_series(LineSeries::new(handle.clone(), BLUE.stroke_width(3)))
@@ -191,12 +233,21 @@ pub fn feasibility_map(
 }
 
 /// The distribution of planning times per planner (log10 of ms), successes and failures.
-pub fn time_histogram(records: &[Record], planners: &[PlannerKind]) -> Result<String> {
+pub fn time_histogram(tally: &Tally) -> Result<String> {
     ensure_font()?;
+    let planners = &tally.planners;
     let lg = |s: Real| (s * 1e3).max(1e-3).log10();
-    let (lo, hi) = records
+    let times = |kind: PlannerKind, solved: bool| -> &[Real] {
+        match tally.per.get(&kind) {
+            Some(p) if solved => &p.solved_seconds,
+            Some(p) => &p.failed_seconds,
+            None => &[],
+        }
+    };
+    let (lo, hi) = planners
         .iter()
-        .map(|r| lg(r.seconds))
+        .flat_map(|&k| times(k, true).iter().chain(times(k, false)))
+        .map(|&s| lg(s))
         .fold((Real::MAX, Real::MIN), |(a, b), v| (a.min(v), b.max(v)));
     let (lo, hi) = if lo > hi {
         (-1.0, 3.0)
@@ -207,11 +258,8 @@ pub fn time_histogram(records: &[Record], planners: &[PlannerKind]) -> Result<St
     let w = (hi - lo) / bins as Real;
     let count = |kind: PlannerKind, solved: bool| -> Vec<usize> {
         let mut c = vec![0; bins];
-        for r in records
-            .iter()
-            .filter(|r| r.planner == kind && r.solved() == solved)
-        {
-            let k = (((lg(r.seconds) - lo) / w) as usize).min(bins - 1);
+        for &s in times(kind, solved) {
+            let k = (((lg(s) - lo) / w) as usize).min(bins - 1);
             c[k] += 1;
         }
         c

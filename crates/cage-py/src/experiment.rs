@@ -7,9 +7,9 @@
 
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
-use cage_core::experiment::{ExperimentOptions, Record, RecordStore};
+use cage_core::experiment::{ExperimentOptions, Record, RecordStore, Tally};
 use cage_core::grasp::{GraspSet, NoProgress};
 use cage_core::planning::PlannerKind;
 use cage_core::scene::Scene;
@@ -126,25 +126,16 @@ fn grasp_set(
     })
 }
 
-/// Writes an experiment folder's summary and figures from all its records.
-fn write_outputs(
-    dir: &Path,
-    sc: &Scene,
-    set: &GraspSet,
-    o: &ExperimentOptions,
-    all: &[Record],
-) -> cage_core::Result<()> {
-    let md = cage_core::experiment::Summary::new(sc, set, all).to_markdown();
+/// Writes an experiment folder's summary and figures from the tally of its records.
+fn write_outputs(dir: &Path, sc: &Scene, tally: &Tally) -> cage_core::Result<()> {
+    let md = tally.summary().to_markdown();
     cage_core::io::write_atomic(&dir.join("summary.md"), md.as_bytes())?;
     for (name, fig) in [
         (
             "feasibility",
-            cage_core::figures::feasibility_map(sc, all, &o.planners),
+            cage_core::figures::feasibility_map(sc, tally),
         ),
-        (
-            "times",
-            cage_core::figures::time_histogram(all, &o.planners),
-        ),
+        ("times", cage_core::figures::time_histogram(tally)),
     ] {
         let svg = fig?;
         cage_core::render::write_image(&svg, &dir.join(format!("{name}.svg")))?;
@@ -153,6 +144,9 @@ fn write_outputs(
     Ok(())
 }
 
+/// Runs the trials (locally or by the executor, into the store when there is one). Returns
+/// the grasp set, the records in (trial, planner) order when `keep` (else none are held:
+/// memory does not grow with them), and the tally of every record.
 fn run_trials(
     py: Python<'_>,
     scene: &PyScene,
@@ -160,7 +154,8 @@ fn run_trials(
     o: &ExperimentOptions,
     store: Option<Store<'_>>,
     executor: Executor<'_>,
-) -> PyResult<(Arc<GraspSet>, Vec<Record>)> {
+    keep: bool,
+) -> PyResult<(Arc<GraspSet>, Option<Vec<Record>>, Tally)> {
     let sc = scene.scene.clone();
     let set = grasp_set(py, scene, grasps)?;
     let opened = match &store {
@@ -173,54 +168,88 @@ fn run_trials(
             )
         }
     };
+    // Without a store, the records are tallied (and kept) as they come.
+    let tally = Mutex::new(Tally::for_experiment(&sc, &set, o));
+    let kept = Mutex::new(Vec::new());
+    let take = |r: &[Record]| {
+        if opened.is_none() {
+            let mut t = tally.lock().unwrap_or_else(|p| p.into_inner());
+            r.iter().for_each(|r| t.add(r));
+            if keep {
+                kept.lock()
+                    .unwrap_or_else(|p| p.into_inner())
+                    .extend_from_slice(r);
+            }
+        }
+    };
     // Ctrl-C stops starting trials; those running finish (and are stored), then the
     // KeyboardInterrupt is raised.
     let stop = std::sync::atomic::AtomicBool::new(false);
     let stopped = || stop.load(std::sync::atomic::Ordering::Relaxed);
-    let mut all = match (&executor, &opened) {
-        (Executor::Local, None) => crate::interrupt::interruptible(py, &stop, || {
-            cage_core::experiment::run(
-                &sc,
-                &set,
-                o,
-                &sc.planner,
-                &HashSet::new(),
-                &|_| {
-                    if stopped() {
-                        return Err(cage_core::Error::Interrupted);
-                    }
-                    Ok(())
-                },
-                &NoProgress,
-            )
-        })?
-        .py(py)?,
-        (Executor::Local, Some(store)) => crate::interrupt::interruptible(py, &stop, || {
-            cage_core::experiment::run_stored_until(
-                &sc,
-                &set,
-                o,
-                &sc.planner,
-                store,
-                &NoProgress,
-                &stopped,
-            )
-        })?
-        .py(py)?,
+    let stored = match (&executor, &opened) {
+        (Executor::Local, None) => {
+            crate::interrupt::interruptible(py, &stop, || {
+                cage_core::experiment::run_each(
+                    &sc,
+                    &set,
+                    o,
+                    &sc.planner,
+                    &HashSet::new(),
+                    &|r| {
+                        take(r);
+                        if stopped() {
+                            return Err(cage_core::Error::Interrupted);
+                        }
+                        Ok(())
+                    },
+                    &NoProgress,
+                )
+            })?
+            .py(py)?;
+            None
+        }
+        (Executor::Local, Some(s)) => Some(
+            crate::interrupt::interruptible(py, &stop, || {
+                cage_core::experiment::run_stored_until(
+                    &sc,
+                    &set,
+                    o,
+                    &sc.planner,
+                    s,
+                    &NoProgress,
+                    &stopped,
+                )
+            })?
+            .py(py)?,
+        ),
         (Executor::External(ex), store) => {
-            let mut all = run_external(py, &sc, &set, o, ex, store.as_ref())?;
-            if let Some(s) = store {
-                all.extend(s.done().iter().cloned());
+            run_external(py, &sc, &set, o, ex, store.as_ref(), &take)?;
+            match store {
+                Some(s) => Some(py.detach(|| s.tally(&sc, &set, o)).py(py)?),
+                None => None,
             }
-            all
         }
     };
-    all.sort_by_key(|r| (r.trial, r.planner));
-    if let (Some(st), Some(_)) = (&store, &opened) {
-        py.detach(|| write_outputs(st.dir, &sc, &set, o, &all))
-            .py(py)?;
-    }
-    Ok((set, all))
+    let mut kept = kept.into_inner().unwrap_or_else(|p| p.into_inner());
+    let tally = match (stored, &store) {
+        (Some(tally), Some(st)) => {
+            py.detach(|| write_outputs(st.dir, &sc, &tally)).py(py)?;
+            if keep {
+                kept = py
+                    .detach(|| {
+                        cage_core::experiment::read_records(
+                            &st.dir.join("records.jsonl"),
+                            o.planners.len(),
+                        )
+                    })
+                    .py(py)?;
+            }
+            tally
+        }
+        _ => tally.into_inner().unwrap_or_else(|p| p.into_inner()),
+    };
+    kept.sort_by_key(|r| (r.trial, r.planner));
+    Ok((set, keep.then_some(kept), tally))
 }
 
 /// The trials not in the store, run by `executor(spec, trials)`: each batch of records it
@@ -234,7 +263,8 @@ fn run_external(
     o: &ExperimentOptions,
     executor: &Bound<'_, PyAny>,
     store: Option<&RecordStore>,
-) -> PyResult<Vec<Record>> {
+    take: &dyn Fn(&[Record]),
+) -> PyResult<()> {
     let Some(path) = sc.path.as_ref() else {
         return Err(invalid(
             py,
@@ -245,9 +275,7 @@ fn run_external(
             ),
         ));
     };
-    let done: HashSet<usize> = store
-        .map(|s| s.done().iter().map(|r| r.trial).collect())
-        .unwrap_or_default();
+    let done: HashSet<usize> = store.map(|s| s.done_trials().clone()).unwrap_or_default();
     let todo = py
         .detach(|| cage_core::experiment::pending(sc, o, &sc.planner, &done))
         .py(py)?;
@@ -268,7 +296,6 @@ fn run_external(
     )?;
     spec.set_item("version", env!("CARGO_PKG_VERSION"))?;
     let mut received = HashSet::new();
-    let mut out = Vec::new();
     if !trials.is_empty() {
         for batch in executor.call1((spec, trials.clone()))?.try_iter()? {
             let recs: Vec<Record> = pythonize::depythonize(&batch?)
@@ -280,7 +307,7 @@ fn run_external(
                     s.append(chunk).py(py)?;
                 }
                 received.insert(t);
-                out.extend_from_slice(chunk);
+                take(chunk);
             }
         }
     }
@@ -307,7 +334,7 @@ fn run_external(
             ),
         ));
     }
-    Ok(out)
+    Ok(())
 }
 
 /// Run the planners over many base placements of the scene's `[placement]` region (random
@@ -323,8 +350,11 @@ fn run_external(
 /// trials as Ray tasks on whatever cluster `ray.init()` reaches (`cage.distributed`), or a
 /// callable `executor(spec, trials)` yields lists of record dicts; the records equal the
 /// local run's (each trial has its own seed) and stream to `out` as they arrive.
+/// `return_records=False` returns `(None, summary)` and holds no records in memory: the
+/// summary (and `out`'s figures) are tallied as records stream by, for sweeps whose
+/// records are better read from `out/records.jsonl` than held in Python.
 #[pyfunction]
-#[pyo3(signature = (scene, grasps=None, trials=None, grid=None, planners=None, seed=0, time_limit=None, max_expansions=None, out=None, resume=false, force=false, simulate=false, executor=None))]
+#[pyo3(signature = (scene, grasps=None, trials=None, grid=None, planners=None, seed=0, time_limit=None, max_expansions=None, out=None, resume=false, force=false, simulate=false, executor=None, return_records=true))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn experiment<'py>(
     py: Python<'py>,
@@ -341,6 +371,7 @@ pub(crate) fn experiment<'py>(
     force: bool,
     simulate: bool,
     executor: Option<Bound<'py, PyAny>>,
+    return_records: bool,
 ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
     let mut o = experiment_options(
         py,
@@ -361,12 +392,17 @@ pub(crate) fn experiment<'py>(
     }
     let executor = Executor::from_arg(py, executor)?;
     let store = out.as_deref().map(|dir| Store { dir, resume, force });
-    let (set, recs) = run_trials(py, scene, grasps, &o, store, executor)?;
-    let summary = cage_core::experiment::Summary::new(&scene.scene, &set, &recs);
-    let list = to_py(py, &recs)?;
-    let records = match py.import("pandas") {
-        Ok(pd) => pd.call_method1("DataFrame", (list,))?,
-        Err(_) => list,
+    let (_, recs, tally) = run_trials(py, scene, grasps, &o, store, executor, return_records)?;
+    let summary = tally.summary();
+    let records = match recs {
+        None => py.None().into_bound(py),
+        Some(recs) => {
+            let list = to_py(py, &recs)?;
+            match py.import("pandas") {
+                Ok(pd) => pd.call_method1("DataFrame", (list,))?,
+                Err(_) => list,
+            }
+        }
     };
     let s = to_py(py, &summary)?;
     s.set_item("markdown", summary.to_markdown())?;
@@ -415,7 +451,9 @@ pub(crate) fn place<'py>(
                 time_limit,
                 None,
             )?;
-            run_trials(py, scene, grasps, &o, None, Executor::Local)?.1
+            run_trials(py, scene, grasps, &o, None, Executor::Local, true)?
+                .1
+                .unwrap_or_default()
         }
     };
     let ranked = cage_core::experiment::rank_placements(&recs, yaw_scale);

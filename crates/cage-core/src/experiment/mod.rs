@@ -2,11 +2,13 @@
 //! parallel, deterministic per trial; records; Tables I and II; the ranking of placements.
 //!
 //! Entry points: [`ExperimentOptions`] (with its [`PlacementRegion`]) → [`placements`]
-//! (random or grid over the region) → [`run`] (trials in parallel with rayon, each record handed to a
-//! sink as its trial finishes, finished trials skipped for a resume) → [`Record`]s →
-//! [`Summary::new`] (Table I and II) and [`rank_placements`] (where to stand); an
-//! experiment folder with [`identity`], [`RecordStore`] and [`run_stored`] (records
-//! streamed as trials finish, resumable).
+//! (random or grid over the region) → [`run_each`] (trials in parallel with rayon, each
+//! trial's records handed to a sink as it finishes, finished trials skipped for a resume;
+//! [`run`] keeps them in memory) → [`Record`]s → a [`Tally`] (what the summary and figures
+//! need, gathered as records stream by) → [`Summary`] (Table I and II), and
+//! [`rank_placements`] (where to stand); an experiment folder with [`identity`],
+//! [`RecordStore`] and [`run_stored`] (records streamed to the folder as trials finish,
+//! resumable, tallied from the folder: memory does not grow with the records).
 //!
 //! A trial's seed is derived from (experiment seed, trial index), so the records do not
 //! depend on the thread count; wall-clock times naturally do, and so does any outcome decided
@@ -19,7 +21,11 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 mod store;
-pub use store::{FILES, RecordStore, identity, read_records, run_stored, run_stored_until};
+mod tally;
+pub use store::{
+    FILES, RecordStore, for_each_record, identity, read_records, run_stored, run_stored_until,
+};
+pub use tally::{CELLS, Dot, MAX_DOTS, Outcome, PlannerTally, Tally};
 
 use crate::error::{Error, Result};
 use crate::grasp::{GraspSet, Progress};
@@ -472,9 +478,31 @@ pub fn pending(
 }
 
 /// Runs the trials not in `done`, in parallel (the current rayon pool). `sink` gets each
-/// trial's records as the trial finishes (any order); an error from it (a records file
-/// that cannot be written) stops the run and is returned. The returned records are in
-/// trial order. `progress` counts trials.
+/// trial's records as the trial finishes (any order) and is the only place they are kept:
+/// an error from it (a records file that cannot be written) stops the run and is returned.
+/// Returns the number of trials run. `progress` counts trials.
+pub fn run_each(
+    problem: &Problem,
+    grasps: &GraspSet,
+    opts: &ExperimentOptions,
+    planner_opts: &PlannerSettings,
+    done: &HashSet<usize>,
+    sink: &(dyn Fn(&[Record]) -> Result<()> + Sync),
+    progress: &dyn Progress,
+) -> Result<usize> {
+    let todo = pending(problem, opts, planner_opts, done)?;
+    progress.start("trials", todo.len() as u64);
+    todo.par_iter().try_for_each(|p| {
+        let r = run_trial(problem, grasps, p, opts, planner_opts)?;
+        sink(&r)?;
+        progress.advance(1);
+        Ok::<(), Error>(())
+    })?;
+    Ok(todo.len())
+}
+
+/// [`run_each`] keeping the records in memory: every record, in (trial, planner) order,
+/// after `sink` has seen them.
 pub fn run(
     problem: &Problem,
     grasps: &GraspSet,
@@ -484,19 +512,25 @@ pub fn run(
     sink: &(dyn Fn(&[Record]) -> Result<()> + Sync),
     progress: &dyn Progress,
 ) -> Result<Vec<Record>> {
-    let todo = pending(problem, opts, planner_opts, done)?;
-    progress.start("trials", todo.len() as u64);
-    let mut recs: Vec<Vec<Record>> = todo
-        .par_iter()
-        .map(|p| {
-            let r = run_trial(problem, grasps, p, opts, planner_opts)?;
-            sink(&r)?;
-            progress.advance(1);
-            Ok(r)
-        })
-        .collect::<Result<_>>()?;
-    recs.sort_by_key(|r| r.first().map_or(0, |x| x.trial));
-    Ok(recs.into_iter().flatten().collect())
+    let kept = std::sync::Mutex::new(Vec::new());
+    run_each(
+        problem,
+        grasps,
+        opts,
+        planner_opts,
+        done,
+        &|r| {
+            sink(r)?;
+            kept.lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .extend_from_slice(r);
+            Ok(())
+        },
+        progress,
+    )?;
+    let mut all = kept.into_inner().unwrap_or_else(|p| p.into_inner());
+    all.sort_by_key(|r| (r.trial, r.planner));
+    Ok(all)
 }
 
 /// The records of the trials `trials` (indices into [`placements`]), run in parallel (the
@@ -594,20 +628,6 @@ pub struct Summary {
     pub planners: Vec<PlannerSummary>,
 }
 
-fn mean_median(v: &mut [Real]) -> (Option<Real>, Option<Real>) {
-    if v.is_empty() {
-        return (None, None);
-    }
-    v.sort_by(|a, b| a.total_cmp(b));
-    let n = v.len();
-    let med = if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    };
-    (Some(v.iter().sum::<Real>() / n as Real), Some(med))
-}
-
 /// The paper's Table I (mean s, successes / failures) and Table II (percent) for a scene.
 fn paper_figures(scene: &str, planner: PlannerKind) -> Option<(Real, Real, Real)> {
     let t = match (scene, planner) {
@@ -625,60 +645,10 @@ fn paper_figures(scene: &str, planner: PlannerKind) -> Option<(Real, Real, Real)
 }
 
 impl Summary {
+    /// The summary of records in memory ([`Tally::from_records`]); a run that streams its
+    /// records sums them up in a [`Tally`] instead.
     pub fn new(problem: &Problem, grasps: &GraspSet, records: &[Record]) -> Summary {
-        let mut by: BTreeMap<PlannerKind, Vec<&Record>> = BTreeMap::new();
-        for r in records {
-            by.entry(r.planner).or_default().push(r);
-        }
-        let fixed = by
-            .get(&PlannerKind::Fixed)
-            .map(|v| v.iter().filter(|r| r.solved()).count());
-        let trials = records
-            .iter()
-            .map(|r| r.trial)
-            .collect::<HashSet<_>>()
-            .len();
-        let planners = PlannerKind::ALL
-            .iter()
-            .filter_map(|k| by.get(k).map(|v| (*k, v)))
-            .map(|(k, v)| {
-                let mut ok: Vec<Real> =
-                    v.iter().filter(|r| r.solved()).map(|r| r.seconds).collect();
-                let mut bad: Vec<Real> = v
-                    .iter()
-                    .filter(|r| !r.solved())
-                    .map(|r| r.seconds)
-                    .collect();
-                let successes = ok.len();
-                let (sm, smed) = mean_median(&mut ok);
-                let (fm, fmed) = mean_median(&mut bad);
-                let increase = match (k, fixed) {
-                    (PlannerKind::Fixed, _) | (_, None) | (_, Some(0)) => None,
-                    (_, Some(f)) => Some(100.0 * (successes as Real - f as Real) / f as Real),
-                };
-                PlannerSummary {
-                    planner: k,
-                    trials: v.len(),
-                    successes,
-                    success_mean_s: sm,
-                    success_median_s: smed,
-                    failure_mean_s: fm,
-                    failure_median_s: fmed,
-                    increase_over_fixed_percent: increase,
-                    executes: v
-                        .iter()
-                        .any(|r| r.executes.is_some())
-                        .then(|| v.iter().filter(|r| r.executes == Some(true)).count()),
-                }
-            })
-            .collect();
-        Summary {
-            scene: problem.name.clone(),
-            trials,
-            grasps: grasps.grasps.len(),
-            contact_grasps: grasps.contact.len(),
-            planners,
-        }
+        Tally::from_records(problem, grasps, records).summary()
     }
 
     /// Tables I and II as Markdown, the paper's figures beside ours where it has them.

@@ -4,16 +4,18 @@
 //! Entry points: [`identity`] (what makes two runs the same experiment), [`RecordStore::open`]
 //! (refuses a folder holding something else; with `resume`, keeps the finished trials),
 //! [`RecordStore::append`] (one line per record, flushed: an interruption loses at most the
-//! line being written), [`run_stored`] (run the trials not yet done into the store),
-//! [`run_stored_until`] (the same, stopped from outside).
+//! line being written), [`run_stored`] (run the trials not yet done into the store, then
+//! tally the folder's records), [`run_stored_until`] (the same, stopped from outside);
+//! [`for_each_record`] and [`read_records`] read a records file back. Records are read a
+//! line at a time, never the whole file, so neither a resume nor the tally grows with them.
 //! Used the same way by `cage experiment` and Python's `cage.experiment(out=...)`.
 
 use std::collections::{HashMap, HashSet};
-use std::io::Write;
+use std::io::{BufRead, Read, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-use super::{ExperimentOptions, Record, run};
+use super::{ExperimentOptions, Record, Tally, run_each};
 use crate::error::{Error, Result};
 use crate::grasp::{GraspSet, Progress, geometry_hash};
 use crate::planning::PlannerSettings;
@@ -63,7 +65,7 @@ pub fn identity(
 pub struct RecordStore {
     pub dir: PathBuf,
     file: Mutex<std::fs::File>,
-    done: Vec<Record>,
+    done: HashSet<usize>,
 }
 
 impl RecordStore {
@@ -84,7 +86,8 @@ impl RecordStore {
             what: format!("experiment folder {}", dir.display()),
             message,
         };
-        let mut done = Vec::new();
+        let mut done = HashSet::new();
+        let mut keep_old = false;
         if id_path.exists() {
             let text = std::fs::read_to_string(&id_path).map_err(|e| Error::io(&id_path, e))?;
             let old: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
@@ -105,9 +108,7 @@ impl RecordStore {
                             .into(),
                     ));
                 }
-                if rec_path.exists() {
-                    done = read_records(&rec_path, planners)?;
-                }
+                keep_old = rec_path.exists();
             }
         } else if !force && let Some(f) = FILES.iter().map(|f| dir.join(f)).find(|p| p.exists()) {
             return Err(refuse(format!(
@@ -116,17 +117,25 @@ impl RecordStore {
             )));
         }
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+        // Finished trials are kept, a cut-off line is dropped: copy them a line at a time
+        // into a new file, rename it into place, then append.
+        let partial = dir.join("records.jsonl.partial");
+        {
+            let f = std::fs::File::create(&partial).map_err(|e| Error::io(&partial, e))?;
+            let mut w = std::io::BufWriter::new(f);
+            if keep_old {
+                for_each_record(&rec_path, planners, &mut |r| {
+                    done.insert(r.trial);
+                    write_line(&mut w, &r).map_err(|e| Error::io(&partial, e))
+                })?;
+            }
+            w.flush().map_err(|e| Error::io(&partial, e))?;
+        }
+        std::fs::rename(&partial, &rec_path).map_err(|e| Error::io(&rec_path, e))?;
         crate::io::write_atomic(
             &id_path,
             (serde_json::to_string_pretty(id).expect("serializable") + "\n").as_bytes(),
         )?;
-        // Finished trials are kept, a cut-off line is dropped: rewrite, then append.
-        let mut text = String::new();
-        for r in &done {
-            text.push_str(&serde_json::to_string(r).expect("serializable"));
-            text.push('\n');
-        }
-        crate::io::write_atomic(&rec_path, text.as_bytes())?;
         let file = std::fs::OpenOptions::new()
             .append(true)
             .open(&rec_path)
@@ -138,9 +147,29 @@ impl RecordStore {
         })
     }
 
-    /// The records of the trials finished before this run (trial order not guaranteed).
-    pub fn done(&self) -> &[Record] {
+    /// The trials finished before this run.
+    pub fn done_trials(&self) -> &HashSet<usize> {
         &self.done
+    }
+
+    /// Reads every record the folder holds now, finished trials only, a line at a time.
+    pub fn for_each(&self, planners: usize, f: &mut dyn FnMut(Record) -> Result<()>) -> Result<()> {
+        for_each_record(&self.dir.join("records.jsonl"), planners, f)
+    }
+
+    /// The tally of the records the folder holds now.
+    pub fn tally(
+        &self,
+        problem: &Problem,
+        grasps: &GraspSet,
+        opts: &ExperimentOptions,
+    ) -> Result<Tally> {
+        let mut t = Tally::for_experiment(problem, grasps, opts);
+        self.for_each(opts.planners.len(), &mut |r| {
+            t.add(&r);
+            Ok(())
+        })?;
+        Ok(t)
     }
 
     /// Appends records, one JSON line each, and flushes.
@@ -158,34 +187,83 @@ impl RecordStore {
     }
 }
 
-/// Reads the finished trials' records (a trial is finished when every planner has one); a
-/// last line cut short by an interruption is dropped.
-pub fn read_records(path: &Path, planners: usize) -> Result<Vec<Record>> {
-    let text = crate::io::read_text(path, crate::io::MAX_DATA_FILE_BYTES)?;
-    let mut recs: Vec<Record> = Vec::new();
-    let lines: Vec<&str> = text.lines().collect();
-    for (i, l) in lines.iter().enumerate() {
-        match serde_json::from_str::<Record>(l) {
-            Ok(r) => recs.push(r),
-            Err(_) if i + 1 == lines.len() => {}
-            Err(e) => {
-                return Err(Error::Invalid {
-                    what: format!("{}: line {}", path.display(), i + 1),
-                    message: format!("not a record: {e}"),
-                });
-            }
+fn write_line(w: &mut impl Write, r: &Record) -> std::io::Result<()> {
+    serde_json::to_writer(&mut *w, r)?;
+    w.write_all(b"\n")
+}
+
+/// The longest line a records file may hold (a record is a few hundred bytes).
+const MAX_RECORD_LINE: u64 = 1 << 20;
+
+/// Calls `f` with every record of a records file whose trial is finished (every planner has
+/// a record), in file order; a last line cut short by an interruption is dropped. Reads the
+/// file twice, a line at a time (the first pass counts records per trial).
+pub fn for_each_record(
+    path: &Path,
+    planners: usize,
+    f: &mut dyn FnMut(Record) -> Result<()>,
+) -> Result<()> {
+    let mut per: HashMap<usize, usize> = HashMap::new();
+    each_line(path, &mut |r| {
+        *per.entry(r.trial).or_default() += 1;
+        Ok(())
+    })?;
+    each_line(path, &mut |r| {
+        if per[&r.trial] == planners {
+            f(r)?;
+        }
+        Ok(())
+    })
+}
+
+/// Every record line of a records file, parsed; a bad line is an error naming it, unless it
+/// is the last (cut short by an interruption), which is dropped.
+fn each_line(path: &Path, f: &mut dyn FnMut(Record) -> Result<()>) -> Result<()> {
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let mut reader = std::io::BufReader::new(file);
+    let mut line = String::new();
+    let mut pending: Option<Error> = None;
+    for n in 1.. {
+        line.clear();
+        let read = (&mut reader)
+            .take(MAX_RECORD_LINE + 1)
+            .read_line(&mut line)
+            .map_err(|e| Error::io(path, e))?;
+        if read == 0 {
+            break;
+        }
+        if let Some(e) = pending.take() {
+            return Err(e);
+        }
+        let bad = |message: String| Error::Invalid {
+            what: format!("{}: line {n}", path.display()),
+            message,
+        };
+        if read as u64 > MAX_RECORD_LINE {
+            return Err(bad(format!(
+                "longer than {MAX_RECORD_LINE} bytes: not a record"
+            )));
+        }
+        match serde_json::from_str::<Record>(line.trim_end()) {
+            Ok(r) => f(r)?,
+            Err(e) => pending = Some(bad(format!("not a record: {e}"))),
         }
     }
-    let mut per: HashMap<usize, usize> = HashMap::new();
-    for r in &recs {
-        *per.entry(r.trial).or_default() += 1;
-    }
-    recs.retain(|r| per[&r.trial] == planners);
+    Ok(())
+}
+
+/// The finished trials' records of a records file, in memory ([`for_each_record`]).
+pub fn read_records(path: &Path, planners: usize) -> Result<Vec<Record>> {
+    let mut recs = Vec::new();
+    for_each_record(path, planners, &mut |r| {
+        recs.push(r);
+        Ok(())
+    })?;
     Ok(recs)
 }
 
 /// Runs the trials that `store` does not hold yet, appending each trial's records as it
-/// finishes; returns every record (earlier and new) in (trial, planner) order.
+/// finishes; returns the tally of every record the folder then holds (earlier and new).
 pub fn run_stored(
     problem: &Problem,
     grasps: &GraspSet,
@@ -193,7 +271,7 @@ pub fn run_stored(
     settings: &PlannerSettings,
     store: &RecordStore,
     progress: &dyn Progress,
-) -> Result<Vec<Record>> {
+) -> Result<Tally> {
     run_stored_until(problem, grasps, opts, settings, store, progress, &|| false)
 }
 
@@ -208,14 +286,13 @@ pub fn run_stored_until(
     store: &RecordStore,
     progress: &dyn Progress,
     stop: &(dyn Fn() -> bool + Sync),
-) -> Result<Vec<Record>> {
-    let done: HashSet<usize> = store.done().iter().map(|r| r.trial).collect();
-    let new = run(
+) -> Result<Tally> {
+    run_each(
         problem,
         grasps,
         opts,
         settings,
-        &done,
+        store.done_trials(),
         &|r| {
             store.append(r)?;
             if stop() {
@@ -225,7 +302,5 @@ pub fn run_stored_until(
         },
         progress,
     )?;
-    let mut all: Vec<Record> = store.done().iter().cloned().chain(new).collect();
-    all.sort_by_key(|r| (r.trial, r.planner));
-    Ok(all)
+    store.tally(problem, grasps, opts)
 }

@@ -284,6 +284,7 @@ def experiment(
     force: bool = False,
     simulate: bool = False,
     executor: Any = None,
+    return_records: bool = True,
 ) -> tuple[Any, dict[str, Any]]: ...
 
 def run_shard(
