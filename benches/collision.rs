@@ -6,29 +6,42 @@
 use std::hint::black_box;
 use std::path::PathBuf;
 
+use cage::ik::{IkSolver, IkWorkspace, Solutions};
+use cage::math::Pose;
 use cage::scene::{Scene, SceneOptions};
 use criterion::{Criterion, criterion_group, criterion_main};
+use nalgebra::Translation3;
 
-/// Found by a pose solver for the seed grasp at rho = 0 (see tests/scenes.rs).
-const AT_HANDLE: [f64; 7] = [
-    0.05566718493760587,
-    1.5768062640277496,
-    -1.5518629617083164,
-    1.5170093785853165,
-    -0.16839199662341695,
-    0.11102045345155495,
-    -1.3963675929147694,
-];
-/// The same with the hand 3 cm deeper: fingers in the door.
-const INTO_DOOR: [f64; 7] = [
-    0.00041892166067869946,
-    1.5764834052630265,
-    -1.551342111685703,
-    1.4562085892209695,
-    -0.16793458602876254,
-    0.11663296790412271,
-    -1.398286327265771,
-];
+/// A collision-free configuration with the tip at the seed grasp (rho = 0), the nearest to
+/// home; and one with the hand pushed 3 cm on along its approach axis (into the door),
+/// the nearest to the first. Solved here, from the scene as it is, so that the bench
+/// follows the models.
+fn configurations(s: &Scene, rho: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let ik = s.ik().unwrap();
+    let w = &s.world;
+    let mut ws = IkWorkspace::new(&s.robot);
+    let mut d = w.data();
+    let target = s.grasp_in_world(&s.seed_grasp, rho, &mut s.object.data());
+    let solve = |t: &Pose, near: &[f64], free: bool, ws: &mut IkWorkspace, d: &mut _| {
+        let mut sols = Solutions::new(s.robot.dof());
+        ik.solve_all(
+            &(s.base_pose.inverse() * t),
+            ws,
+            &mut |q| w.in_collision(&s.base_pose, q, rho, d) != free,
+            &mut sols,
+        );
+        sols.iter()
+            .min_by(|a, b| {
+                cage::planning::joint_distance(a, near)
+                    .total_cmp(&cage::planning::joint_distance(b, near))
+            })
+            .map(<[f64]>::to_vec)
+    };
+    let at = solve(&target, &s.home, true, &mut ws, &mut d).expect("seed grasp reachable");
+    let deeper = target * Translation3::new(0.0, 0.0, 0.03);
+    let into = solve(&deeper, &at, false, &mut ws, &mut d).expect("hand into the door");
+    (at, into)
+}
 
 fn collision(c: &mut Criterion) {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/wam-easy.toml");
@@ -36,13 +49,14 @@ fn collision(c: &mut Criterion) {
     let w = s.world.clone();
     let mut d = w.data();
     let rho = [0.0];
+    let (at_handle, into_door) = configurations(&s, &rho);
     assert!(!w.in_collision(&s.base_pose, &s.home, &rho, &mut d));
-    assert!(!w.in_collision(&s.base_pose, &AT_HANDLE, &rho, &mut d));
-    assert!(w.in_collision(&s.base_pose, &INTO_DOOR, &rho, &mut d));
+    assert!(!w.in_collision(&s.base_pose, &at_handle, &rho, &mut d));
+    assert!(w.in_collision(&s.base_pose, &into_door, &rho, &mut d));
     for (label, q) in [
         ("free_home", s.home.clone()),
-        ("free_at_handle", AT_HANDLE.to_vec()),
-        ("colliding", INTO_DOOR.to_vec()),
+        ("free_at_handle", at_handle.clone()),
+        ("colliding", into_door.clone()),
     ] {
         c.bench_function(&format!("collision_bool/wam-easy/{label}"), |b| {
             b.iter(|| black_box(w.in_collision(&s.base_pose, black_box(&q), &rho, &mut d)))
@@ -51,7 +65,7 @@ fn collision(c: &mut Criterion) {
     c.bench_function("collision_report/wam-easy/colliding", |b| {
         b.iter(|| {
             black_box(
-                w.report(&s.base_pose, black_box(&INTO_DOOR), &rho, &mut d)
+                w.report(&s.base_pose, black_box(&into_door), &rho, &mut d)
                     .contacts
                     .len(),
             )

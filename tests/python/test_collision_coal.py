@@ -89,3 +89,39 @@ def test_collision_verdicts_agree_with_coal(name):
     # The sample must exercise both verdicts for the comparison to mean anything.
     assert 0.1 * total < colliding < 0.9 * total, colliding
     assert disagree == 0, mismatches[:3]
+
+
+@pytest.mark.parametrize("robot", ["UR5", "Panda"])
+def test_mesh_robot_verdicts_agree_with_pinocchio_and_coal(robot):
+    """example-robot-data's meshes as convex hulls (cage's hill-climbing support points and
+    bounding capsules on cage's side; pinocchio's geometry model and coal on the other),
+    12 boxes, 400 random configurations: the side-by-side bench's setup, as a test."""
+    import sys
+
+    import pinocchio as pin
+    from conftest import REPO
+
+    sys.path.insert(0, str(REPO / "benches" / "peers"))
+    import collision_pinocchio as peer
+
+    label, rel, base, tip = next(r for r in peer.ROBOTS if r[0] == robot)
+    urdf = peer.SHARE / "example-robot-data" / "robots" / rel
+    rng = np.random.default_rng(11)
+    obstacles = peer.boxes(rng)
+    scene = peer.cage_scene(urdf, base, tip, obstacles)
+    model, gm, to_pin, _ = peer.pinocchio_side(urdf, scene, obstacles)
+    data, gd = model.createData(), pin.GeometryData(gm)
+    lim = scene.robot.limits
+    qs = rng.uniform(lim[:, 0], lim[:, 1], size=(400, len(lim)))
+    ours = scene.in_collision_batch(qs)
+    compared = colliding = 0
+    for q, o in zip(qs, ours):
+        pq = to_pin(q)
+        pin.computeDistances(model, data, gm, gd, pq)
+        if min(abs(r.min_distance) for r in gd.distanceResults) < BAND:
+            continue
+        theirs = pin.computeCollisions(model, data, gm, gd, pq, True)
+        assert bool(o) == bool(theirs), (robot, q.tolist(), bool(o), bool(theirs))
+        compared += 1
+        colliding += bool(theirs)
+    assert compared > 300 and 0.1 * compared < colliding < 0.9 * compared, (compared, colliding)

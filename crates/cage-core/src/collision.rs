@@ -8,10 +8,12 @@
 //! query), [`CollisionWorld::placed_shapes`] (every shape in the world, for peers and
 //! pictures), [`CollisionWorld::allowed`] (the allowed-collision matrix with reasons).
 //!
-//! Culling: [`CollisionWorld::place`] computes every shape's world pose and world AABB once
-//! per query (parry's `compute_aabb`), and one merged AABB per link; a pair reaches parry's
-//! narrow phase only when the link AABBs and then the shape AABBs overlap. Obstacles are
-//! static and placed once, when the world is built.
+//! Culling: [`CollisionWorld::place`] computes one merged world AABB per link per query; a
+//! pair of shapes reaches the narrow phase only when the link AABBs, then the shape AABBs
+//! (the link's own for a one-shape link), then the shapes' bounding capsules overlap, and
+//! a box against a round or hull shape is first tried along the box's face normals
+//! ([`crate::narrow`]). GJK climbs a large hull's vertex graph for its support points.
+//! Obstacles are static and placed once, when the world is built.
 
 use std::collections::BTreeSet;
 use std::sync::Arc;
@@ -274,6 +276,29 @@ struct Body<'a> {
 
 #[inline]
 fn narrow_hit(pa: &Pose, ca: &Collider, pb: &Pose, cb: &Collider, margin: Real) -> bool {
+    // A box against anything but a box (parry's box–box is already a separating-axis
+    // test): the box's face normals first.
+    let (xa, xb) = (ca.shape.as_cuboid(), cb.shape.as_cuboid());
+    if xa.is_some() != xb.is_some() {
+        let (bp, bx, op, oc) = match xa {
+            Some(x) => (pa, x, pb, cb),
+            None => (pb, xb.expect("one is a box"), pa, ca),
+        };
+        if let Some(os) = support(oc)
+            && crate::narrow::box_axes_separate(bp, &bx.half_extents, op, &os, margin)
+        {
+            return false;
+        }
+    }
+    if (ca.hull.is_some() || cb.hull.is_some())
+        && let (Some(sa), Some(sb)) = (support(ca), support(cb))
+    {
+        return if margin <= 0.0 {
+            crate::narrow::intersects(pa, &sa, pb, &sb)
+        } else {
+            crate::narrow::distance(pa, &sa, pb, &sb) <= margin
+        };
+    }
     if margin <= 0.0 {
         // Unsupported shape pairs count as colliding: conservative, never silently free.
         query::intersection_test(pa, ca.shape.as_ref(), pb, cb.shape.as_ref()).unwrap_or(true)
@@ -284,22 +309,44 @@ fn narrow_hit(pa: &Pose, ca: &Collider, pb: &Pose, cb: &Collider, margin: Real) 
     }
 }
 
-/// Link AABBs, then shape AABBs, then parry's narrow phase.
+/// A collider's support function: its hull's climb, else parry's (none for meshes).
+#[inline]
+fn support(c: &Collider) -> Option<crate::narrow::Support<'_>> {
+    match &c.hull {
+        Some(h) => Some(crate::narrow::Support::Hull(h)),
+        None => c.shape.as_support_map().map(crate::narrow::Support::Parry),
+    }
+}
+
+/// Link AABBs, then shape AABBs, then bounding capsules, then parry's narrow phase.
 #[inline]
 fn placed_hit(a: Body<'_>, b: Body<'_>, margin: Real) -> bool {
     if a.colliders.is_empty() || b.colliders.is_empty() || !a.aabb.intersects(b.aabb) {
         return false;
     }
+    // A body with one shape has that shape's box as its own (already tested above).
+    let (one_a, one_b) = (a.colliders.len() == 1, b.colliders.len() == 1);
     for ca in a.colliders {
-        let ba = ca.local_aabb.transform_by(a.pose).loosened(margin);
-        if !ba.intersects(b.aabb) {
-            continue;
-        }
+        let ba = if one_a {
+            *a.aabb
+        } else {
+            let ba = ca.local_aabb.transform_by(a.pose).loosened(margin);
+            if !ba.intersects(b.aabb) {
+                continue;
+            }
+            ba
+        };
         let pa = a.pose * ca.local;
         for cb in b.colliders {
-            if ba.intersects(&cb.local_aabb.transform_by(b.pose))
-                && narrow_hit(&pa, ca, &(b.pose * cb.local), cb, margin)
+            if !one_b && !ba.intersects(&cb.local_aabb.transform_by(b.pose)) {
+                continue;
+            }
+            if let (Some(x), Some(y)) = (&ca.bound, &cb.bound)
+                && x.apart(a.pose, y, b.pose, margin)
             {
+                continue;
+            }
+            if narrow_hit(&pa, ca, &(b.pose * cb.local), cb, margin) {
                 return true;
             }
         }

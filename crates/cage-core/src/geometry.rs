@@ -1,7 +1,8 @@
 //! Collision shapes as the user wrote them, and their parry counterparts.
 //!
 //! Entry points: [`ShapeSpec`] (URDF convention: cylinders and capsules along z),
-//! [`Collider`] (the spec plus the parry shape and its AABB in the link frame), [`MeshMode`],
+//! [`Collider`] (the spec plus the parry shape, its AABB and its bounding capsule in the link
+//! frame), [`MeshMode`],
 //! [`resolve_uri`] (relative paths, `file://`, `package://NAME/...` from a search path),
 //! [`load_mesh`] / [`load_mesh_bytes`] (STL, OBJ, COLLADA, bounded by [`MAX_MESH_BYTES`]
 //! and [`MAX_MESH_TRIANGLES`]; the reader's panics become errors, see [`in_mesh_reader`]),
@@ -20,6 +21,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::math::{Pose, Real, Vec3};
+use crate::narrow::{BoundingCapsule, HullSupport};
 
 /// How mesh collision geometry is represented.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -86,6 +88,10 @@ pub struct Collider {
     pub local: Pose,
     /// Bounding box of the shape in the link frame.
     pub local_aabb: Aabb,
+    /// A capsule around the shape in the link frame, tested before the narrow phase.
+    pub bound: Option<BoundingCapsule>,
+    /// A large hull's vertex graph, for GJK's support points.
+    pub hull: Option<Arc<HullSupport>>,
 }
 
 impl std::fmt::Debug for Collider {
@@ -161,8 +167,15 @@ impl Collider {
             }
         };
         let local_aabb = shape.compute_aabb(&local);
+        let bound = BoundingCapsule::of_collider_shape(shape.as_ref(), &local);
+        let hull = shape
+            .as_convex_polyhedron()
+            .and_then(HullSupport::new)
+            .map(Arc::new);
         Ok(Collider {
             local_aabb,
+            bound,
+            hull,
             shape,
             local,
             spec,
@@ -180,6 +193,8 @@ impl Collider {
             },
             shape: self.shape.clone(),
             local_aabb: self.shape.compute_aabb(&local),
+            bound: self.bound.map(|b| b.moved(t)),
+            hull: self.hull.clone(),
             local,
         }
     }

@@ -2,7 +2,8 @@
 //!
 //! Modules, in dependency order (see `docs/architecture.md`): [`math`] (poses,
 //! conventions), [`error`], [`rng`] (named random streams), [`io`] (atomic file writes),
-//! [`geometry`] (shapes, meshes, `package://`), [`model`] (URDF → kinematic trees, robots,
+//! [`geometry`] (shapes, meshes, `package://`), [`narrow`] (the narrow phase's fast paths: bounding
+//! capsules, hill-climbing hull support), [`model`] (URDF → kinematic trees, robots,
 //! FK, Jacobians), [`object`] (articulated objects), [`collision`] (the collision world and
 //! its queries), [`item`] (movable items: a cup the hand carries), [`ik`] (inverse kinematics), [`problem`] (robot + object + obstacles +
 //! task: what every algorithm takes), [`caging`] (the cage, robustness and contact
@@ -25,6 +26,7 @@ pub mod io;
 pub mod item;
 pub mod math;
 pub mod model;
+pub mod narrow;
 pub mod object;
 pub mod planning;
 pub mod problem;

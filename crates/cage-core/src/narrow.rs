@@ -1,0 +1,480 @@
+//! The narrow phase's fast paths: bounding capsules (a cheap test that two shapes are
+//! apart, run before GJK) and a hill-climbing support function for convex hulls.
+//!
+//! Entry points: [`BoundingCapsule::of_points`] (a capsule around a point cloud, along its
+//! principal axis), [`BoundingCapsule::of_collider_shape`] (exact for spheres, capsules and
+//! cylinders; around the vertices for boxes, hulls and meshes), [`BoundingCapsule::moved`],
+//! [`BoundingCapsule::apart`] (the two capsules, each at its pose, are farther apart than a
+//! margin: then so are the shapes they enclose); [`box_axes_separate`] (a box's face
+//! normals as separating axes); [`HullSupport::new`] (a hull's vertex
+//! graph) and [`intersects`] / [`distance`] (GJK through [`Support`], which climbs a
+//! hull's vertex graph instead of scanning every vertex).
+//!
+//! An arm link is long and thin, so its world AABB is loose whenever the link is turned,
+//! and many link pairs whose boxes overlap are far apart. GJK on a convex hull of a few
+//! hundred vertices costs a microsecond or more, because every support point scans every
+//! vertex. A segment–segment distance costs a few dozen flops.
+
+use nalgebra::{Matrix3, Point3, SymmetricEigen, Vector3};
+use parry3d_f64::query::details::{
+    closest_points_segment_segment_with_locations_nD, distance_support_map_support_map,
+    intersection_test_support_map_support_map,
+};
+use parry3d_f64::shape::{ConvexPolyhedron, Segment, SupportMap};
+
+use crate::math::{Pose, Real};
+
+/// Below this many vertices a hull's support point is a plain scan.
+const CLIMB_FROM: usize = 24;
+
+/// A convex hull's vertices and their neighbours on the hull's faces: the support point in
+/// a direction is found by walking to better neighbours, which on a convex polytope ends
+/// at the best vertex (a vertex no neighbour improves on is a global maximum).
+#[derive(Debug, Clone)]
+pub struct HullSupport {
+    points: Vec<Point3<Real>>,
+    /// Neighbours of vertex `i`: `adj[start[i]..start[i + 1]]`.
+    start: Vec<u32>,
+    adj: Vec<u32>,
+    /// The vertices extreme along −x, +x, −y, +y, −z, +z: where each walk begins.
+    seeds: [u32; 6],
+}
+
+impl HullSupport {
+    /// The vertex graph of a parry hull; `None` when the hull is small enough for a scan, or
+    /// not convex to rounding (a walk could stop short of the best vertex).
+    pub fn new(hull: &ConvexPolyhedron) -> Option<HullSupport> {
+        let points = hull.points().to_vec();
+        if points.len() < CLIMB_FROM {
+            return None;
+        }
+        // Every two vertices of a face are neighbours: a superset of the hull's edges
+        // (which is all the walk needs), whatever parry did with coplanar triangles.
+        let mut nb: Vec<Vec<u32>> = vec![Vec::new(); points.len()];
+        let fv = hull.vertices_adj_to_face();
+        for f in hull.faces() {
+            let (first, n) = (
+                f.first_vertex_or_edge as usize,
+                f.num_vertices_or_edges as usize,
+            );
+            let vs = fv.get(first..first + n)?;
+            for (i, &a) in vs.iter().enumerate() {
+                for &b in &vs[i + 1..] {
+                    if a != b && (a as usize) < points.len() && (b as usize) < points.len() {
+                        nb[a as usize].push(b);
+                        nb[b as usize].push(a);
+                    }
+                }
+            }
+        }
+        let (mut start, mut adj) = (Vec::with_capacity(points.len() + 1), Vec::new());
+        for v in &mut nb {
+            v.sort_unstable();
+            v.dedup();
+            start.push(adj.len() as u32);
+            adj.extend_from_slice(v);
+        }
+        start.push(adj.len() as u32);
+        // The walk is only right on a convex polytope: every point on the inner side of
+        // every face's plane. A hull built from degenerate (coplanar, rounded) input can
+        // fail that by a little; it then keeps the scan.
+        let scale = points.iter().map(|p| p.coords.amax()).fold(0.0, Real::max);
+        let tol = 1e-9 * (1.0 + scale);
+        for f in hull.faces() {
+            let first = f.first_vertex_or_edge as usize;
+            let vs = &fv[first..first + f.num_vertices_or_edges as usize];
+            let n = f.normal.into_inner();
+            let plane = vs
+                .iter()
+                .map(|&v| points[v as usize].coords.dot(&n))
+                .fold(Real::MIN, Real::max);
+            if points.iter().any(|p| p.coords.dot(&n) > plane + tol) {
+                return None;
+            }
+        }
+        let mut seeds = [0u32; 6];
+        for (k, seed) in seeds.iter_mut().enumerate() {
+            let (axis, sign) = (k / 2, if k % 2 == 0 { -1.0 } else { 1.0 });
+            let best = (0..points.len())
+                .max_by(|&i, &j| (sign * points[i][axis]).total_cmp(&(sign * points[j][axis])))
+                .unwrap_or(0);
+            *seed = best as u32;
+        }
+        Some(HullSupport {
+            points,
+            start,
+            adj,
+            seeds,
+        })
+    }
+
+    /// The vertex farthest along `dir`.
+    #[inline]
+    pub fn support(&self, dir: &Vector3<Real>) -> Point3<Real> {
+        let k = dir.iamax();
+        let mut at = self.seeds[2 * k + usize::from(dir[k] > 0.0)] as usize;
+        let mut best = self.points[at].coords.dot(dir);
+        loop {
+            let mut moved = false;
+            for &n in &self.adj[self.start[at] as usize..self.start[at + 1] as usize] {
+                let v = self.points[n as usize].coords.dot(dir);
+                if v > best {
+                    (best, at, moved) = (v, n as usize, true);
+                }
+            }
+            if !moved {
+                return self.points[at];
+            }
+        }
+    }
+}
+
+/// A shape's support function for GJK: a hull's climb, or parry's own.
+pub enum Support<'a> {
+    Hull(&'a HullSupport),
+    Parry(&'a dyn SupportMap),
+}
+
+impl SupportMap for Support<'_> {
+    #[inline]
+    fn local_support_point(&self, dir: &Vector3<Real>) -> Point3<Real> {
+        match self {
+            Support::Hull(h) => h.support(dir),
+            Support::Parry(s) => s.local_support_point(dir),
+        }
+    }
+}
+
+/// Whether a box (half extents `h`, at `pb`) and a support-mapped shape (at `po`) are more
+/// than `margin` apart along one of the box's three face normals: six support points,
+/// against GJK's iterations. Near contact a finger's face is usually such an axis.
+#[inline]
+pub fn box_axes_separate(
+    pb: &Pose,
+    h: &Vector3<Real>,
+    po: &Pose,
+    other: &dyn SupportMap,
+    margin: Real,
+) -> bool {
+    let rel = pb.inv_mul(po);
+    (0..3).any(|i| {
+        let n = Vector3::ith(i, 1.0);
+        let hi = other.support_point(&rel, &n)[i];
+        let lo = other.support_point(&rel, &-n)[i];
+        lo > h[i] + margin || hi < -h[i] - margin
+    })
+}
+
+/// Whether two support-mapped shapes at `pa` and `pb` intersect (GJK).
+#[inline]
+pub fn intersects(pa: &Pose, a: &Support<'_>, pb: &Pose, b: &Support<'_>) -> bool {
+    intersection_test_support_map_support_map(&pa.inv_mul(pb), a, b)
+}
+
+/// The distance between two support-mapped shapes at `pa` and `pb` (GJK; 0 when they
+/// intersect).
+#[inline]
+pub fn distance(pa: &Pose, a: &Support<'_>, pb: &Pose, b: &Support<'_>) -> Real {
+    distance_support_map_support_map(&pa.inv_mul(pb), a, b)
+}
+
+/// Every point of the enclosed shape lies within `radius` of the segment `a`–`b`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BoundingCapsule {
+    pub a: Point3<Real>,
+    pub b: Point3<Real>,
+    pub radius: Real,
+}
+
+impl BoundingCapsule {
+    /// A capsule enclosing `points`, along their principal axis, with the smallest radius
+    /// for that axis and the shortest segment for that radius; `None` for no points or a
+    /// non-finite one.
+    pub fn of_points(points: &[Point3<Real>]) -> Option<BoundingCapsule> {
+        if points.is_empty()
+            || points
+                .iter()
+                .any(|p| !p.coords.iter().all(|v| v.is_finite()))
+        {
+            return None;
+        }
+        let n = points.len() as Real;
+        let c = points
+            .iter()
+            .fold(Point3::origin(), |s, p| s + p.coords / n);
+        let cov = points.iter().fold(Matrix3::zeros(), |m, p| {
+            let d = p - c;
+            m + d * d.transpose()
+        });
+        let eig = SymmetricEigen::new(cov);
+        let k = eig.eigenvalues.imax();
+        let axis = eig.eigenvectors.column(k).normalize();
+        if !axis.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        let (t, d): (Vec<Real>, Vec<Real>) = points
+            .iter()
+            .map(|p| {
+                let v = p - c;
+                let t = v.dot(&axis);
+                (t, (v - axis * t).norm())
+            })
+            .unzip();
+        let radius = d.iter().copied().fold(0.0, Real::max);
+        // A point at (t, d) is inside when it projects onto the segment, or lies within
+        // `radius` of the nearer end: the ends may move in by sqrt(r² − d²) past it.
+        let reach = |i: usize| (radius * radius - d[i] * d[i]).max(0.0).sqrt();
+        let lo = (0..t.len())
+            .map(|i| t[i] + reach(i))
+            .fold(Real::MAX, Real::min);
+        let hi = (0..t.len())
+            .map(|i| t[i] - reach(i))
+            .fold(Real::MIN, Real::max);
+        // No segment left: a sphere at the middle (still within each point's reach).
+        let (lo, hi) = if lo > hi {
+            let m = 0.5 * (lo + hi);
+            (m, m)
+        } else {
+            (lo, hi)
+        };
+        // A hair of slack for the rounding of the projections.
+        let slack = 1e-9 * (1.0 + radius + lo.abs().max(hi.abs()));
+        Some(BoundingCapsule {
+            a: c + axis * lo,
+            b: c + axis * hi,
+            radius: radius + slack,
+        })
+    }
+
+    /// The capsule around a collider's parry shape placed at `local` (the link frame):
+    /// exact for spheres, capsules and cylinders (parry's axis is y), around the vertices
+    /// for boxes, convex hulls and triangle meshes; `None` for any other shape.
+    pub fn of_collider_shape(
+        shape: &dyn parry3d_f64::shape::Shape,
+        local: &Pose,
+    ) -> Option<BoundingCapsule> {
+        use parry3d_f64::shape::TypedShape;
+        let seg = |h: Real, r: Real| BoundingCapsule {
+            a: local * Point3::new(0.0, -h, 0.0),
+            b: local * Point3::new(0.0, h, 0.0),
+            radius: r,
+        };
+        let around = |pts: &[Point3<Real>]| {
+            let placed: Vec<Point3<Real>> = pts.iter().map(|p| local * p).collect();
+            BoundingCapsule::of_points(&placed)
+        };
+        match shape.as_typed_shape() {
+            TypedShape::Ball(b) => Some(seg(0.0, b.radius)),
+            TypedShape::Capsule(c) => Some(BoundingCapsule {
+                a: local * c.segment.a,
+                b: local * c.segment.b,
+                radius: c.radius,
+            }),
+            TypedShape::Cylinder(c) => Some(seg(c.half_height, c.radius)),
+            TypedShape::Cuboid(c) => {
+                let h = c.half_extents;
+                let corners: Vec<Point3<Real>> = (0..8)
+                    .map(|i| {
+                        let s = |bit: usize| if i >> bit & 1 == 1 { 1.0 } else { -1.0 };
+                        Point3::new(s(0) * h.x, s(1) * h.y, s(2) * h.z)
+                    })
+                    .collect();
+                around(&corners)
+            }
+            TypedShape::ConvexPolyhedron(p) => around(p.points()),
+            TypedShape::TriMesh(m) => around(m.vertices()),
+            _ => None,
+        }
+    }
+
+    /// The same capsule in another frame (`t` maps this one's frame into the new one).
+    pub fn moved(&self, t: &Pose) -> BoundingCapsule {
+        BoundingCapsule {
+            a: t * self.a,
+            b: t * self.b,
+            radius: self.radius,
+        }
+    }
+
+    /// Whether this capsule at `pa` and `other` at `pb` are more than `margin` apart.
+    #[inline]
+    pub fn apart(&self, pa: &Pose, other: &BoundingCapsule, pb: &Pose, margin: Real) -> bool {
+        let (a0, a1) = (pa * self.a, pa * self.b);
+        let (b0, b1) = (pb * other.a, pb * other.b);
+        let (la, lb) = closest_points_segment_segment_with_locations_nD((&a0, &a1), (&b0, &b1));
+        let p = Segment::new(a0, a1).point_at(&la);
+        let q = Segment::new(b0, b1).point_at(&lb);
+        let reach = self.radius + other.radius + margin;
+        nalgebra::distance_squared(&p, &q) > reach * reach
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use parry3d_f64::shape::SharedShape;
+    use proptest::prelude::*;
+
+    fn dist_to_segment(p: &Point3<Real>, c: &BoundingCapsule) -> Real {
+        let ab = c.b - c.a;
+        let t = if ab.norm_squared() > 0.0 {
+            ((p - c.a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        (p - (c.a + ab * t)).norm()
+    }
+
+    fn pose(v: &[Real; 6]) -> Pose {
+        Pose::new(
+            nalgebra::Vector3::new(v[0], v[1], v[2]),
+            nalgebra::Vector3::new(v[3], v[4], v[5]),
+        )
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(300))]
+
+        /// Every point lies inside the capsule made for it.
+        #[test]
+        fn encloses_its_points(
+            pts in prop::collection::vec(prop::array::uniform3(-2.0..2.0f64), 1..60),
+            stretch in prop::array::uniform3(0.05..3.0f64),
+        ) {
+            let pts: Vec<Point3<Real>> = pts
+                .iter()
+                .map(|p| Point3::new(p[0] * stretch[0], p[1] * stretch[1], p[2] * stretch[2]))
+                .collect();
+            let c = BoundingCapsule::of_points(&pts).unwrap();
+            for p in &pts {
+                prop_assert!(dist_to_segment(p, &c) <= c.radius, "{p} outside {c:?}");
+            }
+        }
+
+        /// When the capsules are apart, parry's exact distance between the shapes is larger
+        /// than the margin: the prefilter never hides a collision.
+        #[test]
+        fn apart_capsules_mean_apart_shapes(
+            kind_a in 0usize..5, kind_b in 0usize..5,
+            pa in prop::array::uniform6(-0.6..0.6f64),
+            pb in prop::array::uniform6(-0.6..0.6f64),
+            size in prop::array::uniform3(0.02..0.4f64),
+            margin in 0.0..0.05f64,
+            hull in prop::collection::vec(prop::array::uniform3(-0.3..0.3f64), 8..30),
+        ) {
+            let shape = |k: usize| -> SharedShape {
+                match k {
+                    0 => SharedShape::cuboid(size[0], size[1], size[2]),
+                    1 => SharedShape::cylinder(size[0], size[1]),
+                    2 => SharedShape::capsule_y(size[0], size[1]),
+                    3 => SharedShape::ball(size[2]),
+                    _ => SharedShape::convex_hull(
+                        &hull.iter().map(|p| Point3::new(p[0] * 2.0, p[1], p[2] * 0.5)).collect::<Vec<_>>(),
+                    ).unwrap_or_else(|| SharedShape::ball(0.1)),
+                }
+            };
+            let (sa, sb) = (shape(kind_a), shape(kind_b));
+            let (la, lb) = (pose(&[0.1, 0.0, 0.0, 0.3, 0.0, 0.0]), Pose::identity());
+            let ca = BoundingCapsule::of_collider_shape(sa.as_ref(), &la).unwrap();
+            let cb = BoundingCapsule::of_collider_shape(sb.as_ref(), &lb).unwrap();
+            let (pa, pb) = (pose(&pa), pose(&pb));
+            if ca.apart(&pa, &cb, &pb, margin) {
+                let d = parry3d_f64::query::distance(&(pa * la), sa.as_ref(), &(pb * lb), sb.as_ref()).unwrap();
+                prop_assert!(d > margin, "capsules apart but shapes at {d} (margin {margin})");
+            }
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(200))]
+
+        /// The climb reaches the best vertex: the same support value as a scan of them all.
+        #[test]
+        fn the_climb_finds_what_a_scan_finds(
+            pts in prop::collection::vec(prop::array::uniform3(-1.0..1.0f64), 30..200),
+            dirs in prop::collection::vec(prop::array::uniform3(-1.0..1.0f64), 20),
+            round in prop::bool::ANY,
+        ) {
+            // Points on a flattened sphere, so that most are hull vertices; rounded
+            // coordinates make coplanar faces and ties, the hard case for a walk.
+            let pts: Vec<Point3<Real>> = pts
+                .iter()
+                .filter_map(|p| {
+                    let v = Vector3::new(p[0], p[1], p[2]);
+                    (v.norm() > 0.1).then(|| v.normalize())
+                })
+                .map(|v| {
+                    let q = |v: f64| if round { (v * 8.0).round() / 8.0 } else { v };
+                    Point3::new(q(v.x), q(v.y) * 0.3, q(v.z))
+                })
+                .collect();
+            let Some(hull) = ConvexPolyhedron::from_convex_hull(&pts) else { return Ok(()) };
+            prop_assume!(hull.points().len() >= CLIMB_FROM);
+            let Some(h) = HullSupport::new(&hull) else { return Ok(()) };
+            for d in &dirs {
+                let d = Vector3::new(d[0], d[1], d[2]);
+                let best = hull.points().iter().map(|p| p.coords.dot(&d)).fold(Real::MIN, Real::max);
+                let got = h.support(&d).coords.dot(&d);
+                prop_assert!((best - got).abs() <= 1e-12, "climb {got}, scan {best}");
+            }
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(400))]
+
+        /// A box's face normals separate only shapes that are apart by more than the margin.
+        #[test]
+        fn box_axes_never_hide_a_contact(
+            kind in 0usize..4,
+            pb in prop::array::uniform6(-0.3..0.3f64),
+            po in prop::array::uniform6(-0.3..0.3f64),
+            h in prop::array::uniform3(0.01..0.2f64),
+            size in prop::array::uniform2(0.02..0.2f64),
+            margin in 0.0..0.03f64,
+        ) {
+            let other = match kind {
+                0 => SharedShape::cylinder(size[0], size[1]),
+                1 => SharedShape::capsule_y(size[0], size[1]),
+                2 => SharedShape::ball(size[1]),
+                _ => SharedShape::convex_hull(&[
+                    Point3::new(0.0, 0.0, 0.0), Point3::new(size[0], 0.0, 0.0),
+                    Point3::new(0.0, size[1], 0.0), Point3::new(0.0, 0.0, size[0]),
+                    Point3::new(size[1], size[1], size[0]),
+                ]).unwrap(),
+            };
+            let boxed = SharedShape::cuboid(h[0], h[1], h[2]);
+            let (pb, po) = (pose(&pb), pose(&po));
+            let os = other.as_support_map().unwrap();
+            if box_axes_separate(&pb, &nalgebra::Vector3::new(h[0], h[1], h[2]), &po, os, margin) {
+                let d = parry3d_f64::query::distance(&pb, boxed.as_ref(), &po, other.as_ref()).unwrap();
+                prop_assert!(d > margin, "separated by a face normal but at {d} (margin {margin})");
+            }
+        }
+    }
+
+    #[test]
+    fn a_long_thin_hull_gets_a_tight_capsule() {
+        // A 1 m rod of 4 cm square section: the capsule's radius is the section's
+        // half-diagonal, not half the rod's length (what a sphere or a box would give).
+        let pts: Vec<Point3<Real>> = (0..8)
+            .map(|i| {
+                let s = |b: usize| if i >> b & 1 == 1 { 1.0 } else { -1.0 };
+                Point3::new(0.02 * s(0), 0.02 * s(1), 0.5 * s(2))
+            })
+            .collect();
+        let c = BoundingCapsule::of_points(&pts).unwrap();
+        assert!((c.radius - 0.02 * 2f64.sqrt()).abs() < 1e-6, "{c:?}");
+        assert!(
+            (c.a - c.b).norm() <= 1.0 + 1e-9,
+            "no longer than the rod: {c:?}"
+        );
+        // A point on the axis beyond the rod's end moves that end out only as far as it
+        // must: a tip 0.1 m past it, on the axis, is within the radius of the segment.
+        let mut tipped = pts.clone();
+        tipped.push(Point3::new(0.0, 0.0, 0.6));
+        let t = BoundingCapsule::of_points(&tipped).unwrap();
+        let far = t.a.z.max(t.b.z);
+        assert!(far < 0.6 && far > 0.6 - t.radius - 1e-9, "{t:?}");
+    }
+}
