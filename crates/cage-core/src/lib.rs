@@ -10,7 +10,8 @@
 //! tests), [`grasp`] (grasp sets: generation, files, the cache policy), [`planning`] (the
 //! planners, plans, the validator, plan files), [`experiment`] (many base placements,
 //! Tables I/II, records), [`sim`] (physics execution: does the door open; the base error a
-//! plan survives). At the edge: [`scene`] (scene files → a problem and settings),
+//! plan survives), [`seed`] (seed grasps proposed from the hand and handle geometry). At
+//! the edge: [`scene`] (scene files → a problem and settings),
 //! and with the `render` feature (default) [`render`] (orthographic pictures) and
 //! [`figures`] (feasibility maps, time histograms).
 pub mod caging;
@@ -34,6 +35,7 @@ pub mod problem;
 pub mod render;
 pub mod rng;
 pub mod scene;
+pub mod seed;
 pub mod sim;
 
 pub use error::{Error, Result};
