@@ -12,6 +12,7 @@ mod place;
 mod plan;
 mod python;
 mod render;
+mod seed;
 mod simulate;
 mod task;
 
@@ -84,6 +85,9 @@ enum Command {
     Place(place::PlaceArgs),
     /// Draw the scene's collision geometry in orthographic views (SVG or PNG).
     Render(render::RenderArgs),
+    /// Propose seed grasps around the handle from the hand's and handle's geometry, best
+    /// first; `--write` puts the best into the scene's [seed_grasp]. Exit 1 when none.
+    Seed(seed::SeedArgs),
     /// Play a plan (or trajectory; none: plan the scene) in physics: does the object reach
     /// its goal? `--base-error`: the base error it survives, open and closed loop, beside
     /// the fixed-grasp plan. Exit 0 when it does, 1 when not.
@@ -157,6 +161,7 @@ fn run(cli: &Cli) -> Result<ExitCode> {
         Command::Experiment(a) => experiment::run(a, &load(a.scene(), g)?, g, &mut out),
         Command::Place(a) => place::run(a, &load(a.scene(), g)?, g, &mut out),
         Command::Render(a) => render::run(a, g, &mut out),
+        Command::Seed(a) => seed::run(a, g, &mut out),
         Command::Simulate(a) => simulate::run(a, &load(a.scene(), g)?, g, &mut out),
         Command::View(a) => python::view(a, g),
         Command::Record(a) => python::record(a, g),

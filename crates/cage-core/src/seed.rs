@@ -170,6 +170,22 @@ fn handle_points(problem: &Problem) -> Result<Vec<Point3<Real>>> {
     Ok(pts)
 }
 
+/// `g` with its translation rounded to 1e-9 m and its quaternion's components to 1e-12.
+fn snap(g: &Pose) -> Pose {
+    let r = |v: Real, per: Real| (v * per).round() / per + 0.0;
+    let t = g.translation.vector;
+    let q = g.rotation.quaternion();
+    Pose::from_parts(
+        Translation3::new(r(t.x, 1e9), r(t.y, 1e9), r(t.z, 1e9)),
+        UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            r(q.w, 1e12),
+            r(q.i, 1e12),
+            r(q.j, 1e12),
+            r(q.k, 1e12),
+        )),
+    )
+}
+
 /// The 24 rotations that map the coordinate axes onto themselves.
 fn cube_rotations() -> Vec<Matrix3<Real>> {
     let mut out = Vec::with_capacity(24);
@@ -337,7 +353,13 @@ pub fn propose(
         .collect();
     let tried = found.iter().map(|f| f.0).sum();
     let backed_off = found.iter().map(|f| f.1).sum();
-    let mut caged: Vec<Pose> = found.into_iter().flat_map(|f| f.2).collect();
+    // Rounded (1 nm, 1e-12 per quaternion component) so that a written seed reads back
+    // as the pose tested below; the start is tested again with it.
+    let mut caged: Vec<Pose> = found
+        .into_iter()
+        .flat_map(|f| f.2)
+        .map(|g| snap(&g))
+        .collect();
     // Near-duplicates (5 mm, 0.1 rad) count once.
     let mut distinct: Vec<Pose> = Vec::new();
     caged.sort_by(|a, b| {

@@ -17,6 +17,7 @@ mod plan;
 mod playback;
 mod robot;
 mod scene;
+mod seed;
 mod sim;
 mod task;
 
@@ -78,6 +79,7 @@ fn _cage(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(experiment::place, m)?)?;
     m.add_function(wrap_pyfunction!(experiment::run_shard, m)?)?;
     m.add_function(wrap_pyfunction!(playback::motion, m)?)?;
+    m.add_function(wrap_pyfunction!(seed::seed, m)?)?;
     m.add_function(wrap_pyfunction!(matrix_to_xyz_quat_wxyz, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

@@ -10,7 +10,7 @@ __version__: str
 __all__ = [
     "CageError", "CageIOError", "UrdfError", "SceneError", "MeshError", "UnknownNameError",
     "ModelError", "InvalidValueError", "GraspFileError", "PlanFileError", "RobotModel", "Scene",
-    "ObjectModel", "IkResult", "GraspSet", "Plan", "plan", "simulate", "task", "time_parameterize", "experiment", "place", "run_shard", "motion",
+    "ObjectModel", "IkResult", "GraspSet", "Plan", "plan", "simulate", "task", "time_parameterize", "experiment", "place", "run_shard", "motion", "seed",
     "matrix_to_xyz_quat_wxyz", "__version__",
 ]
 
@@ -296,6 +296,8 @@ def run_shard(
 ) -> list[dict[str, Any]]: ...
 
 def motion(scene: Scene, plan: Any = None) -> dict[str, Any]: ...
+
+def seed(scene: Scene, top: int = 5, seed: int = 0) -> dict[str, Any]: ...
 
 def place(
     scene: Scene,

@@ -1,0 +1,132 @@
+//! `cage seed`: seed grasps proposed from the hand and handle geometry, ranked; `--write`
+//! puts the best into the scene file's `[seed_grasp]`, keeping the file's comments.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{Context, Result};
+use clap::Args;
+
+use crate::{Format, Global, load};
+use cage_core::math::{Pose, quat_wxyz};
+use cage_core::seed::{SeedOptions, propose};
+
+/// Propose seed grasps around the scene's handle: backed off to collision-free, caging at
+/// the task's start, middle and goal, robust, reachable at the start; best first.
+#[derive(Args)]
+pub struct SeedArgs {
+    /// Scene file (TOML).
+    scene: PathBuf,
+    /// How many proposals to list.
+    #[arg(long, default_value_t = 5)]
+    top: usize,
+    /// Seed of the robustness draws.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Write the best proposal into the scene file's [seed_grasp] (the rest of the file,
+    /// comments included, is kept; the grasp set cached beside it is then regenerated).
+    #[arg(long)]
+    write: bool,
+}
+
+fn toml_of(g: &Pose) -> String {
+    let t = g.translation.vector;
+    let q = quat_wxyz(g);
+    format!(
+        "[seed_grasp]\nxyz = [{}, {}, {}]\nquat_wxyz = [{}, {}, {}, {}]\n",
+        t.x, t.y, t.z, q[0], q[1], q[2], q[3]
+    )
+}
+
+/// Replaces `[seed_grasp]` in the scene file's text by `g` (xyz and quat_wxyz), keeping
+/// every other line, and any comment above the table.
+fn write_seed(path: &Path, g: &Pose) -> Result<()> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("{}", path.display()))?;
+    let mut doc: toml_edit::DocumentMut = text
+        .parse()
+        .with_context(|| format!("{}: not TOML", path.display()))?;
+    let t = g.translation.vector;
+    let q = quat_wxyz(g);
+    let table = doc
+        .entry("seed_grasp")
+        .or_insert_with(|| toml_edit::Item::Table(toml_edit::Table::new()));
+    let Some(table) = table.as_table_mut() else {
+        anyhow::bail!("{}: `seed_grasp` is not a table", path.display());
+    };
+    table.clear();
+    table.insert(
+        "xyz",
+        toml_edit::value(toml_edit::Array::from_iter([t.x, t.y, t.z])),
+    );
+    table.insert(
+        "quat_wxyz",
+        toml_edit::value(toml_edit::Array::from_iter(q)),
+    );
+    cage_core::io::write_atomic(path, doc.to_string().as_bytes())?;
+    Ok(())
+}
+
+pub fn run(a: &SeedArgs, g: &Global, out: &mut impl Write) -> Result<ExitCode> {
+    let s = load(&a.scene, g)?;
+    let opts = SeedOptions {
+        top: a.top,
+        seed: a.seed,
+        ..SeedOptions::default()
+    };
+    let t0 = std::time::Instant::now();
+    let p = propose(&s, &s.grasps, &opts)?;
+    let secs = t0.elapsed().as_secs_f64();
+    if g.format == Format::Json {
+        let v = serde_json::json!({ "scene": s.name, "seconds": secs, "proposal": p });
+        writeln!(out, "{}", serde_json::to_string_pretty(&v)?)?;
+    } else {
+        writeln!(
+            out,
+            "{}: {} hand poses tried, {} backed off from the handle, {} cage at the start, {} along the task and robust, {} reachable ({secs:.2} s)",
+            s.name, p.tried, p.backed_off, p.caged, p.robust, p.reachable
+        )?;
+        for (i, c) in p.candidates.iter().enumerate() {
+            let t = c.grasp.translation.vector;
+            let q = quat_wxyz(&c.grasp);
+            writeln!(
+                out,
+                "{:>2}. task coverage {:>5.1}%  robust {}/{}  xyz [{:.4}, {:.4}, {:.4}]  quat_wxyz [{:.4}, {:.4}, {:.4}, {:.4}]",
+                i + 1,
+                100.0 * c.coverage,
+                c.robust,
+                opts.robust_copies,
+                t.x,
+                t.y,
+                t.z,
+                q[0],
+                q[1],
+                q[2],
+                q[3]
+            )?;
+        }
+    }
+    let Some(best) = p.candidates.first() else {
+        eprintln!(
+            "no seed grasp found: none of the hand poses around the handle cages along the task and is reachable from the nominal base ({} caged at the start, {} robust)",
+            p.caged, p.robust
+        );
+        return Ok(ExitCode::from(1));
+    };
+    if a.write {
+        write_seed(&a.scene, &best.grasp)?;
+        if !g.quiet {
+            eprintln!(
+                "wrote the best proposal into {}'s [seed_grasp]",
+                a.scene.display()
+            );
+        }
+    } else if g.format != Format::Json {
+        writeln!(
+            out,
+            "\nThe best, for the scene's [seed_grasp] (or run with --write):\n"
+        )?;
+        write!(out, "{}", toml_of(&best.grasp))?;
+    }
+    Ok(ExitCode::SUCCESS)
+}

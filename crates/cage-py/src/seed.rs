@@ -1,0 +1,58 @@
+//! `cage.seed`: seed grasps proposed from the hand and handle geometry (`cage seed`).
+//!
+//! Entry point: [`seed`].
+
+use cage_core::seed::{SeedOptions, propose};
+use numpy::IntoPyArray;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+use crate::convert::matrix_array;
+use crate::errors::IntoPy;
+use crate::scene::PyScene;
+
+/// Propose seed grasps around the scene's handle, best first (the module `cage.seed`'s
+/// method: hand poses around the handle backed off to collision-free, caging at the task's
+/// start, middle and goal, robust, reachable at the start from the nominal base). Returns a
+/// dict: `candidates` (dicts with `grasp`, the 4x4 tip pose in the handle frame for
+/// `[seed_grasp]` or `GraspSet.generate`; `coverage`, the share of task levels where it is
+/// reachable collision-free; `robust`, the jittered copies of 24 that cage; `offset`, m from
+/// the handle's centre) and the counts `tried`, `backed_off`, `caged`, `robust`, `reachable`.
+/// The GIL is released while it runs.
+#[pyfunction]
+#[pyo3(signature = (scene, top=5, seed=0))]
+pub(crate) fn seed<'py>(
+    py: Python<'py>,
+    scene: &PyScene,
+    top: usize,
+    seed: u64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let sc = scene.scene.clone();
+    let opts = SeedOptions {
+        top,
+        seed,
+        ..SeedOptions::default()
+    };
+    let p = py.detach(|| propose(&sc, &sc.grasps, &opts)).py(py)?;
+    let out = PyDict::new(py);
+    let list = PyList::empty(py);
+    for c in &p.candidates {
+        let d = PyDict::new(py);
+        d.set_item("grasp", matrix_array(&c.grasp).into_pyarray(py))?;
+        d.set_item("coverage", c.coverage)?;
+        d.set_item("robust", c.robust)?;
+        d.set_item("offset", c.offset)?;
+        list.append(d)?;
+    }
+    out.set_item("candidates", list)?;
+    for (k, v) in [
+        ("tried", p.tried),
+        ("backed_off", p.backed_off),
+        ("caged", p.caged),
+        ("robust", p.robust),
+        ("reachable", p.reachable),
+    ] {
+        out.set_item(k, v)?;
+    }
+    Ok(out)
+}

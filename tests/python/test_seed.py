@@ -1,0 +1,51 @@
+"""cage.seed: seed grasps proposed from the hand and handle geometry, from Python: the best
+proposal cages at the start and goal, passes the robustness test, and grows a grasp set
+that cages; `cage seed --write` keeps the scene file's comments, and the scene it writes
+plans with both relaxed planners."""
+import os
+import subprocess
+
+import numpy as np
+import pytest
+
+import cage
+from conftest import REPO, scene_path
+
+
+@pytest.mark.parametrize("name", ["manus-door", "panda-drawer"])
+def test_the_best_proposal_cages_and_plans(name):
+    s = cage.Scene.load(scene_path(name))
+    p = cage.seed(s, top=3)
+    assert 1 <= len(p["candidates"]) <= 3
+    assert p["tried"] > p["backed_off"] > 0 and p["caged"] >= p["robust"] >= p["reachable"] >= 1
+    best = p["candidates"][0]
+    g = best["grasp"]
+    assert g.shape == (4, 4) and np.allclose(g[:3, :3] @ g[:3, :3].T, np.eye(3), atol=1e-9)
+    assert s.cage_test(g)["caged"] and s.cage_test(g, rho=s.goal)["caged"]
+    assert s.robust_test(g)
+    assert 0.0 < best["coverage"] <= 1.0
+    ranked = [(c["coverage"], c["robust"]) for c in p["candidates"]]
+    assert ranked == sorted(ranked, key=lambda t: (-t[0], -t[1])) or len(ranked) == 1
+    # Deterministic: the same call gives the same proposals.
+    again = cage.seed(s, top=3)
+    assert all(np.array_equal(a["grasp"], b["grasp"]) for a, b in zip(p["candidates"], again["candidates"]))
+
+
+def test_cli_seed_write_keeps_comments_and_the_result_plans(tmp_path):
+    src = scene_path("panda-drawer").read_text()
+    text = src.replace("../robots/", f"{REPO}/assets/robots/").replace("../objects/", f"{REPO}/assets/objects/")
+    scene = tmp_path / "drawer.toml"
+    scene.write_text(text)
+    cli = os.environ.get("CAGE_BIN", str(REPO / "target" / "release" / "cage"))
+    r = subprocess.run([cli, "seed", str(scene), "--write", "--top", "1"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    new = scene.read_text()
+    assert new != text
+    # Every comment line of the file is still there.
+    assert [l for l in text.splitlines() if l.startswith("#")] == [l for l in new.splitlines() if l.startswith("#")]
+    s = cage.Scene.load(scene)
+    assert not np.allclose(s.seed_grasp, cage.Scene.load(scene_path("panda-drawer")).seed_grasp)
+    assert s.cage_test(s.seed_grasp)["caged"]
+    grasps = cage.GraspSet.generate(s, seed=0)
+    assert cage.plan(s, grasps, planner="discrete").solved
+    assert cage.plan(s, grasps, planner="randomized").solved
