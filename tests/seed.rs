@@ -5,29 +5,57 @@
 mod common;
 
 use cage::caging::cage_test;
-use cage::grasp::{GraspSet, NoProgress};
+use cage::grasp::NoProgress;
 use cage::planning::{PlanRequest, PlannerKind, Termination, plan};
 use cage::scene::{Scene, SceneOptions};
 use cage::seed::{SeedOptions, propose, robustness};
 use common::{SCENES, scene_path};
 use rand::SeedableRng;
 
+/// The scene's file with its `[seed_grasp]` table removed (and its model paths made
+/// absolute), in a folder of its own.
+fn without_seed(name: &str, dir: &std::path::Path) -> std::path::PathBuf {
+    let assets = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
+    let text = std::fs::read_to_string(scene_path(name)).unwrap();
+    let mut out = String::new();
+    let mut skipping = false;
+    for line in text.lines() {
+        if line.trim_start().starts_with('[') {
+            skipping = line.trim() == "[seed_grasp]";
+        }
+        if !skipping {
+            out.push_str(line);
+            out.push('\n');
+        }
+    }
+    assert!(!out.contains("seed_grasp"), "{name}: [seed_grasp] left in");
+    let out = out.replace("\"../", &format!("\"{}/", assets.display()));
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(&path, out).unwrap();
+    path
+}
+
 #[test]
-fn proposed_seeds_cage_and_let_the_relaxed_planners_solve() {
+fn scenes_without_a_seed_grasp_get_one_that_cages_and_lets_the_relaxed_planners_solve() {
+    let dir = std::env::temp_dir().join(format!("cage-noseed-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
     for name in SCENES {
-        let s = Scene::load(scene_path(name), &SceneOptions::default()).unwrap();
+        let written = Scene::load(scene_path(name), &SceneOptions::default()).unwrap();
         let t0 = std::time::Instant::now();
-        let p = propose(&s, &s.grasps, &SeedOptions::default()).unwrap();
+        let s = Scene::load(without_seed(name, &dir), &SceneOptions::default()).unwrap();
         let secs = t0.elapsed().as_secs_f64();
+        assert!(s.seed_proposed && !written.seed_proposed, "{name}");
+        let p = propose(&s, &s.grasps, &SeedOptions::default()).unwrap();
         eprintln!(
-            "{name}: {secs:.2} s; tried {}, backed off {}, caged {}, robust {}, reachable {}",
+            "{name}: loaded with a proposed seed in {secs:.2} s; tried {}, backed off {}, caged {}, robust {}, reachable {}",
             p.tried, p.backed_off, p.caged, p.robust, p.reachable
         );
-        let best = p
-            .candidates
-            .first()
-            .unwrap_or_else(|| panic!("{name}: no seed proposed"));
-        let hand = robustness(&s, &s.seed_grasp, &s.grasps, 24, 0);
+        let best = &p.candidates[0];
+        assert_eq!(
+            best.grasp, s.seed_grasp,
+            "{name}: the scene's seed is the best proposal"
+        );
+        let hand = robustness(&written, &written.seed_grasp, &written.grasps, 24, 0);
         eprintln!(
             "  best: coverage {:.2}, robust {} (hand-written seed {hand}), {:.3} m from the handle's centre",
             best.coverage, best.robust, best.offset
@@ -37,7 +65,7 @@ fn proposed_seeds_cage_and_let_the_relaxed_planners_solve() {
         for rho in [s.start.clone(), s.goal.clone()] {
             let v = cage_test(
                 &s.world,
-                &best.grasp,
+                &s.seed_grasp,
                 &rho,
                 &s.grasps.cage,
                 &mut rng,
@@ -48,7 +76,7 @@ fn proposed_seeds_cage_and_let_the_relaxed_planners_solve() {
                 "{name}: the proposed seed does not cage at {rho:?}: {v:?}"
             );
         }
-        let set = GraspSet::generate(&s, &best.grasp, &s.grasps, 0, &NoProgress).unwrap();
+        let (set, _) = s.grasp_set(0, false, &NoProgress).unwrap();
         for kind in [PlannerKind::Discrete, PlannerKind::Randomized] {
             let req = PlanRequest {
                 planner: kind,
@@ -62,6 +90,8 @@ fn proposed_seeds_cage_and_let_the_relaxed_planners_solve() {
                 "{name}: {kind} with the grasp set grown from the proposed seed: {}",
                 r.status.reason()
             );
+            let v = cage::planning::validate(&s, &set, &r, &(&req.settings).into());
+            assert!(v.is_valid(), "{name}: {kind}: {v}");
         }
         // The measure that ranks the proposals, for the hand-written seed too.
         assert!(
@@ -71,6 +101,7 @@ fn proposed_seeds_cage_and_let_the_relaxed_planners_solve() {
         );
         assert!(best.coverage > 0.5, "{name}: coverage {}", best.coverage);
     }
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]

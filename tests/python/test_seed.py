@@ -49,3 +49,18 @@ def test_cli_seed_write_keeps_comments_and_the_result_plans(tmp_path):
     grasps = cage.GraspSet.generate(s, seed=0)
     assert cage.plan(s, grasps, planner="discrete").solved
     assert cage.plan(s, grasps, planner="randomized").solved
+
+
+def test_a_scene_without_seed_grasp_gets_the_best_proposal(tmp_path):
+    import re
+
+    text = scene_path("manus-door").read_text()
+    text = re.sub(r"\n\[seed_grasp\]\n(?:[a-z_]+ = [^\n]*\n)+", "\n", text)
+    assert "[seed_grasp]" not in text
+    text = text.replace('"../', f'"{REPO}/assets/')
+    (tmp_path / "door.toml").write_text(text)
+    s = cage.Scene.load(tmp_path / "door.toml")
+    assert s.seed_proposed and not cage.Scene.load(scene_path("manus-door")).seed_proposed
+    assert np.array_equal(s.seed_grasp, cage.seed(s, top=1)["candidates"][0]["grasp"])
+    assert s.cage_test(s.seed_grasp)["caged"]
+    assert s.check()["seed_grasp"]["proposed"] is True

@@ -142,6 +142,12 @@ fn print_check(out: &mut impl Write, r: &CheckReport) -> std::io::Result<()> {
             s.ik_solver
         )?,
     }
+    if s.proposed {
+        writeln!(
+            out,
+            "seed grasp: none in the file; proposed from the geometry (`cage seed`)"
+        )?;
+    }
     writeln!(
         out,
         "seed grasp: hand-object clearance {:.4} m ({} to {}){}; {:.3} m from the first joint (chain length {:.3} m)",

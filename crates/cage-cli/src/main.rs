@@ -102,12 +102,28 @@ enum Command {
 }
 
 pub(crate) fn load(scene: &PathBuf, g: &Global) -> Result<Scene> {
-    Ok(Scene::load(
+    let s = Scene::load(
         scene,
         &SceneOptions {
             package_paths: g.package_paths.clone(),
         },
-    )?)
+    )?;
+    if s.seed_proposed && !g.quiet {
+        let t = s.seed_grasp.translation.vector;
+        let q = cage_core::math::quat_wxyz(&s.seed_grasp);
+        eprintln!(
+            "note: {} has no [seed_grasp]; using the proposed seed xyz [{:.4}, {:.4}, {:.4}], quat_wxyz [{:.4}, {:.4}, {:.4}, {:.4}] (`cage seed --write` keeps it in the file)",
+            scene.display(),
+            t.x,
+            t.y,
+            t.z,
+            q[0],
+            q[1],
+            q[2],
+            q[3]
+        );
+    }
+    Ok(s)
 }
 
 fn main() -> ExitCode {

@@ -367,7 +367,9 @@ pub struct SceneFile {
     /// How plans are played in physics (see [`crate::sim::SimSettings`]).
     #[serde(default)]
     pub sim: crate::sim::SimSettings,
-    pub seed_grasp: SeedGraspSpec,
+    /// Optional: without it, a seed is proposed from the geometry ([`crate::seed`]).
+    #[serde(default)]
+    pub seed_grasp: Option<SeedGraspSpec>,
     #[serde(default)]
     pub placement: PlacementRegion,
     #[serde(default)]
@@ -401,6 +403,9 @@ pub struct Scene {
     pub problem: Problem,
     /// The seed grasp: tip frame in the handle frame.
     pub seed_grasp: Pose,
+    /// Whether the file had no `[seed_grasp]` and the seed was proposed at load
+    /// ([`crate::seed::propose`], its best).
+    pub seed_proposed: bool,
     /// `[grasps]`.
     pub grasps: GraspOptions,
     /// `[planner]`.
@@ -508,7 +513,11 @@ impl Scene {
             };
             items.push(Item::new(it.body.name.clone(), body, grip)?);
         }
-        let seed_grasp = spec.seed_grasp.pose.to_pose(&file, "seed_grasp")?;
+        let seed_grasp = spec
+            .seed_grasp
+            .as_ref()
+            .map(|sg| sg.pose.to_pose(&file, "seed_grasp"))
+            .transpose()?;
         spec.placement
             .validate()
             .map_err(|e| in_section(e, &file, "placement"))?;
@@ -560,6 +569,33 @@ impl Scene {
             file: file.clone(),
             message: e.to_string(),
         })?;
+        let seed_proposed = seed_grasp.is_none();
+        let seed_grasp = match seed_grasp {
+            Some(g) => g,
+            None => {
+                let p = crate::seed::propose(
+                    &problem,
+                    &spec.grasps,
+                    &crate::seed::SeedOptions {
+                        top: 1,
+                        ..Default::default()
+                    },
+                )
+                .map_err(|e| in_section(e, &file, "seed_grasp"))?;
+                match p.candidates.first() {
+                    Some(c) => c.grasp,
+                    None => {
+                        return Err(Error::Scene {
+                            file: file.clone(),
+                            message: format!(
+                                "no [seed_grasp], and none could be proposed: of {} hand poses backed off from the handle, {} cage at the start, {} along the task and robustly, {} are reachable from the base; add a [seed_grasp]",
+                                p.backed_off, p.caged, p.robust, p.reachable
+                            ),
+                        });
+                    }
+                }
+            }
+        };
         Ok(Scene {
             stages,
             limits: spec.limits,
@@ -567,6 +603,7 @@ impl Scene {
             name,
             path: Some(path),
             seed_grasp,
+            seed_proposed,
             grasps: spec.grasps,
             planner: spec.planner,
             placement: spec.placement,
@@ -582,6 +619,7 @@ impl Scene {
             path: None,
             problem,
             seed_grasp,
+            seed_proposed: false,
             grasps: GraspOptions::default(),
             planner: PlannerSettings::default(),
             placement: PlacementRegion::default(),
@@ -767,6 +805,7 @@ impl Scene {
                 contacts: home_report.contacts,
             },
             seed_grasp: SeedSummary {
+                proposed: self.seed_proposed,
                 pose_in_handle: PoseSpec::from_pose(&self.seed_grasp),
                 pose_in_world: PoseSpec::from_pose(&target),
                 clearance,
@@ -1015,6 +1054,8 @@ pub struct HomeSummary {
 
 #[derive(Debug, Clone, Serialize)]
 pub struct SeedSummary {
+    /// The file had no `[seed_grasp]`: this one was proposed at load (`cage seed`).
+    pub proposed: bool,
     pub pose_in_handle: PoseSpec,
     pub pose_in_world: PoseSpec,
     /// Smallest hand–object signed distance at the start configuration (m).

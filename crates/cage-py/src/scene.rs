@@ -377,6 +377,13 @@ impl PyScene {
         matrix_array(&self.scene.seed_grasp).into_pyarray(py)
     }
 
+    /// Whether the scene file had no `[seed_grasp]` and the seed was proposed at load
+    /// (`cage.seed`'s best).
+    #[getter]
+    fn seed_proposed(&self) -> bool {
+        self.scene.seed_proposed
+    }
+
     /// The task frame T_rho: world pose of the handle link (4x4); default rho: the start.
     #[pyo3(signature = (rho=None))]
     fn task_frame<'py>(
