@@ -708,6 +708,12 @@ impl Freezer<'_> {
             m.multiplier.unwrap_or(1.0) * self.value(leader, depth + 1)? + m.offset.unwrap_or(0.0)
         } else {
             let (lo, hi) = limits_of(joint);
+            // Checked before the clamp, which panics on lower > upper or NaN.
+            if !(lo <= hi) {
+                return Err(model_err(format!(
+                    "limits [{lo}, {hi}]: lower exceeds upper (a frozen joint rests at 0 clamped into its limits; fix its <limit> or give it a preshape value)"
+                )));
+            }
             0.0_f64.clamp(lo, hi)
         };
         self.memo.insert(j, v);
