@@ -709,7 +709,7 @@ impl Freezer<'_> {
         } else {
             let (lo, hi) = limits_of(joint);
             // Checked before the clamp, which panics on lower > upper or NaN.
-            if !(lo <= hi) {
+            if lo.is_nan() || hi.is_nan() || lo > hi {
                 return Err(model_err(format!(
                     "limits [{lo}, {hi}]: lower exceeds upper (a frozen joint rests at 0 clamped into its limits; fix its <limit> or give it a preshape value)"
                 )));
