@@ -16,7 +16,7 @@ mod seed;
 mod simulate;
 mod task;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::Result;
@@ -101,7 +101,46 @@ enum Command {
     Record(python::RecordArgs),
 }
 
-pub(crate) fn load(scene: &PathBuf, g: &Global) -> Result<Scene> {
+/// The bundled scenes' folder (the source tree's `assets/scenes`, where this binary was
+/// built from).
+fn bundled_scenes() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/scenes")
+}
+
+/// A scene argument as a file: the path itself, or a bundled scene's name (`manus-door`).
+/// A name that is neither is an error listing the bundled scenes.
+pub(crate) fn scene_file(scene: &Path) -> Result<PathBuf> {
+    if scene.exists() {
+        return Ok(scene.to_path_buf());
+    }
+    let dir = bundled_scenes();
+    let is_name = scene.extension().is_none() && scene.components().count() == 1;
+    let bundled = dir.join(scene).with_extension("toml");
+    if is_name && bundled.is_file() {
+        return Ok(bundled);
+    }
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .map(|rd| {
+            rd.filter_map(|e| e.ok()?.file_name().into_string().ok())
+                .filter_map(|n| n.strip_suffix(".toml").map(str::to_string))
+                .collect()
+        })
+        .unwrap_or_default();
+    names.sort();
+    let why = if names.is_empty() || !is_name {
+        "no such file".to_string()
+    } else {
+        format!("no such file, nor a bundled scene ({})", names.join(", "))
+    };
+    Err(cage_core::Error::Io {
+        path: scene.to_path_buf(),
+        source: std::io::Error::new(std::io::ErrorKind::NotFound, why),
+    }
+    .into())
+}
+
+pub(crate) fn load(scene: &Path, g: &Global) -> Result<Scene> {
+    let scene = &scene_file(scene)?;
     let s = Scene::load(
         scene,
         &SceneOptions {
@@ -149,15 +188,26 @@ fn main() -> ExitCode {
                     .downcast_ref::<cage_core::Error>()
                     .map(|c| c.kind())
                     .unwrap_or("error");
-                let msg = format!("{e:#}");
+                let top = e.to_string();
+                let msg = e
+                    .chain()
+                    .skip(1)
+                    .map(|c| c.to_string())
+                    .filter(|c| !top.contains(c.as_str()))
+                    .fold(top.clone(), |m, c| format!("{m}: {c}"));
                 println!(
                     "{}",
                     serde_json::json!({ "error": { "kind": kind, "message": msg } })
                 );
             }
-            eprintln!("error: {e}");
+            let top = e.to_string();
+            eprintln!("error: {top}");
+            // A cause the message already quotes (an I/O error's) is not repeated.
             for cause in e.chain().skip(1) {
-                eprintln!("  caused by: {cause}");
+                let c = cause.to_string();
+                if !top.contains(&c) {
+                    eprintln!("  caused by: {c}");
+                }
             }
             ExitCode::from(2)
         }

@@ -96,8 +96,9 @@ fn package_paths(g: &Global) -> Vec<OsString> {
 
 pub(crate) fn view(a: &ViewArgs, g: &Global) -> Result<ExitCode> {
     crate::load(&a.scene, g)?;
+    let scene = crate::scene_file(&a.scene)?;
     let mut args = package_paths(g);
-    args.extend(["view".into(), a.scene.clone().into_os_string()]);
+    args.extend(["view".into(), scene.into_os_string()]);
     for (flag, v) in [
         ("--plan", &a.plan),
         ("--grasps", &a.grasps),
@@ -121,6 +122,7 @@ pub(crate) fn view(a: &ViewArgs, g: &Global) -> Result<ExitCode> {
 
 pub(crate) fn record(a: &RecordArgs, g: &Global) -> Result<ExitCode> {
     crate::load(&a.scene, g)?;
+    let scene = crate::scene_file(&a.scene)?;
     if !a.plan.exists() {
         bail!("{}: no such plan or trajectory file", a.plan.display());
     }
@@ -130,7 +132,7 @@ pub(crate) fn record(a: &RecordArgs, g: &Global) -> Result<ExitCode> {
     let mut args = package_paths(g);
     args.extend([
         "record".into(),
-        a.scene.clone().into_os_string(),
+        scene.into_os_string(),
         a.plan.clone().into_os_string(),
         "-o".into(),
         a.output.clone().into_os_string(),
