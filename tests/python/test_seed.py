@@ -64,3 +64,25 @@ def test_a_scene_without_seed_grasp_gets_the_best_proposal(tmp_path):
     assert np.array_equal(s.seed_grasp, cage.seed(s, top=1)["candidates"][0]["grasp"])
     assert s.cage_test(s.seed_grasp)["caged"]
     assert s.check()["seed_grasp"]["proposed"] is True
+
+
+def test_from_models_without_a_seed_grasp_proposes_one():
+    assets = cage.scenes.root()
+    robot = cage.RobotModel.from_urdf(
+        assets / "robots/panda/panda.urdf", base_link="panda_link0", tip_link="panda_grasp",
+        hand_links=["panda_grasp", "panda_hand", "panda_finger1", "panda_finger2"],
+        preshape={"panda_finger_joint1": 0.014})
+    pose = np.eye(4)
+    pose[:3, :3] = [[-1, 0, 0], [0, -1, 0], [0, 0, 1]]
+    pose[0, 3] = 0.75
+    drawer = cage.ObjectModel.from_urdf(assets / "objects/drawer.urdf", joints=["drawer_slide"],
+                                        handle_link="drawer_handle", pose=pose)
+    home = [0.0, -0.785398, 0.0, -2.356194, 0.0, 1.570796, 0.785398]
+    s = cage.Scene.from_models(robot, drawer, start=[0.0], goal=[0.3], step=0.02, home=home)
+    assert s.seed_proposed
+    assert s.cage_test(s.seed_grasp)["caged"] and s.cage_test(s.seed_grasp, rho=s.goal)["caged"]
+    grasps = cage.GraspSet.generate(s, seed=0)
+    assert cage.plan(s, grasps, planner="discrete").solved
+    given = cage.Scene.from_models(robot, drawer, start=[0.0], goal=[0.3], step=0.02, home=home,
+                                   seed_grasp=s.seed_grasp)
+    assert not given.seed_proposed

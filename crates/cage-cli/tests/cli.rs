@@ -133,7 +133,12 @@ fn bad_input_exits_2_with_the_file_named() {
 #[test]
 fn a_bundled_scene_is_named_without_its_path_and_a_wrong_name_lists_them() {
     let out = cage().args(["check", "manus-door"]).output().unwrap();
-    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(String::from_utf8_lossy(&out.stdout).contains("scene manus-door"));
     let out = cage().args(["plan", "manus-dor"]).output().unwrap();
     assert_eq!(out.status.code(), Some(2));

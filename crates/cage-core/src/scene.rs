@@ -572,29 +572,10 @@ impl Scene {
         let seed_proposed = seed_grasp.is_none();
         let seed_grasp = match seed_grasp {
             Some(g) => g,
-            None => {
-                let p = crate::seed::propose(
-                    &problem,
-                    &spec.grasps,
-                    &crate::seed::SeedOptions {
-                        top: 1,
-                        ..Default::default()
-                    },
-                )
-                .map_err(|e| in_section(e, &file, "seed_grasp"))?;
-                match p.candidates.first() {
-                    Some(c) => c.grasp,
-                    None => {
-                        return Err(Error::Scene {
-                            file: file.clone(),
-                            message: format!(
-                                "no [seed_grasp], and none could be proposed: of {} hand poses backed off from the handle, {} cage at the start, {} along the task and robustly, {} are reachable from the base; add a [seed_grasp]",
-                                p.backed_off, p.caged, p.robust, p.reachable
-                            ),
-                        });
-                    }
-                }
-            }
+            None => crate::seed::best(&problem, &spec.grasps).map_err(|e| Error::Scene {
+                file: file.clone(),
+                message: format!("no [seed_grasp]: {e}"),
+            })?,
         };
         Ok(Scene {
             stages,

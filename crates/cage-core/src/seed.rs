@@ -2,8 +2,9 @@
 //! handle to collision-free, kept when they cage along the task, ranked.
 //!
 //! Entry points: [`SeedOptions`] (defaults in brackets), [`propose`] → [`SeedProposal`]
-//! (the ranked [`SeedCandidate`]s and how many poses each stage kept), [`robustness`] (the
-//! ranking's jitter count, for any grasp).
+//! (the ranked [`SeedCandidate`]s and how many poses each stage kept), [`best`] (the one
+//! a problem without a hand-written seed uses), [`robustness`] (the ranking's jitter
+//! count, for any grasp).
 //!
 //! The candidates: the handle's shapes give a centre and principal axes (the bar's axis is
 //! the longest). The hand is placed on lines through the centre, along directions around
@@ -206,6 +207,27 @@ fn cube_rotations() -> Vec<Matrix3<Real>> {
         }
     }
     out
+}
+
+/// The best proposal at the default options: the seed a problem without a hand-written one
+/// uses (a scene file without `[seed_grasp]`, Python's `Scene.from_models` without
+/// `seed_grasp`). An error says how far the search got when nothing passes.
+pub fn best(problem: &Problem, grasps: &GraspOptions) -> Result<Pose> {
+    let p = propose(
+        problem,
+        grasps,
+        &SeedOptions {
+            top: 1,
+            ..SeedOptions::default()
+        },
+    )?;
+    p.candidates.first().map(|c| c.grasp).ok_or_else(|| Error::Invalid {
+        what: "seed grasp".into(),
+        message: format!(
+            "none given, and none could be proposed: of {} hand poses backed off from the handle, {} cage at the start, {} along the task and robustly, {} are reachable from the base; give one",
+            p.backed_off, p.caged, p.robust, p.reachable
+        ),
+    })
 }
 
 /// How many of `copies` copies of `g`, jittered twice as far as the grasp set's robustness

@@ -127,10 +127,11 @@ impl PyScene {
     /// identity; `home` default zeros clamped into the limits), the object, obstacles as
     /// dicts (`{"name": ..., "box": [sx, sy, sz], "pose": 4x4}`, or `sphere`, `cylinder`
     /// [r, l], `mesh` path), the task from `start` to `goal` at `step`, and the seed grasp
-    /// (4x4, the tip frame in the handle frame). Settings are the defaults; the grasp set
-    /// is generated in memory (there is no file to cache it beside).
+    /// (4x4, the tip frame in the handle frame; `None`: proposed from the geometry, as
+    /// `cage.seed`'s best, and `seed_proposed` is true). Settings are the defaults; the
+    /// grasp set is generated in memory (there is no file to cache it beside).
     #[staticmethod]
-    #[pyo3(signature = (robot, object, start, goal, seed_grasp, step=0.05, obstacles=None, base=None, home=None, name="problem", margin=0.0))]
+    #[pyo3(signature = (robot, object, start, goal, seed_grasp=None, step=0.05, obstacles=None, base=None, home=None, name="problem", margin=0.0))]
     #[allow(clippy::too_many_arguments)]
     fn from_models(
         py: Python<'_>,
@@ -138,7 +139,7 @@ impl PyScene {
         object: &PyObjectModel,
         start: Vec<f64>,
         goal: Vec<f64>,
-        seed_grasp: PyReadonlyArray2<'_, f64>,
+        seed_grasp: Option<PyReadonlyArray2<'_, f64>>,
         step: f64,
         obstacles: Option<Vec<Bound<'_, PyDict>>>,
         base: Option<PyReadonlyArray2<'_, f64>>,
@@ -146,7 +147,9 @@ impl PyScene {
         name: &str,
         margin: f64,
     ) -> PyResult<Self> {
-        let seed = pose_arg(py, &seed_grasp, "seed_grasp")?;
+        let seed = seed_grasp
+            .map(|g| pose_arg(py, &g, "seed_grasp"))
+            .transpose()?;
         let base = base
             .map(|b| pose_arg(py, &b, "base"))
             .transpose()?
@@ -171,8 +174,22 @@ impl PyScene {
             b = b.home(h);
         }
         let problem = py.detach(|| b.build()).py(py)?;
+        let scene = match seed {
+            Some(g) => Scene::from_problem(problem, g),
+            None => {
+                let g = py
+                    .detach(|| {
+                        cage_core::seed::best(&problem, &cage_core::grasp::GraspOptions::default())
+                    })
+                    .py(py)?;
+                Scene {
+                    seed_proposed: true,
+                    ..Scene::from_problem(problem, g)
+                }
+            }
+        };
         Ok(PyScene {
-            scene: Arc::new(Scene::from_problem(problem, seed)),
+            scene: Arc::new(scene),
         })
     }
 

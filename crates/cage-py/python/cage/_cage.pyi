@@ -130,7 +130,7 @@ class Scene:
         object: ObjectModel,
         start: Sequence[float],
         goal: Sequence[float],
-        seed_grasp: _ArrayLike,
+        seed_grasp: Optional[_ArrayLike] = None,
         step: float = 0.05,
         obstacles: Optional[Sequence[dict[str, Any]]] = None,
         base: Optional[_ArrayLike] = None,
