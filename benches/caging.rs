@@ -1,5 +1,5 @@
-//! The cage test on the WAM cabinet handle and full grasp-set generation per scene.
-//! Run: `cargo bench --bench caging`.
+//! The cage test on the WAM cabinet handle, full grasp-set generation per scene, and seed
+//! grasps proposed per scene (`cage seed`, 2 cores). Run: `cargo bench --bench caging`.
 
 use std::hint::black_box;
 use std::path::PathBuf;
@@ -7,6 +7,7 @@ use std::path::PathBuf;
 use cage::caging::{CageOptions, RobustOptions, cage_test, cages, robust_test};
 use cage::grasp::{GraspSet, NoProgress};
 use cage::scene::{Scene, SceneOptions};
+use cage::seed::{SeedOptions, propose};
 use criterion::{Criterion, criterion_group, criterion_main};
 use rand::SeedableRng;
 
@@ -61,6 +62,22 @@ fn caging(c: &mut Criterion) {
                         .len(),
                 )
             })
+        });
+    }
+    g.finish();
+    let mut g = c.benchmark_group("seed");
+    g.sample_size(10);
+    for name in [
+        "wam-easy",
+        "wam-harder",
+        "puma-cupboard",
+        "manus-door",
+        "panda-drawer",
+    ] {
+        let s = scene(name);
+        let o = SeedOptions::default();
+        g.bench_function(name, |b| {
+            b.iter(|| black_box(propose(&s, &s.grasps, &o).unwrap().candidates.len()))
         });
     }
     g.finish();
