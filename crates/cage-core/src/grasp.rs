@@ -656,8 +656,8 @@ impl GraspSet {
             return Err(bad(format!(
                 "made for other hand or object geometry (problem `{}`, hash {}…; this problem's is {}…): generate a new set",
                 f.scene,
-                &f.geometry_hash[..12.min(f.geometry_hash.len())],
-                &want[..12],
+                f.geometry_hash.chars().take(12).collect::<String>(),
+                want.chars().take(12).collect::<String>(),
             )));
         }
         let grasps = f
