@@ -14,8 +14,8 @@
 //! handle; every collision-free pose next to a colliding one (the hand backed off until it
 //! is free) is a candidate. A candidate is kept when it cages at the task's start, middle
 //! and goal and passes the robustness test, and is reachable collision-free at the start
-//! from the nominal base. Kept candidates are ranked by the share of the task's levels at
-//! which the grasp, held fixed on the handle, is reachable collision-free (a quick
+//! from the nominal base. Kept candidates are ranked by the share of the task's levels (at
+//! most 64, evenly spaced) at which the grasp, held fixed on the handle, is reachable collision-free (a quick
 //! feasibility pass), then by how many of [`SeedOptions::robust_copies`] copies jittered
 //! twice as far as the robustness test does cage, then by the hand's distance from the handle's centre.
 
@@ -31,6 +31,10 @@ use crate::grasp::GraspOptions;
 use crate::ik::{IkSolver, IkWorkspace, collision_free};
 use crate::math::{Pose, Real};
 use crate::problem::Problem;
+
+/// The most task levels the coverage pass solves IK at (evenly spaced, start and goal
+/// included).
+const MAX_COVERAGE_LEVELS: usize = 64;
 
 /// How seeds are proposed. Defaults in brackets.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -422,7 +426,19 @@ pub fn propose(
     let n_robust = robust.len();
     // Stage 3: reachable at the start; coverage of the levels; robustness count.
     let ik = problem.ik()?;
-    let levels = problem.levels();
+    // At most 64 levels, evenly spaced: a fine task step must not make the proposal (run
+    // at load for a scene without a seed) cost one IK solve per level per candidate.
+    let levels = {
+        let all = problem.levels();
+        let n = all.len();
+        if n <= MAX_COVERAGE_LEVELS {
+            all
+        } else {
+            (0..MAX_COVERAGE_LEVELS)
+                .map(|i| all[i * (n - 1) / (MAX_COVERAGE_LEVELS - 1)].clone())
+                .collect()
+        }
+    };
     let base = problem.base_pose;
     let mut ranked: Vec<SeedCandidate> = robust
         .par_iter()
