@@ -8,12 +8,13 @@ use cage::{Pose, Real};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 
-pub const SCENES: [&str; 5] = [
+pub const SCENES: [&str; 6] = [
     "wam-easy",
     "wam-harder",
     "puma-cupboard",
     "manus-door",
     "panda-drawer",
+    "panda-lever-door",
 ];
 
 pub fn scene_path(name: &str) -> PathBuf {

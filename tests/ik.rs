@@ -88,7 +88,9 @@ fn solver_choice_follows_the_kinematics() {
             "puma-cupboard" | "manus-door" => {
                 assert_eq!((*kind, free.len()), ("analytic", 0), "{name}")
             }
-            "panda-drawer" => assert_eq!(*kind, "numeric", "{name}: no spherical wrist"),
+            "panda-drawer" | "panda-lever-door" => {
+                assert_eq!(*kind, "numeric", "{name}: no spherical wrist")
+            }
             _ => unreachable!(),
         }
     }

@@ -34,7 +34,7 @@ fn every_scene_loads_and_checks() {
             "{name}: seed grasp hits the environment"
         );
         assert!(r.robot.dof >= 6, "{name}");
-        assert_eq!(r.object.joints.len(), 1, "{name}");
+        assert_eq!(r.object.joints.len(), r.task.start.len(), "{name}");
         assert!(
             r.collision.self_pairs_checked > 0,
             "{name}: no self pairs checked"

@@ -392,6 +392,39 @@ def cupboard():
     u.write("objects/cupboard.urdf")
 
 
+def lever_cupboard():
+    """A tall cupboard whose door has a lever handle on its own revolute joint: the lever
+    must be turned down before the door swings (the latch is not modelled: the scene's
+    waypoint path says it). Panda-sized: the lever at 0.55 m, 0.65 m from the robot."""
+    u = Urdf("lever_cupboard", "Tall cupboard, one door with a lever handle that turns (its own joint). Frame: x out of the door, z up, origin at the carcass bottom centre; hinge on the -y edge. Lever frame on the door's face at the lever's axis: x out, y along the door, z up")
+    d, wdt, ht = 0.4, 0.5, 1.0
+    u.link("lever_cupboard", [
+        box((d, 0.018, ht), (-d / 2, wdt / 2 - 0.009, ht / 2)),
+        box((d, 0.018, ht), (-d / 2, -wdt / 2 + 0.009, ht / 2)),
+        box((d, wdt, 0.018), (-d / 2, 0, 0.009)),
+        box((d, wdt, 0.018), (-d / 2, 0, ht - 0.009)),
+        box((0.01, wdt, ht), (-d + 0.005, 0, ht / 2)),
+    ])
+    u.joint("door_hinge", "revolute", "lever_cupboard", "lever_door", (0.0, -wdt / 2, 0), (0, 0, 0), (0, 0, -1), (0, 110 * D))
+    u.link("lever_door", [box((0.02, wdt, ht), (0.01, wdt / 2, ht / 2))])
+    # The lever turns about the door's normal (x); positive turns its free end down.
+    u.joint("door_lever", "revolute", "lever_door", "lever", (0.02, wdt - 0.08, 0.55), (0, 0, 0), (1, 0, 0), (0, 0.8))
+    # A loop lever: a front and a rear bar joined by the hub at one end and a return at
+    # the free end, with a slot between the bars. The long standoff lets the wrist (5 cm
+    # links) pass along the door face behind a hand whose fingers sit in the slot.
+    stand, arm, t = 0.095, 0.14, 0.014        # standoff, lever length, bar thickness
+    rear = 0.030                              # rear bar's back face, from the door
+    y0, y1 = 0.01 - arm, 0.01                 # the bars' extent along the door
+    slot = (rear + t, stand - t)              # x range between the bars
+    u.link("lever", [
+        cyl(0.012, stand, (stand / 2, 0, 0), (0, PI / 2, 0)),                           # hub
+        box((t, arm, 0.045), (stand - t / 2, (y0 + y1) / 2, 0)),                        # front bar
+        box((t, arm, 0.045), (rear + t / 2, (y0 + y1) / 2, 0)),                         # rear bar
+        box((slot[1] - slot[0], 0.025, 0.033), ((slot[0] + slot[1]) / 2, y0 + 0.0125, 0)),  # return
+    ])
+    u.write("objects/lever_cupboard.urdf")
+
+
 def drawer():
     u = Urdf("drawer", "Low cabinet with one top drawer and a horizontal bar handle. Frame: x out of the drawer front, z up, origin at the carcass bottom centre. Handle frame at the bar centre, y along the bar")
     d, wdt, ht = 0.45, 0.5, 0.45
@@ -422,5 +455,5 @@ def drawer():
 if __name__ == "__main__":
     for sub in ("robots/puma560", "robots/wam", "robots/manus", "robots/panda", "objects"):
         os.makedirs(os.path.join(OUT, sub), exist_ok=True)
-    puma(); wam(); manus(); panda(); cabinet(); door(); cupboard(); drawer()
+    puma(); wam(); manus(); panda(); cabinet(); door(); cupboard(); lever_cupboard(); drawer()
     print("wrote assets")

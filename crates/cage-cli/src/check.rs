@@ -81,11 +81,23 @@ fn print_check(out: &mut impl Write, r: &CheckReport) -> std::io::Result<()> {
         "obstacles: {} ({} shapes)",
         r.obstacles, r.obstacle_shapes
     )?;
-    writeln!(
-        out,
-        "task: rho {:?} -> {:?}, step {}",
-        r.task.start, r.task.goal, r.task.step
-    )?;
+    if r.task.via.is_empty() {
+        writeln!(
+            out,
+            "task: rho {:?} -> {:?}, step {}",
+            r.task.start, r.task.goal, r.task.step
+        )?;
+    } else {
+        let via: Vec<String> = r.task.via.iter().map(|v| format!("{v:?}")).collect();
+        writeln!(
+            out,
+            "task: rho {:?} -> {} -> {:?} (waypoints), step {}",
+            r.task.start,
+            via.join(" -> "),
+            r.task.goal,
+            r.task.step
+        )?;
+    }
     match &r.task.collision {
         Some(c) => writeln!(out, "task: INVALID: {c}")?,
         None => writeln!(

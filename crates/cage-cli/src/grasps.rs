@@ -120,12 +120,7 @@ pub fn run(a: &GraspsArgs, g: &Global, out: &mut impl Write) -> Result<ExitCode>
             bail!("{} exists; pass --force to overwrite it", img.display());
         }
         let views = [View::Side, View::Top];
-        let mid: Vec<f64> = s
-            .start
-            .iter()
-            .zip(&s.goal)
-            .map(|(a, b)| (a + b) / 2.0)
-            .collect();
+        let mid = s.path().at_fraction(0.5);
         write_image(&grasp_picture(&s, &s.seed_grasp, &set, &mid, &views)?, img)?;
         if !g.quiet {
             eprintln!("wrote {}", img.display());

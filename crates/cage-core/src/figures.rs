@@ -86,16 +86,13 @@ pub fn feasibility_map(problem: &Problem, tally: &Tally) -> Result<String> {
         grow(e[1], e[3]);
     }
     let mut kin = problem.object.data();
-    let handle: Vec<(Real, Real)> = (0..=20)
-        .map(|i| {
-            let t = i as Real / 20.0;
-            let rho: Vec<Real> = problem
-                .start
-                .iter()
-                .zip(&problem.goal)
-                .map(|(a, b)| a + t * (b - a))
-                .collect();
-            let p = problem.object.task_frame(&rho, &mut kin).translation.vector;
+    // The handle's trace: 20 steps along the path, every waypoint included.
+    let path = problem.path();
+    let handle: Vec<(Real, Real)> = path
+        .sampled((path.length() / 20.0).max(1e-6))
+        .iter()
+        .map(|rho| {
+            let p = problem.object.task_frame(rho, &mut kin).translation.vector;
             (p.x, p.y)
         })
         .collect();

@@ -191,7 +191,7 @@ pub fn geometry_hash(problem: &Problem) -> String {
     }
     let o = &problem.object;
     let mut d = o.data();
-    for rho in [&problem.start, &problem.goal] {
+    for rho in problem.path().points() {
         o.tree.forward(rho, &Pose::identity(), &mut d.poses);
         for (l, link) in o.tree.links.iter().enumerate() {
             h.update(format!("object {} {:?}", link.name, d.poses[l]).as_bytes());
@@ -431,16 +431,9 @@ impl GraspSet {
         opts.validate()?;
         let world = &*problem.world;
         let c = opts.configurations;
+        let path = problem.path();
         let rhos: Vec<Vec<Real>> = (0..c)
-            .map(|i| {
-                let f = (i as Real + 0.5) / c as Real;
-                problem
-                    .start
-                    .iter()
-                    .zip(&problem.goal)
-                    .map(|(s, g)| s + f * (g - s))
-                    .collect()
-            })
+            .map(|i| path.at_fraction((i as Real + 0.5) / c as Real))
             .collect();
         // The seed must be free and cage at every configuration explored.
         for (ci, rho) in rhos.iter().enumerate() {

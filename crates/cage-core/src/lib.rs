@@ -4,7 +4,7 @@
 //! conventions), [`error`], [`rng`] (named random streams), [`io`] (atomic file writes),
 //! [`geometry`] (shapes, meshes, `package://`), [`narrow`] (the narrow phase's fast paths: bounding
 //! capsules, hill-climbing hull support), [`model`] (URDF → kinematic trees, robots,
-//! FK, Jacobians), [`object`] (articulated objects), [`collision`] (the collision world and
+//! FK, Jacobians), [`object`] (articulated objects), [`path`] (the object path: waypoints), [`collision`] (the collision world and
 //! its queries), [`item`] (movable items: a cup the hand carries), [`ik`] (inverse kinematics), [`problem`] (robot + object + obstacles +
 //! task: what every algorithm takes), [`caging`] (the cage, robustness and contact
 //! tests), [`grasp`] (grasp sets: generation, files, the cache policy), [`planning`] (the
@@ -29,6 +29,7 @@ pub mod math;
 pub mod model;
 pub mod narrow;
 pub mod object;
+pub mod path;
 pub mod planning;
 pub mod problem;
 #[cfg(feature = "render")]

@@ -40,6 +40,7 @@ use crate::item::{Item, ItemState};
 use crate::math::{Pose, Real, pose_from_xyz_rpy};
 use crate::model::{KinData, RobotModel};
 use crate::object::ArticulatedObject;
+use crate::path::TaskPath;
 
 /// Where along the task the object itself runs into an obstacle.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -85,6 +86,9 @@ pub struct Problem {
     /// Object configuration at the start and the goal of the task.
     pub start: Vec<Real>,
     pub goal: Vec<Real>,
+    /// Waypoints the object passes between start and goal, in order (none: the paper's
+    /// straight path). See [`Problem::path`].
+    pub via: Vec<Vec<Real>>,
     /// Path step of the discrete planners (rad or m per step).
     pub step: Real,
     /// The IK solver's options (the planners derive their local solvers from them).
@@ -131,13 +135,24 @@ impl Problem {
     }
 
     /// The same problem with the object's task from `start` to `goal` (a stage of a
-    /// multi-stage task: open, then close).
+    /// multi-stage task: open, then close). When both lie on this problem's path and it
+    /// has waypoints, the new task follows the path between them (backwards for a close);
+    /// otherwise it is straight.
     pub fn with_task(&self, start: Vec<Real>, goal: Vec<Real>) -> Result<Problem> {
         self.object.check_rho(&start, "task.start")?;
         self.object.check_rho(&goal, "task.goal")?;
+        let via = if self.via.is_empty() {
+            vec![]
+        } else {
+            self.path()
+                .between(&start, &goal)
+                .map(|p| p.via().to_vec())
+                .unwrap_or_default()
+        };
         Ok(Problem {
             start,
             goal,
+            via,
             task_collision: Arc::new(OnceLock::new()),
             ..self.clone()
         })
@@ -216,12 +231,17 @@ impl Problem {
         self.object.task_frame(rho, data) * g
     }
 
-    /// The object path at the task's step, start to goal (both exact).
-    pub fn levels(&self) -> Vec<Vec<Real>> {
-        path_at_step(&self.start, &self.goal, self.step)
+    /// The object's path: start, the waypoints, goal.
+    pub fn path(&self) -> TaskPath {
+        TaskPath::through(&self.start, &self.via, &self.goal)
     }
 
-    /// The object against the obstacles along the straight task path, checked at every
+    /// The object path at the task's step, start to goal (every waypoint exact).
+    pub fn levels(&self) -> Vec<Vec<Real>> {
+        self.path().sampled(self.step)
+    }
+
+    /// The object against the obstacles along the task path, checked at every
     /// `resolution` (rad or m) of its joints: the first contact, if any. Computed once per
     /// problem at 0.01 (the planners' default edge resolution), whatever the base placement.
     pub fn task_collision(&self) -> Option<&TaskCollision> {
@@ -233,7 +253,8 @@ impl Problem {
     /// As [`Problem::task_collision`] at a given resolution (not cached).
     pub fn task_collision_at(&self, resolution: Real) -> Option<TaskCollision> {
         let mut cd = self.world.data();
-        path_at_step(&self.start, &self.goal, resolution.max(1e-4))
+        self.path()
+            .sampled(resolution.max(1e-4))
             .into_iter()
             .find_map(|rho| {
                 let c: Contact = self.world.object_report(&rho, &mut cd).into_iter().next()?;
@@ -366,29 +387,6 @@ impl Problem {
     }
 }
 
-/// Points from `start` to `goal` no more than `step` apart in any joint (both ends exact).
-pub(crate) fn path_at_step(start: &[Real], goal: &[Real], step: Real) -> Vec<Vec<Real>> {
-    let span = start
-        .iter()
-        .zip(goal)
-        .map(|(a, b)| (b - a).abs())
-        .fold(0.0, Real::max);
-    let n = ((span / step) - 1e-9).ceil().max(1.0) as usize;
-    (0..=n)
-        .map(|i| {
-            if i == n {
-                return goal.to_vec();
-            }
-            let t = i as Real / n as Real;
-            start
-                .iter()
-                .zip(goal)
-                .map(|(a, b)| a + t * (b - a))
-                .collect()
-        })
-        .collect()
-}
-
 /// Builds a [`Problem`] in code (see the module example).
 #[derive(Debug, Clone)]
 pub struct ProblemBuilder {
@@ -398,7 +396,8 @@ pub struct ProblemBuilder {
     home: Option<Vec<Real>>,
     object: Option<Arc<ArticulatedObject>>,
     obstacles: Vec<Obstacle>,
-    task: Option<(Vec<Real>, Vec<Real>, Real)>,
+    /// The waypoints (start first, goal last) and the step.
+    task: Option<(Vec<Vec<Real>>, Real, bool)>,
     collision: CollisionOptions,
     ik: IkOptions,
     items: Vec<Item>,
@@ -450,7 +449,15 @@ impl ProblemBuilder {
 
     /// Move the object from `start` to `goal`; `step` is the discrete planners' path step.
     pub fn task(mut self, start: Vec<Real>, goal: Vec<Real>, step: Real) -> Self {
-        self.task = Some((start, goal, step));
+        self.task = Some((vec![start, goal], step, false));
+        self
+    }
+
+    /// A task along a polyline of object configurations: `waypoints[0]` is the start,
+    /// the last the goal; the object passes through the others in order (a lever turned,
+    /// then the door opened holding it). `step` as in [`ProblemBuilder::task`].
+    pub fn waypoints(mut self, waypoints: Vec<Vec<Real>>, step: Real) -> Self {
+        self.task = Some((waypoints, step, true));
         self
     }
 
@@ -475,7 +482,7 @@ impl ProblemBuilder {
         };
         let robot = self.robot.clone().ok_or_else(|| missing("robot"))?;
         let object = self.object.clone().ok_or_else(|| missing("object"))?;
-        let (start, goal, step) = self.task.clone().ok_or_else(|| missing("task"))?;
+        let (points, step, as_waypoints) = self.task.clone().ok_or_else(|| missing("task"))?;
         let home = match self.home {
             Some(h) => {
                 robot.tree.check_q(&h, "robot.home")?;
@@ -499,8 +506,21 @@ impl ProblemBuilder {
                 message: "has a non-finite value".into(),
             });
         }
-        object.check_rho(&start, "task.start")?;
-        object.check_rho(&goal, "task.goal")?;
+        let (start, via, goal) = if !as_waypoints {
+            object.check_rho(&points[0], "task.start")?;
+            object.check_rho(&points[1], "task.goal")?;
+            (points[0].clone(), vec![], points[1].clone())
+        } else {
+            for (i, p) in points.iter().enumerate() {
+                object.check_rho(p, &format!("task.waypoints[{i}]"))?;
+            }
+            let path = TaskPath::new(points, "task.waypoints")?;
+            (
+                path.start().to_vec(),
+                path.via().to_vec(),
+                path.goal().to_vec(),
+            )
+        };
         check_range("<problem>", "task.step", step, 1e-6, 10.0)?;
         let mut names = std::collections::HashSet::new();
         for o in &self.obstacles {
@@ -543,6 +563,7 @@ impl ProblemBuilder {
             home,
             start,
             goal,
+            via,
             step,
             ik_options: self.ik,
             collision,

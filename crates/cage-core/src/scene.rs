@@ -282,15 +282,45 @@ impl StageSpec {
     }
 }
 
-/// `[task]`: move the object from `start` to `goal`.
+/// `[task]`: move the object from `start` to `goal`, or along `waypoints` (the first is
+/// the start, the last the goal: `[[0, 0], [0.8, 0], [0.8, 1.0]]` turns a lever, then
+/// opens the door holding it).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TaskSpec {
-    pub start: Vec<Real>,
-    pub goal: Vec<Real>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start: Option<Vec<Real>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub goal: Option<Vec<Real>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub waypoints: Option<Vec<Vec<Real>>>,
     /// Path step of the discrete planner (rad or m per step). Default 0.05.
     #[serde(default = "default_step")]
     pub step: Real,
+}
+
+impl TaskSpec {
+    /// The task's points: `[start, goal]`, or the waypoints. Errors name the file and the
+    /// field: neither or both forms given, or fewer than two waypoints.
+    pub fn points(&self, file: &str) -> Result<Vec<Vec<Real>>> {
+        let bad = |message: &str| Error::Scene {
+            file: file.into(),
+            message: format!("[task]: {message}"),
+        };
+        match (&self.start, &self.goal, &self.waypoints) {
+            (Some(s), Some(g), None) => Ok(vec![s.clone(), g.clone()]),
+            (None, None, Some(w)) if w.len() >= 2 => Ok(w.clone()),
+            (None, None, Some(w)) => Err(bad(&format!(
+                "`waypoints` has {} point(s); give at least two (the start and the goal)",
+                w.len()
+            ))),
+            (_, _, Some(_)) => Err(bad(
+                "give either `start` and `goal`, or `waypoints` (its first point is the start, its last the goal), not both",
+            )),
+            (None, _, None) => Err(bad("needs `start` (or `waypoints`)")),
+            (_, None, None) => Err(bad("needs `goal` (or `waypoints`)")),
+        }
+    }
 }
 
 fn default_step() -> Real {
@@ -533,11 +563,6 @@ impl Scene {
             .object(object)
             .obstacles(obstacles)
             .items(items)
-            .task(
-                spec.task.start.clone(),
-                spec.task.goal.clone(),
-                spec.task.step,
-            )
             .collision(CollisionOptions {
                 margin: spec.collision.margin,
                 allowed: spec
@@ -552,6 +577,14 @@ impl Scene {
         if let Some(h) = &spec.robot.home {
             builder = builder.home(h.clone());
         }
+        let mut points = spec.task.points(&file)?;
+        builder = if spec.task.waypoints.is_some() {
+            builder.waypoints(points, spec.task.step)
+        } else {
+            let goal = points.pop().expect("two points");
+            let start = points.pop().expect("two points");
+            builder.task(start, goal, spec.task.step)
+        };
         let problem = builder.build().map_err(|e| problem_error(e, &file))?;
         spec.limits
             .validate(problem.robot.dof())
@@ -763,6 +796,7 @@ impl Scene {
             task: TaskSummary {
                 start: self.start.clone(),
                 goal: self.goal.clone(),
+                via: self.via.clone(),
                 step: self.step,
                 object_environment_pairs_checked: self.world.object_environment_pairs(),
                 collision: self.task_collision().cloned(),
@@ -859,13 +893,21 @@ fn problem_error(e: Error, file: &str) -> Error {
                 lower,
                 upper,
             },
-        ) if f == "<problem>" => Error::OutOfRange {
+        ) if f == "<problem>" || element.starts_with("task.") => Error::OutOfRange {
             file: file.to_string(),
             element,
             value,
             lower,
             upper,
         },
+        (None, e @ (Error::Dimension { .. } | Error::Invalid { .. } | Error::NonFinite { .. }))
+            if e.to_string().starts_with("task.") =>
+        {
+            Error::Scene {
+                file: file.to_string(),
+                message: e.to_string(),
+            }
+        }
         (None, Error::Invalid { what, message }) if what == "obstacles" => Error::Scene {
             file: file.to_string(),
             message: format!("obstacles: {message}"),
@@ -1007,6 +1049,8 @@ pub struct ObjectSummary {
 pub struct TaskSummary {
     pub start: Vec<Real>,
     pub goal: Vec<Real>,
+    /// The waypoints between start and goal (none: a straight path).
+    pub via: Vec<Vec<Real>>,
     pub step: Real,
     /// (moving object link, obstacle) pairs checked along the task.
     pub object_environment_pairs_checked: usize,

@@ -12,8 +12,8 @@
 //! frame relative to that direction (so no convention of which tip axis approaches is
 //! assumed), at a few slides along the bar. Along each line the hand is stepped through the
 //! handle; every collision-free pose next to a colliding one (the hand backed off until it
-//! is free) is a candidate. A candidate is kept when it cages at the task's start, middle
-//! and goal and passes the robustness test, and is reachable collision-free at the start
+//! is free) is a candidate. A candidate is kept when it cages at the task's start, middle,
+//! waypoints and goal and passes the robustness test, and is reachable collision-free at the start
 //! from the nominal base. Kept candidates are ranked by the share of the task's levels (at
 //! most 64, evenly spaced) at which the grasp, held fixed on the handle, is reachable collision-free (a quick
 //! feasibility pass), then by how many of [`SeedOptions::robust_copies`] copies jittered
@@ -311,6 +311,31 @@ pub fn propose(
             }
         })
         .collect();
+    // Where the lines pass: the handle's centre slid along the bar, and, for a handle of
+    // several shapes, each shape's centre (a lever's return, a knob's neck: where fingers
+    // fit between the handle's parts).
+    let mut anchors: Vec<Point3<Real>> = slides.iter().map(|&s| c + bar * s).collect();
+    let link = &problem.object.tree.links[problem.object.handle];
+    if link.colliders.len() > 1 {
+        for col in &link.colliders {
+            let p = Point3::from(col.local.translation.vector);
+            if !anchors.iter().any(|a| (a - p).norm() < 0.005) {
+                anchors.push(p);
+            }
+        }
+    }
+    let e2 = bar.cross(&e1);
+    let across: Vec<Vector3<Real>> = [e1, e2]
+        .iter()
+        .flat_map(|e| {
+            let (lo, hi) = pts
+                .iter()
+                .map(|p| (p - c).dot(e))
+                .fold((Real::MAX, Real::MIN), |(a, b), t| (a.min(t), b.max(t)));
+            let q = 0.25 * (hi - lo);
+            [e * q, -e * q]
+        })
+        .collect();
     let cube = cube_rotations();
     let mut lines = Vec::new();
     for (di, d) in dirs.iter().enumerate() {
@@ -318,32 +343,38 @@ pub fn propose(
         let second = if di >= opts.around { e1 } else { bar };
         let f = Matrix3::from_columns(&[*d, second, d.cross(&second)]);
         for r in &cube {
-            for &s in &slides {
-                lines.push((*d, f * r, s));
+            for a in &anchors {
+                lines.push((*d, f * r, *a));
+                // Along the bar, also beside each anchor: a quarter of the handle's
+                // extent across the bar each way (a finger between a lever and the door).
+                if di >= opts.around {
+                    for off in &across {
+                        lines.push((*d, f * r, a + off));
+                    }
+                }
             }
         }
     }
     let steps = (opts.reach / opts.step).round() as i64;
     let world = &*problem.world;
     let start = problem.start.clone();
-    let mid: Vec<Real> = problem
-        .start
-        .iter()
-        .zip(&problem.goal)
-        .map(|(a, b)| 0.5 * (a + b))
-        .collect();
+    // Where a proposal must cage besides the start: the middle of the path (by arc length),
+    // every waypoint and the goal.
+    let path = problem.path();
+    let mut checkpoints = vec![path.at_fraction(0.5)];
+    checkpoints.extend(path.points()[1..].iter().cloned());
     let task_start = problem
         .object
         .task_frame(&start, &mut problem.object.data());
     // Stage 1 (per line, in parallel): back off to free, cage at the start.
     let found: Vec<(usize, usize, Vec<Pose>)> = lines
         .par_iter()
-        .map(|(d, rot, s)| {
+        .map(|(d, rot, anchor)| {
             let mut cd = world.data();
             let mut rng = Pcg64Mcg::seed_from_u64(opts.seed);
             let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(*rot));
             let at = |t: Real| {
-                let p = c + bar * *s + d * t;
+                let p = anchor + d * t;
                 Pose::from_parts(Translation3::from(p.coords), q)
             };
             let mut hit_prev: Option<bool> = None;
@@ -402,13 +433,13 @@ pub fn propose(
         }
     }
     let n_caged = distinct.len();
-    // Stage 2: cages at the middle and the goal, robust.
+    // Stage 2: cages at the middle, every waypoint and the goal; robust.
     let robust: Vec<Pose> = distinct
         .par_iter()
         .filter(|g| {
             let mut cd = world.data();
             let mut rng = Pcg64Mcg::seed_from_u64(opts.seed);
-            [&mid, &problem.goal]
+            checkpoints
                 .iter()
                 .all(|rho| cage_test(world, g, rho, &grasps.cage, &mut rng, &mut cd).caged)
                 && robust_test(

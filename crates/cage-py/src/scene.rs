@@ -126,12 +126,13 @@ impl PyScene {
     /// A scene made in memory, without a file: the robot (its base at `base`, 4x4, default
     /// identity; `home` default zeros clamped into the limits), the object, obstacles as
     /// dicts (`{"name": ..., "box": [sx, sy, sz], "pose": 4x4}`, or `sphere`, `cylinder`
-    /// [r, l], `mesh` path), the task from `start` to `goal` at `step`, and the seed grasp
+    /// [r, l], `mesh` path), the task from `start` to `goal` at `step` (through the object
+    /// configurations `via`, in order, when given: a lever turned before the door opens), and the seed grasp
     /// (4x4, the tip frame in the handle frame; `None`: proposed from the geometry, as
     /// `cage.seed`'s best, and `seed_proposed` is true). Settings are the defaults; the
     /// grasp set is generated in memory (there is no file to cache it beside).
     #[staticmethod]
-    #[pyo3(signature = (robot, object, start, goal, seed_grasp=None, step=0.05, obstacles=None, base=None, home=None, name="problem", margin=0.0))]
+    #[pyo3(signature = (robot, object, start, goal, seed_grasp=None, step=0.05, obstacles=None, base=None, home=None, name="problem", margin=0.0, via=None))]
     #[allow(clippy::too_many_arguments)]
     fn from_models(
         py: Python<'_>,
@@ -146,6 +147,7 @@ impl PyScene {
         home: Option<Vec<f64>>,
         name: &str,
         margin: f64,
+        via: Option<Vec<Vec<f64>>>,
     ) -> PyResult<Self> {
         let seed = seed_grasp
             .map(|g| pose_arg(py, &g, "seed_grasp"))
@@ -164,7 +166,6 @@ impl PyScene {
             .robot(robot.model.clone(), base)
             .object(object.object.clone())
             .obstacles(obstacles)
-            .task(start, goal, step)
             .ik(robot.ik_options.clone())
             .collision(cage_core::collision::CollisionOptions {
                 margin,
@@ -173,6 +174,15 @@ impl PyScene {
         if let Some(h) = home {
             b = b.home(h);
         }
+        b = match via {
+            Some(v) => {
+                let mut points = vec![start];
+                points.extend(v);
+                points.push(goal);
+                b.waypoints(points, step)
+            }
+            None => b.task(start, goal, step),
+        };
         let problem = py.detach(|| b.build()).py(py)?;
         let scene = match seed {
             Some(g) => Scene::from_problem(problem, g),
@@ -380,6 +390,15 @@ impl PyScene {
     #[getter]
     fn goal<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         Array1::from(self.scene.goal.clone()).into_pyarray(py)
+    }
+
+    /// The object's path, (n, k): the start, the waypoints, the goal (n = 2 for a
+    /// straight task).
+    #[getter]
+    fn waypoints<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let path = self.scene.path();
+        let p = path.points();
+        Array2::from_shape_fn((p.len(), p[0].len()), |(i, j)| p[i][j]).into_pyarray(py)
     }
 
     /// Nominal base pose (4x4).

@@ -19,7 +19,9 @@
 //!   within ε1 of the current hand; IK near q; ‖Δq‖ < ε2.
 //!
 //! A child in the same object configuration closer than `duplicate_radius` to a kept node is
-//! rejected. Unlike the reference, every edge of the returned path is collision-checked —
+//! rejected. On a task with waypoints the object moves along the path only: the moves are
+//! {−2r, −r, +r, +2r} of arc length, each stopped at the next waypoint (so every edge lies
+//! on one segment), and h is the arc length left to the start. Unlike the reference, every edge of the returned path is collision-checked —
 //! lazily, when its node leaves the open list, so children that are never expanded cost no
 //! edge checks — and object values never leave their limits. The object path may be
 //! non-monotone.
@@ -36,10 +38,13 @@ use super::{Plan, PlanRequest, PlanStatus, Step, Termination};
 use crate::error::Result;
 use crate::grasp::GraspSet;
 use crate::math::{Pose, Real};
+use crate::path::TaskPath;
 use crate::problem::Problem;
 
 struct Node {
     rho: Vec<Real>,
+    /// Arc length along a task path with waypoints (unused on a straight task).
+    s: Real,
     q: Vec<Real>,
     grasp: usize,
     parent: Option<usize>,
@@ -68,6 +73,7 @@ impl PartialOrd for Open {
 /// One move's grasp pool within one SampleNN call.
 struct Pool {
     rho: Vec<Real>,
+    s: Real,
     grasps: Vec<u32>,
     built: bool,
 }
@@ -78,6 +84,9 @@ struct Astar<'a> {
     /// where it ends (the task's start, any grasp).
     source: Vec<Real>,
     target: Vec<Real>,
+    /// A task path with waypoints: the object moves along it only (arc length s, from
+    /// the goal at its length back to the start at 0).
+    path: Option<TaskPath>,
     rng: Pcg64Mcg,
     nodes: Vec<Node>,
     /// Nodes by object configuration (lattice key), for duplicate rejection.
@@ -113,6 +122,7 @@ pub(crate) fn plan_randomized(
         s,
         source: problem.goal.clone(),
         target: problem.start.clone(),
+        path: (!problem.via.is_empty()).then(|| problem.path()),
         rng: Pcg64Mcg::seed_from_u64(req.seed ^ 0x5eed_a57a),
         nodes: Vec::new(),
         by_rho: HashMap::new(),
@@ -150,8 +160,11 @@ pub(crate) fn plan_randomized(
 }
 
 impl Astar<'_> {
-    fn h(&self, rho: &[Real]) -> Real {
-        dist(rho, &self.target)
+    fn h(&self, rho: &[Real], s: Real) -> Real {
+        match &self.path {
+            Some(_) => s,
+            None => dist(rho, &self.target),
+        }
     }
 
     fn at_target(&self, rho: &[Real]) -> bool {
@@ -175,7 +188,7 @@ impl Astar<'_> {
 
     fn add(&mut self, node: Node, open: &mut BinaryHeap<Open>) {
         let id = self.nodes.len();
-        let f = node.cost + self.s.opts.randomized.heuristic_weight * self.h(&node.rho);
+        let f = node.cost + self.s.opts.randomized.heuristic_weight * self.h(&node.rho, node.s);
         self.by_rho
             .entry(self.rho_key(&node.rho))
             .or_default()
@@ -198,6 +211,7 @@ impl Astar<'_> {
     fn run(&mut self) -> (PlanStatus, Option<usize>) {
         let mut open = BinaryHeap::new();
         let source = self.source.clone();
+        let source_s = self.path.as_ref().map_or(0.0, |p| p.length());
         let dof = self.s.dof;
         if let Some(st) = self.lattice_pass() {
             return (st, None);
@@ -230,6 +244,7 @@ impl Astar<'_> {
                 self.add(
                     Node {
                         rho: source.clone(),
+                        s: source_s,
                         q: sols.get(m).to_vec(),
                         grasp: g,
                         parent: None,
@@ -253,6 +268,7 @@ impl Astar<'_> {
         }
         let mut child_q = vec![0.0; dof];
         let mut child_rho = vec![0.0; source.len()];
+        let mut child_s = 0.0;
         while let Some(Open { id, .. }) = open.pop() {
             if !self.nodes[id].edge_checked {
                 let p = self.nodes[id].parent.expect("children have parents");
@@ -263,7 +279,7 @@ impl Astar<'_> {
                 }
                 self.nodes[id].edge_checked = true;
             }
-            let h = self.h(&self.nodes[id].rho);
+            let h = self.h(&self.nodes[id].rho, self.nodes[id].s);
             if h < self.best_h {
                 self.best_h = h;
                 self.best_rho = self.nodes[id].rho.clone();
@@ -281,7 +297,8 @@ impl Astar<'_> {
             self.s.stats.expansions += 1;
             'children: for _ in 0..self.s.opts.randomized.children {
                 for _ in 0..self.s.opts.randomized.child_tries {
-                    let Some(g) = self.sample_nn(id, &mut child_rho, &mut child_q) else {
+                    let Some(g) = self.sample_nn(id, &mut child_rho, &mut child_s, &mut child_q)
+                    else {
                         break 'children;
                     };
                     if self.duplicate(&child_rho, &child_q) {
@@ -292,6 +309,7 @@ impl Astar<'_> {
                     self.add(
                         Node {
                             rho: child_rho.clone(),
+                            s: child_s,
                             q: child_q.clone(),
                             grasp: g,
                             parent: Some(id),
@@ -321,7 +339,7 @@ impl Astar<'_> {
     /// grasp has a collision-free IK solution make the task impossible, found here at once
     /// by the planners' shared reachability pass.
     fn lattice_pass(&mut self) -> Option<PlanStatus> {
-        if self.source.len() != 1 {
+        if self.source.len() != 1 || self.path.is_some() {
             return None;
         }
         let (s, t, r) = (
@@ -392,12 +410,18 @@ impl Astar<'_> {
 
     /// SampleNN: a successor of node `id` (writes rho and q, returns the grasp), or `None`
     /// when every move's grasps are exhausted.
-    fn sample_nn(&mut self, id: usize, rho_out: &mut [Real], q_out: &mut [Real]) -> Option<usize> {
+    fn sample_nn(
+        &mut self,
+        id: usize,
+        rho_out: &mut [Real],
+        s_out: &mut Real,
+        q_out: &mut [Real],
+    ) -> Option<usize> {
         let k = self.s.problem.object.dof();
         let r = self.s.opts.randomized.move_radius;
-        let (rho, q, grasp) = {
+        let (rho, s_now, q, grasp) = {
             let n = &self.nodes[id];
-            (n.rho.clone(), n.q.clone(), n.grasp)
+            (n.rho.clone(), n.s, n.q.clone(), n.grasp)
         };
         let task = self.s.task(&rho);
         let hand = task * self.s.grasps.grasps[grasp];
@@ -411,43 +435,72 @@ impl Astar<'_> {
             .iter()
             .map(|j| (j.lower, j.upper))
             .collect();
-        // The distinct moves: the goal when within 2r, then the lattice {−2r, −r, r, 2r}^k.
+        // The distinct moves: the goal when within 2r, then the lattice {−2r, −r, r, 2r}^k
+        // (along the path, stopping at waypoints, on a task with waypoints).
         self.pools.clear();
-        let near_goal = rho
-            .iter()
-            .zip(&goal)
-            .all(|(a, b)| (a - b).abs() <= 2.0 * r + 1e-12);
-        if near_goal {
-            self.pools.push(Pool {
-                rho: goal.clone(),
-                grasps: vec![],
-                built: false,
-            });
-        }
         let steps = [-2.0 * r, -r, r, 2.0 * r];
-        let total = 4usize.pow(k as u32);
-        let first_lattice = self.pools.len();
-        for code in 0..total {
-            let mut c = code;
-            let mut v = rho.clone();
-            for (d, x) in v.iter_mut().enumerate() {
-                *x = (*x + steps[c % 4]).clamp(limits[d].0, limits[d].1);
-                c /= 4;
+        let near_goal;
+        if let Some(path) = &self.path {
+            near_goal = s_now <= 2.0 * r + 1e-12 && path.advance(s_now, -s_now) == 0.0;
+            if near_goal {
+                self.pools.push(Pool {
+                    rho: goal.clone(),
+                    s: 0.0,
+                    grasps: vec![],
+                    built: false,
+                });
             }
-            if v == rho || self.pools.iter().any(|p| p.rho == v) {
-                continue;
+            for d in steps {
+                let to = path.advance(s_now, d);
+                if to == s_now || self.pools.iter().any(|p| p.s == to) {
+                    continue;
+                }
+                self.pools.push(Pool {
+                    rho: path.at(to),
+                    s: to,
+                    grasps: vec![],
+                    built: false,
+                });
             }
-            self.pools.push(Pool {
-                rho: v,
-                grasps: vec![],
-                built: false,
-            });
+        } else {
+            near_goal = rho
+                .iter()
+                .zip(&goal)
+                .all(|(a, b)| (a - b).abs() <= 2.0 * r + 1e-12);
+            if near_goal {
+                self.pools.push(Pool {
+                    rho: goal.clone(),
+                    s: 0.0,
+                    grasps: vec![],
+                    built: false,
+                });
+            }
+            let total = 4usize.pow(k as u32);
+            for code in 0..total {
+                let mut c = code;
+                let mut v = rho.clone();
+                for (d, x) in v.iter_mut().enumerate() {
+                    *x = (*x + steps[c % 4]).clamp(limits[d].0, limits[d].1);
+                    c /= 4;
+                }
+                if v == rho || self.pools.iter().any(|p| p.rho == v) {
+                    continue;
+                }
+                self.pools.push(Pool {
+                    rho: v,
+                    s: 0.0,
+                    grasps: vec![],
+                    built: false,
+                });
+            }
         }
+        let first_lattice = usize::from(near_goal);
         // A redundant arm may also stay: the object still, the arm moving along its
         // self-motion (so that the elbow can get out of the way of a door swinging into it).
         let stay = self.s.explicit_self_motion().then(|| {
             self.pools.push(Pool {
                 rho: rho.clone(),
+                s: s_now,
                 grasps: vec![],
                 built: false,
             });
@@ -476,7 +529,11 @@ impl Astar<'_> {
                 let mut best = live[self.rng.random_range(0..live.len())];
                 for _ in 1..self.s.opts.randomized.moves {
                     let c = live[self.rng.random_range(0..live.len())];
-                    if dist(&self.pools[c].rho, &goal) < dist(&self.pools[best].rho, &goal) {
+                    let to_goal = |p: &Pool| match &self.path {
+                        Some(_) => p.s,
+                        None => dist(&p.rho, &goal),
+                    };
+                    if to_goal(&self.pools[c]) < to_goal(&self.pools[best]) {
                         best = c;
                     }
                 }
@@ -503,6 +560,7 @@ impl Astar<'_> {
             };
             if ok && dist(q_out, &q) < self.s.opts.bounds.epsilon2 {
                 rho_out.copy_from_slice(rho_new);
+                *s_out = self.pools[m].s;
                 return Some(g);
             }
         }

@@ -6,7 +6,8 @@
 //! tolerance) and the last grasp is a contact grasp; successive hand poses are within ε1 in
 //! the grasp metric and successive arm configurations within ε2; joints are within their
 //! limits; no step and no interpolated edge (arm and object moved together) collides, and
-//! the object itself touches no obstacle at any step or along any edge.
+//! the object itself touches no obstacle at any step or along any edge; on a task with
+//! waypoints, the object stays on the polyline at every step and along every edge.
 
 use std::fmt;
 
@@ -33,6 +34,8 @@ pub struct ValidationOptions {
     pub rotation_weight: Real,
     /// [0.01] Largest joint (or object) change between collision checks along an edge.
     pub edge_resolution: Real,
+    /// [1e-7] How far the object may be from a task's waypoint polyline (rad or m).
+    pub path_tolerance: Real,
 }
 
 impl Default for ValidationOptions {
@@ -44,6 +47,7 @@ impl Default for ValidationOptions {
             epsilon2: 0.4,
             rotation_weight: 0.4,
             edge_resolution: 0.01,
+            path_tolerance: 1e-7,
         }
     }
 }
@@ -71,6 +75,8 @@ pub enum FailureKind {
     EdgeCollision,
     /// The object itself touches an obstacle (at a step or along an edge).
     ObjectCollision,
+    /// The object leaves the task's waypoint polyline (at a step or along an edge).
+    OffPath,
 }
 
 /// One failed check.
@@ -166,6 +172,31 @@ pub fn validate(
                 steps[last].rho, problem.goal
             ),
         );
+    }
+    // The waypoint polyline, when the task has one: every configuration the object passes
+    // must lie on it.
+    let polyline: Vec<&[Real]> = std::iter::once(problem.start.as_slice())
+        .chain(problem.via.iter().map(|v| v.as_slice()))
+        .chain(std::iter::once(problem.goal.as_slice()))
+        .collect();
+    let off_path = |rho: &[Real]| -> Option<Real> {
+        if problem.via.is_empty() {
+            return None;
+        }
+        let d = polyline
+            .windows(2)
+            .map(|w| distance_to_segment(w[0], w[1], rho))
+            .fold(Real::INFINITY, Real::min);
+        (d > opts.path_tolerance).then_some(d)
+    };
+    for (i, s) in steps.iter().enumerate() {
+        if let Some(d) = off_path(&s.rho) {
+            fail(
+                i,
+                FailureKind::OffPath,
+                format!("rho {:?} is {d:.2e} from the task's waypoint path", s.rho),
+            );
+        }
     }
     let mut kin = problem.robot.data();
     let mut obj = problem.object.data();
@@ -282,6 +313,24 @@ pub fn validate(
         let mut q = vec![0.0; dof];
         let mut rho = vec![0.0; k];
         let mut object_hit = false;
+        // The edge's midpoint too: a short edge that cuts a corner has no interior samples.
+        let mid: Vec<Real> = a
+            .rho
+            .iter()
+            .zip(&b.rho)
+            .map(|(x, y)| 0.5 * (x + y))
+            .collect();
+        let mut left_path = off_path(&mid).is_some_and(|d| {
+            fail(
+                i,
+                FailureKind::OffPath,
+                format!(
+                    "the edge from step {} to {i} leaves the task's waypoint path (its midpoint is {d:.2e} off)",
+                    i - 1
+                ),
+            );
+            true
+        });
         for m in 1..n {
             let t = m as Real / n as Real;
             for (v, (x, y)) in q.iter_mut().zip(a.q.iter().zip(&b.q)) {
@@ -289,6 +338,18 @@ pub fn validate(
             }
             for (v, (x, y)) in rho.iter_mut().zip(a.rho.iter().zip(&b.rho)) {
                 *v = x + t * (y - x);
+            }
+            if !left_path && let Some(d) = off_path(&rho) {
+                left_path = true;
+                fail(
+                    i,
+                    FailureKind::OffPath,
+                    format!(
+                        "between steps {} and {i}, at {:.0}% of the edge, the object is {d:.2e} from the task's waypoint path",
+                        i - 1,
+                        100.0 * t
+                    ),
+                );
             }
             if !object_hit && problem.world.object_in_collision(&rho, &mut cd) {
                 object_hit = true;
@@ -317,4 +378,26 @@ pub fn validate(
         }
     }
     Report { failures: out }
+}
+
+/// Euclidean distance from `p` to the segment a–b in joint space.
+fn distance_to_segment(a: &[Real], b: &[Real], p: &[Real]) -> Real {
+    let ab: Real = a.iter().zip(b).map(|(x, y)| (y - x) * (y - x)).sum();
+    let t = if ab > 0.0 {
+        let along: Real = a
+            .iter()
+            .zip(b)
+            .zip(p)
+            .map(|((x, y), v)| (y - x) * (v - x))
+            .sum();
+        (along / ab).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    a.iter()
+        .zip(b)
+        .zip(p)
+        .map(|((x, y), v)| (x + t * (y - x) - v).powi(2))
+        .sum::<Real>()
+        .sqrt()
 }
