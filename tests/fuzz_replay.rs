@@ -46,7 +46,7 @@ fn the_seed_inputs_are_real_files_that_load() {
     };
     let dir = cage::fuzzing::scenes_dir();
     let scenes = seeds("scene", &["toml"]);
-    assert_eq!(scenes.len(), 6);
+    assert_eq!(scenes.len(), 7);
     for f in scenes {
         let text = std::fs::read_to_string(&f).unwrap();
         let s = cage::scene::Scene::from_toml(
