@@ -260,7 +260,9 @@ fn edge_free(
         .max(1.0) as usize;
     // The cage test leaves the object displaced: put it back first.
     world.place_object(rho, data);
-    for i in 1..=n {
+    // The new end first: it is where an extension into the handle collides (the same
+    // verdict as in order, found with fewer checks).
+    for i in std::iter::once(n).chain(1..n) {
         let s = i as Real / n as Real;
         let mut v = [0.0; 7];
         for k in 0..7 {
