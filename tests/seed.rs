@@ -138,3 +138,89 @@ fn a_handle_without_collision_geometry_is_named() {
     assert!(e.contains("seed step"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_preshape_range_is_searched_and_each_proposal_cages_at_its_own_preshape() {
+    let s = Scene::load(scene_path("panda-lever-door"), &SceneOptions::default()).unwrap();
+    let (lo, hi) = s.preshape_range["panda_finger_joint1"];
+    assert!(lo < hi);
+    // Seven openings across the range: 24 mm up to 60 mm between the fingers.
+    let opts = SeedOptions {
+        top: 20,
+        preshapes: 7,
+        ..SeedOptions::default()
+    };
+    let p = s.propose_seeds(&opts).unwrap();
+    let alone = propose(&s, &s.grasps, &opts).unwrap();
+    // More preshapes, more hand poses tried; candidates ranked across them.
+    assert!(p.tried > alone.tried, "{} vs {}", p.tried, alone.tried);
+    let openings: std::collections::BTreeSet<String> = p
+        .candidates
+        .iter()
+        .map(|c| format!("{:.4}", c.preshape["panda_finger_joint1"]))
+        .collect();
+    assert!(openings.len() >= 2, "{openings:?}");
+    for w in p.candidates.windows(2) {
+        assert_ne!(
+            cage::seed::rank(&w[0], &w[1]),
+            std::cmp::Ordering::Greater,
+            "ranked"
+        );
+    }
+    for c in p.candidates.iter().take(4) {
+        let v = c.preshape["panda_finger_joint1"];
+        assert!((lo..=hi).contains(&v), "{v}");
+        // The scene at that opening: the fingers really are that far apart, and the
+        // grasp cages there with the robustness the ranking gave it.
+        let at = s.with_preshape(&c.preshape).unwrap();
+        let f = at
+            .robot
+            .tree
+            .frozen
+            .iter()
+            .find(|(n, _)| n == "panda_finger_joint1")
+            .unwrap();
+        assert_eq!(f.1, v);
+        let mut cd = at.world.data();
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(3);
+        for rho in s.path().points() {
+            let verdict = cage_test(&at.world, &c.grasp, rho, &at.grasps.cage, &mut rng, &mut cd);
+            assert!(verdict.caged, "at {v}: {rho:?}: {verdict:?}");
+        }
+        assert_eq!(
+            robustness(&at, &c.grasp, &at.grasps, opts.robust_copies, opts.seed),
+            c.robust
+        );
+    }
+    // The best across openings is no worse than the best at the scene's own opening.
+    assert_ne!(
+        cage::seed::rank(&p.candidates[0], &alone.candidates[0]),
+        std::cmp::Ordering::Greater
+    );
+}
+
+#[test]
+fn a_bad_preshape_range_is_named() {
+    let text = std::fs::read_to_string(scene_path("panda-lever-door")).unwrap();
+    let dir = scene_path("panda-lever-door")
+        .parent()
+        .unwrap()
+        .to_path_buf();
+    for (range, want) in [
+        ("{ panda_joint1 = [0.0, 0.1] }", "is not a hand joint"),
+        ("{ panda_finger_joint1 = [0.03, 0.01] }", "is not a range"),
+    ] {
+        let bad = text.replace(
+            "preshape_range = { panda_finger_joint1 = [0.012, 0.03] }",
+            &format!("preshape_range = {range}"),
+        );
+        assert_ne!(bad, text);
+        let e = Scene::from_toml(&bad, dir.join("bad.toml"), &SceneOptions::default())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("bad.toml") && e.contains("[robot] preshape_range") && e.contains(want),
+            "{e}"
+        );
+    }
+}

@@ -86,3 +86,26 @@ def test_from_models_without_a_seed_grasp_proposes_one():
     given = cage.Scene.from_models(robot, drawer, start=[0.0], goal=[0.3], step=0.02, home=home,
                                    seed_grasp=s.seed_grasp)
     assert not given.seed_proposed
+
+
+def test_a_preshape_range_is_searched_and_written(tmp_path):
+    s = cage.Scene.load(scene_path("panda-lever-door"))
+    p = cage.seed(s, top=20, preshapes=7)
+    openings = {round(c["preshape"]["panda_finger_joint1"], 6) for c in p["candidates"]}
+    assert len(openings) >= 2 and all(0.012 <= v <= 0.03 for v in openings), openings
+    assert cage.seed(cage.Scene.load(scene_path("panda-drawer")), top=1)["candidates"][0]["preshape"] == {}
+    # The CLI writes the best opening into [robot] preshape beside the seed, and the
+    # written scene plans.
+    text = scene_path("panda-lever-door").read_text()
+    text = text.replace('"../', f'"{REPO}/assets/')
+    text = text.replace("preshape = { panda_finger_joint1 = 0.018 }", "preshape = { panda_finger_joint1 = 0.013 }")
+    scene = tmp_path / "lever.toml"
+    scene.write_text(text)
+    cli = os.environ.get("CAGE_BIN", str(REPO / "target" / "release" / "cage"))
+    r = subprocess.run([cli, "seed", str(scene), "--write"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert "preshape" in r.stderr
+    new = cage.Scene.load(scene)
+    assert "panda_finger_joint1 = 0.018" in scene.read_text()
+    assert new.cage_test(new.seed_grasp)["caged"]
+    assert cage.plan(new, cage.GraspSet.generate(new, seed=0), planner="discrete").solved

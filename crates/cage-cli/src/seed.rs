@@ -9,11 +9,12 @@ use anyhow::{Context, Result};
 use clap::Args;
 
 use crate::{Format, Global, load};
-use cage_core::math::{Pose, quat_wxyz};
-use cage_core::seed::{SeedOptions, propose};
+use cage_core::math::quat_wxyz;
+use cage_core::seed::{SeedCandidate, SeedOptions};
 
 /// Propose seed grasps around the scene's handle: backed off to collision-free, caging at
-/// the task's start, middle and goal, robust, reachable at the start; best first.
+/// the task's start, middle, waypoints and goal, robust, reachable at the start; best
+/// first. With `[robot] preshape_range`, also at a few preshapes across it.
 #[derive(Args)]
 pub struct SeedArgs {
     /// Scene file (TOML).
@@ -24,24 +25,38 @@ pub struct SeedArgs {
     /// Seed of the robustness draws.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Write the best proposal into the scene file's [seed_grasp] (the rest of the file,
+    /// Write the best proposal into the scene file's [seed_grasp], and its preshape into
+    /// [robot] preshape when the scene has a preshape_range (the rest of the file,
     /// comments included, is kept; the grasp set cached beside it is then regenerated).
     #[arg(long)]
     write: bool,
+    /// Preshapes tried across [robot] preshape_range, besides the scene's own.
+    #[arg(long, default_value_t = 4)]
+    preshapes: usize,
 }
 
-fn toml_of(g: &Pose) -> String {
-    let t = g.translation.vector;
-    let q = quat_wxyz(g);
-    format!(
+fn toml_of(c: &SeedCandidate) -> String {
+    let t = c.grasp.translation.vector;
+    let q = quat_wxyz(&c.grasp);
+    let mut s = format!(
         "[seed_grasp]\nxyz = [{}, {}, {}]\nquat_wxyz = [{}, {}, {}, {}]\n",
         t.x, t.y, t.z, q[0], q[1], q[2], q[3]
-    )
+    );
+    if !c.preshape.is_empty() {
+        let v: Vec<String> = c
+            .preshape
+            .iter()
+            .map(|(k, v)| format!("{k} = {v}"))
+            .collect();
+        s += &format!("\n# and in [robot]:\npreshape = {{ {} }}\n", v.join(", "));
+    }
+    s
 }
 
 /// Replaces `[seed_grasp]` in the scene file's text by `g` (xyz and quat_wxyz), keeping
 /// every other line, and any comment above the table.
-fn write_seed(path: &Path, g: &Pose) -> Result<()> {
+fn write_seed(path: &Path, c: &SeedCandidate) -> Result<()> {
+    let g = &c.grasp;
     let text = std::fs::read_to_string(path).with_context(|| format!("{}", path.display()))?;
     let mut doc: toml_edit::DocumentMut = text
         .parse()
@@ -63,6 +78,20 @@ fn write_seed(path: &Path, g: &Pose) -> Result<()> {
         "quat_wxyz",
         toml_edit::value(toml_edit::Array::from_iter(q)),
     );
+    if !c.preshape.is_empty() {
+        let Some(robot) = doc.get_mut("robot").and_then(|r| r.as_table_like_mut()) else {
+            anyhow::bail!("{}: no [robot] table", path.display());
+        };
+        let pre = robot
+            .entry("preshape")
+            .or_insert(toml_edit::value(toml_edit::InlineTable::new()));
+        let Some(pre) = pre.as_table_like_mut() else {
+            anyhow::bail!("{}: [robot] preshape is not a table", path.display());
+        };
+        for (k, v) in &c.preshape {
+            pre.insert(k, toml_edit::value(*v));
+        }
+    }
     cage_core::io::write_atomic(path, doc.to_string().as_bytes())?;
     Ok(())
 }
@@ -72,10 +101,11 @@ pub fn run(a: &SeedArgs, g: &Global, out: &mut impl Write) -> Result<ExitCode> {
     let opts = SeedOptions {
         top: a.top,
         seed: a.seed,
+        preshapes: a.preshapes,
         ..SeedOptions::default()
     };
     let t0 = std::time::Instant::now();
-    let p = propose(&s, &s.grasps, &opts)?;
+    let p = s.propose_seeds(&opts)?;
     let secs = t0.elapsed().as_secs_f64();
     if g.format == Format::Json {
         let v = serde_json::json!({ "scene": s.name, "seconds": secs, "proposal": p });
@@ -89,9 +119,14 @@ pub fn run(a: &SeedArgs, g: &Global, out: &mut impl Write) -> Result<ExitCode> {
         for (i, c) in p.candidates.iter().enumerate() {
             let t = c.grasp.translation.vector;
             let q = quat_wxyz(&c.grasp);
+            let pre: Vec<String> = c
+                .preshape
+                .iter()
+                .map(|(k, v)| format!("  {k} {v:.4}"))
+                .collect();
             writeln!(
                 out,
-                "{:>2}. task coverage {:>5.1}%  robust {}/{}  xyz [{:.4}, {:.4}, {:.4}]  quat_wxyz [{:.4}, {:.4}, {:.4}, {:.4}]",
+                "{:>2}. task coverage {:>5.1}%  robust {}/{}  xyz [{:.4}, {:.4}, {:.4}]  quat_wxyz [{:.4}, {:.4}, {:.4}, {:.4}]{}",
                 i + 1,
                 100.0 * c.coverage,
                 c.robust,
@@ -102,7 +137,8 @@ pub fn run(a: &SeedArgs, g: &Global, out: &mut impl Write) -> Result<ExitCode> {
                 q[0],
                 q[1],
                 q[2],
-                q[3]
+                q[3],
+                pre.concat()
             )?;
         }
     }
@@ -114,11 +150,18 @@ pub fn run(a: &SeedArgs, g: &Global, out: &mut impl Write) -> Result<ExitCode> {
         return Ok(ExitCode::from(1));
     };
     if a.write {
-        write_seed(&a.scene, &best.grasp)?;
+        // The file loaded (a bundled scene's name resolves to its file).
+        let path = s.path.clone().unwrap_or_else(|| a.scene.clone());
+        write_seed(&path, best)?;
         if !g.quiet {
+            let pre = if best.preshape.is_empty() {
+                String::new()
+            } else {
+                " and its preshape into [robot] preshape".into()
+            };
             eprintln!(
-                "wrote the best proposal into {}'s [seed_grasp]",
-                a.scene.display()
+                "wrote the best proposal into {}'s [seed_grasp]{pre}",
+                path.display()
             );
         }
     } else if g.format != Format::Json {
@@ -126,7 +169,7 @@ pub fn run(a: &SeedArgs, g: &Global, out: &mut impl Write) -> Result<ExitCode> {
             out,
             "\nThe best, for the scene's [seed_grasp] (or run with --write):\n"
         )?;
-        write!(out, "{}", toml_of(&best.grasp))?;
+        write!(out, "{}", toml_of(best))?;
     }
     Ok(ExitCode::SUCCESS)
 }

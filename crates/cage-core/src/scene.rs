@@ -88,6 +88,10 @@ pub struct RobotSpec {
     /// Hand joint values by name (the fingers stay at this shape while planning).
     #[serde(default)]
     pub preshape: HashMap<String, Real>,
+    /// `[lower, upper]` of hand joints that `cage seed` may choose (it tries a few
+    /// preshapes evenly across them, and `--write` keeps the best in `preshape`).
+    #[serde(default, skip_serializing_if = "HashMap::is_empty")]
+    pub preshape_range: HashMap<String, [Real; 2]>,
     /// Nominal pose of the base link in the world.
     #[serde(default)]
     pub base_pose: PoseSpec,
@@ -448,6 +452,10 @@ pub struct Scene {
     pub limits: TrajectorySettings,
     /// `[sim]`: physics execution.
     pub sim: crate::sim::SimSettings,
+    /// `[robot] preshape_range`: hand joints `cage seed` may set, by name (sorted).
+    pub preshape_range: std::collections::BTreeMap<String, (Real, Real)>,
+    /// The options the scene was loaded with (to load it again at another preshape).
+    pub options: SceneOptions,
 }
 
 impl std::ops::Deref for Scene {
@@ -505,6 +513,26 @@ impl Scene {
                 load: load(spec.robot.preshape.clone()),
             },
         )?;
+        let mut preshape_range = std::collections::BTreeMap::new();
+        for (joint, [lo, hi]) in &spec.robot.preshape_range {
+            let bad = |message: String| Error::Scene {
+                file: file.clone(),
+                message: format!("[robot] preshape_range.{joint}: {message}"),
+            };
+            if !robot.tree.frozen.iter().any(|(n, _)| n == joint) {
+                return Err(bad(format!(
+                    "is not a hand joint of `{}` (frozen joints: {:?})",
+                    robot.tree.name,
+                    robot.tree.frozen.iter().map(|f| &f.0).collect::<Vec<_>>()
+                )));
+            }
+            if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+                return Err(bad(format!(
+                    "[{lo}, {hi}] is not a range (finite, lower <= upper)"
+                )));
+            }
+            preshape_range.insert(joint.clone(), (*lo, *hi));
+        }
         let base_pose = spec.robot.base_pose.to_pose(&file, "robot.base_pose")?;
         let object_pose = spec.object.pose.to_pose(&file, "object.pose")?;
         let object = ArticulatedObject::from_urdf_file(
@@ -622,6 +650,8 @@ impl Scene {
             planner: spec.planner,
             placement: spec.placement,
             problem,
+            preshape_range,
+            options: opts.clone(),
         })
     }
 
@@ -640,7 +670,97 @@ impl Scene {
             stages: Vec::new(),
             limits: TrajectorySettings::default(),
             sim: crate::sim::SimSettings::default(),
+            preshape_range: Default::default(),
+            options: SceneOptions::default(),
         }
+    }
+
+    /// The scene loaded again from its file with the hand joints in `values` set (the rest
+    /// of the preshape as the file has it); its seed is this scene's. For `cage seed`
+    /// across `[robot] preshape_range`.
+    pub fn with_preshape(
+        &self,
+        values: &std::collections::BTreeMap<String, Real>,
+    ) -> Result<Scene> {
+        let path = self.path.as_ref().ok_or_else(|| Error::Invalid {
+            what: "preshape".into(),
+            message: "a scene made in code cannot be loaded at another preshape".into(),
+        })?;
+        let file = path.display().to_string();
+        let text = crate::io::read_text(path, crate::io::MAX_MODEL_FILE_BYTES)?;
+        let mut spec = parse_scene(&text, &file)?;
+        for (k, v) in values {
+            spec.robot.preshape.insert(k.clone(), *v);
+        }
+        // The seed is not what is asked for here: keep this one rather than propose again.
+        spec.seed_grasp = Some(SeedGraspSpec {
+            pose: PoseSpec::from_pose(&self.seed_grasp),
+        });
+        let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        let mut s = Self::from_spec(spec, self.name.clone(), path.clone(), &dir, &self.options)?;
+        s.seed_proposed = self.seed_proposed;
+        Ok(s)
+    }
+
+    /// Seed proposals ([`crate::seed::propose`]) at the scene's preshape and, with a
+    /// `[robot] preshape_range`, at `opts.preshapes` more preshapes evenly across it (its
+    /// ends included), ranked together; each candidate names its preshape. The stage
+    /// counts add up over the preshapes.
+    pub fn propose_seeds(
+        &self,
+        opts: &crate::seed::SeedOptions,
+    ) -> Result<crate::seed::SeedProposal> {
+        let own: std::collections::BTreeMap<String, Real> = self
+            .preshape_range
+            .keys()
+            .map(|k| {
+                let v = self
+                    .robot
+                    .tree
+                    .frozen
+                    .iter()
+                    .find(|(n, _)| n == k)
+                    .map_or(0.0, |f| f.1);
+                (k.clone(), v)
+            })
+            .collect();
+        let mut out = crate::seed::propose(self, &self.grasps, opts)?;
+        out.candidates
+            .iter_mut()
+            .for_each(|c| c.preshape = own.clone());
+        if self.preshape_range.is_empty() {
+            return Ok(out);
+        }
+        let n = opts.preshapes;
+        for i in 0..n {
+            let f = if n == 1 {
+                0.5
+            } else {
+                i as Real / (n - 1) as Real
+            };
+            let values: std::collections::BTreeMap<String, Real> = self
+                .preshape_range
+                .iter()
+                .map(|(k, (lo, hi))| (k.clone(), lo + f * (hi - lo)))
+                .collect();
+            if values == own {
+                continue;
+            }
+            let variant = self.with_preshape(&values)?;
+            let mut p = crate::seed::propose(&variant, &variant.grasps, opts)?;
+            p.candidates
+                .iter_mut()
+                .for_each(|c| c.preshape = values.clone());
+            out.tried += p.tried;
+            out.backed_off += p.backed_off;
+            out.caged += p.caged;
+            out.robust += p.robust;
+            out.reachable += p.reachable;
+            out.candidates.extend(p.candidates);
+        }
+        out.candidates.sort_by(crate::seed::rank);
+        out.candidates.truncate(opts.top);
+        Ok(out)
     }
 
     /// The scene file's path for messages, or `<in memory>`.

@@ -54,6 +54,9 @@ pub struct SeedOptions {
     pub robust_copies: usize,
     /// [0] Seed of the robustness draws.
     pub seed: u64,
+    /// [4] Preshapes tried evenly across a scene's `[robot] preshape_range`, besides its
+    /// own preshape (`Scene::propose_seeds`; unused without a range).
+    pub preshapes: usize,
 }
 
 impl Default for SeedOptions {
@@ -66,6 +69,7 @@ impl Default for SeedOptions {
             reach: 0.12,
             robust_copies: 24,
             seed: 0,
+            preshapes: 4,
         }
     }
 }
@@ -84,6 +88,7 @@ impl SeedOptions {
             ("around", self.around, 1, 360),
             ("slides", self.slides, 1, 101),
             ("robust_copies", self.robust_copies, 1, 10_000),
+            ("preshapes", self.preshapes, 0, 64),
         ] {
             if v < lo || v > hi {
                 return bad(what, format!("{v}: must be in {lo}..={hi}"));
@@ -111,6 +116,9 @@ pub struct SeedCandidate {
     pub robust: usize,
     /// Distance from the tip to the handle's centre (m).
     pub offset: Real,
+    /// The hand joints' values the grasp was found at, for the joints of a scene's
+    /// `[robot] preshape_range` (empty without one).
+    pub preshape: std::collections::BTreeMap<String, Real>,
 }
 
 /// What [`propose`] found: the ranked candidates, and how many poses each stage kept.
@@ -232,6 +240,15 @@ pub fn best(problem: &Problem, grasps: &GraspOptions) -> Result<Pose> {
             p.backed_off, p.caged, p.robust, p.reachable
         ),
     })
+}
+
+/// The ranking of proposals, best first: task coverage, then robustness, then the distance
+/// from the handle's centre.
+pub fn rank(a: &SeedCandidate, b: &SeedCandidate) -> std::cmp::Ordering {
+    b.coverage
+        .total_cmp(&a.coverage)
+        .then(b.robust.cmp(&a.robust))
+        .then(a.offset.total_cmp(&b.offset))
 }
 
 /// How many of `copies` copies of `g`, jittered twice as far as the grasp set's robustness
@@ -500,16 +517,12 @@ pub fn propose(
                 coverage: reached as Real / levels.len() as Real,
                 robust,
                 offset: (g.translation.vector - c.coords).norm(),
+                preshape: Default::default(),
             })
         })
         .collect();
     let reachable = ranked.len();
-    ranked.sort_by(|a, b| {
-        b.coverage
-            .total_cmp(&a.coverage)
-            .then(b.robust.cmp(&a.robust))
-            .then(a.offset.total_cmp(&b.offset))
-    });
+    ranked.sort_by(rank);
     ranked.truncate(opts.top);
     Ok(SeedProposal {
         candidates: ranked,
