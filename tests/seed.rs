@@ -139,9 +139,26 @@ fn a_handle_without_collision_geometry_is_named() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// panda-lever-door with a `[robot] preshape_range` (`range`), its model paths made
+/// absolute, in a folder of its own; the file's text and path.
+fn lever_with_range(range: &str, tag: &str) -> (String, std::path::PathBuf) {
+    let text = std::fs::read_to_string(scene_path("panda-lever-door")).unwrap();
+    let pre = "preshape = { panda_finger_joint1 = 0.0175 }";
+    assert!(text.contains(pre));
+    let text = text.replace(pre, &format!("{pre}\npreshape_range = {range}"));
+    let assets = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
+    let text = text.replace("\"../", &format!("\"{}/", assets.display()));
+    let dir = std::env::temp_dir().join(format!("cage-preshape-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("lever.toml");
+    std::fs::write(&path, &text).unwrap();
+    (text, path)
+}
+
 #[test]
 fn a_preshape_range_is_searched_and_each_proposal_cages_at_its_own_preshape() {
-    let s = Scene::load(scene_path("panda-lever-door"), &SceneOptions::default()).unwrap();
+    let (_, path) = lever_with_range("{ panda_finger_joint1 = [0.012, 0.03] }", "search");
+    let s = Scene::load(&path, &SceneOptions::default()).unwrap();
     let (lo, hi) = s.preshape_range["panda_finger_joint1"];
     assert!(lo < hi);
     // Seven openings across the range: 24 mm up to 60 mm between the fingers.
@@ -201,11 +218,8 @@ fn a_preshape_range_is_searched_and_each_proposal_cages_at_its_own_preshape() {
 
 #[test]
 fn a_bad_preshape_range_is_named() {
-    let text = std::fs::read_to_string(scene_path("panda-lever-door")).unwrap();
-    let dir = scene_path("panda-lever-door")
-        .parent()
-        .unwrap()
-        .to_path_buf();
+    let (text, path) = lever_with_range("{ panda_finger_joint1 = [0.012, 0.03] }", "bad");
+    let dir = path.parent().unwrap().to_path_buf();
     for (range, want) in [
         ("{ panda_joint1 = [0.0, 0.1] }", "is not a hand joint"),
         ("{ panda_finger_joint1 = [0.03, 0.01] }", "is not a range"),

@@ -89,16 +89,20 @@ def test_from_models_without_a_seed_grasp_proposes_one():
 
 
 def test_a_preshape_range_is_searched_and_written(tmp_path):
-    s = cage.Scene.load(scene_path("panda-lever-door"))
+    text = scene_path("panda-lever-door").read_text().replace('"../', f'"{REPO}/assets/')
+    pre = "preshape = { panda_finger_joint1 = 0.0175 }"
+    assert pre in text
+    text = text.replace(pre, pre + "\npreshape_range = { panda_finger_joint1 = [0.012, 0.03] }")
+    ranged = tmp_path / "ranged.toml"
+    ranged.write_text(text)
+    s = cage.Scene.load(ranged)
     p = cage.seed(s, top=20, preshapes=7)
     openings = {round(c["preshape"]["panda_finger_joint1"], 6) for c in p["candidates"]}
     assert len(openings) >= 2 and all(0.012 <= v <= 0.03 for v in openings), openings
     assert cage.seed(cage.Scene.load(scene_path("panda-drawer")), top=1)["candidates"][0]["preshape"] == {}
     # The CLI writes the best opening into [robot] preshape beside the seed, and the
     # written scene plans.
-    text = scene_path("panda-lever-door").read_text()
-    text = text.replace('"../', f'"{REPO}/assets/')
-    text = text.replace("preshape = { panda_finger_joint1 = 0.018 }", "preshape = { panda_finger_joint1 = 0.013 }")
+    text = text.replace(pre, "preshape = { panda_finger_joint1 = 0.013 }")
     scene = tmp_path / "lever.toml"
     scene.write_text(text)
     cli = os.environ.get("CAGE_BIN", str(REPO / "target" / "release" / "cage"))
