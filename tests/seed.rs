@@ -238,3 +238,38 @@ fn a_bad_preshape_range_is_named() {
         );
     }
 }
+
+#[test]
+fn a_hand_without_links_or_geometry_is_named() {
+    let (text, path) = lever_with_range("{ panda_finger_joint1 = [0.012, 0.03] }", "hand");
+    let hands =
+        "hand_links = [\"panda_grasp\", \"panda_hand\", \"panda_finger1\", \"panda_finger2\"]";
+    assert!(text.contains(hands));
+    // An empty list: refused at load, naming the field.
+    let e = Scene::from_toml(
+        &text.replace(hands, "hand_links = []"),
+        &path,
+        &SceneOptions::default(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("hand links") && e.contains("empty"), "{e}");
+    // A hand whose only link has no shapes: seeds and grasp sets are refused, naming it.
+    let s = Scene::from_toml(
+        &text.replace(hands, "hand_links = [\"panda_grasp\"]"),
+        &path,
+        &SceneOptions::default(),
+    )
+    .unwrap();
+    let e = propose(&s, &s.grasps, &SeedOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("panda_grasp") && e.contains("no collision geometry"),
+        "{e}"
+    );
+    let e = cage::grasp::GraspSet::generate(&s, &s.seed_grasp, &s.grasps, 0, &NoProgress)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("no collision geometry"), "{e}");
+}

@@ -160,12 +160,17 @@ fn print_check(out: &mut impl Write, r: &CheckReport) -> std::io::Result<()> {
             "seed grasp: none in the file; proposed from the geometry (`cage seed`)"
         )?;
     }
+    let clearance = if s.clearance.is_finite() {
+        format!(
+            "hand-object clearance {:.4} m ({} to {})",
+            s.clearance, s.closest_hand_link, s.closest_object_link
+        )
+    } else {
+        "the hand or the handle has no collision geometry (nothing can cage)".to_string()
+    };
     writeln!(
         out,
-        "seed grasp: hand-object clearance {:.4} m ({} to {}){}; {:.3} m from the first joint (chain length {:.3} m)",
-        s.clearance,
-        s.closest_hand_link,
-        s.closest_object_link,
+        "seed grasp: {clearance}{}; {:.3} m from the first joint (chain length {:.3} m)",
         if s.hits_environment {
             ", HITS THE ENVIRONMENT"
         } else {

@@ -105,6 +105,31 @@ impl ContactOptions {
     }
 }
 
+/// Checks that the hand has collision geometry: without it nothing cages (grasp sets and
+/// seed proposals refuse such a hand, naming its links).
+pub fn check_hand_geometry(world: &CollisionWorld) -> Result<()> {
+    let r = &world.robot;
+    if r.hand
+        .iter()
+        .any(|&l| !r.tree.links[l].colliders.is_empty())
+    {
+        return Ok(());
+    }
+    let names: Vec<&str> = r
+        .hand
+        .iter()
+        .map(|&l| r.tree.links[l].name.as_str())
+        .collect();
+    Err(crate::error::Error::Model {
+        file: r.tree.source.clone(),
+        element: "hand",
+        name: r.tree.name.clone(),
+        message: format!(
+            "its links {names:?} have no collision geometry, so nothing can cage the handle: give them <collision> elements, or name the links that have them in `[robot] hand_links`"
+        ),
+    })
+}
+
 pub(crate) fn range(name: &str, v: Real, lo: Real, hi: Real) -> Result<()> {
     crate::error::check_range("<grasp options>", name, v, lo, hi)
 }

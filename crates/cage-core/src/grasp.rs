@@ -431,6 +431,7 @@ impl GraspSet {
         progress: &dyn Progress,
     ) -> Result<GraspSet> {
         opts.validate()?;
+        crate::caging::check_hand_geometry(&problem.world)?;
         let world = &*problem.world;
         let c = opts.configurations;
         let path = problem.path();

@@ -921,6 +921,17 @@ impl RobotModel {
                     })
                     .collect()
             }
+            Some(names) if names.is_empty() => {
+                return Err(Error::Model {
+                    file: tree.source.clone(),
+                    element: "hand links",
+                    name: "[]".into(),
+                    message: format!(
+                        "the list is empty: name the links of the hand, or leave `hand_links` out for the tip link `{}` and every link rigid with it",
+                        opts.tip_link
+                    ),
+                });
+            }
             Some(names) => {
                 let mut v = Vec::new();
                 for n in names {

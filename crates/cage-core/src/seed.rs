@@ -294,6 +294,7 @@ pub fn propose(
 ) -> Result<SeedProposal> {
     opts.validate()?;
     grasps.validate()?;
+    crate::caging::check_hand_geometry(&problem.world)?;
     let pts = handle_points(problem)?;
     let n = pts.len() as Real;
     let c = pts.iter().fold(Point3::origin(), |s, p| s + p.coords / n);
