@@ -1,7 +1,7 @@
 //! Scalar and pose types, and the conversions between conventions.
 //!
 //! Entry points: [`Pose`], [`pose_from_xyz_rpy`], [`pose_from_xyz_quat_wxyz`],
-//! [`pose_to_matrix`], [`pose_from_matrix`], [`pose_distance`].
+//! [`pose_to_matrix`], [`pose_from_matrix`], [`pose_distance`], [`joint_distance`].
 //!
 //! cage uses nalgebra's `Isometry3<f64>` everywhere; parry 0.25 uses the same types, so no
 //! conversion is needed at the collision boundary. Quaternions cross the API boundary in
@@ -102,6 +102,15 @@ pub fn pose_from_matrix(m: &[[Real; 4]; 4]) -> Result<Pose> {
         Translation3::new(m[0][3], m[1][3], m[2][3]),
         rot,
     ))
+}
+
+/// Euclidean distance between two joint vectors (arm or object configurations).
+pub fn joint_distance(a: &[Real], b: &[Real]) -> Real {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y) * (x - y))
+        .sum::<Real>()
+        .sqrt()
 }
 
 /// The reference implementation's hand-pose metric, squared-compared:

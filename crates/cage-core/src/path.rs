@@ -13,7 +13,7 @@
 //! m), so a move of r along an axis-aligned segment changes one joint by r.
 
 use crate::error::{Error, Result};
-use crate::math::Real;
+use crate::math::{Real, joint_distance as dist};
 
 /// A polyline in the object's joint space, start to goal.
 #[derive(Debug, Clone, PartialEq)]
@@ -218,15 +218,6 @@ impl TaskPath {
         }
         TaskPath::new(points, "path").ok()
     }
-}
-
-/// Euclidean distance in joint space.
-fn dist(a: &[Real], b: &[Real]) -> Real {
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y) * (x - y))
-        .sum::<Real>()
-        .sqrt()
 }
 
 /// The fraction along segment a→b of the point nearest `p`, and its distance.

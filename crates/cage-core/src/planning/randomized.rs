@@ -439,17 +439,23 @@ impl Astar<'_> {
         // (along the path, stopping at waypoints, on a task with waypoints).
         self.pools.clear();
         let steps = [-2.0 * r, -r, r, 2.0 * r];
-        let near_goal;
+        let near_goal = match &self.path {
+            // Along the path: within 2r of the start, no waypoint between.
+            Some(path) => s_now <= 2.0 * r + 1e-12 && path.advance(s_now, -s_now) == 0.0,
+            None => rho
+                .iter()
+                .zip(&goal)
+                .all(|(a, b)| (a - b).abs() <= 2.0 * r + 1e-12),
+        };
+        if near_goal {
+            self.pools.push(Pool {
+                rho: goal.clone(),
+                s: 0.0,
+                grasps: vec![],
+                built: false,
+            });
+        }
         if let Some(path) = &self.path {
-            near_goal = s_now <= 2.0 * r + 1e-12 && path.advance(s_now, -s_now) == 0.0;
-            if near_goal {
-                self.pools.push(Pool {
-                    rho: goal.clone(),
-                    s: 0.0,
-                    grasps: vec![],
-                    built: false,
-                });
-            }
             for d in steps {
                 let to = path.advance(s_now, d);
                 if to == s_now || self.pools.iter().any(|p| p.s == to) {
@@ -463,18 +469,6 @@ impl Astar<'_> {
                 });
             }
         } else {
-            near_goal = rho
-                .iter()
-                .zip(&goal)
-                .all(|(a, b)| (a - b).abs() <= 2.0 * r + 1e-12);
-            if near_goal {
-                self.pools.push(Pool {
-                    rho: goal.clone(),
-                    s: 0.0,
-                    grasps: vec![],
-                    built: false,
-                });
-            }
             let total = 4usize.pow(k as u32);
             for code in 0..total {
                 let mut c = code;

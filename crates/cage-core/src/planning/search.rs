@@ -543,14 +543,7 @@ impl<'a> Search<'a> {
     }
 }
 
-/// Euclidean distance between joint vectors.
-pub(crate) fn dist(a: &[Real], b: &[Real]) -> Real {
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y) * (x - y))
-        .sum::<Real>()
-        .sqrt()
-}
+pub(crate) use crate::math::joint_distance as dist;
 
 /// A hash of `q` quantized at `cell` (memo keys of failed search nodes).
 pub(crate) fn q_key(q: &[Real], cell: Real) -> u64 {
