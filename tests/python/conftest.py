@@ -5,7 +5,7 @@ import pytest
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
 SCENES = REPO / "assets" / "scenes"
-SCENE_NAMES = ["wam-easy", "wam-harder", "puma-cupboard", "manus-door", "panda-drawer"]
+SCENE_NAMES = ["wam-easy", "wam-harder", "puma-cupboard", "manus-door", "panda-drawer", "panda-lever-door"]
 
 
 def scene_path(name: str) -> pathlib.Path:

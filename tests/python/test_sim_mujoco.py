@@ -4,6 +4,7 @@
 other; the same plans from a base 10 cm farther from the handle fail in both."""
 
 import math
+import tomllib
 
 import mujoco
 import numpy as np
@@ -43,10 +44,11 @@ def away_offset(name: str, base: list[float]) -> list[float]:
     """10 cm horizontally away from the handle, in the base's frame (x, y, yaw)."""
     peer = mp.build(scene_path(name), base)
     mujoco.mj_forward(peer.model, peer.data)
+    handle = tomllib.loads(scene_path(name).read_text())["object"]["handle_link"]
     sc_handle = next(
         peer.model.body(i).name
         for i in range(peer.model.nbody)
-        if peer.model.body(i).name.startswith("o/") and "handle" in peer.model.body(i).name
+        if peer.model.body(i).name == f"o/{handle}"
     )
     h = peer.data.body(sc_handle).xpos
     away = np.array([base[0] - h[0], base[1] - h[1]])

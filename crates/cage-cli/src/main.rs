@@ -117,7 +117,8 @@ pub(crate) fn scene_file(scene: &Path) -> Result<PathBuf> {
     let is_name = scene.extension().is_none() && scene.components().count() == 1;
     let bundled = dir.join(scene).with_extension("toml");
     if is_name && bundled.is_file() {
-        return Ok(bundled);
+        // Named in messages as a plain path (not through the crate's folder).
+        return Ok(bundled.canonicalize().unwrap_or(bundled));
     }
     let mut names: Vec<String> = std::fs::read_dir(&dir)
         .map(|rd| {
