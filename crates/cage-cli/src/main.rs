@@ -149,21 +149,23 @@ pub(crate) fn load(scene: &Path, g: &Global) -> Result<Scene> {
         },
     )?;
     if s.seed_proposed && !g.quiet {
-        let t = s.seed_grasp.translation.vector;
-        let q = cage_core::math::quat_wxyz(&s.seed_grasp);
         eprintln!(
-            "note: {} has no [seed_grasp]; using the proposed seed xyz [{:.4}, {:.4}, {:.4}], quat_wxyz [{:.4}, {:.4}, {:.4}, {:.4}] (`cage seed --write` keeps it in the file)",
+            "note: {} has no [seed_grasp]; using the proposed seed {} (`cage seed --write` keeps it in the file)",
             scene.display(),
-            t.x,
-            t.y,
-            t.z,
-            q[0],
-            q[1],
-            q[2],
-            q[3]
+            short_pose(&s.seed_grasp)
         );
     }
     Ok(s)
+}
+
+/// A pose for messages: `xyz [x, y, z], quat_wxyz [w, x, y, z]` at 4 decimals.
+pub(crate) fn short_pose(p: &cage_core::Pose) -> String {
+    let t = p.translation.vector;
+    let q = cage_core::math::quat_wxyz(p);
+    format!(
+        "xyz [{:.4}, {:.4}, {:.4}], quat_wxyz [{:.4}, {:.4}, {:.4}, {:.4}]",
+        t.x, t.y, t.z, q[0], q[1], q[2], q[3]
+    )
 }
 
 fn main() -> ExitCode {

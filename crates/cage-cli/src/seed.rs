@@ -117,8 +117,6 @@ pub fn run(a: &SeedArgs, g: &Global, out: &mut impl Write) -> Result<ExitCode> {
             s.name, p.tried, p.backed_off, p.caged, p.robust, p.reachable
         )?;
         for (i, c) in p.candidates.iter().enumerate() {
-            let t = c.grasp.translation.vector;
-            let q = quat_wxyz(&c.grasp);
             let pre: Vec<String> = c
                 .preshape
                 .iter()
@@ -126,18 +124,12 @@ pub fn run(a: &SeedArgs, g: &Global, out: &mut impl Write) -> Result<ExitCode> {
                 .collect();
             writeln!(
                 out,
-                "{:>2}. task coverage {:>5.1}%  robust {}/{}  xyz [{:.4}, {:.4}, {:.4}]  quat_wxyz [{:.4}, {:.4}, {:.4}, {:.4}]{}",
+                "{:>2}. task coverage {:>5.1}%  robust {}/{}  {}{}",
                 i + 1,
                 100.0 * c.coverage,
                 c.robust,
                 opts.robust_copies,
-                t.x,
-                t.y,
-                t.z,
-                q[0],
-                q[1],
-                q[2],
-                q[3],
+                crate::short_pose(&c.grasp),
                 pre.concat()
             )?;
         }

@@ -668,12 +668,12 @@ pub fn grasp_picture(
         .fold(0.0, Real::max);
     let half = (reach + 0.08).max(0.12);
     let title = format!(
-        "{}: {} grasps ({} contact, green) around `{}` at rho = {:?}",
+        "{}: {} grasps ({} contact, green) around `{}` at rho = {}",
         problem.name,
         set.grasps.len(),
         set.contact.len(),
         problem.object.tree.links[problem.object.handle].name,
-        rho
+        crate::planning::fmt_rho(rho)
     );
     Ok(render_svg_with(
         &layers,
