@@ -2,7 +2,6 @@
 //! grasps proposed per scene (`cage seed`, 2 cores). Run: `cargo bench --bench caging`.
 
 use std::hint::black_box;
-use std::path::PathBuf;
 
 use cage::caging::{CageOptions, RobustOptions, cage_test, cages, robust_test};
 use cage::grasp::{GraspSet, NoProgress};
@@ -11,11 +10,12 @@ use cage::seed::{SeedOptions, propose};
 use criterion::{Criterion, criterion_group, criterion_main};
 use rand::SeedableRng;
 
+#[path = "../tests/common.rs"]
+mod common;
+use common::{SCENES, scene_path};
+
 fn scene(name: &str) -> Scene {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("assets/scenes")
-        .join(format!("{name}.toml"));
-    Scene::load(p, &SceneOptions::default()).unwrap()
+    Scene::load(scene_path(name), &SceneOptions::default()).unwrap()
 }
 
 fn caging(c: &mut Criterion) {
@@ -45,13 +45,7 @@ fn caging(c: &mut Criterion) {
     });
     let mut g = c.benchmark_group("grasp_set");
     g.sample_size(10);
-    for name in [
-        "wam-easy",
-        "wam-harder",
-        "puma-cupboard",
-        "manus-door",
-        "panda-drawer",
-    ] {
+    for name in SCENES {
         let s = scene(name);
         g.bench_function(name, |b| {
             b.iter(|| {
@@ -67,13 +61,7 @@ fn caging(c: &mut Criterion) {
     g.finish();
     let mut g = c.benchmark_group("seed");
     g.sample_size(10);
-    for name in [
-        "wam-easy",
-        "wam-harder",
-        "puma-cupboard",
-        "manus-door",
-        "panda-drawer",
-    ] {
+    for name in SCENES {
         let s = scene(name);
         let o = SeedOptions::default();
         g.bench_function(name, |b| {
