@@ -1,6 +1,7 @@
 //! Full boolean collision checks (arm + hand vs environment + object + self), FK included,
 //! on WAM-easy: far from everything (home), at the seed grasp on the handle (collision-free,
-//! many near pairs: the worst case for culling) and with the hand pushed into the door.
+//! many near pairs: the worst case for culling; also with no remembered separating axes, and
+//! along one edge's samples as a planner checks them) and with the hand pushed into the door.
 //! Run: `cargo bench --bench collision`.
 
 use std::hint::black_box;
@@ -60,6 +61,55 @@ fn collision(c: &mut Criterion) {
     ] {
         c.bench_function(&format!("collision_bool/wam-easy/{label}"), |b| {
             b.iter(|| black_box(w.in_collision(&s.base_pose, black_box(&q), &rho, &mut d)))
+        });
+    }
+    // The same check with no remembered separating axes (every query runs the whole narrow
+    // phase): what a first query costs. The repeated query above is the best case.
+    let mut cold = w.data().without_axis_cache();
+    c.bench_function("collision_bool/wam-easy/free_at_handle_cold", |b| {
+        b.iter(|| black_box(w.in_collision(&s.base_pose, black_box(&at_handle), &rho, &mut cold)))
+    });
+    // What a planner checks: the samples of one edge at the handle, in turn (the arm moving
+    // from the seed grasp at rho = 0 to the same grasp at rho = 0.05, the object with it).
+    let next = [0.05];
+    let target = s.grasp_in_world(&s.seed_grasp, &next, &mut s.object.data());
+    let ik = s.ik().unwrap();
+    let mut ws = IkWorkspace::new(&s.robot);
+    let mut q_next = vec![0.0; s.robot.dof()];
+    let mut d2 = w.data();
+    assert!(
+        ik.solve_near(
+            &(s.base_pose.inverse() * target),
+            &at_handle,
+            &mut ws,
+            &mut |q| !w.in_collision(&s.base_pose, q, &next, &mut d2),
+            &mut q_next,
+        )
+        .solved
+    );
+    let samples: Vec<(Vec<f64>, [f64; 1])> = (0..16)
+        .map(|k| {
+            let t = k as f64 / 15.0;
+            let q: Vec<f64> = at_handle
+                .iter()
+                .zip(&q_next)
+                .map(|(a, b)| a + t * (b - a))
+                .collect();
+            (q, [rho[0] + t * (next[0] - rho[0])])
+        })
+        .collect();
+    for (label, data) in [
+        ("edge_at_handle", w.data()),
+        ("edge_at_handle_cold", w.data().without_axis_cache()),
+    ] {
+        let mut data = data;
+        let mut k = 0;
+        c.bench_function(&format!("collision_bool/wam-easy/{label}"), |b| {
+            b.iter(|| {
+                k = (k + 1) % samples.len();
+                let (q, r) = &samples[k];
+                black_box(w.in_collision(&s.base_pose, black_box(q), r, &mut data))
+            })
         });
     }
     c.bench_function("collision_report/wam-easy/colliding", |b| {

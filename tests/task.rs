@@ -259,6 +259,48 @@ fn every_scene_gives_a_timed_trajectory_that_keeps_every_limit() {
     assert!(e.contains("acceleration"), "{e}");
 }
 
+/// A joint that turns back at a waypoint on its limit: the spline through the waypoints passes
+/// the limit between them (by up to a milliradian at the default densification), and the
+/// timed trajectory must still keep every position within the limits.
+#[test]
+fn a_joint_turning_back_at_its_limit_stays_within_it() {
+    use cage::planning::{SegmentKind, TrajectorySettings, time_task, validate_trajectory};
+    let (s, g) = scene("panda-drawer");
+    let mut t = plan_task(
+        &s,
+        &g,
+        &request(&s, s.home.clone(), End::Stay),
+        &Termination::new(None, None),
+    )
+    .unwrap();
+    // One free motion: the last joint up to its upper limit, then the joint before it on
+    // while the last stays there. At the corner the spline swings past the limit.
+    let j = s.robot.dof() - 1;
+    let upper = s.robot.tree.active[j].upper;
+    let mut out = s.home.clone();
+    out[j] = upper;
+    let mut on = out.clone();
+    on[j - 1] += 0.5;
+    let free = t
+        .segments
+        .iter()
+        .position(|x| x.kind != SegmentKind::Caging)
+        .unwrap();
+    let mut seg = t.segments[free].clone();
+    seg.q = vec![s.home.clone(), out, on];
+    seg.rho = vec![seg.rho[0].clone(); 3];
+    seg.grasp = vec![None; 3];
+    t.segments = vec![seg];
+    let traj = time_task(&s, &t, &TrajectorySettings::default()).unwrap();
+    let top = traj.samples.iter().map(|x| x.q[j]).fold(f64::MIN, f64::max);
+    assert!(
+        (top - upper).abs() < 1e-6,
+        "the joint turns at {top}, not at {upper}"
+    );
+    let r = validate_trajectory(&s, &traj, &t.base, Some(&s.home));
+    assert!(r.is_valid(), "{r}");
+}
+
 /// A task re-planned after the approach starts with the fingers around the handle: the hand
 /// backs off it first (a `retreat` segment), and the whole task still validates.
 #[test]

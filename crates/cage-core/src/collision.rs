@@ -15,11 +15,15 @@
 //! ([`crate::narrow`]). GJK climbs a large hull's vertex graph for its support points.
 //! Obstacles are static and placed once, when the world is built.
 
+use std::cell::Cell;
 use std::collections::BTreeSet;
 use std::sync::Arc;
 
+use nalgebra::Vector3;
+
 use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 use parry3d_f64::query;
+use parry3d_f64::shape::ShapeType;
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 use serde::Serialize;
@@ -28,6 +32,7 @@ use crate::error::{Error, Result};
 use crate::geometry::{Collider, ShapeKind};
 use crate::math::{Pose, Real};
 use crate::model::{KinData, KinematicTree, RobotModel};
+use crate::narrow::AxisCache;
 use crate::object::ArticulatedObject;
 
 /// A static obstacle: shapes placed in the world.
@@ -222,7 +227,8 @@ pub struct PlacedShape<'a> {
 }
 
 /// Per-thread scratch space for collision queries: link poses and world AABBs of the robot
-/// and the object (refreshed by [`CollisionWorld::place`]).
+/// and the object (refreshed by [`CollisionWorld::place`]), and the separating axes of
+/// earlier queries ([`AxisCache`]: they make a query faster, never change its verdict).
 #[derive(Debug, Clone)]
 pub struct CollisionData {
     robot: KinData,
@@ -232,9 +238,18 @@ pub struct CollisionData {
     /// The rho the object was last placed at (placing is skipped when it is unchanged).
     object_rho: Vec<Real>,
     object_valid: bool,
+    /// Separating axes of shape pairs from earlier queries on this thread.
+    axes: AxisCache,
 }
 
 impl CollisionData {
+    /// The same scratch space without the remembered separating axes: every query runs the
+    /// full narrow phase (the verdicts are the same; for measuring what the axes save).
+    pub fn without_axis_cache(mut self) -> Self {
+        self.axes = AxisCache::new(0);
+        self
+    }
+
     /// Robot link poses from the last placement (model link order).
     pub fn robot_poses(&self) -> &[Pose] {
         &self.robot.poses
@@ -272,34 +287,92 @@ struct Body<'a> {
     colliders: &'a [Collider],
     pose: &'a Pose,
     aabb: &'a Aabb,
+    /// The number of the body's first shape among every shape in the world, and the
+    /// thread's separating axes (the first body's: see [`AxisCache`]).
+    first: usize,
+    axes: Option<&'a AxisCache>,
 }
 
 #[inline]
-fn narrow_hit(pa: &Pose, ca: &Collider, pb: &Pose, cb: &Collider, margin: Real) -> bool {
+fn narrow_hit(
+    pa: &Pose,
+    ca: &Collider,
+    pb: &Pose,
+    cb: &Collider,
+    margin: Real,
+    slot: Option<&Cell<[f32; 3]>>,
+) -> bool {
+    let (sa, sb) = (support(ca), support(cb));
+    let pos12 = pa.inv_mul(pb);
+    // The axis that separated this pair last time, if it still does.
+    if let (Some(slot), Some(a), Some(b)) = (slot, &sa, &sb)
+        && AxisCache::apart(slot, a, b, &pos12, margin)
+    {
+        return false;
+    }
+    let keep = |d: &Vector3<Real>| {
+        if let (Some(slot), Some(a), Some(b)) = (slot, &sa, &sb) {
+            AxisCache::remember(slot, d, a, b, &pos12, margin);
+        }
+    };
     // A box against anything but a box (parry's box–box is already a separating-axis
     // test): the box's face normals first.
     let (xa, xb) = (ca.shape.as_cuboid(), cb.shape.as_cuboid());
     if xa.is_some() != xb.is_some() {
-        let (bp, bx, op, oc) = match xa {
-            Some(x) => (pa, x, pb, cb),
-            None => (pb, xb.expect("one is a box"), pa, ca),
+        let (box_is_a, bp, bx, op, os) = match xa {
+            Some(x) => (true, pa, x, pb, &sb),
+            None => (false, pb, xb.expect("one is a box"), pa, &sa),
         };
-        if let Some(os) = support(oc)
-            && crate::narrow::box_axes_separate(bp, &bx.half_extents, op, &os, margin)
+        if let Some(os) = os
+            && let Some(n) = crate::narrow::box_axes_separate(bp, &bx.half_extents, op, os, margin)
         {
+            // The normal in the first shape's frame (`remember` tries both signs).
+            keep(&if box_is_a { n } else { pos12.rotation * n });
             return false;
         }
     }
     if (ca.hull.is_some() || cb.hull.is_some())
-        && let (Some(sa), Some(sb)) = (support(ca), support(cb))
+        && let (Some(a), Some(b)) = (&sa, &sb)
     {
         return if margin <= 0.0 {
-            crate::narrow::intersects(pa, &sa, pb, &sb)
+            let (hit, dir) = crate::narrow::intersects(pa, a, pb, b);
+            if !hit {
+                keep(&dir);
+            }
+            hit
         } else {
-            crate::narrow::distance(pa, &sa, pb, &sb) <= margin
+            crate::narrow::distance(pa, a, pb, b) <= margin
         };
     }
     if margin <= 0.0 {
+        // The pairs parry answers by GJK or by separating axes, answered the same way here
+        // so that the separating direction can be kept; the rest (balls: a point query) by
+        // parry's dispatcher.
+        let round = |c: &Collider| {
+            matches!(
+                c.shape.shape_type(),
+                ShapeType::Ball | ShapeType::Triangle | ShapeType::HalfSpace
+            )
+        };
+        if let (Some(x), Some(y)) = (xa, xb) {
+            return match crate::narrow::cuboids_apart(&pos12, x, y) {
+                Some(n) => {
+                    keep(&n);
+                    false
+                }
+                None => true,
+            };
+        }
+        if !round(ca)
+            && !round(cb)
+            && let (Some(a), Some(b)) = (&sa, &sb)
+        {
+            let (hit, dir) = crate::narrow::intersects(pa, a, pb, b);
+            if !hit {
+                keep(&dir);
+            }
+            return hit;
+        }
         // Unsupported shape pairs count as colliding: conservative, never silently free.
         query::intersection_test(pa, ca.shape.as_ref(), pb, cb.shape.as_ref()).unwrap_or(true)
     } else {
@@ -318,7 +391,8 @@ fn support(c: &Collider) -> Option<crate::narrow::Support<'_>> {
     }
 }
 
-/// Link AABBs, then shape AABBs, then bounding capsules, then parry's narrow phase.
+/// Link AABBs, then shape AABBs, then bounding capsules, then the narrow phase (a
+/// remembered separating axis first, when `a` carries the thread's [`AxisCache`]).
 #[inline]
 fn placed_hit(a: Body<'_>, b: Body<'_>, margin: Real) -> bool {
     if a.colliders.is_empty() || b.colliders.is_empty() || !a.aabb.intersects(b.aabb) {
@@ -326,7 +400,7 @@ fn placed_hit(a: Body<'_>, b: Body<'_>, margin: Real) -> bool {
     }
     // A body with one shape has that shape's box as its own (already tested above).
     let (one_a, one_b) = (a.colliders.len() == 1, b.colliders.len() == 1);
-    for ca in a.colliders {
+    for (i, ca) in a.colliders.iter().enumerate() {
         let ba = if one_a {
             *a.aabb
         } else {
@@ -337,7 +411,7 @@ fn placed_hit(a: Body<'_>, b: Body<'_>, margin: Real) -> bool {
             ba
         };
         let pa = a.pose * ca.local;
-        for cb in b.colliders {
+        for (j, cb) in b.colliders.iter().enumerate() {
             if !one_b && !ba.intersects(&cb.local_aabb.transform_by(b.pose)) {
                 continue;
             }
@@ -346,7 +420,8 @@ fn placed_hit(a: Body<'_>, b: Body<'_>, margin: Real) -> bool {
             {
                 continue;
             }
-            if narrow_hit(&pa, ca, &(b.pose * cb.local), cb, margin) {
+            let slot = a.axes.and_then(|c| c.slot(a.first + i, b.first + j));
+            if narrow_hit(&pa, ca, &(b.pose * cb.local), cb, margin, slot) {
                 return true;
             }
         }
@@ -391,6 +466,12 @@ pub struct CollisionWorld {
     allowed: Vec<AllowedPair>,
     /// The options the world was built with.
     options: CollisionOptions,
+    /// The number of each robot link's, object link's and obstacle's first shape among
+    /// every shape in the world (robot, then object, then obstacles), and the total.
+    robot_first: Vec<usize>,
+    object_first: Vec<usize>,
+    obstacle_first: Vec<usize>,
+    shapes: usize,
 }
 
 impl CollisionWorld {
@@ -563,6 +644,8 @@ impl CollisionWorld {
                             colliders: &rt.links[l].colliders,
                             pose: &data.poses[l],
                             aabb: &aabbs[l],
+                            first: 0,
+                            axes: None,
                         };
                         let hit = placed_hit(body(a), body(b), 0.0);
                         always[k] = hit;
@@ -616,7 +699,24 @@ impl CollisionWorld {
             .flat_map(|&l| (0..obstacles.len()).map(move |e| (l, e)))
             .filter(|&(l, e)| !obstacles[e].colliders.is_empty() && !user_obj_env.contains(&(l, e)))
             .collect();
+        // Every shape's number: the robot's links, then the object's, then the obstacles.
+        let counts = (robot.tree.links.iter().map(|l| l.colliders.len()))
+            .chain(object.tree.links.iter().map(|l| l.colliders.len()))
+            .chain(obstacles.iter().map(|o| o.colliders.len()));
+        let mut robot_first = Vec::new();
+        let mut shapes = 0;
+        for c in counts {
+            robot_first.push(shapes);
+            shapes += c;
+        }
+        let obstacle_first =
+            robot_first.split_off(robot.tree.links.len() + object.tree.links.len());
+        let object_first = robot_first.split_off(robot.tree.links.len());
         Ok(CollisionWorld {
+            robot_first,
+            object_first,
+            obstacle_first,
+            shapes,
             object_moving,
             object_env_pairs,
             robot,
@@ -643,6 +743,7 @@ impl CollisionWorld {
             object_aabbs: vec![Aabb::new_invalid(); self.object.tree.links.len()],
             object_rho: vec![Real::NAN; self.object.dof()],
             object_valid: false,
+            axes: AxisCache::new(self.shapes),
         }
     }
 
@@ -670,6 +771,8 @@ impl CollisionWorld {
             colliders: &self.robot.tree.links[l].colliders,
             pose: &data.robot.poses[l],
             aabb: &data.robot_aabbs[l],
+            first: self.robot_first[l],
+            axes: Some(&data.axes),
         }
     }
 
@@ -678,6 +781,8 @@ impl CollisionWorld {
             colliders: &self.object.tree.links[l].colliders,
             pose: &data.object.poses[l],
             aabb: &data.object_aabbs[l],
+            first: self.object_first[l],
+            axes: Some(&data.axes),
         }
     }
 
@@ -687,6 +792,8 @@ impl CollisionWorld {
             colliders: &o.colliders,
             pose: &o.pose,
             aabb: &self.obstacle_aabbs[e],
+            first: self.obstacle_first[e],
+            axes: None,
         }
     }
 

@@ -8,18 +8,25 @@
 //! margin: then so are the shapes they enclose); [`box_axes_separate`] (a box's face
 //! normals as separating axes); [`HullSupport::new`] (a hull's vertex
 //! graph) and [`intersects`] / [`distance`] (GJK through [`Support`], which climbs a
-//! hull's vertex graph instead of scanning every vertex).
+//! hull's vertex graph instead of scanning every vertex); [`AxisCache`] (a separating axis
+//! per pair of shapes, remembered between queries: [`AxisCache::apart`] tries it first,
+//! [`AxisCache::remember`] keeps the axis a test found).
 //!
 //! An arm link is long and thin, so its world AABB is loose whenever the link is turned,
 //! and many link pairs whose boxes overlap are far apart. GJK on a convex hull of a few
 //! hundred vertices costs a microsecond or more, because every support point scans every
 //! vertex. A segment–segment distance costs a few dozen flops.
 
-use nalgebra::{Matrix3, Point3, SymmetricEigen, Vector3};
+use std::cell::Cell;
+
+use nalgebra::{Matrix3, Point3, SymmetricEigen, Unit, Vector3};
 use parry3d_f64::query::details::{
     closest_points_segment_segment_with_locations_nD, distance_support_map_support_map,
-    intersection_test_support_map_support_map,
+    intersection_test_support_map_support_map_with_params,
 };
+use parry3d_f64::query::gjk::VoronoiSimplex;
+use parry3d_f64::query::sat;
+use parry3d_f64::shape::Cuboid;
 use parry3d_f64::shape::{ConvexPolyhedron, Segment, SupportMap};
 
 use crate::math::{Pose, Real};
@@ -147,7 +154,8 @@ impl SupportMap for Support<'_> {
 
 /// Whether a box (half extents `h`, at `pb`) and a support-mapped shape (at `po`) are more
 /// than `margin` apart along one of the box's three face normals: six support points,
-/// against GJK's iterations. Near contact a finger's face is usually such an axis.
+/// against GJK's iterations. Near contact a finger's face is usually such an axis. Returns
+/// the separating normal (box frame), if any.
 #[inline]
 pub fn box_axes_separate(
     pb: &Pose,
@@ -155,26 +163,147 @@ pub fn box_axes_separate(
     po: &Pose,
     other: &dyn SupportMap,
     margin: Real,
-) -> bool {
+) -> Option<Vector3<Real>> {
     let rel = pb.inv_mul(po);
-    (0..3).any(|i| {
+    (0..3).find_map(|i| {
         let n = Vector3::ith(i, 1.0);
         let hi = other.support_point(&rel, &n)[i];
         let lo = other.support_point(&rel, &-n)[i];
-        lo > h[i] + margin || hi < -h[i] - margin
+        if lo > h[i] + margin {
+            Some(n)
+        } else if hi < -h[i] - margin {
+            Some(-n)
+        } else {
+            None
+        }
     })
 }
 
-/// Whether two support-mapped shapes at `pa` and `pb` intersect (GJK).
+/// Whether two support-mapped shapes at `pa` and `pb` intersect (GJK), and when they do
+/// not, GJK's separating direction (in `a`'s frame).
 #[inline]
-pub fn intersects(pa: &Pose, a: &Support<'_>, pb: &Pose, b: &Support<'_>) -> bool {
-    intersection_test_support_map_support_map(&pa.inv_mul(pb), a, b)
+pub fn intersects(
+    pa: &Pose,
+    a: &dyn SupportMap,
+    pb: &Pose,
+    b: &dyn SupportMap,
+) -> (bool, Unit<Vector3<Real>>) {
+    intersection_test_support_map_support_map_with_params(
+        &pa.inv_mul(pb),
+        a,
+        b,
+        &mut VoronoiSimplex::new(),
+        None,
+    )
+}
+
+/// Whether two boxes (the second at `pos12` in the first's frame) are apart: parry's
+/// box–box test (face normals of each, then edge pairs), returning the separating axis (in
+/// the first box's frame) it found.
+#[inline]
+pub fn cuboids_apart(pos12: &Pose, c1: &Cuboid, c2: &Cuboid) -> Option<Vector3<Real>> {
+    let (sep1, n1) = sat::cuboid_cuboid_find_local_separating_normal_oneway(c1, c2, pos12);
+    if sep1 > 0.0 {
+        return Some(n1);
+    }
+    let pos21 = pos12.inverse();
+    let (sep2, n2) = sat::cuboid_cuboid_find_local_separating_normal_oneway(c2, c1, &pos21);
+    if sep2 > 0.0 {
+        return Some(pos12.rotation * n2);
+    }
+    let (sep3, n3) = sat::cuboid_cuboid_find_local_separating_edge_twoway(c1, c2, pos12);
+    (sep3 > 0.0).then_some(n3)
+}
+
+/// How far apart `a` and `b` (placed at `pos12` in `a`'s frame) are along the unit
+/// direction `d` of `a`'s frame: the least `d·y` over `b` minus the greatest `d·x` over `a`.
+/// Positive: they are at least that far apart.
+#[inline]
+pub fn gap_along(d: &Vector3<Real>, a: &dyn SupportMap, b: &dyn SupportMap, pos12: &Pose) -> Real {
+    let hi_a = a.local_support_point(d).coords.dot(d);
+    let lo_b = b.support_point(pos12, &-d).coords.dot(d);
+    lo_b - hi_a
+}
+
+/// The gap an axis must show before it counts (m): far above GJK's own tolerance, so that a
+/// pair the axis calls apart is one every other test calls apart too, and a verdict never
+/// depends on which queries came before.
+const AXIS_SLACK: Real = 1e-9;
+
+/// One separating axis per pair of shapes (in the first shape's frame, from it towards the
+/// second), remembered between queries of one thread: consecutive queries of a planner are
+/// at nearby configurations, so the axis that separated a pair last time usually still
+/// does, and two support points replace the narrow phase. An axis is only a proof: a pair
+/// whose axis fails goes through the full test, which finds a new one. Slots are indexed by
+/// the two shapes' global numbers (a square table of every shape in the world).
+#[derive(Debug, Clone, Default)]
+pub struct AxisCache {
+    n: usize,
+    axes: Vec<Cell<[f32; 3]>>,
+}
+
+impl AxisCache {
+    /// A cache for `n` shapes, every slot empty.
+    pub fn new(n: usize) -> AxisCache {
+        AxisCache {
+            n,
+            axes: vec![Cell::new([0.0; 3]); n * n],
+        }
+    }
+
+    /// The slot of the pair (shape `i`, shape `j`).
+    #[inline]
+    pub fn slot(&self, i: usize, j: usize) -> Option<&Cell<[f32; 3]>> {
+        (i < self.n && j < self.n).then(|| &self.axes[i * self.n + j])
+    }
+
+    /// Whether the axis in `slot` shows `a` and `b` (at `pos12`) more than `margin` apart.
+    #[inline]
+    pub fn apart(
+        slot: &Cell<[f32; 3]>,
+        a: &dyn SupportMap,
+        b: &dyn SupportMap,
+        pos12: &Pose,
+        margin: Real,
+    ) -> bool {
+        let [x, y, z] = slot.get();
+        if x == 0.0 && y == 0.0 && z == 0.0 {
+            return false;
+        }
+        let d = Vector3::new(x as Real, y as Real, z as Real).normalize();
+        gap_along(&d, a, b, pos12) > margin + AXIS_SLACK
+    }
+
+    /// Keeps `d` (or `-d`, in `a`'s frame) in `slot` if it shows the pair more than
+    /// `margin` apart; otherwise leaves the slot as it is.
+    #[inline]
+    pub fn remember(
+        slot: &Cell<[f32; 3]>,
+        d: &Vector3<Real>,
+        a: &dyn SupportMap,
+        b: &dyn SupportMap,
+        pos12: &Pose,
+        margin: Real,
+    ) {
+        let Some(d) = d.try_normalize(1e-12) else {
+            return;
+        };
+        for d in [d, -d] {
+            let f = [d.x as f32, d.y as f32, d.z as f32];
+            // The stored (rounded) axis is the one that must separate.
+            let r = Vector3::new(f[0] as Real, f[1] as Real, f[2] as Real).normalize();
+            if gap_along(&r, a, b, pos12) > margin + AXIS_SLACK {
+                slot.set(f);
+                return;
+            }
+        }
+    }
 }
 
 /// The distance between two support-mapped shapes at `pa` and `pb` (GJK; 0 when they
 /// intersect).
 #[inline]
-pub fn distance(pa: &Pose, a: &Support<'_>, pb: &Pose, b: &Support<'_>) -> Real {
+pub fn distance(pa: &Pose, a: &dyn SupportMap, pb: &Pose, b: &dyn SupportMap) -> Real {
     distance_support_map_support_map(&pa.inv_mul(pb), a, b)
 }
 
@@ -446,7 +575,7 @@ mod tests {
             let boxed = SharedShape::cuboid(h[0], h[1], h[2]);
             let (pb, po) = (pose(&pb), pose(&po));
             let os = other.as_support_map().unwrap();
-            if box_axes_separate(&pb, &nalgebra::Vector3::new(h[0], h[1], h[2]), &po, os, margin) {
+            if box_axes_separate(&pb, &nalgebra::Vector3::new(h[0], h[1], h[2]), &po, os, margin).is_some() {
                 let d = parry3d_f64::query::distance(&pb, boxed.as_ref(), &po, other.as_ref()).unwrap();
                 prop_assert!(d > margin, "separated by a face normal but at {d} (margin {margin})");
             }

@@ -35,6 +35,10 @@ pub struct SphericalWristIk {
     /// motion (product of exponentials), so no forward kinematics runs per solve.
     zero: Frame,
     free_axis: Option<(Vec3, Vec3)>,
+    /// Whether the free joint's axis passes through the shoulder centre (the WAM's upper-arm
+    /// roll): then the free joint cannot change the shoulder–wrist distance, so whether the
+    /// elbow can reach a target is one test for every free value ([`Self::elbow_reaches`]).
+    free_through_shoulder: bool,
 }
 
 /// The twists of the solved joints at a reference configuration.
@@ -103,6 +107,10 @@ impl SphericalWristIk {
                 pose.translation.vector,
             )
         });
+        let free_through_shoulder = free_axis.is_some_and(|(w, r)| {
+            let scale = 1.0 + zero.r.iter().map(|r| r.norm()).fold(0.0, Real::max);
+            line_distance(&zero.shoulder, &r, &w) < 1e-9 * scale
+        });
         Ok(SphericalWristIk {
             model,
             opts,
@@ -111,6 +119,7 @@ impl SphericalWristIk {
             fallback,
             zero,
             free_axis,
+            free_through_shoulder,
         })
     }
 
@@ -122,10 +131,15 @@ impl SphericalWristIk {
     /// The frame with the solved joints at zero and the free joint at its value in
     /// `q_ref`: the zero frame's parts beyond the free joint moved by its screw motion.
     fn frame_at(&self, q_ref: &[Real]) -> Option<Frame> {
-        let (Some(&f), Some((wf, rf))) = (self.free.first(), self.free_axis) else {
+        self.frame_at_value(self.free.first().map(|&f| q_ref[f]))
+    }
+
+    /// [`Self::frame_at`] with the first free joint at `value`.
+    fn frame_at_value(&self, value: Option<Real>) -> Option<Frame> {
+        let (Some(v), Some(&f), Some((wf, rf))) = (value, self.free.first(), self.free_axis) else {
             return Some(self.zero.clone());
         };
-        let e = exp_pose(&wf, &rf, q_ref[f]);
+        let e = exp_pose(&wf, &rf, v);
         let z = &self.zero;
         let mut w = z.w;
         let mut r = z.r;
@@ -200,17 +214,107 @@ impl SphericalWristIk {
         Ok(solved)
     }
 
+    /// Every branch at the free values of `q_ref`, into `out` (the in-limit ones `accept`
+    /// takes). With `near = (seed, limit²)`, a branch is dropped as soon as the joints
+    /// solved so far put it beyond `limit` of `seed` (squared joint distance, each angle's
+    /// nearest in-limit ±2π variant): such a branch can never be the nearest solution within
+    /// the limit. Returns how many branches were dropped so.
     fn solve_at_free(
         &self,
         target: &Pose,
         q_ref: &[Real],
+        near: Option<(&[Real], Real)>,
         ws: &mut IkWorkspace,
         accept: &mut Accept<'_>,
         out: &mut Solutions,
-    ) {
+    ) -> usize {
+        let mut beyond = 0;
+        // Squared distance of the free joints from the seed.
+        let d0: Real = near.map_or(0.0, |(seed, _)| {
+            self.free
+                .iter()
+                .map(|&f| (q_ref[f] - seed[f]).powi(2))
+                .sum()
+        });
+        let limit = near.map_or(Real::INFINITY, |n| n.1);
+        let seed = near.map(|n| n.0);
         let Some(fr) = self.frame_at(q_ref) else {
-            return;
+            return 0;
         };
+        let (g_all, p_w, elbows, ne) = Self::elbows(&fr, target);
+        for &t3 in &elbows[..ne] {
+            let Some(d3) = self.term(2, t3, seed).map(|d| d + d0) else {
+                continue;
+            };
+            if d3 > limit {
+                beyond += 1;
+                continue;
+            }
+            let p1 = super::subproblems::rotate(&fr.w[2], &fr.r[2], t3, &fr.wrist);
+            let mut sh = [(0.0, 0.0); 2];
+            let ns = sp2(&fr.w[0], &fr.w[1], &fr.shoulder, &p1, &p_w.coords, &mut sh);
+            for &(t1, t2) in &sh[..ns] {
+                let (Some(a), Some(b)) = (self.term(0, t1, seed), self.term(1, t2, seed)) else {
+                    continue;
+                };
+                let d12 = d3 + a + b;
+                if d12 > limit {
+                    beyond += 1;
+                    continue;
+                }
+                let e123 = exp_pose(&fr.w[0], &fr.r[0], t1)
+                    * exp_pose(&fr.w[1], &fr.r[1], t2)
+                    * exp_pose(&fr.w[2], &fr.r[2], t3);
+                let g = e123.inverse() * g_all; // = e4 e5 e6
+                // A point on axis 6 (fixed by e6) away from the wrist centre.
+                let p = fr.wrist + fr.w[5] * 0.1;
+                let gp = (g * nalgebra::Point3::from(p)).coords;
+                let mut wr = [(0.0, 0.0); 2];
+                let nw = sp2(&fr.w[3], &fr.w[4], &fr.wrist, &p, &gp, &mut wr);
+                for &(t4, t5) in &wr[..nw] {
+                    let (Some(a), Some(b)) = (self.term(3, t4, seed), self.term(4, t5, seed))
+                    else {
+                        continue;
+                    };
+                    let d45 = d12 + a + b;
+                    if d45 > limit {
+                        beyond += 1;
+                        continue;
+                    }
+                    let e45 = exp_pose(&fr.w[3], &fr.r[3], t4) * exp_pose(&fr.w[4], &fr.r[4], t5);
+                    let perp = if fr.w[5].x.abs() < 0.9 {
+                        Vec3::x()
+                    } else {
+                        Vec3::y()
+                    };
+                    let qpt = fr.wrist + fr.w[5].cross(&perp).normalize() * 0.1;
+                    let rhs = ((e45.inverse() * g) * nalgebra::Point3::from(qpt)).coords;
+                    let t6 = sp1(&fr.w[5], &fr.r[5], &qpt, &rhs).unwrap_or(0.0);
+                    let Some(c) = self.term(5, t6, seed) else {
+                        continue;
+                    };
+                    if d45 + c > limit {
+                        beyond += 1;
+                        continue;
+                    }
+                    // Verify the branch by its own product of exponentials (the subproblems
+                    // are approximate only at degenerate configurations).
+                    let tip = e123 * e45 * exp_pose(&fr.w[5], &fr.r[5], t6) * fr.m;
+                    let dp = (tip.translation.vector - target.translation.vector).norm();
+                    let dr = (tip.rotation * target.rotation.inverse()).angle();
+                    if dp < self.opts.position_tolerance && dr < self.opts.orientation_tolerance {
+                        self.emit(q_ref, &[t1, t2, t3, t4, t5, t6], ws, accept, out);
+                    }
+                }
+            }
+        }
+        beyond
+    }
+
+    /// The product of the six solved joints' exponentials that `target` asks for, the wrist
+    /// centre it puts, and the elbow angles that give that shoulder–wrist distance
+    /// (subproblem 3; `ne` of them).
+    fn elbows(fr: &Frame, target: &Pose) -> (Pose, nalgebra::Point3<Real>, [Real; 2], usize) {
         let g_all = target * fr.m_inv; // = e1 e2 e3 e4 e5 e6
         let p_w = g_all * nalgebra::Point3::from(fr.wrist);
         let delta = (p_w.coords - fr.shoulder).norm();
@@ -223,41 +327,54 @@ impl SphericalWristIk {
             delta,
             &mut elbows,
         );
-        for &t3 in &elbows[..ne] {
-            let p1 = super::subproblems::rotate(&fr.w[2], &fr.r[2], t3, &fr.wrist);
-            let mut sh = [(0.0, 0.0); 2];
-            let ns = sp2(&fr.w[0], &fr.w[1], &fr.shoulder, &p1, &p_w.coords, &mut sh);
-            for &(t1, t2) in &sh[..ns] {
-                let e123 = exp_pose(&fr.w[0], &fr.r[0], t1)
-                    * exp_pose(&fr.w[1], &fr.r[1], t2)
-                    * exp_pose(&fr.w[2], &fr.r[2], t3);
-                let g = e123.inverse() * g_all; // = e4 e5 e6
-                // A point on axis 6 (fixed by e6) away from the wrist centre.
-                let p = fr.wrist + fr.w[5] * 0.1;
-                let gp = (g * nalgebra::Point3::from(p)).coords;
-                let mut wr = [(0.0, 0.0); 2];
-                let nw = sp2(&fr.w[3], &fr.w[4], &fr.wrist, &p, &gp, &mut wr);
-                for &(t4, t5) in &wr[..nw] {
-                    let e45 = exp_pose(&fr.w[3], &fr.r[3], t4) * exp_pose(&fr.w[4], &fr.r[4], t5);
-                    let perp = if fr.w[5].x.abs() < 0.9 {
-                        Vec3::x()
-                    } else {
-                        Vec3::y()
-                    };
-                    let qpt = fr.wrist + fr.w[5].cross(&perp).normalize() * 0.1;
-                    let rhs = ((e45.inverse() * g) * nalgebra::Point3::from(qpt)).coords;
-                    let t6 = sp1(&fr.w[5], &fr.r[5], &qpt, &rhs).unwrap_or(0.0);
-                    // Verify the branch by its own product of exponentials (the subproblems
-                    // are approximate only at degenerate configurations).
-                    let tip = e123 * e45 * exp_pose(&fr.w[5], &fr.r[5], t6) * fr.m;
-                    let dp = (tip.translation.vector - target.translation.vector).norm();
-                    let dr = (tip.rotation * target.rotation.inverse()).angle();
-                    if dp < self.opts.position_tolerance && dr < self.opts.orientation_tolerance {
-                        self.emit(q_ref, &[t1, t2, t3, t4, t5, t6], ws, accept, out);
-                    }
-                }
+        (g_all, p_w, elbows, ne)
+    }
+
+    /// Whether some elbow angle within the elbow's limits puts the wrist centre at the
+    /// target's distance from the shoulder (subproblem 3), with the free joints as in
+    /// `q` (any values when the free axis passes through the shoulder). When the free axis passes through the shoulder the answer is the same for
+    /// every free value: a rotation about an axis through the shoulder moves the elbow's
+    /// axis and the wrist together and keeps their distances to the shoulder, and the
+    /// wrist centre's target does not depend on the free value either. A `false` then
+    /// proves the target unreachable, and no sweep or numeric fallback is run.
+    fn elbow_reaches(&self, target: &Pose, q: &[Real]) -> bool {
+        let value = self.free.first().map(|&f| q.get(f).copied().unwrap_or(0.0));
+        let Some(fr) = self.frame_at_value(value) else {
+            return true;
+        };
+        let (_, _, elbows, ne) = Self::elbows(&fr, target);
+        elbows[..ne]
+            .iter()
+            .any(|&t| self.term(2, t, None).is_some())
+    }
+
+    /// Whether [`Self::elbow_reaches`] proves `target` out of reach at every free value.
+    fn out_of_reach(&self, target: &Pose, q: &[Real]) -> bool {
+        self.free_through_shoulder && !self.elbow_reaches(target, q)
+    }
+
+    /// Solved joint `k` at angle `a`: `None` when neither `a` nor `a` ± 2π is within the
+    /// limits (the test [`Self::emit`] applies, made as soon as the angle is known, so a
+    /// branch out of the limits costs none of the subproblems after it); else the squared
+    /// distance of its in-limit variant nearest `seed`'s value (0 without a seed).
+    #[inline]
+    fn term(&self, k: usize, a: Real, seed: Option<&[Real]>) -> Option<Real> {
+        let j = self.solved[k];
+        let lim = &self.model.tree.active[j];
+        let base = wrap_pi(a);
+        let to = |c: Real| seed.map_or(0.0, |s| (c - s[j]).powi(2));
+        if lim.kind == JointKind::Continuous {
+            return Some(to(base));
+        }
+        let tau = std::f64::consts::TAU;
+        let mut best: Option<Real> = None;
+        for c in [base - tau, base, base + tau] {
+            if c >= lim.lower - 1e-9 && c <= lim.upper + 1e-9 {
+                let d = to(c.clamp(lim.lower, lim.upper));
+                best = Some(best.map_or(d, |b: Real| b.min(d)));
             }
         }
+        best
     }
 
     /// Writes every in-limit variant (±2π) of one branch, once FK confirms the branch (a
@@ -424,13 +541,16 @@ impl IkSolver for SphericalWristIk {
     ) -> IkReport {
         out.clear();
         let mut q_ref = vec![0.0; self.model.dof()];
+        if self.out_of_reach(target, &q_ref) {
+            return IkReport::failed(Real::INFINITY, Real::INFINITY, 0);
+        }
         let frees = self.free_values();
         if frees.is_empty() {
-            self.solve_at_free(target, &q_ref, ws, accept, out);
+            self.solve_at_free(target, &q_ref, None, ws, accept, out);
         } else {
             for v in frees {
                 q_ref[self.free[0]] = v;
-                self.solve_at_free(target, &q_ref, ws, accept, out);
+                self.solve_at_free(target, &q_ref, None, ws, accept, out);
             }
         }
         let n = out.len();
@@ -449,6 +569,9 @@ impl IkSolver for SphericalWristIk {
         accept: &mut Accept<'_>,
         out: &mut [Real],
     ) -> IkReport {
+        if self.out_of_reach(target, seed) {
+            return IkReport::failed(Real::INFINITY, Real::INFINITY, 0);
+        }
         // The workspace's buffers (no allocation per call); returned below.
         let mut seed_c = std::mem::take(&mut ws.trial);
         seed_c.clear();
@@ -459,6 +582,9 @@ impl IkSolver for SphericalWristIk {
         let mut q_ref = std::mem::take(&mut ws.best);
         q_ref.clear();
         q_ref.resize(self.model.dof(), 0.0);
+        // Whether the sweep met any solution within the limits (then the numeric fallback,
+        // meant for self-motion ranges narrower than the sweep's step, is not run).
+        let mut seen = false;
         let found = if let Some(&f) = self.free.first() {
             // Free joint at the seed's value first, then further out in both directions. A
             // direction stops once every solution at a value in it is beyond `near_limit`:
@@ -483,11 +609,16 @@ impl IkSolver for SphericalWristIk {
                     }
                     q_ref[f] = v;
                     let before = sols.len();
-                    self.solve_at_free(target, &q_ref, ws, &mut |_| true, &mut sols);
-                    if k > 0
-                        && sols.len() > before
-                        && (before..sols.len()).all(|i| dist2(sols.get(i), &seed_c) > limit)
-                    {
+                    let beyond = self.solve_at_free(
+                        target,
+                        &q_ref,
+                        Some((&seed_c, limit)),
+                        ws,
+                        &mut |_| true,
+                        &mut sols,
+                    );
+                    seen |= beyond > 0 || sols.len() > before;
+                    if k > 0 && beyond > 0 && sols.len() == before {
                         alive[d] = false;
                     }
                 }
@@ -502,13 +633,24 @@ impl IkSolver for SphericalWristIk {
             }
             found
         } else {
-            self.solve_at_free(target, &q_ref, ws, &mut |_| true, &mut sols);
+            let limit = self.opts.near_limit.map_or(Real::INFINITY, |w| w * w);
+            self.solve_at_free(
+                target,
+                &q_ref,
+                Some((&seed_c, limit)),
+                ws,
+                &mut |_| true,
+                &mut sols,
+            );
             self.best_near(&seed_c, &sols, accept, out)
         };
         ws.scratch = sols;
         ws.trial = seed_c;
         ws.best = q_ref;
-        if !found && let Some(num) = &self.fallback {
+        if !found
+            && !seen
+            && let Some(num) = &self.fallback
+        {
             return num.solve_near(target, seed, ws, accept, out);
         }
         self.report(target, out, ws, found, found as usize)
@@ -523,6 +665,9 @@ impl IkSolver for SphericalWristIk {
         accept: &mut Accept<'_>,
         out: &mut [Real],
     ) -> IkReport {
+        if self.out_of_reach(target, near) {
+            return IkReport::failed(Real::INFINITY, Real::INFINITY, 0);
+        }
         let mut near_c = std::mem::take(&mut ws.trial);
         near_c.clear();
         near_c.extend_from_slice(near);
@@ -532,6 +677,8 @@ impl IkSolver for SphericalWristIk {
         q_ref.clear();
         q_ref.resize(self.model.dof(), 0.0);
         let mut found = false;
+        let limit = self.opts.near_limit.map_or(Real::INFINITY, |w| w * w);
+        let mut seen = false;
         for _ in 0..self.opts.sample_tries.max(1) {
             sols.clear();
             if let Some(&f) = self.free.first() {
@@ -539,7 +686,15 @@ impl IkSolver for SphericalWristIk {
                 let r = self.opts.sample_radius;
                 q_ref[f] = (near_c[f] + rng.random_range(-r..=r)).clamp(j.lower, j.upper);
             }
-            self.solve_at_free(target, &q_ref, ws, &mut |_| true, &mut sols);
+            let beyond = self.solve_at_free(
+                target,
+                &q_ref,
+                Some((&near_c, limit)),
+                ws,
+                &mut |_| true,
+                &mut sols,
+            );
+            seen |= beyond > 0 || !sols.is_empty();
             if self.best_near(&near_c, &sols, accept, out) {
                 found = true;
                 break;
@@ -551,7 +706,10 @@ impl IkSolver for SphericalWristIk {
         ws.scratch = sols;
         ws.trial = near_c;
         ws.best = q_ref;
-        if !found && let Some(num) = &self.fallback {
+        if !found
+            && !seen
+            && let Some(num) = &self.fallback
+        {
             return num.sample(target, near, rng, ws, accept, out);
         }
         self.report(target, out, ws, found, found as usize)

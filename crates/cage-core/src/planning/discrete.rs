@@ -3,12 +3,13 @@
 //! The object path is fixed at the task's step. A feasibility pass finds, level by level,
 //! one grasp with a collision-free IK solution and fails at once, naming the level, if a
 //! level has none. Then a depth-first search runs backward from every IK solution of every
-//! contact grasp at the goal (clearest of the joint limits first). A node's children are the
+//! contact grasp at the goal (clearest of the joint limits first, then each the farthest from
+//! those before it). A node's children are the
 //! grasps at the previous level whose world hand pose lies within ε1 of the node's, nearest
 //! first; each is solved by IK near the node's arm configuration, kept if within ε2 in
 //! joint space and if the edge (arm and object interpolated together) is free; a redundant
 //! arm also gets the free joint moved by ±`null_step`, tried only when the nearest fails.
-//! Roots take turns in rounds of bounded search (4n expansions each, ×4 per round) so that
+//! Roots take turns in rounds of bounded search (1.5n expansions each, ×4 per round) so that
 //! one bad root cannot hold the search. Proven failures (level, grasp, arm configuration),
 //! grasps without IK at a level (found by the feasibility pass), and failed children per
 //! parent configuration cell (level, grasp, variant, cell: checked before the child's IK
@@ -150,11 +151,14 @@ impl Discrete<'_> {
         // Rounds of bounded search: each root gets `budget` expansions, then the next root;
         // a round in which some root was cut short is followed by one with four times the
         // budget (a failure is memoized only when proven, never when cut). A bad root thus
-        // cannot hold the search while a good one waits.
+        // cannot hold the search while a good one waits. The first round allows a dive to the
+        // start (n − 1 expansions) with a few steps back: a root that needs more is usually
+        // one of many that share its dead end, and trying every root's dive first costs
+        // less than searching around the first one (WAM-easy: 587 → 83 expansions).
         let mut roots: Vec<(usize, Solutions)> = Vec::new();
         let mut computed = 0usize;
         let mut tried_roots = 0usize;
-        let mut budget = 4 * n;
+        let mut budget = n + n / 2;
         self.s.report(&format!(
             "feasibility pass done: every one of the {n} steps has a reachable grasp; searching backward from the goal"
         ));

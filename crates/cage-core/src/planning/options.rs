@@ -104,7 +104,8 @@ fn check(name: &str, v: Real, lo: Real, hi: Real) -> Result<()> {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DiscreteSettings {
-    /// [32] IK solutions tried as roots per contact grasp, clearest of the limits first.
+    /// [32] IK solutions tried as roots per contact grasp, clearest of the limits first, then
+    /// each the farthest from those before it.
     pub max_roots: usize,
     /// [12] Candidate grasps tried per search node, nearest first.
     pub max_children: usize,

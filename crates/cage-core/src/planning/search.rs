@@ -18,6 +18,9 @@ use crate::math::{Pose, Real, pose_distance_sq};
 use crate::model::KinData;
 use crate::problem::{EdgeScratch, Problem};
 
+/// Penalties (rad, summed over joints) closer than this order roots as equals.
+const PENALTY_BAND: Real = 0.05;
+
 /// Which of a run's solvers an IK call uses.
 #[derive(Clone, Copy)]
 enum Solver {
@@ -47,7 +50,6 @@ pub(crate) struct Search<'a> {
     obj: KinData,
     pub stats: PlanStats,
     seed_buf: Vec<Real>,
-    order: Vec<usize>,
     /// Contacts the IK filter and the edge checks ignore (the approach and retreat).
     pub allow: Contacts,
     started: Instant,
@@ -125,7 +127,6 @@ impl<'a> Search<'a> {
             obj: problem.object.data(),
             stats: PlanStats::default(),
             seed_buf: Vec::with_capacity(dof),
-            order: Vec::new(),
             allow: Contacts::All,
             started: Instant::now(),
             reported: None,
@@ -309,23 +310,39 @@ impl<'a> Search<'a> {
         ok
     }
 
-    /// Every collision-free solution (the scene's solver), the ones clear of the joint
-    /// limits first, at most `max` of them.
+    /// Every collision-free solution (the scene's solver), at most `max` of them: the ones
+    /// clear of the joint limits first, and among equals each the farthest (in joint space)
+    /// from those already chosen.
     pub fn ik_all(&mut self, target: &Pose, rho: &[Real], max: usize, out: &mut Solutions) {
         let mut all = Solutions::new(self.dof);
         self.solve(Solver::Full, target, rho, |ik, t, ws, accept| {
             ik.solve_all(t, ws, accept, &mut all)
         });
-        self.order.clear();
-        self.order.extend(0..all.len());
-        let pen: Vec<Real> = (0..all.len())
-            .map(|i| self.limit_penalty(all.get(i)))
-            .collect();
-        self.order
-            .sort_by(|&a, &b| pen[a].total_cmp(&pen[b]).then(a.cmp(&b)));
+        let n = all.len();
+        let pen: Vec<Real> = (0..n).map(|i| self.limit_penalty(all.get(i))).collect();
+        // Clearest of the limits first (penalties compared in bands of `PENALTY_BAND`);
+        // within a band, the solution farthest from those already taken: solutions of a
+        // swept free joint come in runs along the self-motion that share their fate, and a
+        // search given the next solution of a run learns little it did not know.
+        let band = |i: usize| (pen[i] / PENALTY_BAND).floor();
+        let mut nearest = vec![Real::INFINITY; n];
+        let mut taken = vec![false; n];
         out.clear();
-        for &i in self.order.iter().take(max) {
-            out.push_distinct(all.get(i), 0.0);
+        for _ in 0..max.min(n) {
+            let pick = (0..n).filter(|&i| !taken[i]).min_by(|&a, &b| {
+                band(a)
+                    .total_cmp(&band(b))
+                    .then(nearest[b].total_cmp(&nearest[a]))
+                    .then(a.cmp(&b))
+            });
+            let Some(p) = pick else { break };
+            taken[p] = true;
+            out.push_distinct(all.get(p), 0.0);
+            for i in 0..n {
+                if !taken[i] {
+                    nearest[i] = nearest[i].min(dist(all.get(i), all.get(p)));
+                }
+            }
         }
     }
 

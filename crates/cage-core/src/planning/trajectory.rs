@@ -10,7 +10,9 @@
 //! TOPP-RA enforces the limits at its grid points; between them a sample can exceed them a
 //! little (as toppra's own trajectories do). Each segment is therefore checked at its
 //! samples and, where a limit is exceeded, slowed uniformly in time until none is: the
-//! trajectory always keeps every limit at every sample.
+//! trajectory always keeps every limit at every sample. Positions stay within the joint
+//! limits too: where the spline passes a limit between waypoints (a joint that turns back at
+//! a waypoint on its limit), the segment is densified, and the overshoot left is clamped.
 
 use serde::{Deserialize, Serialize};
 
@@ -212,7 +214,8 @@ pub fn time_task(
             cd = world.world.data();
         }
         // The spline through the densified waypoints can cut a corner of the validated
-        // polyline: where a sample collides, densify further (at most 4 halvings).
+        // polyline, or pass a joint limit that a waypoint sits on: where a sample collides
+        // or was put back into the limits, densify further (at most 4 halvings).
         let mut densify = settings.densify;
         let mut attempt = 0;
         let (seg_samples, duration, scale) = loop {
@@ -300,8 +303,10 @@ pub fn time_task(
             // points), slow down by that much more and sample again.
             let mut seg_samples: Vec<TrajectorySample> = Vec::new();
             let mut duration = 0.0;
+            let mut overshoot: Real = 0.0;
             for _ in 0..20 {
                 seg_samples.clear();
+                overshoot = 0.0;
                 duration = timing.duration() * scale;
                 let n = (duration / settings.period).ceil().max(1.0) as usize;
                 let mut worst: Real = 1.0;
@@ -309,16 +314,15 @@ pub fn time_task(
                     let t = (m as Real * settings.period).min(duration);
                     let (s, sd, sdd) = timing.at(t / scale);
                     spline.eval(s, &mut q, &mut dq, &mut ddq);
-                    // A waypoint on a joint limit comes back from the spline a rounding
-                    // error (1e-16) outside it: put it back.
+                    // The spline through waypoints on a joint limit can pass it between
+                    // them (by a rounding error, or by up to a milliradian where the joint
+                    // turns back at the limit): put the position back, and densify (below)
+                    // while the overshoot is more than a rounding error.
                     for (v, j) in q.iter_mut().zip(&problem.robot.tree.active) {
                         if j.kind != crate::model::JointKind::Continuous {
-                            let (lo, hi) = (j.lower, j.upper);
-                            if *v < lo && *v > lo - 1e-9 {
-                                *v = lo;
-                            } else if *v > hi && *v < hi + 1e-9 {
-                                *v = hi;
-                            }
+                            let c = v.clamp(j.lower, j.upper);
+                            overshoot = overshoot.max((*v - c).abs());
+                            *v = c;
                         }
                     }
                     let (sd, sdd) = (sd / scale, sdd / (scale * scale));
@@ -361,7 +365,7 @@ pub fn time_task(
                 )
                 .is_some()
             });
-            if !hit || attempt == 4 {
+            if (!hit && overshoot <= 1e-9) || attempt == 4 {
                 break (seg_samples, duration, scale);
             }
             attempt += 1;
@@ -408,10 +412,20 @@ pub fn validate_trajectory(
     let tol = 1e-6;
     for (i, s) in traj.samples.iter().enumerate() {
         if !tree.within_limits(&s.q) {
+            let out: Vec<String> = tree
+                .active
+                .iter()
+                .zip(&s.q)
+                .filter(|(j, v)| {
+                    j.kind != crate::model::JointKind::Continuous
+                        && (**v < j.lower || **v > j.upper)
+                })
+                .map(|(j, v)| format!("{} at {v:.6} outside [{}, {}]", j.name, j.lower, j.upper))
+                .collect();
             fail(
                 i,
                 FailureKind::JointLimits,
-                format!("t = {:.3} s: position", s.t),
+                format!("t = {:.3} s: position: {}", s.t, out.join("; ")),
             );
         }
         for j in 0..s.q.len() {
