@@ -311,6 +311,63 @@ fn collision_aware_solutions_are_collision_free() {
     }
 }
 
+/// The reach ball (`cage::ik::Reach`) holds the tip at random configurations of every asset
+/// arm, is not much larger than the farthest of them, and both solvers refuse a target just
+/// beyond it, reporting by how much.
+#[test]
+fn the_reach_ball_holds_every_tip_and_refuses_beyond_it() {
+    let mut rng = Pcg64Mcg::seed_from_u64(21);
+    let mut seen = std::collections::HashSet::new();
+    for name in SCENES {
+        let s = scene(name);
+        if !seen.insert(s.robot.tree.name.clone()) {
+            continue;
+        }
+        let m = &s.robot;
+        let ball = cage::ik::Reach::of(m);
+        let mut kd = m.data();
+        let mut far: (Real, Pose) = (0.0, Pose::identity());
+        for _ in 0..4000 {
+            let q = random_q(m, &mut rng);
+            let tip = m.forward_kinematics(&q, &Pose::identity(), &mut kd);
+            let d = (tip.translation.vector - ball.centre).norm();
+            assert!(
+                d <= ball.radius + 1e-12,
+                "{name}: tip at {d} beyond {}",
+                ball.radius
+            );
+            if d > far.0 {
+                far = (d, tip);
+            }
+        }
+        assert!(
+            far.0 > 0.75 * ball.radius,
+            "{name}: the farthest tip {} is far inside the ball {}",
+            far.0,
+            ball.radius
+        );
+        // The farthest pose pushed 1 cm beyond the ball along its own direction.
+        let dir = (far.1.translation.vector - ball.centre).normalize();
+        let mut beyond = far.1;
+        beyond.translation.vector = ball.centre + dir * (ball.radius + 0.01);
+        let kinds = [SolverKind::Auto, SolverKind::Numeric];
+        for kind in kinds {
+            let ik = solver(m, kind);
+            let mut ws = IkWorkspace::new(m);
+            let mut out = vec![0.0; m.dof()];
+            let r = ik.solve_near(&beyond, &s.home, &mut ws, &mut |_| true, &mut out);
+            assert!(!r.solved, "{name} ({}): solved beyond the ball", ik.kind());
+            assert!((r.position_error - 0.01).abs() < 1e-9, "{name}: {r:?}");
+            let mut all = Solutions::new(m.dof());
+            assert!(
+                !ik.solve_all(&beyond, &mut ws, &mut |_| true, &mut all)
+                    .solved
+            );
+            assert!(all.is_empty());
+        }
+    }
+}
+
 #[test]
 fn unreachable_is_a_result_and_bad_input_an_error() {
     let s = scene("panda-drawer");

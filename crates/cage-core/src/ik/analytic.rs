@@ -39,6 +39,7 @@ pub struct SphericalWristIk {
     /// roll): then the free joint cannot change the shoulder–wrist distance, so whether the
     /// elbow can reach a target is one test for every free value ([`Self::elbow_reaches`]).
     free_through_shoulder: bool,
+    reach: super::Reach,
 }
 
 /// The twists of the solved joints at a reference configuration.
@@ -71,8 +72,10 @@ fn line_distance(p: &Vec3, r: &Vec3, w: &Vec3) -> Real {
     (v - w * w.dot(&v)).norm()
 }
 
+/// The screw motion of `theta` about the unit axis `w` through `r`.
+#[inline]
 fn exp_pose(w: &Vec3, r: &Vec3, theta: Real) -> Pose {
-    let rot = UnitQuaternion::from_scaled_axis(w * theta);
+    let rot = UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_unchecked(*w), theta);
     Pose::from_parts(Translation3::from(r - rot * r), rot)
 }
 
@@ -111,7 +114,9 @@ impl SphericalWristIk {
             let scale = 1.0 + zero.r.iter().map(|r| r.norm()).fold(0.0, Real::max);
             line_distance(&zero.shoulder, &r, &w) < 1e-9 * scale
         });
+        let reach = super::Reach::of(&model);
         Ok(SphericalWristIk {
+            reach,
             model,
             opts,
             free,
@@ -242,6 +247,14 @@ impl SphericalWristIk {
             return 0;
         };
         let (g_all, p_w, elbows, ne) = Self::elbows(&fr, target);
+        // Points on axis 6 (fixed by e6) away from the wrist centre, and off it.
+        let p = fr.wrist + fr.w[5] * 0.1;
+        let perp = if fr.w[5].x.abs() < 0.9 {
+            Vec3::x()
+        } else {
+            Vec3::y()
+        };
+        let qpt = fr.wrist + fr.w[5].cross(&perp).normalize() * 0.1;
         for &t3 in &elbows[..ne] {
             let Some(d3) = self.term(2, t3, seed).map(|d| d + d0) else {
                 continue;
@@ -250,6 +263,7 @@ impl SphericalWristIk {
                 beyond += 1;
                 continue;
             }
+            let e3 = exp_pose(&fr.w[2], &fr.r[2], t3);
             let p1 = super::subproblems::rotate(&fr.w[2], &fr.r[2], t3, &fr.wrist);
             let mut sh = [(0.0, 0.0); 2];
             let ns = sp2(&fr.w[0], &fr.w[1], &fr.shoulder, &p1, &p_w.coords, &mut sh);
@@ -262,12 +276,8 @@ impl SphericalWristIk {
                     beyond += 1;
                     continue;
                 }
-                let e123 = exp_pose(&fr.w[0], &fr.r[0], t1)
-                    * exp_pose(&fr.w[1], &fr.r[1], t2)
-                    * exp_pose(&fr.w[2], &fr.r[2], t3);
+                let e123 = exp_pose(&fr.w[0], &fr.r[0], t1) * exp_pose(&fr.w[1], &fr.r[1], t2) * e3;
                 let g = e123.inverse() * g_all; // = e4 e5 e6
-                // A point on axis 6 (fixed by e6) away from the wrist centre.
-                let p = fr.wrist + fr.w[5] * 0.1;
                 let gp = (g * nalgebra::Point3::from(p)).coords;
                 let mut wr = [(0.0, 0.0); 2];
                 let nw = sp2(&fr.w[3], &fr.w[4], &fr.wrist, &p, &gp, &mut wr);
@@ -282,12 +292,6 @@ impl SphericalWristIk {
                         continue;
                     }
                     let e45 = exp_pose(&fr.w[3], &fr.r[3], t4) * exp_pose(&fr.w[4], &fr.r[4], t5);
-                    let perp = if fr.w[5].x.abs() < 0.9 {
-                        Vec3::x()
-                    } else {
-                        Vec3::y()
-                    };
-                    let qpt = fr.wrist + fr.w[5].cross(&perp).normalize() * 0.1;
                     let rhs = ((e45.inverse() * g) * nalgebra::Point3::from(qpt)).coords;
                     let t6 = sp1(&fr.w[5], &fr.r[5], &qpt, &rhs).unwrap_or(0.0);
                     let Some(c) = self.term(5, t6, seed) else {
@@ -348,9 +352,16 @@ impl SphericalWristIk {
             .any(|&t| self.term(2, t, None).is_some())
     }
 
-    /// Whether [`Self::elbow_reaches`] proves `target` out of reach at every free value.
-    fn out_of_reach(&self, target: &Pose, q: &[Real]) -> bool {
-        self.free_through_shoulder && !self.elbow_reaches(target, q)
+    /// The failure when `target` is proven out of reach at every free value: beyond the
+    /// arm's ball ([`super::Reach`]), or (free axis through the shoulder) by
+    /// [`Self::elbow_reaches`].
+    fn out_of_reach(&self, target: &Pose, q: &[Real]) -> Option<IkReport> {
+        self.reach
+            .refuse(target, self.opts.position_tolerance)
+            .or_else(|| {
+                (self.free_through_shoulder && !self.elbow_reaches(target, q))
+                    .then(|| IkReport::failed(Real::INFINITY, Real::INFINITY, 0))
+            })
     }
 
     /// Solved joint `k` at angle `a`: `None` when neither `a` nor `a` ± 2π is within the
@@ -541,8 +552,8 @@ impl IkSolver for SphericalWristIk {
     ) -> IkReport {
         out.clear();
         let mut q_ref = vec![0.0; self.model.dof()];
-        if self.out_of_reach(target, &q_ref) {
-            return IkReport::failed(Real::INFINITY, Real::INFINITY, 0);
+        if let Some(r) = self.out_of_reach(target, &q_ref) {
+            return r;
         }
         let frees = self.free_values();
         if frees.is_empty() {
@@ -569,8 +580,8 @@ impl IkSolver for SphericalWristIk {
         accept: &mut Accept<'_>,
         out: &mut [Real],
     ) -> IkReport {
-        if self.out_of_reach(target, seed) {
-            return IkReport::failed(Real::INFINITY, Real::INFINITY, 0);
+        if let Some(r) = self.out_of_reach(target, seed) {
+            return r;
         }
         // The workspace's buffers (no allocation per call); returned below.
         let mut seed_c = std::mem::take(&mut ws.trial);
@@ -665,8 +676,8 @@ impl IkSolver for SphericalWristIk {
         accept: &mut Accept<'_>,
         out: &mut [Real],
     ) -> IkReport {
-        if self.out_of_reach(target, near) {
-            return IkReport::failed(Real::INFINITY, Real::INFINITY, 0);
+        if let Some(r) = self.out_of_reach(target, near) {
+            return r;
         }
         let mut near_c = std::mem::take(&mut ws.trial);
         near_c.clear();

@@ -4,7 +4,7 @@
 //! solver), the [`IkSolver`] trait (`solve_near`, `solve_all`, `sample`), [`IkOptions`] (every
 //! default documented), [`IkWorkspace`] (per-thread scratch), [`Solutions`] (a reusable flat
 //! buffer of joint vectors), [`collision_free`] (the filter that makes any call
-//! collision-aware).
+//! collision-aware), [`Reach`] (the ball of reachable tip positions both solvers check first).
 //!
 //! Targets are tip poses **in the robot's base frame** (world targets: `base.inverse() * T`).
 //! An unreachable pose is a result (`IkReport { solved: false, .. }` with the residual), not
@@ -273,6 +273,61 @@ pub fn collision_free<'a>(
     data: &'a mut CollisionData,
 ) -> impl FnMut(&[Real]) -> bool + 'a {
     move |q| !world.in_collision(base, q, rho, data)
+}
+
+/// A ball that holds every tip position the arm can reach (base frame): centred on the first
+/// joint's origin, which no joint moves (a revolute joint turns about an axis through its
+/// origin), with the sum of the distances between consecutive joint origins and from the
+/// last to the tip as its radius. Those distances are fixed by the links between the joints,
+/// whatever the joint values; a prismatic joint adds its longest travel. A target outside
+/// is a proof that no configuration reaches it, made in a few flops: both solvers check it
+/// before anything else.
+#[derive(Debug, Clone, Copy)]
+pub struct Reach {
+    pub centre: crate::math::Vec3,
+    pub radius: Real,
+}
+
+impl Reach {
+    /// The ball of `model` (its joints at zero, the frozen ones where the model holds them).
+    pub fn of(model: &RobotModel) -> Reach {
+        let mut kin = model.data();
+        let q = vec![0.0; model.dof()];
+        let tip = model.tip_kinematics(&q, &Pose::identity(), &mut kin);
+        let origins: Vec<crate::math::Vec3> = model
+            .tree
+            .active
+            .iter()
+            .map(|j| kin.poses[j.link].translation.vector)
+            .chain(std::iter::once(tip.translation.vector))
+            .collect();
+        let travel: Real = model
+            .tree
+            .active
+            .iter()
+            .filter(|j| j.kind == crate::model::JointKind::Prismatic)
+            .map(|j| j.lower.abs().max(j.upper.abs()))
+            .sum();
+        Reach {
+            centre: origins[0],
+            radius: origins
+                .windows(2)
+                .map(|w| (w[1] - w[0]).norm())
+                .sum::<Real>()
+                + travel,
+        }
+    }
+
+    /// How far beyond the ball a tip target (base frame) lies; positive: out of reach.
+    pub fn excess(&self, target: &Pose) -> Real {
+        (target.translation.vector - self.centre).norm() - self.radius
+    }
+
+    /// The failure report for a target beyond the ball by more than `tolerance`, if it is.
+    pub(crate) fn refuse(&self, target: &Pose, tolerance: Real) -> Option<IkReport> {
+        let e = self.excess(target);
+        (e > tolerance + 1e-9).then(|| IkReport::failed(e, Real::INFINITY, 0))
+    }
 }
 
 /// The solver chosen for a robot: closed form when possible (and asked), else numeric.

@@ -25,6 +25,7 @@ pub struct NumericIk {
     model: Arc<RobotModel>,
     opts: IkOptions,
     free: Vec<usize>,
+    reach: super::Reach,
 }
 
 struct Attempt {
@@ -36,7 +37,13 @@ struct Attempt {
 
 impl NumericIk {
     pub fn new(model: Arc<RobotModel>, opts: IkOptions, free: Vec<usize>) -> Self {
-        NumericIk { model, opts, free }
+        let reach = super::Reach::of(&model);
+        NumericIk {
+            model,
+            opts,
+            free,
+            reach,
+        }
     }
 
     /// Free joint indices.
@@ -218,6 +225,9 @@ impl IkSolver for NumericIk {
         accept: &mut Accept<'_>,
         out: &mut [Real],
     ) -> IkReport {
+        if let Some(r) = self.reach.refuse(target, self.opts.position_tolerance) {
+            return r;
+        }
         let mut rng = self.seed_rng(target);
         let mut iterations = 0;
         let mut best_res = (Real::INFINITY, Real::INFINITY);
@@ -275,6 +285,9 @@ impl IkSolver for NumericIk {
         out: &mut Solutions,
     ) -> IkReport {
         out.clear();
+        if let Some(r) = self.reach.refuse(target, self.opts.position_tolerance) {
+            return r;
+        }
         let mut rng = self.seed_rng(target);
         let hold = self.hold_mask();
         let mut iterations = 0;
@@ -361,6 +374,9 @@ impl IkSolver for NumericIk {
         accept: &mut Accept<'_>,
         out: &mut [Real],
     ) -> IkReport {
+        if let Some(r) = self.reach.refuse(target, self.opts.position_tolerance) {
+            return r;
+        }
         let hold = self.hold_mask();
         let r = self.opts.sample_radius;
         let mut iterations = 0;
