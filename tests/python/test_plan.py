@@ -106,18 +106,19 @@ def test_options_and_budget(manus):
 
 
 def test_ctrl_c_cancels_a_long_plan():
-    # An exhaustive discrete search that runs for seconds (the Puma straight in front of the
-    # cupboard, where the arm would have to change elbow branch): a SIGINT 0.3 s in must
-    # come out of cage.plan as KeyboardInterrupt (a plan that returned would reach the fail).
-    s = cage.Scene.load(scene_path("puma-cupboard"))
-    g = cage.GraspSet.load(s, scene_path("puma-cupboard").with_suffix(".grasps.json"))
+    # A discrete search that runs for many seconds (WAM-easy at a placement where the arm
+    # gets no further than three steps from the start: over 8 s without an end on the
+    # development machine; the exhaustive Puma search used here before now ends in 0.3 s):
+    # a SIGINT 0.3 s in must come out of cage.plan as KeyboardInterrupt (a plan that
+    # returned would reach the fail).
+    s = cage.Scene.load(scene_path("wam-easy"))
+    g = cage.GraspSet.load(s, scene_path("wam-easy").with_suffix(".grasps.json"))
     timer = threading.Timer(0.3, lambda: signal.raise_signal(signal.SIGINT))
     timer.start()
     try:
         with pytest.raises(KeyboardInterrupt):
             r = cage.plan(
-                s, g, planner="discrete", time_limit=120.0,
-                base=(-0.15, 0.3, -0.3), options={"discrete": {"max_children": 1000}},
+                s, g, planner="discrete", time_limit=120.0, base=(0.365, 0.148, -0.244),
             )
             pytest.fail(f"no interrupt: {r!r}")
     finally:

@@ -13,6 +13,8 @@
 //! (the link's own for a one-shape link), then the shapes' bounding capsules overlap, and
 //! a box against a round or hull shape is first tried along the box's face normals
 //! ([`crate::narrow`]). GJK climbs a large hull's vertex graph for its support points.
+//! In the narrow phase, a pair's separating axis from an earlier query on the same thread
+//! is tried first ([`crate::narrow::AxisCache`], kept in [`CollisionData`]).
 //! Obstacles are static and placed once, when the world is built.
 
 use std::cell::Cell;
@@ -346,9 +348,9 @@ fn narrow_hit(
     }
     if margin <= 0.0 {
         // The pairs parry answers by GJK or by separating axes, answered the same way here
-        // so that the separating direction can be kept; the rest (balls: a point query) by
-        // parry's dispatcher.
-        let round = |c: &Collider| {
+        // so that the separating direction can be kept; the rest (a ball: a point query;
+        // triangles and half-spaces: their own tests) by parry's dispatcher.
+        let special = |c: &Collider| {
             matches!(
                 c.shape.shape_type(),
                 ShapeType::Ball | ShapeType::Triangle | ShapeType::HalfSpace
@@ -363,8 +365,8 @@ fn narrow_hit(
                 None => true,
             };
         }
-        if !round(ca)
-            && !round(cb)
+        if !special(ca)
+            && !special(cb)
             && let (Some(a), Some(b)) = (&sa, &sb)
         {
             let (hit, dir) = crate::narrow::intersects(pa, a, pb, b);
