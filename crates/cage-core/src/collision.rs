@@ -384,6 +384,23 @@ fn narrow_hit(
     }
 }
 
+/// Whether a shape's pairs keep a separating axis between queries: primitives only, whose
+/// support points cost a few flops. For a hull, a missed axis costs two support climbs and
+/// a new one two or four more, which on random configurations outweighs the hits (UR5 and
+/// Panda hull meshes: 2.9 → 3.9 µs per whole-robot check with the cache).
+#[inline]
+fn axis_kept(c: &Collider) -> bool {
+    c.hull.is_none()
+        && matches!(
+            c.shape.shape_type(),
+            ShapeType::Cuboid
+                | ShapeType::Cylinder
+                | ShapeType::Capsule
+                | ShapeType::Ball
+                | ShapeType::Cone
+        )
+}
+
 /// A collider's support function: its hull's climb, else parry's (none for meshes).
 #[inline]
 fn support(c: &Collider) -> Option<crate::narrow::Support<'_>> {
@@ -422,7 +439,9 @@ fn placed_hit(a: Body<'_>, b: Body<'_>, margin: Real) -> bool {
             {
                 continue;
             }
-            let slot = a.axes.and_then(|c| c.slot(a.first + i, b.first + j));
+            let slot = (axis_kept(ca) && axis_kept(cb))
+                .then(|| a.axes.and_then(|c| c.slot(a.first + i, b.first + j)))
+                .flatten();
             if narrow_hit(&pa, ca, &(b.pose * cb.local), cb, margin, slot) {
                 return true;
             }
