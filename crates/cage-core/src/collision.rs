@@ -305,16 +305,17 @@ fn narrow_hit(
     slot: Option<&Cell<[f32; 3]>>,
 ) -> bool {
     let (sa, sb) = (support(ca), support(cb));
-    let pos12 = pa.inv_mul(pb);
+    // The second shape's pose in the first's frame (not needed by every path).
+    let rel = || pa.inv_mul(pb);
     // The axis that separated this pair last time, if it still does.
     if let (Some(slot), Some(a), Some(b)) = (slot, &sa, &sb)
-        && AxisCache::apart(slot, a, b, &pos12, margin)
+        && AxisCache::apart(slot, a, b, &rel(), margin)
     {
         return false;
     }
     let keep = |d: &Vector3<Real>| {
         if let (Some(slot), Some(a), Some(b)) = (slot, &sa, &sb) {
-            AxisCache::remember(slot, d, a, b, &pos12, margin);
+            AxisCache::remember(slot, d, a, b, &rel(), margin);
         }
     };
     // A box against anything but a box (parry's box–box is already a separating-axis
@@ -329,7 +330,9 @@ fn narrow_hit(
             && let Some(n) = crate::narrow::box_axes_separate(bp, &bx.half_extents, op, os, margin)
         {
             // The normal in the first shape's frame (`remember` tries both signs).
-            keep(&if box_is_a { n } else { pos12.rotation * n });
+            if slot.is_some() {
+                keep(&if box_is_a { n } else { rel().rotation * n });
+            }
             return false;
         }
     }
@@ -357,7 +360,7 @@ fn narrow_hit(
             )
         };
         if let (Some(x), Some(y)) = (xa, xb) {
-            return match crate::narrow::cuboids_apart(&pos12, x, y) {
+            return match crate::narrow::cuboids_apart(&rel(), x, y) {
                 Some(n) => {
                     keep(&n);
                     false
