@@ -393,15 +393,7 @@ fn narrow_hit(
 /// Panda hull meshes: 2.9 → 3.9 µs per whole-robot check with the cache).
 #[inline]
 fn axis_kept(c: &Collider) -> bool {
-    c.hull.is_none()
-        && matches!(
-            c.shape.shape_type(),
-            ShapeType::Cuboid
-                | ShapeType::Cylinder
-                | ShapeType::Capsule
-                | ShapeType::Ball
-                | ShapeType::Cone
-        )
+    c.primitive
 }
 
 /// A collider's support function: its hull's climb, else parry's (none for meshes).

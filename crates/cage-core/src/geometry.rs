@@ -92,6 +92,8 @@ pub struct Collider {
     pub bound: Option<BoundingCapsule>,
     /// A large hull's vertex graph, for GJK's support points.
     pub hull: Option<Arc<HullSupport>>,
+    /// A primitive shape (box, cylinder, capsule, ball, cone): support points in a few flops.
+    pub primitive: bool,
 }
 
 impl std::fmt::Debug for Collider {
@@ -172,10 +174,19 @@ impl Collider {
             .as_convex_polyhedron()
             .and_then(HullSupport::new)
             .map(Arc::new);
+        let primitive = matches!(
+            shape.shape_type(),
+            parry3d_f64::shape::ShapeType::Cuboid
+                | parry3d_f64::shape::ShapeType::Cylinder
+                | parry3d_f64::shape::ShapeType::Capsule
+                | parry3d_f64::shape::ShapeType::Ball
+                | parry3d_f64::shape::ShapeType::Cone
+        );
         Ok(Collider {
             local_aabb,
             bound,
             hull,
+            primitive,
             shape,
             local,
             spec,
@@ -195,6 +206,7 @@ impl Collider {
             local_aabb: self.shape.compute_aabb(&local),
             bound: self.bound.map(|b| b.moved(t)),
             hull: self.hull.clone(),
+            primitive: self.primitive,
             local,
         }
     }
