@@ -6,7 +6,8 @@ mod common;
 use std::sync::Arc;
 
 use cage::ik::{
-    Ik, IkOptions, IkSolver, IkWorkspace, Solutions, SolverKind, check_inputs, collision_free,
+    Ik, IkOptions, IkSolver, IkWorkspace, SeedTable, Solutions, SolverKind, check_inputs,
+    collision_free,
 };
 use cage::model::{LoadOptions, RobotModel, RobotOptions};
 use cage::scene::{Scene, SceneOptions};
@@ -122,6 +123,36 @@ fn round_trips_on_every_asset_robot() {
                 ik.kind()
             );
             assert!(worst < 2e-6, "{name}: error {worst}");
+        }
+    }
+}
+
+/// The numeric solver's restart table: the same on every load, and an entry's own tip pose
+/// finds that entry first among the nearest.
+#[test]
+fn the_seed_table_finds_an_entry_from_its_own_tip() {
+    for name in ["puma-cupboard", "panda-drawer"] {
+        let (a, b) = (scene(name), scene(name));
+        let (ta, tb) = (SeedTable::of(&a.robot), SeedTable::of(&b.robot));
+        assert_eq!(ta.len(), tb.len());
+        let mut kd = a.robot.data();
+        let mut near = [0u32; 4];
+        for i in (0..ta.len()).step_by(997) {
+            assert_eq!(
+                ta.get(i),
+                tb.get(i),
+                "{name}: entry {i} differs between loads"
+            );
+            assert!(a.robot.tree.within_limits(ta.get(i)), "{name}: entry {i}");
+            let tip = a
+                .robot
+                .forward_kinematics(ta.get(i), &Pose::identity(), &mut kd);
+            let n = ta.nearest(&tip, &mut near);
+            assert_eq!(n, 4, "{name}: entry {i}");
+            assert_eq!(
+                near[0] as usize, i,
+                "{name}: entry {i} is not its own nearest"
+            );
         }
     }
 }

@@ -12,10 +12,13 @@
 
 mod analytic;
 mod numeric;
+mod seeds;
 pub mod subproblems;
 
 pub use analytic::SphericalWristIk;
 pub use numeric::NumericIk;
+pub(crate) use seeds::SeedSlot;
+pub use seeds::SeedTable;
 
 use std::sync::Arc;
 
@@ -52,7 +55,8 @@ pub struct IkOptions {
     pub orientation_tolerance: Real,
     /// [60] Iterations of one numeric attempt.
     pub max_iterations: usize,
-    /// [100] Numeric attempts from random configurations after the seed fails.
+    /// [100] Numeric attempts after the seed fails: from the [`SeedTable`]'s nearest
+    /// entries (up to 8), then from random configurations.
     pub max_restarts: usize,
     /// [none: chosen] Joints held fixed and swept for a redundant arm (names); by default the
     /// one joint whose fixing leaves a closed-form 6R arm, else the third joint.
@@ -75,6 +79,9 @@ pub struct IkOptions {
     pub numeric_fallback: bool,
     /// [16] Free-joint values `sample` draws before it gives up (closed form).
     pub sample_tries: usize,
+    /// [true] The numeric `solve_near` restarts first from the [`SeedTable`]'s entries
+    /// nearest the target; false: from random configurations only.
+    pub seed_table: bool,
 }
 
 impl Default for IkOptions {
@@ -94,6 +101,7 @@ impl Default for IkOptions {
             near_limit: None,
             numeric_fallback: true,
             sample_tries: 16,
+            seed_table: true,
         }
     }
 }
@@ -231,7 +239,9 @@ pub trait IkSolver: Send + Sync {
     /// The robot solved for.
     fn model(&self) -> &RobotModel;
 
-    /// The accepted solution closest to `seed` (in joint space), written into `out`.
+    /// The accepted solution closest to `seed` (in joint space), written into `out`. The
+    /// closed form compares every branch; the numeric solver returns the first accepted
+    /// solution of its restarts, which start nearest the seed first.
     fn solve_near(
         &self,
         target: &Pose,

@@ -108,6 +108,7 @@ impl<'a> Search<'a> {
         let local = Ik::new(problem.robot.clone(), &local_opts)?;
         let reach_opts = IkOptions {
             max_restarts: 4,
+            seed_table: false,
             ..problem.ik_options.clone()
         };
         let reach = Ik::new(problem.robot.clone(), &reach_opts)?;
