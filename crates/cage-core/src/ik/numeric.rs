@@ -217,7 +217,12 @@ fn damped_solve(a: &Matrix6<Real>, lambda: Real, b: &Vector6<Real>) -> Option<Ve
         }
         inv[j] = 1.0 / d.sqrt();
         for (i, li) in (j + 1..6).zip(rest.iter_mut()) {
-            let s = a[(i, j)] - li[..j].iter().zip(&lj[..j]).map(|(x, y)| x * y).sum::<Real>();
+            let s = a[(i, j)]
+                - li[..j]
+                    .iter()
+                    .zip(&lj[..j])
+                    .map(|(x, y)| x * y)
+                    .sum::<Real>();
             li[j] = s * inv[j];
         }
     }

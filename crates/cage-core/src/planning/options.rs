@@ -178,6 +178,10 @@ pub struct RandomizedSettings {
     pub self_motion: Real,
     /// [8] Start states (grasps with IK at the start) seeded into the open list.
     pub start_states: usize,
+    /// [1000] Expansions without the object getting closer to its start after which the
+    /// search abandons its tree and starts a new one from new roots, with twice the
+    /// patience each time; 0: never.
+    pub stall_expansions: usize,
     /// [none: all 1] Joint weights of the arm's edge cost.
     pub joint_weights: Option<Vec<Real>>,
 }
@@ -194,6 +198,7 @@ impl Default for RandomizedSettings {
             duplicate_radius: 0.05,
             self_motion: 0.25,
             start_states: 8,
+            stall_expansions: 1000,
             joint_weights: None,
         }
     }
@@ -229,6 +234,12 @@ impl RandomizedSettings {
             self.start_states as Real,
             1.0,
             1e6,
+        )?;
+        check(
+            "randomized.stall_expansions",
+            self.stall_expansions as Real,
+            0.0,
+            1e9,
         )?;
         if let Some(w) = &self.joint_weights {
             if w.len() != dof {

@@ -18,8 +18,13 @@
 //!   among the `grasp_pool` nearest the current grasp (handle frame) whose world pose lies
 //!   within ε1 of the current hand; IK near q; ‖Δq‖ < ε2.
 //!
+//! The pools of a node are built once when it is expanded, and all its children draw from
+//! them without replacement: a grasp is tried at most once per node.
+//!
 //! A child in the same object configuration closer than `duplicate_radius` to a kept node is
-//! rejected. On a task with waypoints the object moves along the path only: the moves are
+//! rejected. A tree in which no node has brought the object closer to its start for
+//! `stall_expansions` expansions is abandoned for a new one from new roots (their IK cached
+//! across trees), with twice the patience each time. On a task with waypoints the object moves along the path only: the moves are
 //! {−2r, −r, +r, +2r} of arc length, each stopped at the next waypoint (so every edge lies
 //! on one segment), and h is the arc length left to the start. Unlike the reference, every edge of the returned path is collision-checked —
 //! lazily, when its node leaves the open list, so children that are never expanded cost no
@@ -92,6 +97,15 @@ struct Astar<'a> {
     /// Nodes by object configuration (lattice key), for duplicate rejection.
     by_rho: HashMap<Vec<i64>, Vec<usize>>,
     pools: Vec<Pool>,
+    /// The node whose moves `pools` holds, and their layout: the goal move first when
+    /// `near_goal`, lattice moves up to `lattice_end`, then the self-motion move `stay`.
+    /// Built once per expansion, so the children of one node share its pools and a
+    /// grasp is tried at most once per node.
+    pools_of: Option<usize>,
+    near_goal: bool,
+    lattice_end: usize,
+    stay: Option<usize>,
+    exhausted: Vec<bool>,
     world: Vec<Pose>,
     scored: Vec<(Real, u32)>,
     /// Scratch: the live lattice moves of a sample.
@@ -99,6 +113,8 @@ struct Astar<'a> {
     weights: Vec<Real>,
     best_h: Real,
     best_rho: Vec<Real>,
+    /// Trees abandoned because they stalled.
+    restarts: usize,
 }
 
 /// Plans with Randomized A*.
@@ -127,12 +143,18 @@ pub(crate) fn plan_randomized(
         nodes: Vec::new(),
         by_rho: HashMap::new(),
         pools: Vec::new(),
+        pools_of: None,
+        near_goal: false,
+        lattice_end: 0,
+        stay: None,
+        exhausted: Vec::new(),
         world: Vec::new(),
         scored: Vec::new(),
         live: Vec::new(),
         weights,
         best_h: Real::INFINITY,
         best_rho: problem.goal.clone(),
+        restarts: 0,
     };
     let (status, goal) = a.run();
     let steps = match goal {
@@ -209,31 +231,59 @@ impl Astar<'_> {
     }
 
     fn run(&mut self) -> (PlanStatus, Option<usize>) {
+        if let Some(st) = self.lattice_pass() {
+            return (st, None);
+        }
+        let mut roots: HashMap<usize, crate::ik::Solutions> = HashMap::new();
+        let mut patience = self.s.opts.randomized.stall_expansions;
+        loop {
+            match self.search(&mut roots, patience) {
+                Some(done) => return done,
+                None => {
+                    // Stalled: a fresh tree from new roots, with twice the patience.
+                    self.restarts += 1;
+                    patience = patience.saturating_mul(2);
+                    self.nodes.clear();
+                    self.by_rho.clear();
+                    self.pools_of = None;
+                }
+            }
+        }
+    }
+
+    /// One search tree, from roots drawn at random among the contact grasps at the goal
+    /// (their IK solutions cached in `roots` across trees). `None`: no node got the object
+    /// closer to its start for `patience` expansions (0: never give up so).
+    fn search(
+        &mut self,
+        roots: &mut HashMap<usize, crate::ik::Solutions>,
+        patience: usize,
+    ) -> Option<(PlanStatus, Option<usize>)> {
         let mut open = BinaryHeap::new();
         let source = self.source.clone();
         let source_s = self.path.as_ref().map_or(0.0, |p| p.length());
         let dof = self.s.dof;
-        if let Some(st) = self.lattice_pass() {
-            return (st, None);
-        }
         // Roots: contact grasps at the goal in random order, each with its IK solutions
         // (clearest of the limits first) — distinct branches, not only the one nearest home.
         let mut order = self.s.grasps.contact.clone();
         let mut world = Vec::new();
         self.s.world_grasps(&source, &mut world);
-        let mut sols = crate::ik::Solutions::new(dof);
         let per_grasp = self.s.opts.randomized.start_states.div_ceil(2).max(1);
         let mut k = order.len();
         let mut found = 0;
         while k > 0 && found < self.s.opts.randomized.start_states {
             if let Some(r) = self.s.term.reached(self.s.stats.expansions) {
-                return (self.s.stopped(r, "while seeding the goal states"), None);
+                return Some((self.s.stopped(r, "while seeding the goal states"), None));
             }
             let j = self.rng.random_range(0..k);
             order.swap(j, k - 1);
             k -= 1;
             let g = order[k];
-            self.s.roots(&world[g], &source, per_grasp, &mut sols);
+            let sols = roots.entry(g).or_insert_with(|| {
+                let mut sols = crate::ik::Solutions::new(dof);
+                self.s.roots(&world[g], &source, per_grasp, &mut sols);
+                sols
+            });
             for m in 0..sols.len() {
                 if found == self.s.opts.randomized.start_states
                     || self.duplicate(&source, sols.get(m))
@@ -241,11 +291,12 @@ impl Astar<'_> {
                     continue;
                 }
                 found += 1;
+                let q = sols.get(m).to_vec();
                 self.add(
                     Node {
                         rho: source.clone(),
                         s: source_s,
-                        q: sols.get(m).to_vec(),
+                        q,
                         grasp: g,
                         parent: None,
                         cost: 0.0,
@@ -256,7 +307,7 @@ impl Astar<'_> {
             }
         }
         if found == 0 {
-            return (
+            return Some((
                 PlanStatus::NoSolution {
                     reason: format!(
                         "no contact grasp has a collision-free IK solution at the goal rho = {}",
@@ -264,8 +315,10 @@ impl Astar<'_> {
                     ),
                 },
                 None,
-            );
+            ));
         }
+        let mut tree_best = Real::INFINITY;
+        let mut gained_at = self.s.stats.expansions;
         let mut child_q = vec![0.0; dof];
         let mut child_rho = vec![0.0; source.len()];
         let mut child_s = 0.0;
@@ -284,15 +337,22 @@ impl Astar<'_> {
                 self.best_h = h;
                 self.best_rho = self.nodes[id].rho.clone();
             }
+            if h < tree_best {
+                tree_best = h;
+                gained_at = self.s.stats.expansions;
+            }
             if self.at_target(&self.nodes[id].rho) {
-                return (PlanStatus::Solved, Some(id));
+                return Some((PlanStatus::Solved, Some(id)));
+            }
+            if patience > 0 && self.s.stats.expansions - gained_at >= patience {
+                return None;
             }
             if self.s.report_due() {
                 let p = format!("{} nodes kept; {}", self.nodes.len(), self.progress());
                 self.s.report(&p);
             }
             if let Some(r) = self.s.term.reached(self.s.stats.expansions) {
-                return (self.s.stopped(r, &self.progress()), None);
+                return Some((self.s.stopped(r, &self.progress()), None));
             }
             self.s.stats.expansions += 1;
             'children: for _ in 0..self.s.opts.randomized.children {
@@ -322,7 +382,7 @@ impl Astar<'_> {
                 }
             }
         }
-        (
+        Some((
             PlanStatus::NoSolution {
                 reason: format!(
                     "search exhausted after {} expansions (every sampled successor failed IK, continuity or collision); {}",
@@ -331,7 +391,7 @@ impl Astar<'_> {
                 ),
             },
             None,
-        )
+        ))
     }
 
     /// For a one-joint object every path from the goal to the start visits the lattice of
@@ -366,8 +426,13 @@ impl Astar<'_> {
     }
 
     fn progress(&self) -> String {
+        let restarts = match self.restarts {
+            0 => String::new(),
+            1 => " (1 tree restarted after stalling)".to_string(),
+            n => format!(" ({n} trees restarted after stalling)"),
+        };
         format!(
-            "backward from the goal the object got no closer to its start {} than rho = {}",
+            "backward from the goal the object got no closer to its start {} than rho = {}{restarts}",
             fmt_rho(&self.target),
             fmt_rho(&self.best_rho)
         )
@@ -417,14 +482,45 @@ impl Astar<'_> {
         s_out: &mut Real,
         q_out: &mut [Real],
     ) -> Option<usize> {
-        let k = self.s.problem.object.dof();
-        let r = self.s.opts.randomized.move_radius;
-        let (rho, s_now, q, grasp) = {
+        let (rho, q, grasp) = {
             let n = &self.nodes[id];
-            (n.rho.clone(), n.s, n.q.clone(), n.grasp)
+            (n.rho.clone(), n.q.clone(), n.grasp)
         };
         let task = self.s.task(&rho);
         let hand = task * self.s.grasps.grasps[grasp];
+        let goal = self.target.clone();
+        if self.pools_of != Some(id) {
+            self.build_moves(id);
+        }
+        let (near_goal, lattice_end, stay) = (self.near_goal, self.lattice_end, self.stay);
+        let first_lattice = usize::from(near_goal);
+        let mut exhausted = std::mem::take(&mut self.exhausted);
+        let found = self.draw(
+            &hand,
+            grasp,
+            &q,
+            &goal,
+            near_goal,
+            first_lattice,
+            lattice_end,
+            stay,
+            &mut exhausted,
+            rho_out,
+            s_out,
+            q_out,
+        );
+        self.exhausted = exhausted;
+        found
+    }
+
+    /// The moves of node `id` into `pools` (grasp pools not yet built).
+    fn build_moves(&mut self, id: usize) {
+        let k = self.s.problem.object.dof();
+        let r = self.s.opts.randomized.move_radius;
+        let (rho, s_now) = {
+            let n = &self.nodes[id];
+            (n.rho.clone(), n.s)
+        };
         let goal = self.target.clone();
         let limits: Vec<(Real, Real)> = self
             .s
@@ -488,7 +584,6 @@ impl Astar<'_> {
                 });
             }
         }
-        let first_lattice = usize::from(near_goal);
         // A redundant arm may also stay: the object still, the arm moving along its
         // self-motion (so that the elbow can get out of the way of a door swinging into it).
         let stay = self.s.explicit_self_motion().then(|| {
@@ -500,8 +595,31 @@ impl Astar<'_> {
             });
             self.pools.len() - 1
         });
-        let lattice_end = stay.unwrap_or(self.pools.len());
-        let mut exhausted = vec![false; self.pools.len()];
+        self.lattice_end = stay.unwrap_or(self.pools.len());
+        self.near_goal = near_goal;
+        self.stay = stay;
+        self.exhausted.clear();
+        self.exhausted.resize(self.pools.len(), false);
+        self.pools_of = Some(id);
+    }
+
+    /// Draws from the pools of the current node until a grasp gives a successor.
+    #[allow(clippy::too_many_arguments)]
+    fn draw(
+        &mut self,
+        hand: &Pose,
+        grasp: usize,
+        q: &[Real],
+        goal: &[Real],
+        near_goal: bool,
+        first_lattice: usize,
+        lattice_end: usize,
+        stay: Option<usize>,
+        exhausted: &mut [bool],
+        rho_out: &mut [Real],
+        s_out: &mut Real,
+        q_out: &mut [Real],
+    ) -> Option<usize> {
         loop {
             // The goal first; else, now and then or when nothing else is left, a self-motion
             // step; else the best of `moves` random draws among the live moves.
@@ -525,7 +643,7 @@ impl Astar<'_> {
                     let c = live[self.rng.random_range(0..live.len())];
                     let to_goal = |p: &Pool| match &self.path {
                         Some(_) => p.s,
-                        None => dist(&p.rho, &goal),
+                        None => dist(&p.rho, goal),
                     };
                     if to_goal(&self.pools[c]) < to_goal(&self.pools[best]) {
                         best = c;
@@ -535,7 +653,7 @@ impl Astar<'_> {
             };
             self.live = live;
             if !self.pools[m].built {
-                self.build_pool(m, &hand, grasp);
+                self.build_pool(m, hand, grasp);
             }
             let left = self.pools[m].grasps.len();
             if left == 0 {
@@ -548,11 +666,11 @@ impl Astar<'_> {
             let rho_new = &self.pools[m].rho;
             let ok = if Some(m) == stay {
                 self.s
-                    .ik_self_motion(&target, rho_new, &q, &mut self.rng, q_out)
+                    .ik_self_motion(&target, rho_new, q, &mut self.rng, q_out)
             } else {
-                self.s.ik_sample(&target, rho_new, &q, &mut self.rng, q_out)
+                self.s.ik_sample(&target, rho_new, q, &mut self.rng, q_out)
             };
-            if ok && dist(q_out, &q) < self.s.opts.bounds.epsilon2 {
+            if ok && dist(q_out, q) < self.s.opts.bounds.epsilon2 {
                 rho_out.copy_from_slice(rho_new);
                 *s_out = self.pools[m].s;
                 return Some(g);
