@@ -103,6 +103,27 @@ fn a_goal_out_of_reach_is_no_solution_with_the_step_named() {
     }
 }
 
+/// A task with waypoints whose start no grasp reaches (the lever's handle at rest, from a base
+/// where the arm reaches the open door but not the closed lever): every planner proves it at
+/// that waypoint, with no search — the randomized planner, searching back from the goal,
+/// used to time out there.
+#[test]
+fn a_waypoint_out_of_reach_is_no_solution_before_any_search() {
+    let (s, g) = scene("panda-lever-door");
+    for kind in PlannerKind::ALL {
+        let p = run(&s, &g, kind, Some((-0.2466, -0.3298, 0.0463)));
+        match &p.status {
+            PlanStatus::NoSolution { reason } => assert!(
+                reason
+                    .contains("no grasp has a collision-free IK solution at rho = [0.000, 0.000]"),
+                "{kind}: {reason}"
+            ),
+            other => panic!("{kind}: {other:?}"),
+        }
+        assert_eq!(p.stats.expansions, 0, "{kind}");
+    }
+}
+
 /// The scene file with extra TOML appended, written beside the bundled scenes' folder
 /// structure (absolute URDF paths) in a temporary folder.
 fn scene_with(name: &str, extra: &str, tag: &str) -> Scene {

@@ -398,8 +398,26 @@ impl Astar<'_> {
     /// moves (spacing r) at least every other point: two neighbouring points where no
     /// grasp has a collision-free IK solution make the task impossible, found here at once
     /// by the planners' shared reachability pass.
+    ///
+    /// On a task with waypoints every move stops at the next waypoint, so every path visits
+    /// each of them: one without such a grasp (the start, or a corner of the path) makes the
+    /// task impossible too. The goal is left to the seeding, which needs a contact grasp.
     fn lattice_pass(&mut self) -> Option<PlanStatus> {
-        if self.source.len() != 1 || self.path.is_some() {
+        if let Some(path) = &self.path {
+            let corners = path.corners();
+            let points: Vec<Vec<Real>> = corners[..corners.len() - 1]
+                .iter()
+                .map(|&c| path.at(c))
+                .collect();
+            let n = self.s.grasps.grasps.len();
+            let mut world = vec![Vec::new(); points.len()];
+            let mut unreachable = vec![vec![false; n]; points.len()];
+            return self
+                .s
+                .reachability(&points, false, false, &[], &mut world, &mut unreachable)
+                .err();
+        }
+        if self.source.len() != 1 {
             return None;
         }
         let (s, t, r) = (
