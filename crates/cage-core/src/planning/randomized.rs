@@ -271,13 +271,19 @@ impl Astar<'_> {
         let per_grasp = self.s.opts.randomized.start_states.div_ceil(2).max(1);
         let mut k = order.len();
         let mut found = 0;
-        while k > 0 && found < self.s.opts.randomized.start_states {
+        let want = self.s.opts.randomized.start_states;
+        // Once some start state is found, at most 4 × start_states grasps are tried: on
+        // WAM-harder 1 contact grasp in 263 has a solution, and each of the others costs a
+        // whole free-joint sweep (about 150 µs) to rule out.
+        let mut tried = 0;
+        while k > 0 && found < want && (found == 0 || tried < 4 * want) {
             if let Some(r) = self.s.term.reached(self.s.stats.expansions) {
                 return Some((self.s.stopped(r, "while seeding the goal states"), None));
             }
             let j = self.rng.random_range(0..k);
             order.swap(j, k - 1);
             k -= 1;
+            tried += 1;
             let g = order[k];
             let sols = roots.entry(g).or_insert_with(|| {
                 let mut sols = crate::ik::Solutions::new(dof);
