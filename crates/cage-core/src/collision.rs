@@ -885,16 +885,21 @@ impl CollisionWorld {
 
     fn placed_in_collision_with(&self, data: &CollisionData, allow: Contacts) -> bool {
         let m = self.margin;
+        // The links' boxes first, inline: most pairs end there (a link without geometry has
+        // an empty box, which meets nothing).
+        let (ra, oa) = (&data.robot_aabbs, &data.object_aabbs);
         self.env_pairs.iter().any(|&(a, e)| {
-            !self.obstacle_contact_allowed(a, e, allow)
+            ra[a].intersects(&self.obstacle_aabbs[e])
+                && !self.obstacle_contact_allowed(a, e, allow)
                 && placed_hit(self.robot_body(data, a), self.obstacle_body(e), m)
         }) || self.object_pairs.iter().any(|&(a, b)| {
-            !self.contact_allowed(a, b, allow)
+            ra[a].intersects(&oa[b])
+                && !self.contact_allowed(a, b, allow)
                 && placed_hit(self.robot_body(data, a), self.object_body(data, b), m)
-        }) || self
-            .self_pairs
-            .iter()
-            .any(|&(a, b)| placed_hit(self.robot_body(data, a), self.robot_body(data, b), m))
+        }) || self.self_pairs.iter().any(|&(a, b)| {
+            ra[a].intersects(&ra[b])
+                && placed_hit(self.robot_body(data, a), self.robot_body(data, b), m)
+        })
     }
 
     /// Every colliding pair (signed distance ≤ margin), deepest first.
