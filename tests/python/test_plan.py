@@ -105,6 +105,22 @@ def test_options_and_budget(manus):
     assert r.solved and r.valid
 
 
+def test_a_stalled_randomized_tree_restarts_and_says_so():
+    # WAM-easy at a placement where the randomized search stalls: with a patience of 50
+    # expansions, 400 expansions grow three trees, and the reason counts the restarts; with
+    # restarts off, one tree and no such words. A negative patience is refused.
+    s = cage.Scene.load(scene_path("wam-easy"))
+    g = cage.GraspSet.load(s, scene_path("wam-easy").with_suffix(".grasps.json"))
+    kw = dict(planner="randomized", base=(0.365, 0.148, -0.244), max_expansions=400,
+              time_limit=0.0)
+    r = cage.plan(s, g, options={"randomized": {"stall_expansions": 50}}, **kw)
+    assert r.status == "timeout" and "trees restarted after stalling" in r.reason, r.reason
+    r = cage.plan(s, g, options={"randomized": {"stall_expansions": 0}}, **kw)
+    assert r.status == "timeout" and "restarted" not in r.reason, r.reason
+    with pytest.raises(cage.InvalidValueError, match="options"):
+        cage.plan(s, g, options={"randomized": {"stall_expansions": -1}}, **kw)
+
+
 def test_ctrl_c_cancels_a_long_plan():
     # A discrete search that runs for many seconds (WAM-easy at a placement where the arm
     # gets no further than three steps from the start: over 8 s without an end on the
