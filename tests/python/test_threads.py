@@ -43,8 +43,10 @@ def test_ctrl_c_during_an_experiment_keeps_the_records_and_resumes(tmp_path):
     s = cage.Scene.load(scene_path("wam-easy"))
     g = cage.GraspSet.load(s, scene_path("wam-easy").with_suffix(".grasps.json"))
     out = tmp_path / "exp"
-    kw = dict(trials=40, time_limit=0.0, max_expansions=1500, seed=5, planners=["discrete", "fixed"])
-    timer = threading.Timer(1.5, lambda: signal.raise_signal(signal.SIGINT))
+    # About 3 s of work on the development machine (1.9 s with a 1,500-expansion cap, which
+    # became too short once the planners got faster), interrupted after 1 s.
+    kw = dict(trials=40, time_limit=0.0, max_expansions=4000, seed=5, planners=["discrete", "fixed"])
+    timer = threading.Timer(1.0, lambda: signal.raise_signal(signal.SIGINT))
     timer.start()
     try:
         with pytest.raises(KeyboardInterrupt):
