@@ -6,8 +6,9 @@
 //! that links them; f = g + w·h, g the accumulated edge length (weighted arm joints plus
 //! object), h the object's distance to rho_start. Roots: IK solutions of contact grasps at
 //! the goal, drawn at random. For a one-joint object a lattice pass first checks that no two
-//! neighbouring object configurations (spacing r) lack a grasp with IK, else the task is
-//! impossible and the planner says where.
+//! neighbouring object configurations (spacing r) lack a grasp with IK, and on a task with
+//! waypoints that every waypoint but the goal has one; else the task is impossible and the
+//! planner says where.
 //!
 //! A node is expanded once into up to `children` children, each from SampleNN:
 //! - an object move drawn from {−2r, −r, +r, +2r} per joint (the best of `moves` draws
@@ -24,9 +25,12 @@
 //! A child in the same object configuration closer than `duplicate_radius` to a kept node is
 //! rejected. A tree in which no node has brought the object closer to its start for
 //! `stall_expansions` expansions is abandoned for a new one from new roots (their IK cached
-//! across trees), with twice the patience each time. On a task with waypoints the object moves along the path only: the moves are
+//! across trees), with twice the patience each time.
+//!
+//! On a task with waypoints the object moves along the path only: the moves are
 //! {−2r, −r, +r, +2r} of arc length, each stopped at the next waypoint (so every edge lies
-//! on one segment), and h is the arc length left to the start. Unlike the reference, every edge of the returned path is collision-checked —
+//! on one segment), and h is the arc length left to the start. Unlike the reference, every
+//! edge of the returned path is collision-checked —
 //! lazily, when its node leaves the open list, so children that are never expanded cost no
 //! edge checks — and object values never leave their limits. The object path may be
 //! non-monotone.
@@ -297,12 +301,11 @@ impl Astar<'_> {
                     continue;
                 }
                 found += 1;
-                let q = sols.get(m).to_vec();
                 self.add(
                     Node {
                         rho: source.clone(),
                         s: source_s,
-                        q,
+                        q: sols.get(m).to_vec(),
                         grasp: g,
                         parent: None,
                         cost: 0.0,
@@ -409,43 +412,35 @@ impl Astar<'_> {
     /// each of them: one without such a grasp (the start, or a corner of the path) makes the
     /// task impossible too. The goal is left to the seeding, which needs a contact grasp.
     fn lattice_pass(&mut self) -> Option<PlanStatus> {
-        if let Some(path) = &self.path {
+        let (points, one_gap): (Vec<Vec<Real>>, bool) = if let Some(path) = &self.path {
             let corners = path.corners();
-            let points: Vec<Vec<Real>> = corners[..corners.len() - 1]
-                .iter()
-                .map(|&c| path.at(c))
+            let inner = &corners[..corners.len() - 1];
+            (inner.iter().map(|&c| path.at(c)).collect(), false)
+        } else if self.source.len() == 1 {
+            let (s, t, r) = (
+                self.source[0],
+                self.target[0],
+                self.s.opts.randomized.move_radius,
+            );
+            let m = ((t - s).abs() / r - 1e-9).ceil().max(0.0) as usize;
+            let points = (0..=m)
+                .map(|i| {
+                    if i == m {
+                        vec![t]
+                    } else {
+                        vec![s + (t - s).signum() * r * i as Real]
+                    }
+                })
                 .collect();
-            let n = self.s.grasps.grasps.len();
-            let mut world = vec![Vec::new(); points.len()];
-            let mut unreachable = vec![vec![false; n]; points.len()];
-            return self
-                .s
-                .reachability(&points, false, false, &[], &mut world, &mut unreachable)
-                .err();
-        }
-        if self.source.len() != 1 {
+            (points, true)
+        } else {
             return None;
-        }
-        let (s, t, r) = (
-            self.source[0],
-            self.target[0],
-            self.s.opts.randomized.move_radius,
-        );
-        let m = ((t - s).abs() / r - 1e-9).ceil().max(0.0) as usize;
-        let points: Vec<Vec<Real>> = (0..=m)
-            .map(|i| {
-                if i == m {
-                    vec![t]
-                } else {
-                    vec![s + (t - s).signum() * r * i as Real]
-                }
-            })
-            .collect();
+        };
         let n = self.s.grasps.grasps.len();
         let mut world = vec![Vec::new(); points.len()];
         let mut unreachable = vec![vec![false; n]; points.len()];
         self.s
-            .reachability(&points, false, true, &[], &mut world, &mut unreachable)
+            .reachability(&points, false, one_gap, &[], &mut world, &mut unreachable)
             .err()
     }
 
