@@ -127,13 +127,13 @@ fn round_trips_on_every_asset_robot() {
     }
 }
 
-/// The numeric solver's restart table: the same on every load, and an entry's own tip pose
+/// The numeric solver's restart table: the same for every load of a model, and an entry's own tip pose
 /// finds that entry first among the nearest.
 #[test]
 fn the_seed_table_finds_an_entry_from_its_own_tip() {
     for name in ["puma-cupboard", "panda-drawer"] {
         let (a, b) = (scene(name), scene(name));
-        let (ta, tb) = (SeedTable::of(&a.robot), SeedTable::of(&b.robot));
+        let (ta, tb) = (SeedTable::new(&a.robot), SeedTable::new(&b.robot));
         assert_eq!(ta.len(), tb.len());
         let mut kd = a.robot.data();
         let mut near = [0u32; 4];

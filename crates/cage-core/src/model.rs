@@ -853,8 +853,6 @@ pub struct RobotModel {
     pub hand_offsets: Vec<Pose>,
     /// The tip and its ancestors, root first: all that tip FK and the Jacobian need.
     chain: Vec<usize>,
-    /// The numeric IK solver's restart table, built on first use.
-    pub(crate) ik_seeds: crate::ik::SeedSlot,
 }
 
 /// Per-thread scratch space for FK and Jacobians: create with [`RobotModel::data`] or
@@ -980,7 +978,6 @@ impl RobotModel {
             hand,
             hand_offsets,
             chain,
-            ik_seeds: Default::default(),
         })
     }
 

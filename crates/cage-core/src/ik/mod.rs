@@ -17,7 +17,6 @@ pub mod subproblems;
 
 pub use analytic::SphericalWristIk;
 pub use numeric::NumericIk;
-pub(crate) use seeds::SeedSlot;
 pub use seeds::SeedTable;
 
 use std::sync::Arc;
@@ -343,7 +342,7 @@ impl Reach {
 /// The solver chosen for a robot: closed form when possible (and asked), else numeric.
 pub enum Ik {
     Analytic(Box<SphericalWristIk>),
-    Numeric(NumericIk),
+    Numeric(Box<NumericIk>),
 }
 
 impl Ik {
@@ -361,11 +360,11 @@ impl Ik {
         // Numeric default for a redundant arm: the third joint onwards (dof - 6 of them).
         let numeric_free = || -> Vec<usize> { (2..2 + model.dof() - 6).collect() };
         match opts.solver {
-            SolverKind::Numeric => Ok(Ik::Numeric(NumericIk::new(
+            SolverKind::Numeric => Ok(Ik::Numeric(Box::new(NumericIk::new(
                 model.clone(),
                 opts.clone(),
                 free.unwrap_or_else(numeric_free),
-            ))),
+            )))),
             SolverKind::Analytic => {
                 let free =
                     free.unwrap_or_else(|| analytic::choose_free(&model).unwrap_or_default());
@@ -385,11 +384,11 @@ impl Ik {
                 {
                     return Ok(Ik::Analytic(Box::new(s)));
                 }
-                Ok(Ik::Numeric(NumericIk::new(
+                Ok(Ik::Numeric(Box::new(NumericIk::new(
                     model.clone(),
                     opts.clone(),
                     free.unwrap_or_else(numeric_free),
-                )))
+                ))))
             }
         }
     }
@@ -413,7 +412,7 @@ impl Ik {
     fn inner(&self) -> &dyn IkSolver {
         match self {
             Ik::Analytic(s) => s.as_ref(),
-            Ik::Numeric(s) => s,
+            Ik::Numeric(s) => s.as_ref(),
         }
     }
 }

@@ -28,6 +28,8 @@ pub struct NumericIk {
     opts: IkOptions,
     free: Vec<usize>,
     reach: super::Reach,
+    /// The restart table, built on the first restart of `solve_near`.
+    seeds: std::sync::OnceLock<Box<SeedTable>>,
 }
 
 struct Attempt {
@@ -45,7 +47,13 @@ impl NumericIk {
             opts,
             free,
             reach,
+            seeds: std::sync::OnceLock::new(),
         }
+    }
+
+    fn seeds(&self) -> &SeedTable {
+        self.seeds
+            .get_or_init(|| Box::new(SeedTable::new(&self.model)))
     }
 
     /// Free joint indices.
@@ -293,7 +301,7 @@ impl IkSolver for NumericIk {
         let mut n_cand = 0;
         for attempt in 0..=self.opts.max_restarts {
             if attempt == 1 && self.opts.seed_table {
-                let table = SeedTable::of(&self.model);
+                let table = self.seeds();
                 let k = self.opts.max_restarts.min(cand.len());
                 n_cand = table.nearest(target, &mut cand[..k]);
                 cand[..n_cand].sort_by(|&a, &b| {
@@ -303,7 +311,7 @@ impl IkSolver for NumericIk {
                 });
             }
             if attempt > 0 && attempt <= n_cand {
-                ws.q.copy_from_slice(SeedTable::of(&self.model).get(cand[attempt - 1] as usize));
+                ws.q.copy_from_slice(self.seeds().get(cand[attempt - 1] as usize));
                 clamp_into_limits(&self.model, &mut ws.q);
             } else if attempt > 0 {
                 self.random_into(&mut rng, &mut ws.q, 0, seed_c);

@@ -1,12 +1,12 @@
 //! Start points for the numeric solver's restarts: a fixed table of in-limit joint
 //! configurations and their tip poses, indexed by a grid over tip position. Entry points:
-//! [`SeedTable::of`] (built once per robot model, on first use, and shared) and
-//! [`SeedTable::nearest`].
+//! [`SeedTable::new`] (a numeric solver builds its table on its first restart, a few
+//! milliseconds, and keeps it) and [`SeedTable::nearest`].
 //!
 //! A restart from a random configuration lands in the basin of some solution only now and
 //! then; one from a configuration whose tip is already a few centimetres and a fraction of a
 //! radian from the target converges in a handful of iterations. The table is drawn from a
-//! fixed seed, so every solver built from the same model restarts from the same points.
+//! fixed seed, so every solver of the same model restarts from the same points.
 
 use nalgebra::UnitQuaternion;
 use rand::{Rng, SeedableRng};
@@ -23,26 +23,6 @@ const CELLS: usize = 16;
 const ROT_LENGTH: Real = 0.1;
 /// The most candidates one query returns.
 pub(crate) const MAX_CANDIDATES: usize = 8;
-
-/// Where a model keeps its table: empty until first used, and empty again in a clone (whose
-/// limits may then be changed).
-#[derive(Default)]
-pub struct SeedSlot(std::sync::OnceLock<SeedTable>);
-
-impl Clone for SeedSlot {
-    fn clone(&self) -> Self {
-        SeedSlot::default()
-    }
-}
-
-impl std::fmt::Debug for SeedSlot {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self.0.get() {
-            Some(t) => t.fmt(f),
-            None => f.write_str("SeedTable(not built)"),
-        }
-    }
-}
 
 /// The table (see the module docs).
 pub struct SeedTable {
@@ -64,13 +44,8 @@ impl std::fmt::Debug for SeedTable {
 }
 
 impl SeedTable {
-    /// The model's table, built on the first call (a few milliseconds) and shared by every
-    /// solver of that model afterwards.
-    pub fn of(model: &RobotModel) -> &SeedTable {
-        model.ik_seeds.0.get_or_init(|| SeedTable::build(model))
-    }
-
-    fn build(model: &RobotModel) -> SeedTable {
+    /// The table of `model` (16,384 FK calls).
+    pub fn new(model: &RobotModel) -> SeedTable {
         let dof = model.dof();
         let mut rng = Pcg64Mcg::seed_from_u64(0x5eed_7ab1e);
         let mut kin = model.data();
