@@ -39,6 +39,37 @@ struct Attempt {
     iterations: usize,
 }
 
+impl Attempt {
+    /// The report of one solution when this attempt converged to a configuration (left in
+    /// `ws.q`) that `accept` takes, copied into `out`.
+    fn accepted(
+        &self,
+        ws: &IkWorkspace,
+        accept: &mut Accept<'_>,
+        out: &mut [Real],
+        iterations: usize,
+    ) -> Option<IkReport> {
+        if !(self.solved && accept(&ws.q)) {
+            return None;
+        }
+        out.copy_from_slice(&ws.q);
+        Some(IkReport {
+            solved: true,
+            solutions: 1,
+            position_error: self.dp,
+            orientation_error: self.dr,
+            iterations,
+        })
+    }
+
+    /// Keeps this attempt's residual in `best` when it is the smallest so far.
+    fn keep_best(&self, best: &mut (Real, Real)) {
+        if self.dp + self.dr < best.0 + best.1 {
+            *best = (self.dp, self.dr);
+        }
+    }
+}
+
 impl NumericIk {
     pub fn new(model: Arc<RobotModel>, opts: IkOptions, free: Vec<usize>) -> Self {
         let reach = super::Reach::of(&model);
@@ -318,19 +349,10 @@ impl IkSolver for NumericIk {
             }
             let a = self.descend(target, ws, 0);
             iterations += a.iterations;
-            if a.solved && accept(&ws.q) {
-                out.copy_from_slice(&ws.q);
-                return IkReport {
-                    solved: true,
-                    solutions: 1,
-                    position_error: a.dp,
-                    orientation_error: a.dr,
-                    iterations,
-                };
+            if let Some(r) = a.accepted(ws, accept, out, iterations) {
+                return r;
             }
-            if a.dp + a.dr < best_res.0 + best_res.1 {
-                best_res = (a.dp, a.dr);
-            }
+            a.keep_best(&mut best_res);
         }
         IkReport::failed(best_res.0, best_res.1, iterations)
     }
@@ -399,8 +421,8 @@ impl IkSolver for NumericIk {
                 iterations += a.iterations;
                 if a.solved {
                     current.push_distinct(&ws.q, self.opts.dedup_tolerance);
-                } else if a.dp + a.dr < best_res.0 + best_res.1 {
-                    best_res = (a.dp, a.dr);
+                } else {
+                    a.keep_best(&mut best_res);
                 }
             }
             for q in current.iter() {
@@ -447,19 +469,10 @@ impl IkSolver for NumericIk {
             }
             let a = self.descend(target, ws, hold);
             iterations += a.iterations;
-            if a.solved && accept(&ws.q) {
-                out.copy_from_slice(&ws.q);
-                return IkReport {
-                    solved: true,
-                    solutions: 1,
-                    position_error: a.dp,
-                    orientation_error: a.dr,
-                    iterations,
-                };
+            if let Some(r) = a.accepted(ws, accept, out, iterations) {
+                return r;
             }
-            if a.dp + a.dr < best_res.0 + best_res.1 {
-                best_res = (a.dp, a.dr);
-            }
+            a.keep_best(&mut best_res);
         }
         IkReport::failed(best_res.0, best_res.1, iterations)
     }
