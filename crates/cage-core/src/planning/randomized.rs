@@ -511,25 +511,7 @@ impl Astar<'_> {
         if self.pools_of != Some(id) {
             self.build_moves(id);
         }
-        let (near_goal, lattice_end, stay) = (self.near_goal, self.lattice_end, self.stay);
-        let first_lattice = usize::from(near_goal);
-        let mut exhausted = std::mem::take(&mut self.exhausted);
-        let found = self.draw(
-            &hand,
-            grasp,
-            &q,
-            &goal,
-            near_goal,
-            first_lattice,
-            lattice_end,
-            stay,
-            &mut exhausted,
-            rho_out,
-            s_out,
-            q_out,
-        );
-        self.exhausted = exhausted;
-        found
+        self.draw(&hand, grasp, &q, &goal, rho_out, s_out, q_out)
     }
 
     /// The moves of node `id` into `pools` (grasp pools not yet built).
@@ -630,23 +612,20 @@ impl Astar<'_> {
         grasp: usize,
         q: &[Real],
         goal: &[Real],
-        near_goal: bool,
-        first_lattice: usize,
-        lattice_end: usize,
-        stay: Option<usize>,
-        exhausted: &mut [bool],
         rho_out: &mut [Real],
         s_out: &mut Real,
         q_out: &mut [Real],
     ) -> Option<usize> {
+        let (near_goal, lattice_end, stay) = (self.near_goal, self.lattice_end, self.stay);
+        let first_lattice = usize::from(near_goal);
         loop {
             // The goal first; else, now and then or when nothing else is left, a self-motion
             // step; else the best of `moves` random draws among the live moves.
             let mut live = std::mem::take(&mut self.live);
             live.clear();
-            live.extend((first_lattice..lattice_end).filter(|&i| !exhausted[i]));
-            let stay_live = stay.filter(|&i| !exhausted[i]);
-            let m = if near_goal && !exhausted[0] {
+            live.extend((first_lattice..lattice_end).filter(|&i| !self.exhausted[i]));
+            let stay_live = stay.filter(|&i| !self.exhausted[i]);
+            let m = if near_goal && !self.exhausted[0] {
                 0
             } else if let Some(i) = stay_live.filter(|_| {
                 live.is_empty() || self.rng.random_bool(self.s.opts.randomized.self_motion)
@@ -676,7 +655,7 @@ impl Astar<'_> {
             }
             let left = self.pools[m].grasps.len();
             if left == 0 {
-                exhausted[m] = true;
+                self.exhausted[m] = true;
                 continue;
             }
             let j = self.rng.random_range(0..left);
