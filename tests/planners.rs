@@ -387,3 +387,35 @@ fn smoothing_keeps_plans_valid_and_never_adds_switches() {
     );
     println!("{}", lines.join("\n"));
 }
+
+#[test]
+fn a_randomized_search_that_stops_progressing_stops_before_its_limit() {
+    // WAM-easy at a placement where the trees stall: with a patience of 50 expansions and
+    // `stall_trees = 1` the search ends on its own, as a timeout saying it stalled, well
+    // before the 2,000-expansion limit that it runs into with `stall_trees = 0`.
+    let (s, g) = scene("wam-easy");
+    let at = |trees: usize| {
+        let mut req = PlanRequest::new(PlannerKind::Randomized, &s.planner);
+        req.base = Some(s.placed_base(0.365, 0.148, -0.244));
+        req.settings.randomized.stall_expansions = 50;
+        req.settings.randomized.stall_trees = trees;
+        req.settings.max_expansions = Some(2000);
+        plan(&s, &g, &req, &Termination::new(None, None)).unwrap()
+    };
+    let p = at(1);
+    match &p.status {
+        PlanStatus::Timeout { reason } => {
+            assert!(reason.starts_with("the search stalled"), "{reason}");
+            assert!(reason.contains("tree in a row stalled"), "{reason}");
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(p.stats.expansions < 2000, "{}", p.stats.expansions);
+    let q = at(0);
+    assert!(
+        matches!(&q.status, PlanStatus::Timeout { reason } if reason.contains("expansion limit of 2000")),
+        "{:?}",
+        q.status
+    );
+    assert_eq!(q.stats.expansions, 2000);
+}

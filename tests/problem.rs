@@ -182,7 +182,9 @@ fn the_default_hand_is_every_link_rigid_with_the_tip_after_the_last_planned_join
 }
 
 /// The algorithms take `&Problem`; only the edge (the scene loader itself) may name the
-/// scene module. Fails on any `crate::scene` / `super::scene` import elsewhere in cage-core.
+/// scene module. Fails on any `crate::scene` / `super::scene` import elsewhere in cage-core,
+/// above a file's unit tests (its `#[cfg(test)]` module, last in the file: a test may load
+/// a bundled scene).
 #[test]
 fn no_algorithm_imports_the_scene_module() {
     let src = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("crates/cage-core/src");
@@ -197,7 +199,13 @@ fn no_algorithm_imports_the_scene_module() {
                 && p.file_name().unwrap() != "scene.rs"
             {
                 let text = std::fs::read_to_string(&p).unwrap();
-                for (i, line) in text.lines().enumerate() {
+                let lines: Vec<&str> = text.lines().collect();
+                for (i, line) in lines.iter().enumerate() {
+                    if line.trim() == "#[cfg(test)]"
+                        && lines.get(i + 1).is_some_and(|l| l.starts_with("mod tests"))
+                    {
+                        break;
+                    }
                     let code = line.split("//").next().unwrap_or("");
                     if code.contains("crate::scene") || code.contains("super::scene") {
                         offenders.push(format!("{}:{}: {}", p.display(), i + 1, line.trim()));

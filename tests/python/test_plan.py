@@ -117,6 +117,11 @@ def test_a_stalled_randomized_tree_restarts_and_says_so():
     assert r.status == "timeout" and "trees restarted after stalling" in r.reason, r.reason
     r = cage.plan(s, g, options={"randomized": {"stall_expansions": 0}}, **kw)
     assert r.status == "timeout" and "restarted" not in r.reason, r.reason
+    # With `stall_trees = 1` the search stops by itself once a new tree gets no further.
+    r = cage.plan(s, g, options={"randomized": {"stall_expansions": 50, "stall_trees": 1}},
+                  **dict(kw, max_expansions=2000))
+    assert r.status == "timeout" and r.reason.startswith("the search stalled"), r.reason
+    assert r.stats["expansions"] < 2000
     with pytest.raises(cage.InvalidValueError, match="options"):
         cage.plan(s, g, options={"randomized": {"stall_expansions": -1}}, **kw)
 

@@ -12,7 +12,9 @@
 mod discrete;
 mod file;
 mod fixed;
+mod ik_cache;
 mod motion;
+mod node_index;
 mod options;
 mod randomized;
 mod search;

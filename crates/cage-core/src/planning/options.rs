@@ -178,10 +178,15 @@ pub struct RandomizedSettings {
     pub self_motion: Real,
     /// [8] Start states (grasps with IK at the start) seeded into the open list.
     pub start_states: usize,
-    /// [1000] Expansions without the object getting closer to its start after which the
+    /// [300] Expansions without the object getting closer to its start after which the
     /// search abandons its tree and starts a new one from new roots, with twice the
     /// patience each time; 0: never.
     pub stall_expansions: usize,
+    /// [0: never] Stalled trees in a row, each getting the object no closer to its start
+    /// than the trees before it, after which the search stops (status timeout, the reason
+    /// saying so) instead of running on to a limit. Off by default: on WAM-easy, stopping
+    /// after one such tree cost 9% of the successes of 600 placements.
+    pub stall_trees: usize,
     /// [none: all 1] Joint weights of the arm's edge cost.
     pub joint_weights: Option<Vec<Real>>,
 }
@@ -198,7 +203,8 @@ impl Default for RandomizedSettings {
             duplicate_radius: 0.05,
             self_motion: 0.25,
             start_states: 8,
-            stall_expansions: 1000,
+            stall_expansions: 300,
+            stall_trees: 0,
             joint_weights: None,
         }
     }
@@ -241,6 +247,7 @@ impl RandomizedSettings {
             0.0,
             1e9,
         )?;
+        check("randomized.stall_trees", self.stall_trees as Real, 0.0, 1e9)?;
         if let Some(w) = &self.joint_weights {
             if w.len() != dof {
                 return Err(Error::Invalid {

@@ -25,7 +25,9 @@
 //! A child in the same object configuration closer than `duplicate_radius` to a kept node is
 //! rejected. A tree in which no node has brought the object closer to its start for
 //! `stall_expansions` expansions is abandoned for a new one from new roots (their IK cached
-//! across trees), with twice the patience each time.
+//! across trees), with twice the patience each time; after `stall_trees` such trees in a
+//! row that got the object no closer than the trees before them, the search stops (a
+//! timeout whose reason says it stalled) instead of running on to the time limit.
 //!
 //! On a task with waypoints the object moves along the path only: the moves are
 //! {−2r, −r, +r, +2r} of arc length, each stopped at the next waypoint (so every edge lies
@@ -42,6 +44,7 @@ use rand::Rng;
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 
+use super::node_index::NodeIndex;
 use super::search::{Search, dist, fmt_rho};
 use super::{Plan, PlanRequest, PlanStatus, Step, Termination};
 use crate::error::Result;
@@ -98,8 +101,9 @@ struct Astar<'a> {
     path: Option<TaskPath>,
     rng: Pcg64Mcg,
     nodes: Vec<Node>,
-    /// Nodes by object configuration (lattice key), for duplicate rejection.
-    by_rho: HashMap<Vec<i64>, Vec<usize>>,
+    /// Nodes by object configuration (lattice key) and arm, for duplicate rejection.
+    index: NodeIndex,
+    key_buf: Vec<i64>,
     pools: Vec<Pool>,
     /// The node whose moves `pools` holds, and their layout: the goal move first when
     /// `near_goal`, lattice moves up to `lattice_end`, then the self-motion move `stay`.
@@ -110,7 +114,8 @@ struct Astar<'a> {
     lattice_end: usize,
     stay: Option<usize>,
     exhausted: Vec<bool>,
-    world: Vec<Pose>,
+    /// Per grasp, the grasp set ordered by handle-frame distance to it (empty until used).
+    rows: Vec<Vec<u32>>,
     scored: Vec<(Real, u32)>,
     /// Scratch: the live lattice moves of a sample.
     live: Vec<usize>,
@@ -145,14 +150,15 @@ pub(crate) fn plan_randomized(
         path: (!problem.via.is_empty()).then(|| problem.path()),
         rng: Pcg64Mcg::seed_from_u64(req.seed ^ 0x5eed_a57a),
         nodes: Vec::new(),
-        by_rho: HashMap::new(),
+        index: NodeIndex::new(req.settings.randomized.duplicate_radius),
+        key_buf: Vec::new(),
         pools: Vec::new(),
         pools_of: None,
         near_goal: false,
         lattice_end: 0,
         stay: None,
         exhausted: Vec::new(),
-        world: Vec::new(),
+        rows: vec![Vec::new(); grasps.grasps.len()],
         scored: Vec::new(),
         live: Vec::new(),
         weights,
@@ -197,28 +203,33 @@ impl Astar<'_> {
         rho == self.target.as_slice()
     }
 
-    fn rho_key(&self, rho: &[Real]) -> Vec<i64> {
+    /// The lattice key of `rho` into `key` (quarter steps of r from the source).
+    fn rho_key(&self, rho: &[Real], key: &mut Vec<i64>) {
         let r = self.s.opts.randomized.move_radius;
-        rho.iter()
-            .zip(&self.source)
-            .map(|(v, s)| ((v - s) / r * 4.0).round() as i64)
-            .collect()
+        key.clear();
+        key.extend(
+            rho.iter()
+                .zip(&self.source)
+                .map(|(v, s)| ((v - s) / r * 4.0).round() as i64),
+        );
     }
 
-    fn duplicate(&self, rho: &[Real], q: &[Real]) -> bool {
-        let rad = self.s.opts.randomized.duplicate_radius;
-        self.by_rho
-            .get(&self.rho_key(rho))
-            .is_some_and(|ids| ids.iter().any(|&i| dist(&self.nodes[i].q, q) < rad))
+    fn duplicate(&mut self, rho: &[Real], q: &[Real]) -> bool {
+        let mut key = std::mem::take(&mut self.key_buf);
+        self.rho_key(rho, &mut key);
+        let nodes = &self.nodes;
+        let dup = self.index.any_within(&key, q, |i| dist(&nodes[i].q, q));
+        self.key_buf = key;
+        dup
     }
 
     fn add(&mut self, node: Node, open: &mut BinaryHeap<Open>) {
         let id = self.nodes.len();
         let f = node.cost + self.s.opts.randomized.heuristic_weight * self.h(&node.rho, node.s);
-        self.by_rho
-            .entry(self.rho_key(&node.rho))
-            .or_default()
-            .push(id);
+        let mut key = std::mem::take(&mut self.key_buf);
+        self.rho_key(&node.rho, &mut key);
+        self.index.insert(&key, &node.q, id);
+        self.key_buf = key;
         self.nodes.push(node);
         open.push(Open { f, id });
     }
@@ -240,15 +251,36 @@ impl Astar<'_> {
         }
         let mut roots: HashMap<usize, crate::ik::Solutions> = HashMap::new();
         let mut patience = self.s.opts.randomized.stall_expansions;
+        let give_up = self.s.opts.randomized.stall_trees;
+        // Stalled trees in a row that got no further than those before them.
+        let mut fruitless = 0;
         loop {
+            let best_before = self.best_h;
             match self.search(&mut roots, patience) {
                 Some(done) => return done,
                 None => {
+                    fruitless = if self.best_h < best_before {
+                        0
+                    } else {
+                        fruitless + 1
+                    };
+                    if give_up > 0 && fruitless >= give_up {
+                        let status = PlanStatus::Timeout {
+                            reason: format!(
+                                "the search stalled: {} after {} expansions ({fruitless} \
+                                 tree{} in a row stalled without getting it closer)",
+                                self.progress(),
+                                self.s.stats.expansions,
+                                if fruitless == 1 { "" } else { "s" }
+                            ),
+                        };
+                        return (status, None);
+                    }
                     // Stalled: a fresh tree from new roots, with twice the patience.
                     self.restarts += 1;
                     patience = patience.saturating_mul(2);
                     self.nodes.clear();
-                    self.by_rho.clear();
+                    self.index.clear();
                     self.pools_of = None;
                 }
             }
@@ -461,35 +493,53 @@ impl Astar<'_> {
     /// `grasp_pool` nearest to the current grasp `grasp` carried along by the object (in the
     /// handle frame: the hand sliding a little on the handle rather than staying put in the
     /// world while the handle moves into it).
+    ///
+    /// The grasps are visited nearest `grasp` first ([`Astar::neighbours`]), so a pool
+    /// costs about `grasp_pool` world poses and ε1 tests, not one per grasp of the set: the
+    /// same pool as testing every grasp and keeping the nearest (ties by index).
     fn build_pool(&mut self, m: usize, hand: &Pose, grasp: usize) {
-        let rho = std::mem::take(&mut self.pools[m].rho);
-        let mut world = std::mem::take(&mut self.world);
-        self.s.world_grasps(&rho, &mut world);
-        self.scored.clear();
+        let t = self.s.task(&self.pools[m].rho);
         let eps1 = self.s.opts.bounds.epsilon1;
-        let carried = self.s.grasps.grasps[grasp];
-        let push = |k: usize, scored: &mut Vec<(Real, u32)>| {
-            if self.s.hand_distance(&world[k], hand) < eps1 {
-                let d = self.s.hand_distance(&self.s.grasps.grasps[k], &carried);
-                scored.push((d, k as u32));
-            }
+        let cap = match self.s.opts.randomized.grasp_pool {
+            0 => usize::MAX,
+            c => c,
         };
-        for k in 0..self.s.grasps.grasps.len() {
-            push(k, &mut self.scored);
+        let row = self.neighbours(grasp);
+        let mut grasps = std::mem::take(&mut self.pools[m].grasps);
+        grasps.clear();
+        for &k in row.iter() {
+            if grasps.len() == cap {
+                break;
+            }
+            let world = t * self.s.grasps.grasps[k as usize];
+            if self.s.hand_distance(&world, hand) < eps1 {
+                grasps.push(k);
+            }
         }
-        let cap = self.s.opts.randomized.grasp_pool;
-        if cap > 0 && self.scored.len() > cap {
-            self.scored
-                .select_nth_unstable_by(cap, |a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            self.scored.truncate(cap);
-        }
-        self.scored.sort_by_key(|x| x.1);
+        grasps.sort_unstable();
+        self.rows[grasp] = row;
         let p = &mut self.pools[m];
-        p.grasps.clear();
-        p.grasps.extend(self.scored.iter().map(|x| x.1));
+        p.grasps = grasps;
         p.built = true;
-        p.rho = rho;
-        self.world = world;
+    }
+
+    /// Every grasp of the set ordered by its handle-frame distance to grasp `c` (ties by
+    /// index), computed on first use in this run and kept; the caller puts it back into
+    /// `rows[c]`.
+    fn neighbours(&mut self, c: usize) -> Vec<u32> {
+        let row = std::mem::take(&mut self.rows[c]);
+        if !row.is_empty() {
+            return row;
+        }
+        let carried = self.s.grasps.grasps[c];
+        self.scored.clear();
+        for (k, g) in self.s.grasps.grasps.iter().enumerate() {
+            self.scored
+                .push((self.s.hand_distance(g, &carried), k as u32));
+        }
+        self.scored
+            .sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        self.scored.iter().map(|x| x.1).collect()
     }
 
     /// SampleNN: a successor of node `id` (writes rho and q, returns the grasp), or `None`

@@ -9,6 +9,7 @@ use std::time::Instant;
 
 use rand_pcg::Pcg64Mcg;
 
+use super::ik_cache::{Look, SolutionCache, Verdict};
 use super::{Plan, PlanRequest, PlanStats, PlanStatus, PlannerSettings, Step, Termination};
 use crate::collision::{CollisionData, Contacts, Group};
 use crate::error::{Error, Result};
@@ -20,6 +21,11 @@ use crate::problem::{EdgeScratch, Problem};
 
 /// Penalties (rad, summed over joints) closer than this order roots as equals.
 const PENALTY_BAND: Real = 0.05;
+
+/// IK calls after which a run caches a closed form's every solution at a target's first
+/// query (before: at its second, so that a short search pays nothing for targets it asks
+/// once).
+const EAGER_CACHE_AFTER: usize = 2048;
 
 /// Which of a run's solvers an IK call uses.
 #[derive(Clone, Copy)]
@@ -44,6 +50,11 @@ pub(crate) struct Search<'a> {
     local: Ik,
     /// With a few restarts: reaching a grasp from the home configuration.
     reach: Ik,
+    /// The local solver's answers per target, when it is a closed form without free joints
+    /// (its answer is then a finite set, whatever the seed), with ε2² (its `near_limit`).
+    cache: Option<(SolutionCache, Real)>,
+    cache_sols: Solutions,
+    near_buf: Vec<Real>,
     ws: IkWorkspace,
     cd: CollisionData,
     edge: EdgeScratch,
@@ -106,6 +117,8 @@ impl<'a> Search<'a> {
             ..problem.ik_options.clone()
         };
         let local = Ik::new(problem.robot.clone(), &local_opts)?;
+        let cache = (matches!(local, Ik::Analytic(_)) && local.free_joints().is_empty())
+            .then(|| (SolutionCache::new(dof), eps2 * eps2));
         let reach_opts = IkOptions {
             max_restarts: 4,
             seed_table: false,
@@ -122,6 +135,9 @@ impl<'a> Search<'a> {
             full,
             local,
             reach,
+            cache,
+            cache_sols: Solutions::new(dof),
+            near_buf: Vec::with_capacity(dof),
             ws: IkWorkspace::new(&problem.robot),
             cd: problem.world.data(),
             edge: problem.edge_scratch(),
@@ -197,9 +213,108 @@ impl<'a> Search<'a> {
         seed: &[Real],
         out: &mut [Real],
     ) -> bool {
+        if self.cache.is_some() {
+            return self.cached_near(target, rho, seed, out);
+        }
+        self.local_near(target, rho, seed, out)
+    }
+
+    fn local_near(&mut self, target: &Pose, rho: &[Real], seed: &[Real], out: &mut [Real]) -> bool {
         self.solve(Solver::Local, target, rho, |ik, t, ws, accept| {
             ik.solve_near(t, seed, ws, accept, out).solved
         })
+    }
+
+    /// [`Search::ik_near`] answered from the run's [`SolutionCache`]: the same answer as
+    /// the closed form's `solve_near` (every in-limit solution within ε2 of the clamped
+    /// seed, nearest first, the first collision-free one). A target is solved directly the
+    /// first time it is asked (early in a run) and in full the next, and from then on each
+    /// of its solutions is collision-checked at most once.
+    fn cached_near(
+        &mut self,
+        target: &Pose,
+        rho: &[Real],
+        seed: &[Real],
+        out: &mut [Real],
+    ) -> bool {
+        let t = self.base_inv * target;
+        let allow = self.allow;
+        let Some((cache, limit)) = self.cache.as_mut() else {
+            return false;
+        };
+        let limit = *limit;
+        // A long search asks most targets again: cache each at once.
+        let eager = self.stats.ik_calls >= EAGER_CACHE_AFTER;
+        let found = match cache.look(&t, rho, allow, eager) {
+            Look::First => return self.local_near(target, rho, seed, out),
+            Look::Cached(f) => Some(f),
+            Look::Again => {
+                self.local
+                    .solve_all(&t, &mut self.ws, &mut |_| true, &mut self.cache_sols);
+                cache.insert(&t, rho, allow, &self.cache_sols)
+            }
+        };
+        let n = match found {
+            Some(f) => f.len(),
+            None => self.cache_sols.len(),
+        };
+        if n > 64 {
+            // The direct solve ranks at most 64 candidates, of those within ε2 only.
+            return self.local_near(target, rho, seed, out);
+        }
+        self.stats.ik_calls += 1;
+        let mut near = std::mem::take(&mut self.near_buf);
+        near.clear();
+        near.extend_from_slice(seed);
+        crate::ik::clamp_into_limits(&self.problem.robot, &mut near);
+        let mut order: [(Real, usize); 64] = [(0.0, 0); 64];
+        let (world, base, cd, checks) = (
+            &*self.problem.world,
+            &self.base,
+            &mut self.cd,
+            &mut self.stats.collision_checks,
+        );
+        let mut free = |q: &[Real]| {
+            *checks += 1;
+            !world.in_collision_with(base, q, rho, cd, allow)
+        };
+        let sol = |i: usize| match found {
+            Some(f) => cache.solution(f, i),
+            None => self.cache_sols.get(i),
+        };
+        for (i, slot) in order.iter_mut().enumerate().take(n) {
+            *slot = (crate::ik::dist2(sol(i), &near), i);
+        }
+        let order = &mut order[..n];
+        order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let mut hit = None;
+        for &(d, i) in order.iter() {
+            if d > limit {
+                break;
+            }
+            let ok = match found.map(|f| (f, cache.verdict(f, i))) {
+                Some((_, Verdict::Free)) => true,
+                Some((_, Verdict::Hit)) => false,
+                Some((f, Verdict::Unknown)) => {
+                    let ok = free(cache.solution(f, i));
+                    cache.set_verdict(f, i, if ok { Verdict::Free } else { Verdict::Hit });
+                    ok
+                }
+                None => free(self.cache_sols.get(i)),
+            };
+            if ok {
+                hit = Some(i);
+                break;
+            }
+        }
+        if let Some(i) = hit {
+            out.copy_from_slice(match found {
+                Some(f) => cache.solution(f, i),
+                None => self.cache_sols.get(i),
+            });
+        }
+        self.near_buf = near;
+        hit.is_some()
     }
 
     /// How many children [`Search::ik_variant`] offers per grasp: the nearest solution, and
@@ -270,6 +385,10 @@ impl<'a> Search<'a> {
         rng: &mut Pcg64Mcg,
         out: &mut [Real],
     ) -> bool {
+        if self.cache.is_some() {
+            // Without a free joint the closed form's sample is its nearest solution.
+            return self.cached_near(target, rho, near, out);
+        }
         self.solve(Solver::Local, target, rho, |ik, t, ws, accept| {
             ik.sample(t, near, rng, ws, accept, out).solved
         })
@@ -617,4 +736,72 @@ pub fn start_blocked(problem: &Problem, base: &Pose, cd: &mut CollisionData) -> 
                 -c.distance
             )
         })
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::{Rng, SeedableRng};
+
+    use super::*;
+    use crate::planning::PlannerKind;
+    use crate::scene::{Scene, SceneOptions};
+
+    /// The cached local solve gives the direct solve's answer, bit for bit, for repeated
+    /// targets and seeds, in both caching modes, and keeps targets under different allowed
+    /// contacts apart.
+    #[test]
+    fn the_solution_cache_answers_as_the_direct_solve() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/scenes");
+        let s = Scene::load(dir.join("puma-cupboard.toml"), &SceneOptions::default()).unwrap();
+        let g = GraspSet::load(&s, &s.grasp_cache_path().unwrap()).unwrap();
+        let req = PlanRequest::new(PlannerKind::Randomized, &s.planner);
+        let term = Termination::new(None, None);
+        let mut search = Search::new(&s, &g, &req, &term).unwrap();
+        assert!(
+            search.cache.is_some(),
+            "the Puma's closed form has no free joint"
+        );
+        let levels = search.levels();
+        let mut rng = Pcg64Mcg::seed_from_u64(7);
+        let mut world = Vec::new();
+        let mut sols = Solutions::new(search.dof);
+        let (mut a, mut b) = (vec![0.0; search.dof], vec![0.0; search.dof]);
+        let (mut answered, mut cached) = (0, 0);
+        for round in 0..3000 {
+            // Few distinct targets, so that most queries repeat one.
+            let rho = levels[rng.random_range(0..4)].clone();
+            search.world_grasps(&rho, &mut world);
+            let target = world[rng.random_range(0..12)];
+            search.allow = if round % 3 == 0 {
+                Contacts::HandOnHandle
+            } else {
+                Contacts::All
+            };
+            if round == 1500 {
+                search.stats.ik_calls = EAGER_CACHE_AFTER;
+            }
+            search.ik_all(&target, &rho, 8, &mut sols);
+            let seed: Vec<Real> = match sols.len() {
+                0 => search.problem.home.clone(),
+                n => sols.get(rng.random_range(0..n)).to_vec(),
+            }
+            .iter()
+            .map(|v| v + rng.random_range(-0.3..0.3))
+            .collect();
+            let direct = search.local_near(&target, &rho, &seed, &mut a);
+            let before = search.stats.collision_checks;
+            let via = search.ik_near(&target, &rho, &seed, &mut b);
+            assert_eq!(direct, via, "round {round}");
+            if direct {
+                answered += 1;
+                assert_eq!(a, b, "round {round}");
+            }
+            cached += usize::from(search.stats.collision_checks == before);
+        }
+        assert!(answered > 300, "{answered} answered of 3000");
+        assert!(
+            cached > 1000,
+            "{cached} of 3000 answered without a collision check"
+        );
+    }
 }
