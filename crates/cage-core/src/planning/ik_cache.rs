@@ -25,6 +25,10 @@ use crate::math::{Pose, Real};
 /// that outgrows it keeps solving directly.
 const MAX_VALUES: usize = 4 << 20;
 
+/// A cap on the targets remembered (asked once or cached): a run that outgrows it answers
+/// new targets directly, so memory stays bounded however long a search runs.
+const MAX_TARGETS: usize = 1 << 20;
+
 /// Objects with more joints than this are not cached (the key is a fixed array: no
 /// allocation per query).
 const MAX_RHO: usize = 4;
@@ -129,6 +133,7 @@ impl SolutionCache {
         match self.map.get(&k) {
             Some(Some(e)) => Look::Cached(Found(*e)),
             Some(None) => Look::Again,
+            None if self.map.len() >= MAX_TARGETS => Look::First,
             None if eager => Look::Again,
             None => {
                 self.map.insert(k, None);
