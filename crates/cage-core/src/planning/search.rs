@@ -237,84 +237,73 @@ impl<'a> Search<'a> {
         seed: &[Real],
         out: &mut [Real],
     ) -> bool {
+        // Out of `self` while it answers, so that the answer can use the other solvers and
+        // the counted collision check.
+        let Some(mut cache) = self.cache.take() else {
+            return self.local_near(target, rho, seed, out);
+        };
+        let found = self.answer_from(&mut cache, target, rho, seed, out);
+        self.cache = Some(cache);
+        found
+    }
+
+    fn answer_from(
+        &mut self,
+        (cache, limit): &mut (SolutionCache, Real),
+        target: &Pose,
+        rho: &[Real],
+        seed: &[Real],
+        out: &mut [Real],
+    ) -> bool {
         let t = self.base_inv * target;
         let allow = self.allow;
-        let Some((cache, limit)) = self.cache.as_mut() else {
-            return false;
-        };
-        let limit = *limit;
         // A long search asks most targets again: cache each at once.
         let eager = self.stats.ik_calls >= EAGER_CACHE_AFTER;
-        let found = match cache.look(&t, rho, allow, eager) {
-            Look::First => return self.local_near(target, rho, seed, out),
+        let entry = match cache.look(&t, rho, allow, eager) {
+            Look::First => None,
             Look::Cached(f) => Some(f),
             Look::Again => {
                 self.local
                     .solve_all(&t, &mut self.ws, &mut |_| true, &mut self.cache_sols);
+                // `None`: the cache is full.
                 cache.insert(&t, rho, allow, &self.cache_sols)
             }
         };
-        let n = match found {
-            Some(f) => f.len(),
-            None => self.cache_sols.len(),
-        };
-        if n > 64 {
-            // The direct solve ranks at most 64 candidates, of those within ε2 only.
+        // The direct solve ranks at most 64 candidates (of those within ε2 only).
+        let Some(f) = entry.filter(|f| f.len() <= 64) else {
             return self.local_near(target, rho, seed, out);
-        }
+        };
         self.stats.ik_calls += 1;
         let mut near = std::mem::take(&mut self.near_buf);
         near.clear();
         near.extend_from_slice(seed);
         crate::ik::clamp_into_limits(&self.problem.robot, &mut near);
         let mut order: [(Real, usize); 64] = [(0.0, 0); 64];
-        let (world, base, cd, checks) = (
-            &*self.problem.world,
-            &self.base,
-            &mut self.cd,
-            &mut self.stats.collision_checks,
-        );
-        let mut free = |q: &[Real]| {
-            *checks += 1;
-            !world.in_collision_with(base, q, rho, cd, allow)
-        };
-        let sol = |i: usize| match found {
-            Some(f) => cache.solution(f, i),
-            None => self.cache_sols.get(i),
-        };
-        for (i, slot) in order.iter_mut().enumerate().take(n) {
-            *slot = (crate::ik::dist2(sol(i), &near), i);
+        let order = &mut order[..f.len()];
+        for (i, slot) in order.iter_mut().enumerate() {
+            *slot = (crate::ik::dist2(cache.solution(f, i), &near), i);
         }
-        let order = &mut order[..n];
         order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        let mut hit = None;
-        for &(d, i) in order.iter() {
-            if d > limit {
-                break;
-            }
-            let ok = match found.map(|f| (f, cache.verdict(f, i))) {
-                Some((_, Verdict::Free)) => true,
-                Some((_, Verdict::Hit)) => false,
-                Some((f, Verdict::Unknown)) => {
-                    let ok = free(cache.solution(f, i));
-                    cache.set_verdict(f, i, if ok { Verdict::Free } else { Verdict::Hit });
-                    ok
-                }
-                None => free(self.cache_sols.get(i)),
-            };
-            if ok {
-                hit = Some(i);
-                break;
-            }
-        }
-        if let Some(i) = hit {
-            out.copy_from_slice(match found {
-                Some(f) => cache.solution(f, i),
-                None => self.cache_sols.get(i),
-            });
-        }
         self.near_buf = near;
-        hit.is_some()
+        for &(d, i) in order.iter() {
+            if d > *limit {
+                break;
+            }
+            let free = match cache.verdict(f, i) {
+                Verdict::Free => true,
+                Verdict::Hit => false,
+                Verdict::Unknown => {
+                    let free = self.config_free(cache.solution(f, i), rho);
+                    cache.set_verdict(f, i, if free { Verdict::Free } else { Verdict::Hit });
+                    free
+                }
+            };
+            if free {
+                out.copy_from_slice(cache.solution(f, i));
+                return true;
+            }
+        }
+        false
     }
 
     /// How many children [`Search::ik_variant`] offers per grasp: the nearest solution, and
