@@ -31,6 +31,20 @@ use parry3d_f64::shape::{ConvexPolyhedron, Segment, SupportMap};
 
 use crate::math::{Pose, Real};
 
+/// Cells along each side of a cube-map face in [`HullSupport`]'s table of starting vertices.
+const SEED_GRID: usize = 4;
+
+/// The cube-map cell of a direction: the face of its largest coordinate (and that
+/// coordinate's sign), then the other two coordinates over it, each in `SEED_GRID` bins.
+#[inline]
+fn seed_cell(dir: &Vector3<Real>) -> usize {
+    let k = dir.iamax();
+    let m = dir[k].abs();
+    let bin = |x: Real| (((x / m + 1.0) * 0.5 * SEED_GRID as Real) as usize).min(SEED_GRID - 1);
+    let face = 2 * k + usize::from(dir[k] > 0.0);
+    (face * SEED_GRID + bin(dir[(k + 1) % 3])) * SEED_GRID + bin(dir[(k + 2) % 3])
+}
+
 /// Below this many vertices a hull's support point is a plain scan.
 const CLIMB_FROM: usize = 24;
 
@@ -43,8 +57,10 @@ pub struct HullSupport {
     /// Neighbours of vertex `i`: `adj[start[i]..start[i + 1]]`.
     start: Vec<u32>,
     adj: Vec<u32>,
-    /// The vertices extreme along −x, +x, −y, +y, −z, +z: where each walk begins.
-    seeds: [u32; 6],
+    /// Where each walk begins: the best vertex for the centre direction of each cell of a
+    /// cube map (`SEED_GRID`² cells on each of the six faces), so that a walk takes a step
+    /// or two instead of crossing the hull.
+    seeds: Vec<u32>,
 }
 
 impl HullSupport {
@@ -55,22 +71,23 @@ impl HullSupport {
         if points.len() < CLIMB_FROM {
             return None;
         }
-        // Every two vertices of a face are neighbours: a superset of the hull's edges
-        // (which is all the walk needs), whatever parry did with coplanar triangles.
         let mut nb: Vec<Vec<u32>> = vec![Vec::new(); points.len()];
         let fv = hull.vertices_adj_to_face();
+        // The hull's edges (those left on the boundary of its merged, planar faces): on a
+        // convex polytope a vertex that no edge-neighbour improves on is the best one.
+        let fe = hull.edges_adj_to_face();
+        let edges = hull.edges();
         for f in hull.faces() {
             let (first, n) = (
                 f.first_vertex_or_edge as usize,
                 f.num_vertices_or_edges as usize,
             );
-            let vs = fv.get(first..first + n)?;
-            for (i, &a) in vs.iter().enumerate() {
-                for &b in &vs[i + 1..] {
-                    if a != b && (a as usize) < points.len() && (b as usize) < points.len() {
-                        nb[a as usize].push(b);
-                        nb[b as usize].push(a);
-                    }
+            for &e in fe.get(first..first + n)? {
+                let v = edges.get(e as usize)?.vertices;
+                let (a, b) = (v[0], v[1]);
+                if a != b && (a as usize) < points.len() && (b as usize) < points.len() {
+                    nb[a as usize].push(b);
+                    nb[b as usize].push(a);
                 }
             }
         }
@@ -99,14 +116,31 @@ impl HullSupport {
                 return None;
             }
         }
-        let mut seeds = [0u32; 6];
-        for (k, seed) in seeds.iter_mut().enumerate() {
-            let (axis, sign) = (k / 2, if k % 2 == 0 { -1.0 } else { 1.0 });
-            let best = (0..points.len())
-                .max_by(|&i, &j| (sign * points[i][axis]).total_cmp(&(sign * points[j][axis])))
-                .unwrap_or(0);
-            *seed = best as u32;
-        }
+        // Each cell's centre direction, its best vertex by a scan.
+        let g = SEED_GRID as Real;
+        let seeds = (0..6 * SEED_GRID * SEED_GRID)
+            .map(|cell| {
+                let (face, u, v) = (
+                    cell / (SEED_GRID * SEED_GRID),
+                    cell / SEED_GRID % SEED_GRID,
+                    cell % SEED_GRID,
+                );
+                let k = face / 2;
+                let mut d = Vector3::zeros();
+                d[k] = if face % 2 == 1 { 1.0 } else { -1.0 };
+                d[(k + 1) % 3] = (u as Real + 0.5) / g * 2.0 - 1.0;
+                d[(k + 2) % 3] = (v as Real + 0.5) / g * 2.0 - 1.0;
+                debug_assert_eq!(seed_cell(&d), cell);
+                (0..points.len())
+                    .max_by(|&i, &j| {
+                        points[i]
+                            .coords
+                            .dot(&d)
+                            .total_cmp(&points[j].coords.dot(&d))
+                    })
+                    .unwrap_or(0) as u32
+            })
+            .collect();
         Some(HullSupport {
             points,
             start,
@@ -118,8 +152,7 @@ impl HullSupport {
     /// The vertex farthest along `dir`.
     #[inline]
     pub fn support(&self, dir: &Vector3<Real>) -> Point3<Real> {
-        let k = dir.iamax();
-        let mut at = self.seeds[2 * k + usize::from(dir[k] > 0.0)] as usize;
+        let mut at = self.seeds[seed_cell(dir)] as usize;
         let mut best = self.points[at].coords.dot(dir);
         loop {
             let mut moved = false;
