@@ -6,15 +6,15 @@ mod common;
 use std::sync::Arc;
 
 use cage::ik::{
-    Ik, IkOptions, IkSolver, IkWorkspace, SeedTable, Solutions, SolverKind, check_inputs,
-    collision_free,
+    Ik, IkOptions, IkSolver, IkWorkspace, SeedTable, Solutions, SolverKind, SphericalWristIk,
+    check_inputs, collision_free,
 };
 use cage::model::{LoadOptions, RobotModel, RobotOptions};
 use cage::scene::{Scene, SceneOptions};
 use cage::{Pose, Real};
 use common::{SCENES, random_q, scene_path};
 use proptest::prelude::*;
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 
 fn scene(name: &str) -> Scene {
@@ -273,6 +273,80 @@ fn wam_closed_form_matches_numeric_with_the_free_joint_held() {
             "closed form near a numeric solution differs by {gap}"
         );
     }
+}
+
+/// The WAM's wrist bend test (before any sweep) never refuses a target some configuration
+/// reaches, even with the middle wrist joint on the edge of its limits; and what it refuses,
+/// neither a fine sweep of the free joint nor an independent solver with random restarts
+/// reaches. It has to refuse a good share of such targets, or it would prove nothing.
+#[test]
+fn the_wrist_bend_test_refuses_only_what_no_configuration_reaches() {
+    let s = scene("wam-easy");
+    let m = &s.robot;
+    let Ik::Analytic(closed) = solver(m, SolverKind::Analytic) else {
+        panic!("the WAM has a closed form");
+    };
+    let mut rng = Pcg64Mcg::seed_from_u64(31);
+    let mut kd = m.data();
+    let limits = m.tree.limits();
+    // The middle wrist joint (the WAM's joint 6) on or next to its limits.
+    let bend = 5;
+    for i in 0..20_000 {
+        let mut q = random_q(m, &mut rng);
+        let (lo, hi) = limits[bend];
+        q[bend] = match i % 4 {
+            0 => lo,
+            1 => hi,
+            2 => lo + rng.random_range(0.0..0.02),
+            _ => hi - rng.random_range(0.0..0.02),
+        };
+        let t = m.forward_kinematics(&q, &Pose::identity(), &mut kd);
+        assert!(!closed.proves_unreachable(&t), "refused the tip of {q:?}");
+    }
+    // Reachable tips turned by up to 90° about a random axis: some turns ask the wrist to
+    // bend beyond its limits at every free value.
+    let fine = SphericalWristIk::new(
+        m.clone(),
+        IkOptions {
+            free_step: 0.01,
+            numeric_fallback: false,
+            ..Default::default()
+        },
+        closed.free().to_vec(),
+    )
+    .unwrap();
+    let mut ws = IkWorkspace::new(m);
+    let mut sols = Solutions::new(m.dof());
+    let (mut refused, n) = (0, 300);
+    for k in 0..n {
+        let q = random_q(m, &mut rng);
+        let mut t = m.forward_kinematics(&q, &Pose::identity(), &mut kd);
+        let axis = nalgebra::Unit::new_normalize(nalgebra::Vector3::new(
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+        ));
+        let turn = nalgebra::UnitQuaternion::from_axis_angle(&axis, rng.random_range(0.0..1.6));
+        t.rotation *= turn;
+        if !closed.proves_unreachable(&t) {
+            continue;
+        }
+        refused += 1;
+        fine.solve_all(&t, &mut ws, &mut |_| true, &mut sols);
+        assert!(
+            sols.is_empty(),
+            "refused, but the fine sweep solves it: {:?}",
+            sols.get(0)
+        );
+        if refused <= 40 {
+            let found = common::reach(m, &Pose::identity(), &t, k, |_| true);
+            assert!(found.is_none(), "refused, but {found:?} reaches it");
+        }
+    }
+    assert!(
+        refused >= n / 10,
+        "refused only {refused} of {n} turned tips"
+    );
 }
 
 #[test]
