@@ -41,9 +41,11 @@ pub struct SphericalWristIk {
     free_through_shoulder: bool,
     /// Whether, besides, the free joint comes before the elbow: then every joint before the
     /// elbow turns the arm about the shoulder centre, and whether the wrist's middle joint
-    /// can bend as a target asks is one test for every free value
-    /// ([`Self::wrist_bend_reaches`]).
+    /// can bend as a target asks is part of that test.
     free_before_elbow: bool,
+    /// The range of the cosine between the first and last wrist axes that the middle wrist
+    /// joint's limits allow ([`Self::bend_range`]).
+    bend_range: (Real, Real),
     reach: super::Reach,
 }
 
@@ -121,9 +123,11 @@ impl SphericalWristIk {
         });
         let free_before_elbow = free_through_shoulder && free.len() == 1 && free[0] < solved[2];
         let reach = super::Reach::of(&model);
+        let bend_range = Self::bend_range(&model, &zero, &solved);
         Ok(SphericalWristIk {
             reach,
             free_before_elbow,
+            bend_range,
             model,
             opts,
             free,
@@ -342,122 +346,104 @@ impl SphericalWristIk {
     }
 
     /// Whether some elbow angle within the elbow's limits puts the wrist centre at the
-    /// target's distance from the shoulder (subproblem 3), with the free joints as in
-    /// `q` (any values when the free axis passes through the shoulder). When the free axis passes through the shoulder the answer is the same for
-    /// every free value: a rotation about an axis through the shoulder moves the elbow's
-    /// axis and the wrist together and keeps their distances to the shoulder, and the
-    /// wrist centre's target does not depend on the free value either. A `false` then
-    /// proves the target unreachable, and no sweep or numeric fallback is run.
-    fn elbow_reaches(&self, target: &Pose, q: &[Real]) -> bool {
-        let value = self.free.first().map(|&f| q.get(f).copied().unwrap_or(0.0));
-        let Some(fr) = self.frame_at_value(value) else {
-            return true;
-        };
-        let (_, _, elbows, ne) = Self::elbows(&fr, target);
-        elbows[..ne]
-            .iter()
-            .any(|&t| self.term(2, t, None).is_some())
-    }
-
-    /// Whether the wrist's middle joint can bend as `target` asks at some free value, with
-    /// every joint before the elbow turning the arm about the shoulder centre S (the free
-    /// joint before the elbow, its axis through S: `free_before_elbow`). `false` proves
-    /// that no free value has an in-limit solution.
+    /// target's distance from the shoulder (subproblem 3) and, when the free joint comes
+    /// before the elbow (`free_before_elbow`), lets the wrist's middle joint bend as the
+    /// target asks. Only for a free axis through the shoulder (`free_through_shoulder`),
+    /// where both answers are the same for every free value, so that a `false` proves the
+    /// target unreachable and no sweep or numeric fallback is run.
     ///
-    /// Those joints make one rotation T about S, and T must take the wrist centre (with the
-    /// elbow at one of its at most two angles, which the free joint does not change) to the
+    /// The elbow: a rotation about an axis through the shoulder moves the elbow's axis and
+    /// the wrist together and keeps their distances to the shoulder, and the wrist centre's
+    /// target does not depend on the free value either.
+    ///
+    /// The wrist bend: the joints before the elbow make one rotation T about the shoulder
+    /// centre S, and T must take the wrist centre (with the elbow at its angle) to the
     /// target's: T is a rotation by some angle about n = (p_w − S)/|p_w − S| after a fixed
     /// one. So the first wrist axis a3 lies on a cone about n, with a3·n the same for every
     /// T, while the last wrist axis a5 is fixed by the target's orientation. Then a3·a5 lies
     /// in [αβ − √((1−α²)(1−β²)), αβ + √((1−α²)(1−β²))] (α = a3·n, β = a5·n), whatever the
     /// free value. On the wrist's side a3·a5 = w3·rot(w4, θ) w5 depends on the middle wrist
     /// angle θ alone: its range over θ's limits is an interval too. No overlap (beyond a
-    /// slack for the solver's tolerances): no solution.
-    fn wrist_bend_reaches(&self, target: &Pose) -> bool {
+    /// slack for the solver's tolerances): no solution at that elbow angle.
+    fn elbow_reaches(&self, target: &Pose) -> bool {
         let z = &self.zero;
         let (g_all, p_w, elbows, ne) = Self::elbows(z, target);
+        let in_limits = |t3: &Real| self.term(2, *t3, None).is_some();
         let to_wrist = p_w.coords - z.shoulder;
         let reach = to_wrist.norm();
-        if reach < 1e-6 {
-            return true;
+        if !self.free_before_elbow || reach < 1e-6 {
+            return elbows[..ne].iter().any(in_limits);
         }
         let n = to_wrist / reach;
         let a5 = g_all.rotation * z.w[5];
         let beta = a5.dot(&n).clamp(-1.0, 1.0);
-        // The wrist's side: c(θ) = P + Q cos θ + R sin θ over θ's limits.
-        let (w3, w4, w5) = (z.w[3], z.w[4], z.w[5]);
-        let p = w3.dot(&w4) * w4.dot(&w5);
-        let (qc, rs) = (w3.dot(&w5) - p, w3.dot(&w4.cross(&w5)));
-        let amp = qc.hypot(rs);
-        let lim = &self.model.tree.active[self.solved[4]];
-        let (lo, hi) = (lim.lower - 1e-9, lim.upper + 1e-9);
-        let tau = std::f64::consts::TAU;
-        let (c_lo, c_hi) = if lim.kind == JointKind::Continuous || hi - lo >= tau {
-            (p - amp, p + amp)
-        } else {
-            let c = |t: Real| p + qc * t.cos() + rs * t.sin();
-            let (mut c_lo, mut c_hi) = (c(lo).min(c(hi)), c(lo).max(c(hi)));
-            // The extremes at θ = φ (maximum) and φ + π (minimum), φ = atan2(R, Q), where
-            // some 2π-shift of them lies within the limits.
-            let phi = rs.atan2(qc);
-            let within = |t: Real| {
-                let k = ((lo - t) / tau).ceil();
-                t + k * tau <= hi
-            };
-            if within(phi) {
-                c_hi = p + amp;
-            }
-            if within(phi + std::f64::consts::PI) {
-                c_lo = p - amp;
-            }
-            (c_lo, c_hi)
-        };
+        let (c_lo, c_hi) = self.bend_range;
         // The solver accepts a branch within its position and orientation tolerances, and
         // its subproblems admit near-tangent cases: a generous slack (in cosine), so that
         // the test never refuses a target the sweep would solve.
         let slack = 1e-5
             + 4.0 * self.opts.orientation_tolerance
             + 4.0 * self.opts.position_tolerance / reach.max(0.05);
-        elbows[..ne].iter().any(|&t3| {
-            if self.term(2, t3, None).is_none() {
-                return false;
-            }
+        elbows[..ne].iter().filter(|t| in_limits(t)).any(|&t3| {
             let w_e = super::subproblems::rotate(&z.w[2], &z.r[2], t3, &z.wrist) - z.shoulder;
             let len = w_e.norm();
             if len < 1e-6 {
                 return true;
             }
-            let a3 =
-                nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(z.w[2]), t3)
-                    * w3;
+            let axis = nalgebra::Unit::new_normalize(z.w[2]);
+            let a3 = nalgebra::Rotation3::from_axis_angle(&axis, t3) * z.w[3];
             let alpha = a3.dot(&(w_e / len)).clamp(-1.0, 1.0);
             let spread = ((1.0 - alpha * alpha) * (1.0 - beta * beta))
                 .max(0.0)
                 .sqrt();
-            let (arm_lo, arm_hi) = (alpha * beta - spread, alpha * beta + spread);
-            arm_lo <= c_hi + slack && c_lo <= arm_hi + slack
+            alpha * beta - spread <= c_hi + slack && c_lo <= alpha * beta + spread + slack
         })
     }
 
+    /// The range of w3·rot(w4, θ) w5 (zero frame) over the middle wrist joint's limits θ:
+    /// P + Q cos θ + R sin θ, at the ends of the range and at its extremes θ = φ and
+    /// φ + π (φ = atan2(R, Q)) where some 2π-shift of them lies within the limits.
+    fn bend_range(model: &RobotModel, zero: &Frame, solved: &[usize; 6]) -> (Real, Real) {
+        let (w3, w4, w5) = (zero.w[3], zero.w[4], zero.w[5]);
+        let p = w3.dot(&w4) * w4.dot(&w5);
+        let (qc, rs) = (w3.dot(&w5) - p, w3.dot(&w4.cross(&w5)));
+        let amp = qc.hypot(rs);
+        let lim = &model.tree.active[solved[4]];
+        let (lo, hi) = (lim.lower - 1e-9, lim.upper + 1e-9);
+        let tau = std::f64::consts::TAU;
+        if lim.kind == JointKind::Continuous || hi - lo >= tau {
+            return (p - amp, p + amp);
+        }
+        let c = |t: Real| p + qc * t.cos() + rs * t.sin();
+        let (mut c_lo, mut c_hi) = (c(lo).min(c(hi)), c(lo).max(c(hi)));
+        let phi = rs.atan2(qc);
+        let within = |t: Real| t + ((lo - t) / tau).ceil() * tau <= hi;
+        if within(phi) {
+            c_hi = p + amp;
+        }
+        if within(phi + std::f64::consts::PI) {
+            c_lo = p - amp;
+        }
+        (c_lo, c_hi)
+    }
+
     /// Whether `target` is proven out of reach at every free value before any sweep: beyond
-    /// the arm's ball, or (free axis through the shoulder) by the elbow test or the wrist
-    /// bend test ([`Self::wrist_bend_reaches`]). A proven target costs the solvers no sweep
+    /// the arm's ball, or (free axis through the shoulder) by the elbow and wrist bend test
+    /// ([`Self::elbow_reaches`]). A proven target costs the solvers no sweep
     /// and no numeric fallback.
     pub fn proves_unreachable(&self, target: &Pose) -> bool {
-        self.out_of_reach(target, &vec![0.0; self.model.dof()])
-            .is_some()
+        self.out_of_reach(target).is_some()
     }
 
     /// The failure when `target` is proven out of reach at every free value: beyond the
     /// arm's ball ([`super::Reach`]), or (free axis through the shoulder) by
-    /// [`Self::elbow_reaches`], or (and before the elbow) by [`Self::wrist_bend_reaches`].
-    fn out_of_reach(&self, target: &Pose, q: &[Real]) -> Option<IkReport> {
+    /// [`Self::elbow_reaches`].
+    fn out_of_reach(&self, target: &Pose) -> Option<IkReport> {
         self.reach
             .refuse(target, self.opts.position_tolerance)
             .or_else(|| {
-                (self.free_through_shoulder && !self.elbow_reaches(target, q)
-                    || self.free_before_elbow && !self.wrist_bend_reaches(target))
-                .then(|| IkReport::failed(Real::INFINITY, Real::INFINITY, 0))
+                (self.free_through_shoulder && !self.elbow_reaches(target))
+                    .then(|| IkReport::failed(Real::INFINITY, Real::INFINITY, 0))
             })
     }
 
@@ -649,7 +635,7 @@ impl IkSolver for SphericalWristIk {
     ) -> IkReport {
         out.clear();
         let mut q_ref = vec![0.0; self.model.dof()];
-        if let Some(r) = self.out_of_reach(target, &q_ref) {
+        if let Some(r) = self.out_of_reach(target) {
             return r;
         }
         let frees = self.free_values();
@@ -677,7 +663,7 @@ impl IkSolver for SphericalWristIk {
         accept: &mut Accept<'_>,
         out: &mut [Real],
     ) -> IkReport {
-        if let Some(r) = self.out_of_reach(target, seed) {
+        if let Some(r) = self.out_of_reach(target) {
             return r;
         }
         // The workspace's buffers (no allocation per call); returned below.
@@ -773,7 +759,7 @@ impl IkSolver for SphericalWristIk {
         accept: &mut Accept<'_>,
         out: &mut [Real],
     ) -> IkReport {
-        if let Some(r) = self.out_of_reach(target, near) {
+        if let Some(r) = self.out_of_reach(target) {
             return r;
         }
         let mut near_c = std::mem::take(&mut ws.trial);
