@@ -133,6 +133,7 @@ impl Discrete<'_> {
         if last == 0 {
             // Start equals goal: one step, a contact grasp.
             let g = first_contact.unwrap_or(self.s.grasps.contact[0]);
+            self.ensure_world(0);
             let target = self.world[0][g];
             let _ = self.s.ik_reach(&target, &self.levels[0], &home, &mut q);
             self.path_g[0] = g;
@@ -182,6 +183,7 @@ impl Discrete<'_> {
                     if let Some(why) = self.s.term.reached(self.s.stats.expansions) {
                         return self.s.stopped(why, &self.progress());
                     }
+                    self.ensure_world(last);
                     let target = self.world[last][c];
                     let rho = self.levels[last].clone();
                     let mut sols = Solutions::new(dof);
@@ -262,6 +264,7 @@ impl Discrete<'_> {
         self.s.stats.expansions += 1;
         let p = j - 1;
         self.ensure_world(p);
+        self.ensure_world(j);
         let hand = self.world[j][g];
         let eps1 = self.s.opts.bounds.epsilon1;
         let mut cands = std::mem::take(&mut self.cands[p]);

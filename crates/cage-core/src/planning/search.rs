@@ -534,8 +534,9 @@ impl<'a> Search<'a> {
     /// The one reachability (feasibility) pass of the planners: at each object configuration
     /// of `points`, one grasp with a collision-free IK solution reached from home (the
     /// previous point's grasp tried first, then the grasps in `order`, then the rest; at the
-    /// last point, when `contact_last`, the contact grasps in their order). `world[i]` caches the grasps' world poses at point `i` (filled when
-    /// empty) and `unreachable[i][g]` records the grasps found without a solution, for the
+    /// last point, when `contact_last`, the contact grasps in their order). `world[i]` holds the
+    /// grasps' world poses at point `i` when the caller has them (an empty one is left
+    /// empty: the pass computes the poses of the grasps it tries) and `unreachable[i][g]` records the grasps found without a solution, for the
     /// search that follows. A point without such a grasp makes the task impossible, except,
     /// when `one_gap`, a single interior point between two reachable ones (a path that
     /// moves the object by up to two lattice spacings can step over it). Returns each
@@ -567,9 +568,9 @@ impl<'a> Search<'a> {
             if let Some(r) = self.term.reached(self.stats.expansions) {
                 return Err(self.stopped(r, "during the reachability pass"));
             }
-            if world[i].is_empty() {
-                self.world_grasps(&points[i], &mut world[i]);
-            }
+            // The grasps' world poses: from the caller's cache when it holds them, else
+            // computed for the grasps tried (usually one or two of hundreds).
+            let task = world[i].is_empty().then(|| self.task(&points[i]));
             let contact_only = contact_last && i == last;
             let pool: Vec<usize> = if contact_only {
                 self.grasps.contact.clone()
@@ -583,7 +584,11 @@ impl<'a> Search<'a> {
                 if unreachable[i][g] {
                     continue;
                 }
-                if self.ik_reach(&world[i][g], &points[i], &home, &mut q) {
+                let target = match &task {
+                    Some(t) => t * self.grasps.grasps[g],
+                    None => world[i][g],
+                };
+                if self.ik_reach(&target, &points[i], &home, &mut q) {
                     found[i] = Some(g);
                     prev = g;
                     break;
