@@ -534,13 +534,14 @@ impl<'a> Search<'a> {
     /// The one reachability (feasibility) pass of the planners: at each object configuration
     /// of `points`, one grasp with a collision-free IK solution reached from home (the
     /// previous point's grasp tried first, then the grasps in `order`, then the rest; at the
-    /// last point, when `contact_last`, the contact grasps in their order). `world[i]` holds the
-    /// grasps' world poses at point `i` when the caller has them (an empty one is left
-    /// empty: the pass computes the poses of the grasps it tries) and `unreachable[i][g]` records the grasps found without a solution, for the
-    /// search that follows. A point without such a grasp makes the task impossible, except,
-    /// when `one_gap`, a single interior point between two reachable ones (a path that
-    /// moves the object by up to two lattice spacings can step over it). Returns each
-    /// point's grasp, or the status to end with (no solution, naming the point; or stopped).
+    /// last point, when `contact_last`, the contact grasps in their order). `world[i]` holds
+    /// the grasps' world poses at point `i` when the caller has them (an empty one is left
+    /// empty: the pass computes the poses of the grasps it tries), and `unreachable[i][g]`
+    /// records the grasps found without a solution, for the search that follows. A point
+    /// without such a grasp makes the task impossible, except, when `one_gap`, a single
+    /// interior point between two reachable ones (a path that moves the object by up to two
+    /// lattice spacings can step over it). Returns each point's grasp, or the status to end
+    /// with (no solution, naming the point; or stopped).
     pub fn reachability(
         &mut self,
         points: &[Vec<Real>],
