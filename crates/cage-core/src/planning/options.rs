@@ -178,9 +178,13 @@ pub struct RandomizedSettings {
     pub self_motion: Real,
     /// [8] Start states (grasps with IK at the start) seeded into the open list.
     pub start_states: usize,
-    /// [300] Expansions without the object getting closer to its start after which the
-    /// search abandons its tree and starts a new one from new roots, with twice the
-    /// patience each time; 0: never.
+    /// [10] Expansions without the object getting closer to its start after which the
+    /// search abandons its tree and starts a new one from new roots (the first of them the
+    /// farthest from the roots of the trees that stalled), with twice the patience each
+    /// time; 0: never. Small on purpose: a tree that stops gaining has mostly met a joint
+    /// limit on its root's branch, and another branch costs less than a search around the
+    /// dead end (WAM-easy over 60 planner seeds: median 696 expansions with 300, 47 with
+    /// 10; see docs/decisions.md).
     pub stall_expansions: usize,
     /// [0: never] Stalled trees in a row, each getting the object no closer to its start
     /// than the trees before it, after which the search stops (status timeout, the reason
@@ -203,7 +207,7 @@ impl Default for RandomizedSettings {
             duplicate_radius: 0.05,
             self_motion: 0.25,
             start_states: 8,
-            stall_expansions: 300,
+            stall_expansions: 10,
             stall_trees: 0,
             joint_weights: None,
         }

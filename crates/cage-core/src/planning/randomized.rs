@@ -25,7 +25,10 @@
 //! A child in the same object configuration closer than `duplicate_radius` to a kept node is
 //! rejected. A tree in which no node has brought the object closer to its start for
 //! `stall_expansions` expansions is abandoned for a new one from new roots (their IK cached
-//! across trees), with twice the patience each time; after `stall_trees` such trees in a
+//! across trees), with twice the patience each time. A tree grows from its first root
+//! nearly alone (the search is greedy in h), so a new tree's roots are ordered clearest of
+//! the joint limits first and then farthest from the roots that the stalled trees' furthest
+//! nodes grew from: another branch of the arm, not the same dead end. After `stall_trees` such trees in a
 //! row that got the object no closer than the trees before them, the search stops (a
 //! timeout whose reason says it stalled) instead of running on to the time limit.
 //!
@@ -124,6 +127,8 @@ struct Astar<'a> {
     best_rho: Vec<Real>,
     /// Trees abandoned because they stalled.
     restarts: usize,
+    /// Per stalled tree, the arm configuration of the root its furthest node grew from.
+    stalls: Vec<Vec<Real>>,
 }
 
 /// Plans with Randomized A*.
@@ -165,6 +170,7 @@ pub(crate) fn plan_randomized(
         best_h: Real::INFINITY,
         best_rho: problem.goal.clone(),
         restarts: 0,
+        stalls: Vec::new(),
     };
     let (status, goal) = a.run();
     let steps = match goal {
@@ -312,7 +318,8 @@ impl Astar<'_> {
         // WAM-harder 1 contact grasp in 263 has a solution, and each of the others costs a
         // whole free-joint sweep (about 150 µs) to rule out.
         let mut tried = 0;
-        while k > 0 && found < want && (found == 0 || tried < 4 * want) {
+        let mut cands: Vec<(usize, usize)> = Vec::new();
+        while k > 0 && cands.len() < want && (cands.is_empty() || tried < 4 * want) {
             if let Some(r) = self.s.term.reached(self.s.stats.expansions) {
                 return Some((self.s.stopped(r, "while seeding the goal states"), None));
             }
@@ -327,25 +334,56 @@ impl Astar<'_> {
                 sols
             });
             for m in 0..sols.len() {
-                if found == self.s.opts.randomized.start_states
-                    || self.duplicate(&source, sols.get(m))
-                {
-                    continue;
+                if cands.len() < want {
+                    cands.push((g, m));
                 }
-                found += 1;
-                self.add(
-                    Node {
-                        rho: source.clone(),
-                        s: source_s,
-                        q: sols.get(m).to_vec(),
-                        grasp: g,
-                        parent: None,
-                        cost: 0.0,
-                        edge_checked: true,
-                    },
-                    &mut open,
-                );
             }
+        }
+        if !self.stalls.is_empty() {
+            // A tree grows from its first root almost alone (greedy in h: the other roots
+            // wait until that root's subtree stops making progress), and a stalled tree's
+            // furthest node grew from one root. So the next tree starts from the root
+            // clearest of the limits and, among those, farthest (in joint space) from the
+            // roots of the trees that stalled: a new branch of the arm, not the dead end
+            // again.
+            let stalls = &self.stalls;
+            let mut keyed: Vec<(Real, Real, usize, (usize, usize))> = cands
+                .iter()
+                .enumerate()
+                .map(|(i, &(g, m))| {
+                    let q = roots[&g].get(m);
+                    let far = stalls
+                        .iter()
+                        .map(|r| dist(q, r))
+                        .fold(Real::INFINITY, Real::min);
+                    (self.s.limit_band_of(q), far, i, (g, m))
+                })
+                .collect();
+            keyed.sort_by(|a, b| {
+                a.0.total_cmp(&b.0)
+                    .then(b.1.total_cmp(&a.1))
+                    .then(a.2.cmp(&b.2))
+            });
+            cands = keyed.into_iter().map(|x| x.3).collect();
+        }
+        for (g, m) in cands {
+            let q = roots[&g].get(m).to_vec();
+            if self.duplicate(&source, &q) {
+                continue;
+            }
+            found += 1;
+            self.add(
+                Node {
+                    rho: source.clone(),
+                    s: source_s,
+                    q,
+                    grasp: g,
+                    parent: None,
+                    cost: 0.0,
+                    edge_checked: true,
+                },
+                &mut open,
+            );
         }
         if found == 0 {
             return Some((
@@ -359,6 +397,7 @@ impl Astar<'_> {
             ));
         }
         let mut tree_best = Real::INFINITY;
+        let mut best_id = 0usize;
         let mut gained_at = self.s.stats.expansions;
         let mut child_q = vec![0.0; dof];
         let mut child_rho = vec![0.0; source.len()];
@@ -380,12 +419,18 @@ impl Astar<'_> {
             }
             if h < tree_best {
                 tree_best = h;
+                best_id = id;
                 gained_at = self.s.stats.expansions;
             }
             if self.at_target(&self.nodes[id].rho) {
                 return Some((PlanStatus::Solved, Some(id)));
             }
             if patience > 0 && self.s.stats.expansions - gained_at >= patience {
+                let mut r = best_id;
+                while let Some(p) = self.nodes[r].parent {
+                    r = p;
+                }
+                self.stalls.push(self.nodes[r].q.clone());
                 return None;
             }
             if self.s.report_due() {

@@ -433,7 +433,7 @@ impl<'a> Search<'a> {
         // within a band, the solution farthest from those already taken: solutions of a
         // swept free joint come in runs along the self-motion that share their fate, and a
         // search given the next solution of a run learns little it did not know.
-        let band = |i: usize| (pen[i] / PENALTY_BAND).floor();
+        let band = |i: usize| Self::band_of(pen[i]);
         let mut nearest = vec![Real::INFINITY; n];
         let mut taken = vec![false; n];
         out.clear();
@@ -487,6 +487,16 @@ impl<'a> Search<'a> {
             .zip(q)
             .map(|(j, &v)| (band - (v - j.lower).min(j.upper - v)).max(0.0))
             .sum()
+    }
+
+    /// [`Search::limit_penalty`] in bands of `PENALTY_BAND` (0: clear of every limit), the
+    /// order in which roots are preferred.
+    pub fn limit_band_of(&self, q: &[Real]) -> Real {
+        Self::band_of(self.limit_penalty(q))
+    }
+
+    fn band_of(penalty: Real) -> Real {
+        (penalty / PENALTY_BAND).floor()
     }
 
     /// Whether the arm at `q` with the object at `rho` is collision-free (with the contacts
