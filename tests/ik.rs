@@ -418,11 +418,14 @@ fn collision_aware_solutions_are_collision_free() {
 
 /// The reach ball (`cage::ik::Reach`) holds the tip at random configurations of every asset
 /// arm, is not much larger than the farthest of them, and both solvers refuse a target just
-/// beyond it, reporting by how much.
+/// beyond it, reporting by how much. Its second ball holds the last joint's origin, placed
+/// from the tip pose alone, at the same configurations, is as tight, and refuses a tip
+/// turned so that the last joint lies 1 cm beyond it though the tip is inside the first.
 #[test]
 fn the_reach_ball_holds_every_tip_and_refuses_beyond_it() {
     let mut rng = Pcg64Mcg::seed_from_u64(21);
     let mut seen = std::collections::HashSet::new();
+    let mut turned_arms = vec![];
     for name in SCENES {
         let s = scene(name);
         if !seen.insert(s.robot.tree.name.clone()) {
@@ -432,6 +435,11 @@ fn the_reach_ball_holds_every_tip_and_refuses_beyond_it() {
         let ball = cage::ik::Reach::of(m);
         let mut kd = m.data();
         let mut far: (Real, Pose) = (0.0, Pose::identity());
+        let (local, radius) = ball
+            .last_joint
+            .expect("every asset arm ends in a revolute joint");
+        let last = m.tree.active.last().unwrap().link;
+        let mut far_last: Real = 0.0;
         for _ in 0..4000 {
             let q = random_q(m, &mut rng);
             let tip = m.forward_kinematics(&q, &Pose::identity(), &mut kd);
@@ -444,7 +452,23 @@ fn the_reach_ball_holds_every_tip_and_refuses_beyond_it() {
             if d > far.0 {
                 far = (d, tip);
             }
+            // The last joint's origin, from the model's own link pose and from the tip.
+            let o = kd.poses[last].translation.vector;
+            let placed = tip.translation.vector + tip.rotation * local;
+            assert!((o - placed).norm() < 1e-9, "{name}: {o} against {placed}");
+            let d = (o - ball.centre).norm();
+            assert!(
+                d <= radius + 1e-12,
+                "{name}: last joint at {d} beyond {radius}"
+            );
+            far_last = far_last.max(d);
+            assert!(ball.excess(&tip) <= 1e-12, "{name}: {}", ball.excess(&tip));
         }
+        assert!(
+            radius < ball.radius && far_last > 0.75 * radius,
+            "{name}: the farthest last joint {far_last}, its ball {radius}, the tip's {}",
+            ball.radius
+        );
         assert!(
             far.0 > 0.75 * ball.radius,
             "{name}: the farthest tip {} is far inside the ball {}",
@@ -462,7 +486,10 @@ fn the_reach_ball_holds_every_tip_and_refuses_beyond_it() {
             let mut out = vec![0.0; m.dof()];
             let r = ik.solve_near(&beyond, &s.home, &mut ws, &mut |_| true, &mut out);
             assert!(!r.solved, "{name} ({}): solved beyond the ball", ik.kind());
-            assert!((r.position_error - 0.01).abs() < 1e-9, "{name}: {r:?}");
+            // The larger of the two balls' excesses: at least the 1 cm beyond the first.
+            let e = ball.excess(&beyond);
+            assert!(e >= 0.01 - 1e-12, "{name}: {e}");
+            assert!((r.position_error - e).abs() < 1e-9, "{name}: {r:?}");
             let mut all = Solutions::new(m.dof());
             assert!(
                 !ik.solve_all(&beyond, &mut ws, &mut |_| true, &mut all)
@@ -470,7 +497,31 @@ fn the_reach_ball_holds_every_tip_and_refuses_beyond_it() {
             );
             assert!(all.is_empty());
         }
+        // A tip 1 cm inside the first ball, turned so that the last joint points outward
+        // from it: beyond the second ball by the last joint's distance to the tip less 2 cm.
+        let reach = local.norm();
+        if reach > 0.05 {
+            let mut turned = Pose::identity();
+            turned.translation.vector = ball.centre + dir * (ball.radius - 0.01);
+            // The rotation that takes the tip-frame vector to the last joint onto `dir`.
+            turned.rotation = nalgebra::UnitQuaternion::rotation_between(&local, &dir).unwrap();
+            let o = turned.translation.vector + turned.rotation * local;
+            let expect = (o - ball.centre).norm() - radius;
+            assert!(expect > 0.0, "{name}: {expect}");
+            assert!((ball.excess(&turned) - expect).abs() < 1e-9);
+            for kind in kinds {
+                let ik = solver(m, kind);
+                let mut ws = IkWorkspace::new(m);
+                let mut out = vec![0.0; m.dof()];
+                let r = ik.solve_near(&turned, &s.home, &mut ws, &mut |_| true, &mut out);
+                assert!(!r.solved, "{name} ({}): solved beyond the ball", ik.kind());
+                assert!((r.position_error - expect).abs() < 1e-9, "{name}: {r:?}");
+            }
+            turned_arms.push((name, reach));
+        }
     }
+    // Every asset arm's hand is long enough for the second ball to matter.
+    assert_eq!(turned_arms.len(), seen.len(), "{turned_arms:?}");
 }
 
 #[test]

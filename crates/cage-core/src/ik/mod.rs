@@ -291,10 +291,18 @@ pub fn collision_free<'a>(
 /// whatever the joint values; a prismatic joint adds its longest travel. A target outside
 /// is a proof that no configuration reaches it, made in a few flops: both solvers check it
 /// before anything else.
+///
+/// A second ball, tighter on most targets, holds the last joint's origin: a revolute joint's
+/// origin lies on its axis, so it is fixed in the tip's frame too, and a tip target places
+/// it exactly. Its radius leaves out the last joint's distance to the tip, which the first
+/// ball has to allow in every direction (the Panda: 0.21 m of 1.09).
 #[derive(Debug, Clone, Copy)]
 pub struct Reach {
     pub centre: crate::math::Vec3,
     pub radius: Real,
+    /// The last joint's origin in the tip's frame and the radius of its ball about `centre`
+    /// (none when the last joint is prismatic, whose origin moves in the tip's frame).
+    pub last_joint: Option<(crate::math::Vec3, Real)>,
 }
 
 impl Reach {
@@ -317,19 +325,35 @@ impl Reach {
             .filter(|j| j.kind == crate::model::JointKind::Prismatic)
             .map(|j| j.lower.abs().max(j.upper.abs()))
             .sum();
+        let links: Vec<Real> = origins.windows(2).map(|w| (w[1] - w[0]).norm()).collect();
+        let n = links.len();
+        let last_joint = model
+            .tree
+            .active
+            .last()
+            .filter(|j| j.kind != crate::model::JointKind::Prismatic)
+            .map(|_| {
+                let local =
+                    tip.inverse_transform_vector(&(origins[n - 1] - tip.translation.vector));
+                (local, links[..n - 1].iter().sum::<Real>() + travel)
+            });
         Reach {
             centre: origins[0],
-            radius: origins
-                .windows(2)
-                .map(|w| (w[1] - w[0]).norm())
-                .sum::<Real>()
-                + travel,
+            radius: links.iter().sum::<Real>() + travel,
+            last_joint,
         }
     }
 
-    /// How far beyond the ball a tip target (base frame) lies; positive: out of reach.
+    /// How far beyond the balls a tip target (base frame) lies; positive: out of reach.
     pub fn excess(&self, target: &Pose) -> Real {
-        (target.translation.vector - self.centre).norm() - self.radius
+        let tip = (target.translation.vector - self.centre).norm() - self.radius;
+        match self.last_joint {
+            Some((local, radius)) => {
+                let o = target.translation.vector + target.rotation * local;
+                tip.max((o - self.centre).norm() - radius)
+            }
+            None => tip,
+        }
     }
 
     /// The failure report for a target beyond the ball by more than `tolerance`, if it is.

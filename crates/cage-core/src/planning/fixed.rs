@@ -4,8 +4,10 @@
 //! contact grasp in turn: a quick pass that every level has a collision-free IK solution
 //! (goal and start first, where they fail most), then from each IK solution at the start
 //! (clearest of the limits first) a forward chain of nearest IK solutions, each within the
-//! baseline's continuity bound and joined by a free edge. Every contact grasp is tried
-//! before the baseline reports failure.
+//! baseline's continuity bound and joined by a free edge. Edges are checked lazily, from
+//! the goal back, once a chain reaches the goal: a node that cannot reach the goal fails
+//! whichever edge led into it, so the search finds the same chains with far fewer edge
+//! checks. Every contact grasp is tried before the baseline reports failure.
 
 use std::collections::HashSet;
 
@@ -191,7 +193,6 @@ impl Forward<'_> {
         s.stats.expansions += 1;
         let target = self.tasks[i + 1] * self.grasp;
         let eps = s.opts.fixed.epsilon2;
-        let mut out = None;
         for v in 0..s.variants() {
             {
                 let (done, rest) = self.chain.split_at_mut((i + 1) * dof);
@@ -201,15 +202,31 @@ impl Forward<'_> {
                     Some(false) => continue,
                     Some(true) => {}
                 }
-                if !s.edge_free(prev, &self.levels[i], cur, &self.levels[i + 1]) {
-                    continue;
-                }
             }
-            out = self.dfs(s, i + 1);
-            if out.is_some() {
-                break;
+            match self.dfs(s, i + 1) {
+                None => continue,
+                Some(Err(r)) => return Some(Err(r)),
+                Some(Ok(())) => {}
+            }
+            // The edge is checked once the chain beyond it reaches the goal (lazily: most
+            // of a search's edges lead into dead ends, and whether a node is a dead end
+            // does not depend on the edge into it).
+            let (prev, cur) = (
+                &self.chain[i * dof..(i + 1) * dof],
+                &self.chain[(i + 1) * dof..(i + 2) * dof],
+            );
+            if s.edge_free(prev, &self.levels[i], cur, &self.levels[i + 1]) {
+                return Some(Ok(()));
+            }
+            // The chain beyond the edge does reach the goal: its nodes are not dead ends,
+            // so another edge into them may be tried.
+            for j in i + 1..n - 1 {
+                self.seen.remove(&(
+                    j as u32,
+                    q_key(&self.chain[j * dof..(j + 1) * dof], MEMO_CELL),
+                ));
             }
         }
-        out
+        None
     }
 }
