@@ -1,5 +1,8 @@
 //! The collision world on analytic cases: spheres at known distances, the margin, the
-//! allowed-collision matrix, the diagnostic report and the hand-only query.
+//! allowed-collision matrix, the diagnostic report and the hand-only query; and on the
+//! bundled scenes, that what a thread's scratch space remembers changes no verdict.
+
+mod common;
 
 use std::sync::Arc;
 
@@ -213,4 +216,65 @@ fn hand_only_queries() {
     // Obstacles only when asked.
     assert!(w.hand_in_collision(&Pose::translation(0.0, 3.0, 0.0), &[0.0], true, &mut d));
     assert!(!w.hand_in_collision(&Pose::translation(0.0, 3.0, 0.0), &[0.0], false, &mut d));
+}
+
+/// A reused `CollisionData` remembers separating axes and the pair that made the last query
+/// collide, and tries them first. On every bundled scene, 3,000 random arm and object
+/// configurations (with and without the hand allowed on the handle) get the same verdict
+/// from one reused scratch space as from a fresh one per query; both verdicts occur often
+/// on every scene, and robot–obstacle, robot–object and self contacts each hundreds of
+/// times over the scenes.
+#[test]
+fn remembered_axes_and_hits_change_no_verdict() {
+    use cage::collision::Contacts;
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(5);
+    let mut kinds = [0usize; 3];
+    for name in common::SCENES {
+        let s = cage::scene::Scene::load(
+            common::scene_path(name),
+            &cage::scene::SceneOptions::default(),
+        )
+        .unwrap();
+        let w = &s.world;
+        let mut reused = w.data();
+        let mut hits = 0;
+        let limits = s.object.tree.limits();
+        for i in 0..3000 {
+            let q = common::random_q(&s.robot, &mut rng);
+            let rho: Vec<f64> = limits
+                .iter()
+                .map(|(lo, hi)| rng.random_range(*lo..=*hi))
+                .collect();
+            let allow = if i % 2 == 0 {
+                Contacts::All
+            } else {
+                Contacts::HandOnHandle
+            };
+            let fresh = w.in_collision_with(&s.base_pose, &q, &rho, &mut w.data(), allow);
+            let again = w.in_collision_with(&s.base_pose, &q, &rho, &mut reused, allow);
+            assert_eq!(fresh, again, "{name}: configuration {i} {q:?} at {rho:?}");
+            if fresh {
+                hits += 1;
+                // Which kinds of contact this configuration has.
+                let report = w.report(&s.base_pose, &q, &rho, &mut w.data());
+                for c in &report.contacts {
+                    let k = match (c.a_group, c.b_group) {
+                        (Group::Robot, Group::Environment) => 0,
+                        (Group::Robot, Group::Object) => 1,
+                        _ => 2,
+                    };
+                    kinds[k] += 1;
+                }
+            }
+        }
+        assert!(
+            (300..2700).contains(&hits),
+            "{name}: {hits} of 3000 collide"
+        );
+    }
+    assert!(
+        kinds.iter().all(|&k| k >= 100),
+        "contacts by kind {kinds:?}"
+    );
 }
