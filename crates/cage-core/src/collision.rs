@@ -245,7 +245,8 @@ pub struct CollisionData {
     /// The pair that made the last colliding boolean query collide (0: robot–obstacle,
     /// 1: robot–object, 2: self; its index in that list), tried first by the next one:
     /// consecutive queries (a target's solutions along its self-motion, an edge's points)
-    /// mostly collide the same way. It reorders the pairs, so the verdict is unchanged.
+    /// mostly collide the same way. Forgotten when it misses. It reorders the pairs, so
+    /// the verdict is unchanged.
     last_hit: Cell<Option<(u8, u32)>>,
 }
 
@@ -918,6 +919,8 @@ impl CollisionWorld {
             if hit {
                 return true;
             }
+            // Forgotten once it misses: a free query pays for it at most once.
+            data.last_hit.set(None);
         }
         let found = (self.env_pairs.iter().position(env).map(|i| (0, i)))
             .or_else(|| self.object_pairs.iter().position(object).map(|i| (1, i)))
