@@ -218,14 +218,14 @@ fn hand_only_queries() {
     assert!(!w.hand_in_collision(&Pose::translation(0.0, 3.0, 0.0), &[0.0], false, &mut d));
 }
 
-/// A reused `CollisionData` remembers separating axes and the pair that made the last query
-/// collide, and tries them first. On every bundled scene, 3,000 random arm and object
+/// A reused `CollisionData` remembers separating axes from earlier queries and tries them
+/// first. On every bundled scene, 3,000 random arm and object
 /// configurations (with and without the hand allowed on the handle) get the same verdict
 /// from one reused scratch space as from a fresh one per query; both verdicts occur often
 /// on every scene, and robot–obstacle, robot–object and self contacts each hundreds of
 /// times over the scenes.
 #[test]
-fn remembered_axes_and_hits_change_no_verdict() {
+fn remembered_axes_change_no_verdict() {
     use cage::collision::Contacts;
     use rand::{Rng, SeedableRng};
     let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(5);

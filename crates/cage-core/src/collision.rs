@@ -242,12 +242,6 @@ pub struct CollisionData {
     object_valid: bool,
     /// Separating axes of shape pairs from earlier queries on this thread.
     axes: AxisCache,
-    /// The pair that made the last colliding boolean query collide (0: robot–obstacle,
-    /// 1: robot–object, 2: self; its index in that list), tried first by the next one:
-    /// consecutive queries (a target's solutions along its self-motion, an edge's points)
-    /// mostly collide the same way. Forgotten when it misses. It reorders the pairs, so
-    /// the verdict is unchanged.
-    last_hit: Cell<Option<(u8, u32)>>,
 }
 
 impl CollisionData {
@@ -766,7 +760,6 @@ impl CollisionWorld {
             object_rho: vec![Real::NAN; self.object.dof()],
             object_valid: false,
             axes: AxisCache::new(self.shapes),
-            last_hit: Cell::new(None),
         }
     }
 
@@ -895,40 +888,18 @@ impl CollisionWorld {
         // The links' boxes first, inline: most pairs end there (a link without geometry has
         // an empty box, which meets nothing).
         let (ra, oa) = (&data.robot_aabbs, &data.object_aabbs);
-        let env = |&(a, e): &(usize, usize)| {
+        self.env_pairs.iter().any(|&(a, e)| {
             ra[a].intersects(&self.obstacle_aabbs[e])
                 && !self.obstacle_contact_allowed(a, e, allow)
                 && placed_hit(self.robot_body(data, a), self.obstacle_body(e), m)
-        };
-        let object = |&(a, b): &(usize, usize)| {
+        }) || self.object_pairs.iter().any(|&(a, b)| {
             ra[a].intersects(&oa[b])
                 && !self.contact_allowed(a, b, allow)
                 && placed_hit(self.robot_body(data, a), self.object_body(data, b), m)
-        };
-        let own = |&(a, b): &(usize, usize)| {
+        }) || self.self_pairs.iter().any(|&(a, b)| {
             ra[a].intersects(&ra[b])
                 && placed_hit(self.robot_body(data, a), self.robot_body(data, b), m)
-        };
-        if let Some((kind, i)) = data.last_hit.get() {
-            let i = i as usize;
-            let hit = match kind {
-                0 => self.env_pairs.get(i).is_some_and(env),
-                1 => self.object_pairs.get(i).is_some_and(object),
-                _ => self.self_pairs.get(i).is_some_and(own),
-            };
-            if hit {
-                return true;
-            }
-            // Forgotten once it misses: a free query pays for it at most once.
-            data.last_hit.set(None);
-        }
-        let found = (self.env_pairs.iter().position(env).map(|i| (0, i)))
-            .or_else(|| self.object_pairs.iter().position(object).map(|i| (1, i)))
-            .or_else(|| self.self_pairs.iter().position(own).map(|i| (2, i)));
-        if let Some((kind, i)) = found {
-            data.last_hit.set(Some((kind, i as u32)));
-        }
-        found.is_some()
+        })
     }
 
     /// Every colliding pair (signed distance ≤ margin), deepest first.
