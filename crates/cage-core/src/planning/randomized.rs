@@ -28,9 +28,9 @@
 //! across trees), with twice the patience each time. A tree grows from its first root
 //! nearly alone (the search is greedy in h), so a new tree's roots are ordered clearest of
 //! the joint limits first and then farthest from the roots that the stalled trees' furthest
-//! nodes grew from: another branch of the arm, not the same dead end. After `stall_trees` such trees in a
-//! row that got the object no closer than the trees before them, the search stops (a
-//! timeout whose reason says it stalled) instead of running on to the time limit.
+//! nodes grew from: another branch of the arm, not the same dead end. After `stall_trees`
+//! such trees in a row that got the object no closer than the trees before them, the search
+//! stops (a timeout whose reason says it stalled) instead of running on to the time limit.
 //!
 //! On a task with waypoints the object moves along the path only: the moves are
 //! {−2r, −r, +r, +2r} of arc length, each stopped at the next waypoint (so every edge lies
