@@ -479,24 +479,27 @@ fn the_reach_ball_holds_every_tip_and_refuses_beyond_it() {
         let dir = (far.1.translation.vector - ball.centre).normalize();
         let mut beyond = far.1;
         beyond.translation.vector = ball.centre + dir * (ball.radius + 0.01);
-        let kinds = [SolverKind::Auto, SolverKind::Numeric];
-        for kind in kinds {
-            let ik = solver(m, kind);
-            let mut ws = IkWorkspace::new(m);
-            let mut out = vec![0.0; m.dof()];
-            let r = ik.solve_near(&beyond, &s.home, &mut ws, &mut |_| true, &mut out);
-            assert!(!r.solved, "{name} ({}): solved beyond the ball", ik.kind());
-            // The larger of the two balls' excesses: at least the 1 cm beyond the first.
-            let e = ball.excess(&beyond);
-            assert!(e >= 0.01 - 1e-12, "{name}: {e}");
-            assert!((r.position_error - e).abs() < 1e-9, "{name}: {r:?}");
-            let mut all = Solutions::new(m.dof());
-            assert!(
-                !ik.solve_all(&beyond, &mut ws, &mut |_| true, &mut all)
-                    .solved
-            );
-            assert!(all.is_empty());
-        }
+        // Both solvers' `solve_near` on `target`, refused with the position error `excess`.
+        let refused = |target: &Pose, excess: Real| {
+            for kind in [SolverKind::Auto, SolverKind::Numeric] {
+                let ik = solver(m, kind);
+                let mut ws = IkWorkspace::new(m);
+                let mut out = vec![0.0; m.dof()];
+                let r = ik.solve_near(target, &s.home, &mut ws, &mut |_| true, &mut out);
+                assert!(!r.solved, "{name} ({}): solved beyond the ball", ik.kind());
+                assert!((r.position_error - excess).abs() < 1e-9, "{name}: {r:?}");
+                let mut all = Solutions::new(m.dof());
+                assert!(
+                    !ik.solve_all(target, &mut ws, &mut |_| true, &mut all)
+                        .solved
+                );
+                assert!(all.is_empty());
+            }
+        };
+        // The larger of the two balls' excesses: at least the 1 cm beyond the first.
+        let e = ball.excess(&beyond);
+        assert!(e >= 0.01 - 1e-12, "{name}: {e}");
+        refused(&beyond, e);
         // A tip 1 cm inside the first ball, turned so that the last joint points outward
         // from it: beyond the second ball by the last joint's distance to the tip less 2 cm.
         let reach = local.norm();
@@ -509,14 +512,7 @@ fn the_reach_ball_holds_every_tip_and_refuses_beyond_it() {
             let expect = (o - ball.centre).norm() - radius;
             assert!(expect > 0.0, "{name}: {expect}");
             assert!((ball.excess(&turned) - expect).abs() < 1e-9);
-            for kind in kinds {
-                let ik = solver(m, kind);
-                let mut ws = IkWorkspace::new(m);
-                let mut out = vec![0.0; m.dof()];
-                let r = ik.solve_near(&turned, &s.home, &mut ws, &mut |_| true, &mut out);
-                assert!(!r.solved, "{name} ({}): solved beyond the ball", ik.kind());
-                assert!((r.position_error - expect).abs() < 1e-9, "{name}: {r:?}");
-            }
+            refused(&turned, expect);
             turned_arms.push((name, reach));
         }
     }
