@@ -419,3 +419,62 @@ fn a_randomized_search_that_stops_progressing_stops_before_its_limit() {
     );
     assert_eq!(q.stats.expansions, 2000);
 }
+
+#[test]
+fn a_randomized_search_without_progress_for_its_patience_stops_the_same_way_each_time() {
+    // WAM-easy at a placement where the search gets within a few steps of the start and no
+    // further: with a patience of 100 expansions it stops as stalled, long before the
+    // 20,000-expansion limit it runs into without one (patience 0), at the same expansion
+    // every time (the rule counts expansions, not seconds), and only after at least as
+    // many fruitless expansions as the rule asks for.
+    let (s, g) = scene("wam-easy");
+    let at = |patience: usize| {
+        let mut req = PlanRequest::new(PlannerKind::Randomized, &s.planner);
+        req.base = Some(s.placed_base(0.365, 0.148, -0.244));
+        req.settings.randomized.patience = patience;
+        req.settings.max_expansions = Some(20_000);
+        req.settings.time_limit = 0.0;
+        plan(&s, &g, &req, &Termination::new(None, None)).unwrap()
+    };
+    let p = at(100);
+    let PlanStatus::Timeout { reason } = &p.status else {
+        panic!("{:?}", p.status);
+    };
+    assert!(
+        reason.starts_with("stalled: no progress in the last"),
+        "{reason}"
+    );
+    assert!(reason.contains("(patience 100)"), "{reason}");
+    // "the last K of N expansions": K > max(100, N − K).
+    let nums: Vec<usize> = reason
+        .split(|c: char| !c.is_ascii_digit())
+        .filter_map(|w| w.parse().ok())
+        .collect();
+    let (k, n) = (nums[0], nums[1]);
+    assert_eq!(n, p.stats.expansions, "{reason}");
+    assert!(k > 100 && k > n - k, "{reason}");
+    assert!(n < 20_000, "{n}");
+    let again = at(100);
+    assert_eq!(again.stats.expansions, p.stats.expansions);
+    assert_eq!(again.stats.ik_calls, p.stats.ik_calls);
+    assert_eq!(again.status, p.status);
+    let unbounded = at(0);
+    assert!(
+        matches!(&unbounded.status, PlanStatus::Timeout { reason } if reason.contains("expansion limit of 20000")),
+        "{:?}",
+        unbounded.status
+    );
+    // At every scene's nominal base the default patience changes no plan.
+    for name in SCENES {
+        let (s, g) = scene(name);
+        let mut req = PlanRequest::new(PlannerKind::Randomized, &s.planner);
+        req.settings.time_limit = 30.0;
+        assert_eq!(req.settings.randomized.patience, 2000, "{name}");
+        let patient = plan(&s, &g, &req, &Termination::new(None, None)).unwrap();
+        req.settings.randomized.patience = 0;
+        let free = plan(&s, &g, &req, &Termination::new(None, None)).unwrap();
+        assert_eq!(patient.status, free.status, "{name}");
+        assert_eq!(patient.steps, free.steps, "{name}");
+        assert_eq!(patient.stats.expansions, free.stats.expansions, "{name}");
+    }
+}

@@ -124,6 +124,16 @@ def test_a_stalled_randomized_tree_restarts_and_says_so():
     assert r.stats["expansions"] < 2000
     with pytest.raises(cage.InvalidValueError, match="options"):
         cage.plan(s, g, options={"randomized": {"stall_expansions": -1}}, **kw)
+    # With a patience of 100 the search stops by itself, the same way each time (the rule
+    # counts expansions); with patience 0 it runs to the expansion limit.
+    kw = dict(kw, max_expansions=20000)
+    r = cage.plan(s, g, options={"randomized": {"patience": 100}}, **kw)
+    assert r.status == "timeout" and r.reason.startswith("stalled: no progress"), r.reason
+    assert "(patience 100)" in r.reason and r.stats["expansions"] < 20000, r.reason
+    again = cage.plan(s, g, options={"randomized": {"patience": 100}}, **kw)
+    assert again.stats["expansions"] == r.stats["expansions"] and again.reason == r.reason
+    r = cage.plan(s, g, options={"randomized": {"patience": 0}}, **dict(kw, max_expansions=3000))
+    assert r.status == "timeout" and "expansion limit of 3000" in r.reason, r.reason
 
 
 def test_ctrl_c_cancels_a_long_plan():

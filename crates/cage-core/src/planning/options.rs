@@ -180,12 +180,18 @@ pub struct RandomizedSettings {
     pub start_states: usize,
     /// [10] Expansions without the object getting closer to its start after which the
     /// search abandons its tree and starts a new one from new roots (the first of them the
-    /// farthest from the roots of the trees that stalled), with twice the patience each
-    /// time; 0: never. Small on purpose: a tree that stops gaining has mostly met a joint
+    /// farthest from the roots of the trees that stalled), allowed twice as many expansions
+    /// each time; 0: never. Small on purpose: a tree that stops gaining has mostly met a joint
     /// limit on its root's branch, and another branch costs less than a search around the
     /// dead end (WAM-easy over 60 planner seeds: median 696 expansions with 300, 47 with
     /// 10; see docs/decisions.md).
     pub stall_expansions: usize,
+    /// [2000] Expansions without the object getting closer to its start, and at least as
+    /// many as the search had made when it last did, after which the search stops (status
+    /// timeout, the reason saying it stalled); 0: never. Over 2,000 placements it cut the
+    /// Puma's randomized sweep from 53.6 to 18.7 CPU s and cost at most 3 successes per
+    /// scene (docs/decisions.md).
+    pub patience: usize,
     /// [0: never] Stalled trees in a row, each getting the object no closer to its start
     /// than the trees before it, after which the search stops (status timeout, the reason
     /// saying so) instead of running on to a limit. Off by default: on WAM-easy, stopping
@@ -208,6 +214,7 @@ impl Default for RandomizedSettings {
             self_motion: 0.25,
             start_states: 8,
             stall_expansions: 10,
+            patience: 2000,
             stall_trees: 0,
             joint_weights: None,
         }
@@ -252,6 +259,7 @@ impl RandomizedSettings {
             1e9,
         )?;
         check("randomized.stall_trees", self.stall_trees as Real, 0.0, 1e9)?;
+        check("randomized.patience", self.patience as Real, 0.0, 1e12)?;
         if let Some(w) = &self.joint_weights {
             if w.len() != dof {
                 return Err(Error::Invalid {

@@ -25,12 +25,17 @@
 //! A child in the same object configuration closer than `duplicate_radius` to a kept node is
 //! rejected. A tree in which no node has brought the object closer to its start for
 //! `stall_expansions` expansions is abandoned for a new one from new roots (their IK cached
-//! across trees), with twice the patience each time. A tree grows from its first root
+//! across trees), with twice as many expansions each time. A tree grows from its first root
 //! nearly alone (the search is greedy in h), so a new tree's roots are ordered clearest of
 //! the joint limits first and then farthest from the roots that the stalled trees' furthest
 //! nodes grew from: another branch of the arm, not the same dead end. After `stall_trees`
 //! such trees in a row that got the object no closer than the trees before them, the search
 //! stops (a timeout whose reason says it stalled) instead of running on to the time limit.
+//! And whatever the trees, a search that has gone `patience` expansions (2,000) without the
+//! object getting closer to its start, and at least as many as it had made when it last
+//! did, stops the same way: at placements with no plan, most of a sweep's time went to
+//! searches stuck a few steps from the start (docs/decisions.md). The rule counts
+//! expansions, so where it stops is the same on every machine.
 //!
 //! On a task with waypoints the object moves along the path only: the moves are
 //! {−2r, −r, +r, +2r} of arc length, each stopped at the next waypoint (so every edge lies
@@ -125,6 +130,8 @@ struct Astar<'a> {
     weights: Vec<Real>,
     best_h: Real,
     best_rho: Vec<Real>,
+    /// The expansion count when `best_h` last improved (the `patience` rule).
+    progressed_at: usize,
     /// Trees abandoned because they stalled.
     restarts: usize,
     /// Per stalled tree, the arm configuration of the root its furthest node grew from.
@@ -168,6 +175,7 @@ pub(crate) fn plan_randomized(
         live: Vec::new(),
         weights,
         best_h: Real::INFINITY,
+        progressed_at: 0,
         best_rho: problem.goal.clone(),
         restarts: 0,
         stalls: Vec::new(),
@@ -256,13 +264,13 @@ impl Astar<'_> {
             return (st, None);
         }
         let mut roots: HashMap<usize, crate::ik::Solutions> = HashMap::new();
-        let mut patience = self.s.opts.randomized.stall_expansions;
+        let mut tree_patience = self.s.opts.randomized.stall_expansions;
         let give_up = self.s.opts.randomized.stall_trees;
         // Stalled trees in a row that got no further than those before them.
         let mut fruitless = 0;
         loop {
             let best_before = self.best_h;
-            match self.search(&mut roots, patience) {
+            match self.search(&mut roots, tree_patience) {
                 Some(done) => return done,
                 None => {
                     fruitless = if self.best_h < best_before {
@@ -282,9 +290,9 @@ impl Astar<'_> {
                         };
                         return (status, None);
                     }
-                    // Stalled: a fresh tree from new roots, with twice the patience.
+                    // Stalled: a fresh tree from new roots, with twice as many expansions.
                     self.restarts += 1;
-                    patience = patience.saturating_mul(2);
+                    tree_patience = tree_patience.saturating_mul(2);
                     self.nodes.clear();
                     self.index.clear();
                     self.pools_of = None;
@@ -416,6 +424,7 @@ impl Astar<'_> {
             if h < self.best_h {
                 self.best_h = h;
                 self.best_rho = self.nodes[id].rho.clone();
+                self.progressed_at = self.s.stats.expansions;
             }
             if h < tree_best {
                 tree_best = h;
@@ -439,6 +448,9 @@ impl Astar<'_> {
             }
             if let Some(r) = self.s.term.reached(self.s.stats.expansions) {
                 return Some((self.s.stopped(r, &self.progress()), None));
+            }
+            if let Some(status) = self.out_of_patience() {
+                return Some((status, None));
             }
             self.s.stats.expansions += 1;
             'children: for _ in 0..self.s.opts.randomized.children {
@@ -519,6 +531,21 @@ impl Astar<'_> {
         self.s
             .reachability(&points, false, one_gap, &[], &mut world, &mut unreachable)
             .err()
+    }
+
+    /// The `patience` rule: the search has gone `patience` expansions without the object
+    /// getting closer to its start, and at least as many as it had made when it last did.
+    /// Counted in expansions, so the stop is the same on every machine.
+    fn out_of_patience(&self) -> Option<PlanStatus> {
+        let p = self.s.opts.randomized.patience;
+        let (done, at) = (self.s.stats.expansions, self.progressed_at);
+        (p > 0 && done - at > p.max(at)).then(|| PlanStatus::Timeout {
+            reason: format!(
+                "stalled: no progress in the last {} of {done} expansions (patience {p}); {}",
+                done - at,
+                self.progress()
+            ),
+        })
     }
 
     fn progress(&self) -> String {
