@@ -231,11 +231,7 @@ fn remembered_axes_change_no_verdict() {
     let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(5);
     let mut kinds = [0usize; 3];
     for name in common::SCENES {
-        let s = cage::scene::Scene::load(
-            common::scene_path(name),
-            &cage::scene::SceneOptions::default(),
-        )
-        .unwrap();
+        let s = common::scene(name);
         let w = &s.world;
         let mut reused = w.data();
         let mut hits = 0;
@@ -277,4 +273,65 @@ fn remembered_axes_change_no_verdict() {
         kinds.iter().all(|&k| k >= 100),
         "contacts by kind {kinds:?}"
     );
+}
+
+/// The self maps' proofs hold: after queries that collide in clusters (each colliding random
+/// configuration queried again with small changes), every cell a map calls hit collides
+/// at random configurations inside it (the other joints anywhere), by the diagnostic
+/// report, which never consults the maps; every verdict of the cluster queries matches
+/// the report's; and the maps prove hundreds of cells over the scenes (so the shortcut is
+/// exercised, not only sound).
+#[test]
+fn self_map_hit_cells_collide_everywhere_inside() {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(11);
+    let mut proven = 0usize;
+    let mut answered = 0usize;
+    for name in common::SCENES {
+        let s = common::scene(name);
+        let w = &s.world;
+        let mut cd = w.data();
+        let rho = s.start.clone();
+        let limits = s.robot.tree.limits();
+        let verdict = |q: &[f64], cd: &mut cage::collision::CollisionData| {
+            w.report(&s.base_pose, q, &rho, cd).in_collision()
+        };
+        for _ in 0..1500 {
+            let q = common::random_q(&s.robot, &mut rng);
+            if !w.in_collision(&s.base_pose, &q, &rho, &mut cd) {
+                continue;
+            }
+            for _ in 0..6 {
+                let near: Vec<f64> = q
+                    .iter()
+                    .zip(&limits)
+                    .map(|(v, (lo, hi))| (v + rng.random_range(-0.01..0.01)).clamp(*lo, *hi))
+                    .collect();
+                let got = w.in_collision(&s.base_pose, &near, &rho, &mut cd);
+                assert_eq!(got, verdict(&near, &mut w.data()), "{name}: {near:?}");
+                answered += 1;
+            }
+        }
+        for (a, b, cells) in w.self_map_hits() {
+            for cell in cells.iter().take(200) {
+                proven += 1;
+                for _ in 0..10 {
+                    let mut q = common::random_q(&s.robot, &mut rng);
+                    for &(k, lo, hi) in cell {
+                        q[k] = rng.random_range(lo..hi);
+                    }
+                    let report = w.report(&s.base_pose, &q, &rho, &mut w.data());
+                    assert!(
+                        report
+                            .contacts
+                            .iter()
+                            .any(|c| (c.a == a && c.b == b) || (c.a == b && c.b == a)),
+                        "{name}: {a}|{b} proven to collide in {cell:?}, free at {q:?}"
+                    );
+                }
+            }
+        }
+    }
+    assert!(answered > 3000, "{answered} cluster queries");
+    assert!(proven >= 300, "{proven} cells proven over the scenes");
 }

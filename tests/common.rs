@@ -23,9 +23,14 @@ pub fn scene_path(name: &str) -> PathBuf {
         .join(format!("{name}.toml"))
 }
 
+/// A bundled scene, loaded with the default options.
+pub fn scene(name: &str) -> cage::scene::Scene {
+    cage::scene::Scene::load(scene_path(name), &Default::default()).unwrap()
+}
+
 /// A bundled scene and its bundled grasp set.
 pub fn scene_and_grasps(name: &str) -> (cage::scene::Scene, cage::grasp::GraspSet) {
-    let s = cage::scene::Scene::load(scene_path(name), &Default::default()).unwrap();
+    let s = scene(name);
     let g = cage::grasp::GraspSet::load(&s, &s.grasp_cache_path().unwrap()).unwrap();
     (s, g)
 }

@@ -16,6 +16,14 @@
 //! In the narrow phase, a pair's separating axis from an earlier query on the same thread
 //! is tried first ([`crate::narrow::AxisCache`], kept in [`CollisionData`]).
 //! Obstacles are static and placed once, when the world is built.
+//!
+//! Self pairs with one to three planned joints between their links keep a joint-space map
+//! ([`crate::selfmap`], shared by the world's clones and threads): a query whose cell of
+//! such a pair is proven to collide is answered before the robot is placed, and a pair that
+//! has collided in the query's cell is tested before every other pair. Verdicts never
+//! depend on what the maps learned; [`CollisionWorld::report`] does not use them. A query
+//! answered from a map leaves the scratch space's poses as they were (call
+//! [`CollisionWorld::place`] for poses).
 
 use std::cell::Cell;
 use std::collections::BTreeSet;
@@ -36,6 +44,7 @@ use crate::math::{Pose, Real};
 use crate::model::{KinData, KinematicTree, RobotModel};
 use crate::narrow::AxisCache;
 use crate::object::ArticulatedObject;
+use crate::selfmap::SelfMap;
 
 /// A static obstacle: shapes placed in the world.
 #[derive(Debug, Clone)]
@@ -242,7 +251,14 @@ pub struct CollisionData {
     object_valid: bool,
     /// Separating axes of shape pairs from earlier queries on this thread.
     axes: AxisCache,
+    /// The self pair that made the last query collide (`NO_PAIR`: none did, or not a self pair).
+    self_hit: Cell<u32>,
+    /// Scratch for classifying a self map's cell: its centre and the links' poses there.
+    centre_q: Vec<Real>,
+    centre_poses: Vec<Pose>,
 }
+
+const NO_PAIR: u32 = u32::MAX;
 
 impl CollisionData {
     /// The same scratch space without the remembered separating axes: every query runs the
@@ -281,6 +297,45 @@ fn world_aabbs(local: &[Option<Aabb>], poses: &[Pose], margin: Real, out: &mut [
             *o = l.transform_by(p).loosened(margin);
         }
     }
+}
+
+/// The self maps of the pairs that can have one (one or two planned joints between the
+/// links, convex shapes): per pair its map's number, and the maps.
+fn self_maps(rt: &KinematicTree, pairs: &[(usize, usize)]) -> (Vec<Option<u32>>, Arc<[SelfMap]>) {
+    // How far a link's geometry reaches from its frame's origin.
+    let radius = |l: usize| {
+        rt.links[l]
+            .colliders
+            .iter()
+            .map(|c| {
+                let (lo, hi) = (c.local_aabb.mins, c.local_aabb.maxs);
+                (0..3)
+                    .map(|i| lo[i].abs().max(hi[i].abs()).powi(2))
+                    .sum::<Real>()
+                    .sqrt()
+            })
+            .fold(0.0, Real::max)
+    };
+    let limits = rt.limits();
+    let mut maps = Vec::new();
+    let of = pairs
+        .iter()
+        .enumerate()
+        .map(|(k, &(a, b))| {
+            let joints = rt.joints_between(a, b, radius(a), radius(b))?;
+            let links = &rt.links;
+            let map = SelfMap::new(
+                k as u32,
+                (a, b),
+                &joints,
+                &limits,
+                (&links[a].colliders, &links[b].colliders),
+            )?;
+            maps.push(map);
+            Some((maps.len() - 1) as u32)
+        })
+        .collect();
+    (of, maps.into())
 }
 
 /// One link (or obstacle) placed in the world: its shapes, its pose, its world AABB.
@@ -475,6 +530,10 @@ pub struct CollisionWorld {
     /// Object links (with geometry) that move with the actuated joints.
     object_moving: Vec<usize>,
     self_pairs: Vec<(usize, usize)>,
+    /// Per self pair, its joint-space map ([`SelfMap`]) if it has one: shared by every
+    /// clone of the world and every thread.
+    self_map_of: Vec<Option<u32>>,
+    self_maps: Arc<[SelfMap]>,
     env_pairs: Vec<(usize, usize)>,
     object_pairs: Vec<(usize, usize)>,
     /// (moving object link, obstacle): the object must not swing or slide into the scene.
@@ -686,6 +745,7 @@ impl CollisionWorld {
             }
         }
         allowed.sort();
+        let (self_map_of, self_maps) = self_maps(rt, &self_pairs);
         let mut env_pairs = Vec::new();
         let mut object_pairs = Vec::new();
         for &a in &geo {
@@ -743,6 +803,8 @@ impl CollisionWorld {
             object_local,
             obstacle_aabbs,
             self_pairs,
+            self_map_of,
+            self_maps,
             env_pairs,
             object_pairs,
             allowed,
@@ -760,6 +822,9 @@ impl CollisionWorld {
             object_rho: vec![Real::NAN; self.object.dof()],
             object_valid: false,
             axes: AxisCache::new(self.shapes),
+            self_hit: Cell::new(NO_PAIR),
+            centre_q: vec![0.0; self.robot.dof()],
+            centre_poses: vec![Pose::identity(); self.robot.tree.links.len()],
         }
     }
 
@@ -851,8 +916,7 @@ impl CollisionWorld {
         rho: &[Real],
         data: &mut CollisionData,
     ) -> bool {
-        self.place(base, q, rho, data);
-        self.placed_in_collision(data)
+        self.in_collision_with(base, q, rho, data, Contacts::All)
     }
 
     /// As [`CollisionWorld::in_collision`], for poses already in `data` (see [`CollisionWorld::place`]).
@@ -869,8 +933,81 @@ impl CollisionWorld {
         data: &mut CollisionData,
         allow: Contacts,
     ) -> bool {
+        // The self maps first: a cell proven to collide answers at once; pairs that have
+        // collided in their cell are tested before the others.
+        let mut met = 0u64;
+        for (i, m) in self.self_maps.iter().enumerate() {
+            match m.look(q) {
+                Some(true) => return true,
+                Some(false) if i < 64 => met |= 1 << i,
+                _ => {}
+            }
+        }
         self.place(base, q, rho, data);
-        self.placed_in_collision_with(data, allow)
+        let hit = (met != 0 && self.met_self_hit(data, met))
+            || self.placed_in_collision_with(data, allow);
+        if hit {
+            self.learn_self_hit(q, data);
+        }
+        hit
+    }
+
+    /// Whether one of the self maps' pairs in `met` (a bit per map) collides.
+    #[inline]
+    fn met_self_hit(&self, data: &CollisionData, mut met: u64) -> bool {
+        let ra = &data.robot_aabbs;
+        while met != 0 {
+            let m = &self.self_maps[met.trailing_zeros() as usize];
+            met &= met - 1;
+            if ra[m.a].intersects(&ra[m.b])
+                && placed_hit(
+                    self.robot_body(data, m.a),
+                    self.robot_body(data, m.b),
+                    self.margin,
+                )
+            {
+                data.self_hit.set(m.pair);
+                return true;
+            }
+        }
+        false
+    }
+
+    /// After a colliding query at `q`: the self map of the pair that collided learns.
+    fn learn_self_hit(&self, q: &[Real], data: &mut CollisionData) {
+        let p = data.self_hit.get();
+        let Some(m) = self.self_map_of.get(p as usize).copied().flatten() else {
+            return;
+        };
+        let map = &self.self_maps[m as usize];
+        if let Some(i) = map.wants_class(q, &mut data.centre_q) {
+            self.robot
+                .tree
+                .forward(&data.centre_q, &Pose::identity(), &mut data.centre_poses);
+            let links = &self.robot.tree.links;
+            map.learn(
+                i,
+                (&data.centre_poses[map.a], &data.centre_poses[map.b]),
+                (&links[map.a].colliders, &links[map.b].colliders),
+                self.margin,
+            );
+        }
+    }
+
+    /// Every self map's cells proven to collide, with the pair's link names: for tests.
+    #[doc(hidden)]
+    pub fn self_map_hits(&self) -> Vec<(String, String, Vec<crate::selfmap::MapCell>)> {
+        let links = &self.robot.tree.links;
+        self.self_maps
+            .iter()
+            .map(|m| {
+                (
+                    links[m.a].name.clone(),
+                    links[m.b].name.clone(),
+                    m.hit_cells(),
+                )
+            })
+            .collect()
     }
 
     /// Whether the pair (robot link `a`, object link `b`) is one `allow` permits to touch.
@@ -888,6 +1025,7 @@ impl CollisionWorld {
         // The links' boxes first, inline: most pairs end there (a link without geometry has
         // an empty box, which meets nothing).
         let (ra, oa) = (&data.robot_aabbs, &data.object_aabbs);
+        data.self_hit.set(NO_PAIR);
         self.env_pairs.iter().any(|&(a, e)| {
             ra[a].intersects(&self.obstacle_aabbs[e])
                 && !self.obstacle_contact_allowed(a, e, allow)
@@ -896,9 +1034,13 @@ impl CollisionWorld {
             ra[a].intersects(&oa[b])
                 && !self.contact_allowed(a, b, allow)
                 && placed_hit(self.robot_body(data, a), self.object_body(data, b), m)
-        }) || self.self_pairs.iter().any(|&(a, b)| {
-            ra[a].intersects(&ra[b])
-                && placed_hit(self.robot_body(data, a), self.robot_body(data, b), m)
+        }) || self.self_pairs.iter().enumerate().any(|(k, &(a, b))| {
+            let hit = ra[a].intersects(&ra[b])
+                && placed_hit(self.robot_body(data, a), self.robot_body(data, b), m);
+            if hit {
+                data.self_hit.set(k as u32);
+            }
+            hit
         })
     }
 

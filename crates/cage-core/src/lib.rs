@@ -4,7 +4,7 @@
 //! conventions), [`error`], [`rng`] (named random streams), [`io`] (atomic file writes),
 //! [`geometry`] (shapes, meshes, `package://`), [`narrow`] (the narrow phase's fast paths: bounding
 //! capsules, hill-climbing hull support), [`model`] (URDF → kinematic trees, robots,
-//! FK, Jacobians), [`object`] (articulated objects), [`path`] (the object path: waypoints), [`collision`] (the collision world and
+//! FK, Jacobians), [`object`] (articulated objects), [`path`] (the object path: waypoints), [`selfmap`] (self pairs' joint-space cells proven to collide), [`collision`] (the collision world and
 //! its queries), [`item`] (movable items: a cup the hand carries), [`ik`] (inverse kinematics), [`problem`] (robot + object + obstacles +
 //! task: what every algorithm takes), [`caging`] (the cage, robustness and contact
 //! tests), [`grasp`] (grasp sets: generation, files, the cache policy), [`planning`] (the
@@ -37,6 +37,7 @@ pub mod render;
 pub mod rng;
 pub mod scene;
 pub mod seed;
+pub mod selfmap;
 pub mod sim;
 
 pub use error::{Error, Result};

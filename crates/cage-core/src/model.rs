@@ -604,6 +604,49 @@ impl KinematicTree {
         }
     }
 
+    /// The planned joints between links `a` and `b`, each as (its index in `q`, a bound on
+    /// how far (m) one unit of it (rad or m) moves either link relative to the other), or
+    /// `None` when a prismatic joint lies on the path below another joint (its travel would
+    /// enter the lever arm). `ra` and `rb` bound the distance of the links' geometry from
+    /// their frames' origins. A revolute joint turns the side of the path away from the
+    /// links' common ancestor about an axis through its child's origin: every point of that
+    /// side's link lies within the sum of the path's offsets below the joint, plus the
+    /// link's own radius, of the axis.
+    pub fn joints_between(
+        &self,
+        a: usize,
+        b: usize,
+        ra: Real,
+        rb: Real,
+    ) -> Option<Vec<(usize, Real)>> {
+        let mut out = Vec::new();
+        for (end, r_end) in [(a, ra), (b, rb)] {
+            let other = if end == a { b } else { a };
+            // From `end` up to (not including) the common ancestor: the lever arm grows
+            // by each link's offset on the way up.
+            let (mut l, mut arm, mut prismatic_below) = (end, r_end, false);
+            while !self.is_ancestor(l, other) {
+                let link = &self.links[l];
+                match link.motion {
+                    Motion::Fixed => {}
+                    Motion::Revolute(_) => {
+                        if prismatic_below {
+                            return None;
+                        }
+                        out.push((link.q_index, arm));
+                    }
+                    Motion::Prismatic(_) => {
+                        out.push((link.q_index, 1.0));
+                        prismatic_below = true;
+                    }
+                }
+                arm += link.offset.translation.vector.norm();
+                l = link.parent?;
+            }
+        }
+        Some(out)
+    }
+
     /// Whether link `l` moves relative to its parent (an active joint).
     pub fn is_moving(&self, l: usize) -> bool {
         !matches!(self.links[l].motion, Motion::Fixed)
