@@ -299,7 +299,7 @@ fn world_aabbs(local: &[Option<Aabb>], poses: &[Pose], margin: Real, out: &mut [
     }
 }
 
-/// The self maps of the pairs that can have one (one or two planned joints between the
+/// The self maps of the pairs that can have one (one to three planned joints between the
 /// links, convex shapes): per pair its map's number, and the maps.
 fn self_maps(rt: &KinematicTree, pairs: &[(usize, usize)]) -> (Vec<Option<u32>>, Arc<[SelfMap]>) {
     // How far a link's geometry reaches from its frame's origin.
