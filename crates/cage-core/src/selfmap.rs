@@ -179,12 +179,7 @@ impl SelfMap {
             }
             SEEN => {
                 centre.copy_from_slice(q);
-                let mut rest = i;
-                for &(k, lo, inv_h, n) in self.axes.iter().rev() {
-                    let c = rest % n;
-                    rest /= n;
-                    centre[k] = lo + (c as Real + 0.5) / inv_h;
-                }
+                self.each_bound(i, |k, lo, hi| centre[k] = 0.5 * (lo + hi));
                 Some(i)
             }
             _ => None,
@@ -225,25 +220,22 @@ impl SelfMap {
         (0..cells.len())
             .filter(|&i| cells[i].load(Ordering::Relaxed) == HIT)
             .map(|i| {
-                let mut rest = i;
-                let mut out: Vec<(usize, Real, Real)> = self
-                    .axes
-                    .iter()
-                    .rev()
-                    .map(|&(k, lo, inv_h, n)| {
-                        let c = rest % n;
-                        rest /= n;
-                        (k, lo + c as Real / inv_h, lo + (c + 1) as Real / inv_h)
-                    })
-                    .collect();
+                let mut out = MapCell::new();
+                self.each_bound(i, |k, lo, hi| out.push((k, lo, hi)));
                 out.reverse();
                 out
             })
             .collect()
     }
 
-    /// The most the pair's signed distance changes within a cell (m).
-    pub fn delta(&self) -> Real {
-        self.delta
+    /// Cell `i`'s range of each mapped joint (index in `q`, lower, upper), last joint
+    /// first; nothing is allocated.
+    fn each_bound(&self, i: usize, mut f: impl FnMut(usize, Real, Real)) {
+        let mut rest = i;
+        for &(k, lo, inv_h, n) in self.axes.iter().rev() {
+            let c = rest % n;
+            rest /= n;
+            f(k, lo + c as Real / inv_h, lo + (c + 1) as Real / inv_h);
+        }
     }
 }
