@@ -173,6 +173,100 @@ fn obstacles_and_self_collision() {
     ));
 }
 
+/// An object link of two shapes and an obstacle of three: the shape boxes the pair test
+/// looks up (placed with the object, or once for the obstacle) give the report's verdict at
+/// random arm configurations and object positions, the object moved between queries.
+#[test]
+fn bodies_of_several_shapes_agree_with_the_report() {
+    use rand::{Rng, SeedableRng};
+    const BARS: &str = r#"<robot name="bars">
+  <link name="root"/>
+  <link name="bars">
+    <collision><origin xyz="0 0.12 0"/><geometry><box size="0.05 0.05 0.2"/></geometry></collision>
+    <collision><origin xyz="0 -0.12 0"/><geometry><sphere radius="0.06"/></geometry></collision>
+  </link>
+  <joint name="slide" type="prismatic"><parent link="root"/><child link="bars"/><axis xyz="1 0 0"/><limit lower="-0.6" upper="0.2" effort="1" velocity="1"/></joint>
+</robot>"#;
+    let robot = RobotModel::from_urdf_str(
+        ARM,
+        &RobotOptions {
+            base_link: "base".into(),
+            tip_link: "hand".into(),
+            hand_links: None,
+            load: LoadOptions::default(),
+        },
+    )
+    .unwrap();
+    let object = ArticulatedObject::from_urdf_str(
+        BARS,
+        &["slide".into()],
+        "bars",
+        Pose::translation(0.5, 0.0, 0.4),
+        &LoadOptions::default(),
+    )
+    .unwrap();
+    let ball = |x: f64, y: f64, z: f64, r: f64| {
+        Collider::new(
+            ShapeSpec {
+                kind: ShapeKind::Sphere { radius: r },
+                origin: Pose::translation(x, y, z),
+            },
+            "test",
+        )
+        .unwrap()
+    };
+    // A first obstacle of one shape, so that the second's shapes do not start at 0.
+    let obstacles = vec![
+        Obstacle {
+            name: "pebble".into(),
+            pose: Pose::translation(-0.4, 0.0, 0.1),
+            colliders: vec![ball(0.0, 0.0, 0.0, 0.05)],
+        },
+        Obstacle {
+            name: "rocks".into(),
+            pose: Pose::translation(0.0, 0.0, 0.4),
+            colliders: vec![
+                ball(0.35, 0.2, 0.0, 0.08),
+                ball(-0.3, -0.25, 0.1, 0.1),
+                ball(0.1, -0.4, -0.2, 0.07),
+            ],
+        },
+    ];
+    let w = CollisionWorld::new(
+        Arc::new(robot),
+        Arc::new(object),
+        obstacles,
+        &CollisionOptions {
+            margin: 0.01,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(11);
+    let mut d = w.data();
+    let (mut hits, mut by) = (0, std::collections::BTreeSet::new());
+    for i in 0..4000 {
+        let q = [rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0)];
+        // The object moves every few queries (its boxes are placed per rho).
+        let rho = [-0.6 + 0.8 * ((i / 3) % 41) as f64 / 40.0];
+        let report = w.report(&Pose::identity(), &q, &rho, &mut w.data());
+        let boolean = w.in_collision(&Pose::identity(), &q, &rho, &mut d);
+        assert_eq!(
+            boolean,
+            report.in_collision(),
+            "{q:?} at {rho:?}: {report:?}"
+        );
+        if boolean {
+            hits += 1;
+            by.extend(report.contacts.iter().map(|c| c.b.clone()));
+        }
+    }
+    assert!((400..3600).contains(&hits), "{hits} of 4000 collide");
+    for name in ["bars", "rocks", "pebble"] {
+        assert!(by.contains(name), "no contact with {name}: {by:?}");
+    }
+}
+
 #[test]
 fn allowed_matrix_reasons() {
     let w = world(0.0, [0.0, 3.0, 0.0]);

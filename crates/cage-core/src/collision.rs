@@ -15,7 +15,9 @@
 //! ([`crate::narrow`]). GJK climbs a large hull's vertex graph for its support points.
 //! In the narrow phase, a pair's separating axis from an earlier query on the same thread
 //! is tried first ([`crate::narrow::AxisCache`], kept in [`CollisionData`]).
-//! Obstacles are static and placed once, when the world is built.
+//! Obstacles are static and placed once, when the world is built. The shape AABBs of an
+//! obstacle or object link with several shapes are kept (the object's computed when it is
+//! placed at a new rho), not recomputed for every robot link tested against them.
 //!
 //! Self pairs with one to three planned joints between their links keep a joint-space map
 //! ([`crate::selfmap`], shared by the world's clones and threads): a query whose cell of
@@ -246,6 +248,9 @@ pub struct CollisionData {
     object: KinData,
     robot_aabbs: Vec<Aabb>,
     object_aabbs: Vec<Aabb>,
+    /// Every object shape's world AABB (unloosened), in shape order: placed with the
+    /// object, so that a pair test against a link of many shapes looks them up.
+    object_shape_aabbs: Vec<Aabb>,
     /// The rho the object was last placed at (placing is skipped when it is unchanged).
     object_rho: Vec<Real>,
     object_valid: bool,
@@ -344,6 +349,9 @@ struct Body<'a> {
     colliders: &'a [Collider],
     pose: &'a Pose,
     aabb: &'a Aabb,
+    /// The colliders' world AABBs (unloosened) when they are kept (obstacles, the placed
+    /// object); else each pair test computes them.
+    shape_aabbs: Option<&'a [Aabb]>,
     /// The number of the body's first shape among every shape in the world, and the
     /// thread's separating axes (the first body's: see [`AxisCache`]).
     first: usize,
@@ -469,11 +477,15 @@ fn placed_hit(a: Body<'_>, b: Body<'_>, margin: Real) -> bool {
     }
     // A body with one shape has that shape's box as its own (already tested above).
     let (one_a, one_b) = (a.colliders.len() == 1, b.colliders.len() == 1);
+    let shape_aabb = |body: &Body<'_>, c: &Collider, k: usize| match body.shape_aabbs {
+        Some(s) => s[k],
+        None => c.local_aabb.transform_by(body.pose),
+    };
     for (i, ca) in a.colliders.iter().enumerate() {
         let ba = if one_a {
             *a.aabb
         } else {
-            let ba = ca.local_aabb.transform_by(a.pose).loosened(margin);
+            let ba = shape_aabb(&a, ca, i).loosened(margin);
             if !ba.intersects(b.aabb) {
                 continue;
             }
@@ -481,7 +493,7 @@ fn placed_hit(a: Body<'_>, b: Body<'_>, margin: Real) -> bool {
         };
         let pa = a.pose * ca.local;
         for (j, cb) in b.colliders.iter().enumerate() {
-            if !one_b && !ba.intersects(&cb.local_aabb.transform_by(b.pose)) {
+            if !one_b && !ba.intersects(&shape_aabb(&b, cb, j)) {
                 continue;
             }
             if let (Some(x), Some(y)) = (&ca.bound, &cb.bound)
@@ -525,8 +537,10 @@ pub struct CollisionWorld {
     pub margin: Real,
     robot_local: Vec<Option<Aabb>>,
     object_local: Vec<Option<Aabb>>,
-    /// Obstacles are static: their world AABBs are computed once.
+    /// Obstacles are static: their world AABBs are computed once (and each shape's, in
+    /// shape order).
     obstacle_aabbs: Vec<Aabb>,
+    obstacle_shape_aabbs: Vec<Aabb>,
     /// Object links (with geometry) that move with the actuated joints.
     object_moving: Vec<usize>,
     self_pairs: Vec<(usize, usize)>,
@@ -600,6 +614,14 @@ impl CollisionWorld {
                         acc.merged(&c.local_aabb.transform_by(&o.pose))
                     })
                     .loosened(opts.margin)
+            })
+            .collect();
+        let obstacle_shape_aabbs: Vec<Aabb> = obstacles
+            .iter()
+            .flat_map(|o| {
+                o.colliders
+                    .iter()
+                    .map(|c| c.local_aabb.transform_by(&o.pose))
             })
             .collect();
         let geo: Vec<usize> = (0..rt.links.len())
@@ -719,6 +741,7 @@ impl CollisionWorld {
                             colliders: &rt.links[l].colliders,
                             pose: &data.poses[l],
                             aabb: &aabbs[l],
+                            shape_aabbs: None,
                             first: 0,
                             axes: None,
                         };
@@ -802,6 +825,7 @@ impl CollisionWorld {
             robot_local,
             object_local,
             obstacle_aabbs,
+            obstacle_shape_aabbs,
             self_pairs,
             self_map_of,
             self_maps,
@@ -819,6 +843,15 @@ impl CollisionWorld {
             object: self.object.data(),
             robot_aabbs: vec![Aabb::new_invalid(); self.robot.tree.links.len()],
             object_aabbs: vec![Aabb::new_invalid(); self.object.tree.links.len()],
+            object_shape_aabbs: vec![
+                Aabb::new_invalid();
+                self.object
+                    .tree
+                    .links
+                    .iter()
+                    .map(|l| l.colliders.len())
+                    .sum()
+            ],
             object_rho: vec![Real::NAN; self.object.dof()],
             object_valid: false,
             axes: AxisCache::new(self.shapes),
@@ -852,6 +885,7 @@ impl CollisionWorld {
             colliders: &self.robot.tree.links[l].colliders,
             pose: &data.robot.poses[l],
             aabb: &data.robot_aabbs[l],
+            shape_aabbs: None,
             first: self.robot_first[l],
             axes: Some(&data.axes),
         }
@@ -862,9 +896,23 @@ impl CollisionWorld {
             colliders: &self.object.tree.links[l].colliders,
             pose: &data.object.poses[l],
             aabb: &data.object_aabbs[l],
+            shape_aabbs: Some(self.object_shapes(&data.object_shape_aabbs, l)),
             first: self.object_first[l],
             axes: Some(&data.axes),
         }
+    }
+
+    /// The range of body `i`'s shapes within its group's shapes (`first`: the group's
+    /// first-shape numbers).
+    fn shape_range(&self, first: &[usize], i: usize, n: usize) -> std::ops::Range<usize> {
+        let start = first[i] - first[0];
+        start..start + n
+    }
+
+    /// Object link `l`'s shapes' world AABBs, from the last placement.
+    fn object_shapes<'a>(&self, all: &'a [Aabb], l: usize) -> &'a [Aabb] {
+        let n = self.object.tree.links[l].colliders.len();
+        &all[self.shape_range(&self.object_first, l, n)]
     }
 
     fn obstacle_body(&self, e: usize) -> Body<'_> {
@@ -873,6 +921,10 @@ impl CollisionWorld {
             colliders: &o.colliders,
             pose: &o.pose,
             aabb: &self.obstacle_aabbs[e],
+            shape_aabbs: Some(
+                &self.obstacle_shape_aabbs
+                    [self.shape_range(&self.obstacle_first, e, o.colliders.len())],
+            ),
             first: self.obstacle_first[e],
             axes: None,
         }
@@ -891,6 +943,20 @@ impl CollisionWorld {
             self.margin,
             &mut data.object_aabbs,
         );
+        // Only links of several shapes look theirs up (a link's one shape has its box).
+        let mut k = 0;
+        for (l, p) in self.object.tree.links.iter().zip(&data.object.poses) {
+            let n = l.colliders.len();
+            if n > 1 {
+                for (out, c) in data.object_shape_aabbs[k..k + n]
+                    .iter_mut()
+                    .zip(&l.colliders)
+                {
+                    *out = c.local_aabb.transform_by(p);
+                }
+            }
+            k += n;
+        }
         data.object_rho.copy_from_slice(rho);
         data.object_valid = true;
     }
