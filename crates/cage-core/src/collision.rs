@@ -299,9 +299,19 @@ fn link_aabbs(tree: &KinematicTree) -> Vec<Option<Aabb>> {
 fn world_aabbs(local: &[Option<Aabb>], poses: &[Pose], margin: Real, out: &mut [Aabb]) {
     for ((o, l), p) in out.iter_mut().zip(local).zip(poses) {
         if let Some(l) = l {
-            *o = l.transform_by(p).loosened(margin);
+            *o = box_in_world(l, p).loosened(margin);
         }
     }
+}
+
+/// The world AABB of a local box at `pose`: parry's `Aabb::transform_by` with the rotation
+/// matrix built once for both the centre and the extents (the hot loop of every query).
+#[inline]
+fn box_in_world(local: &Aabb, pose: &Pose) -> Aabb {
+    let r = pose.rotation.to_rotation_matrix().into_inner();
+    let centre = r * local.center().coords + pose.translation.vector;
+    let half = r.abs() * local.half_extents();
+    Aabb::new((centre - half).into(), (centre + half).into())
 }
 
 /// The self maps of the pairs that can have one (one to three planned joints between the
@@ -479,7 +489,7 @@ fn placed_hit(a: Body<'_>, b: Body<'_>, margin: Real) -> bool {
     let (one_a, one_b) = (a.colliders.len() == 1, b.colliders.len() == 1);
     let shape_aabb = |body: &Body<'_>, c: &Collider, k: usize| match body.shape_aabbs {
         Some(s) => s[k],
-        None => c.local_aabb.transform_by(body.pose),
+        None => box_in_world(&c.local_aabb, body.pose),
     };
     for (i, ca) in a.colliders.iter().enumerate() {
         let ba = if one_a {
@@ -611,7 +621,7 @@ impl CollisionWorld {
                 o.colliders
                     .iter()
                     .fold(Aabb::new_invalid(), |acc, c| {
-                        acc.merged(&c.local_aabb.transform_by(&o.pose))
+                        acc.merged(&box_in_world(&c.local_aabb, &o.pose))
                     })
                     .loosened(opts.margin)
             })
@@ -621,7 +631,7 @@ impl CollisionWorld {
             .flat_map(|o| {
                 o.colliders
                     .iter()
-                    .map(|c| c.local_aabb.transform_by(&o.pose))
+                    .map(|c| box_in_world(&c.local_aabb, &o.pose))
             })
             .collect();
         let geo: Vec<usize> = (0..rt.links.len())
@@ -952,7 +962,7 @@ impl CollisionWorld {
                     .iter_mut()
                     .zip(&l.colliders)
                 {
-                    *out = c.local_aabb.transform_by(p);
+                    *out = box_in_world(&c.local_aabb, p);
                 }
             }
             k += n;
@@ -1252,9 +1262,8 @@ impl CollisionWorld {
         for (&l, off) in self.robot.hand.iter().zip(&self.robot.hand_offsets) {
             data.robot.poses[l] = tip_world * off;
             if let Some(local) = &self.robot_local[l] {
-                data.robot_aabbs[l] = local
-                    .transform_by(&data.robot.poses[l])
-                    .loosened(self.margin);
+                data.robot_aabbs[l] =
+                    box_in_world(local, &data.robot.poses[l]).loosened(self.margin);
             }
         }
     }
