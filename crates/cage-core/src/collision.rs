@@ -314,6 +314,13 @@ fn box_in_world(local: &Aabb, pose: &Pose) -> Aabb {
     Aabb::new((centre - half).into(), (centre + half).into())
 }
 
+/// The range of body `i`'s `n` shapes among its group's shapes (`first`: the group's
+/// first-shape numbers, in the world's numbering).
+fn shape_range(first: &[usize], i: usize, n: usize) -> std::ops::Range<usize> {
+    let start = first[i] - first[0];
+    start..start + n
+}
+
 /// The self maps of the pairs that can have one (one to three planned joints between the
 /// links, convex shapes): per pair its map's number, and the maps.
 fn self_maps(rt: &KinematicTree, pairs: &[(usize, usize)]) -> (Vec<Option<u32>>, Arc<[SelfMap]>) {
@@ -615,23 +622,24 @@ impl CollisionWorld {
         let rt = &robot.tree;
         let robot_local = link_aabbs(rt);
         let object_local = link_aabbs(&object.tree);
-        let obstacle_aabbs: Vec<Aabb> = obstacles
-            .iter()
-            .map(|o| {
-                o.colliders
-                    .iter()
-                    .fold(Aabb::new_invalid(), |acc, c| {
-                        acc.merged(&box_in_world(&c.local_aabb, &o.pose))
-                    })
-                    .loosened(opts.margin)
-            })
-            .collect();
         let obstacle_shape_aabbs: Vec<Aabb> = obstacles
             .iter()
             .flat_map(|o| {
                 o.colliders
                     .iter()
                     .map(|c| box_in_world(&c.local_aabb, &o.pose))
+            })
+            .collect();
+        // Each obstacle's box: its shapes' merged, padded by the margin.
+        let mut shape_boxes = obstacle_shape_aabbs.iter();
+        let obstacle_aabbs: Vec<Aabb> = obstacles
+            .iter()
+            .map(|o| {
+                shape_boxes
+                    .by_ref()
+                    .take(o.colliders.len())
+                    .fold(Aabb::new_invalid(), |acc, b| acc.merged(b))
+                    .loosened(opts.margin)
             })
             .collect();
         let geo: Vec<usize> = (0..rt.links.len())
@@ -912,17 +920,10 @@ impl CollisionWorld {
         }
     }
 
-    /// The range of body `i`'s shapes within its group's shapes (`first`: the group's
-    /// first-shape numbers).
-    fn shape_range(&self, first: &[usize], i: usize, n: usize) -> std::ops::Range<usize> {
-        let start = first[i] - first[0];
-        start..start + n
-    }
-
     /// Object link `l`'s shapes' world AABBs, from the last placement.
     fn object_shapes<'a>(&self, all: &'a [Aabb], l: usize) -> &'a [Aabb] {
         let n = self.object.tree.links[l].colliders.len();
-        &all[self.shape_range(&self.object_first, l, n)]
+        &all[shape_range(&self.object_first, l, n)]
     }
 
     fn obstacle_body(&self, e: usize) -> Body<'_> {
@@ -932,8 +933,7 @@ impl CollisionWorld {
             pose: &o.pose,
             aabb: &self.obstacle_aabbs[e],
             shape_aabbs: Some(
-                &self.obstacle_shape_aabbs
-                    [self.shape_range(&self.obstacle_first, e, o.colliders.len())],
+                &self.obstacle_shape_aabbs[shape_range(&self.obstacle_first, e, o.colliders.len())],
             ),
             first: self.obstacle_first[e],
             axes: None,
