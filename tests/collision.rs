@@ -28,8 +28,9 @@ const BALL: &str = r#"<robot name="ball">
   <joint name="slide" type="prismatic"><parent link="root"/><child link="ball"/><axis xyz="1 0 0"/><limit lower="0" upper="1" effort="1" velocity="1"/></joint>
 </robot>"#;
 
-fn world(margin: f64, obstacle_at: [f64; 3]) -> CollisionWorld {
-    let robot = RobotModel::from_urdf_str(
+/// The two-joint test arm.
+fn arm() -> RobotModel {
+    RobotModel::from_urdf_str(
         ARM,
         &RobotOptions {
             base_link: "base".into(),
@@ -38,7 +39,11 @@ fn world(margin: f64, obstacle_at: [f64; 3]) -> CollisionWorld {
             load: LoadOptions::default(),
         },
     )
-    .unwrap();
+    .unwrap()
+}
+
+fn world(margin: f64, obstacle_at: [f64; 3]) -> CollisionWorld {
+    let robot = arm();
     // Ball object at x = 1 + rho, on the hand's height.
     let object = ArticulatedObject::from_urdf_str(
         BALL,
@@ -187,16 +192,7 @@ fn bodies_of_several_shapes_agree_with_the_report() {
   </link>
   <joint name="slide" type="prismatic"><parent link="root"/><child link="bars"/><axis xyz="1 0 0"/><limit lower="-0.6" upper="0.2" effort="1" velocity="1"/></joint>
 </robot>"#;
-    let robot = RobotModel::from_urdf_str(
-        ARM,
-        &RobotOptions {
-            base_link: "base".into(),
-            tip_link: "hand".into(),
-            hand_links: None,
-            load: LoadOptions::default(),
-        },
-    )
-    .unwrap();
+    let robot = arm();
     let object = ArticulatedObject::from_urdf_str(
         BARS,
         &["slide".into()],
