@@ -391,7 +391,8 @@ fn self_map_hit_cells_collide_everywhere_inside() {
             if !w.in_collision(&s.base_pose, &q, &rho, &mut cd) {
                 continue;
             }
-            for _ in 0..6 {
+            // Enough queries in a cluster for its cells to reach their classification.
+            for _ in 0..12 {
                 let near: Vec<f64> = q
                     .iter()
                     .zip(&limits)

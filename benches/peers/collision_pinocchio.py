@@ -15,6 +15,12 @@ not allow. Each is a boolean "is anything in collision?", stopping at the first 
 Verdicts are compared outside a 1 mm band: a configuration whose closest pair is within
 1 mm of touching (coal's distance over the same pairs) is counted, not compared.
 
+cage's self-collision maps learn from the configurations they are asked about (a cell of a
+self pair's joints where the pair collided is tested first, and one proven to collide is
+answered at once), and pinocchio + coal keep nothing between calls. So every timed pass of
+cage runs on a scene built afresh, which has seen none of the configurations; the same
+configurations asked again of a scene that has seen them are timed apart ("again").
+
 Run from the repository root after ./scripts/test (which builds the wheel into .venv):
     taskset -c 1 .venv/bin/python benches/peers/collision_pinocchio.py [--n 1000]
 One thread on each side (RAYON_NUM_THREADS=1). Times are the median of 5 repetitions of the
@@ -111,11 +117,14 @@ def pinocchio_side(urdf, scene, obstacles):
     return model, gm, to_pin, len(gm.collisionPairs)
 
 
-def median_time(f, n):
+def median_time(f, n, fresh=None):
+    """Median over REPEATS of f's time per configuration; `fresh()` (untimed) makes f's
+    argument anew for each repetition."""
     ts = []
     for _ in range(REPEATS):
+        arg = fresh() if fresh else None
         t0 = time.perf_counter()
-        f()
+        f(arg) if fresh else f()
         ts.append((time.perf_counter() - t0) / n)
     return float(np.median(ts))
 
@@ -126,8 +135,8 @@ def main():
     a = ap.parse_args()
     print(f"cage {cage.__version__}, pinocchio {pin.__version__}, coal {coal.__version__}; "
           f"{a.n} configurations, 12 boxes, one thread\n")
-    print("| robot | pairs | colliding | in 1 mm band | verdicts agree | cage batch µs | cage per call µs | pinocchio + coal µs | ratio | free only: cage / pinocchio µs | ratio |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print("| robot | pairs | colliding | in 1 mm band | verdicts agree | cage batch µs | cage per call µs | cage again µs | pinocchio + coal µs | ratio | free only: cage / pinocchio µs | ratio |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for label, rel, base, tip in ROBOTS:
         urdf = SHARE / "example-robot-data" / "robots" / rel
         rng = np.random.default_rng(7)
@@ -148,16 +157,21 @@ def main():
         out = ~band
         agree = int(np.sum(ours[out] == theirs[out]))
 
-        t_batch = median_time(lambda: scene.in_collision_batch(qs), a.n)
-        t_call = median_time(lambda: [scene.in_collision(q) for q in qs], a.n)
+        def new_scene():
+            return cage_scene(urdf, base, tip, obstacles)
+
+        t_batch = median_time(lambda s: s.in_collision_batch(qs), a.n, new_scene)
+        t_call = median_time(lambda s: [s.in_collision(q) for q in qs], a.n, new_scene)
+        # `scene` has answered every configuration of `qs` at least once.
+        t_again = median_time(lambda: scene.in_collision_batch(qs), a.n)
         t_pin = median_time(lambda: [pin.computeCollisions(model, data, gm, gd, q, True) for q in pqs], a.n)
         # The collision-free configurations: every pair is tested, no early exit.
         free = ~theirs & ~ours
         fq, fp = qs[free], [q for q, f in zip(pqs, free) if f]
-        f_cage = median_time(lambda: scene.in_collision_batch(fq), len(fq))
+        f_cage = median_time(lambda s: s.in_collision_batch(fq), len(fq), new_scene)
         f_pin = median_time(lambda: [pin.computeCollisions(model, data, gm, gd, q, True) for q in fp], len(fp))
         print(f"| {label} | {pairs} | {int(theirs.sum())} | {int(band.sum())} | {agree} of {int(out.sum())} "
-              f"| {t_batch * 1e6:.2f} | {t_call * 1e6:.2f} | {t_pin * 1e6:.2f} | {t_pin / t_batch:.1f}× "
+              f"| {t_batch * 1e6:.2f} | {t_call * 1e6:.2f} | {t_again * 1e6:.2f} | {t_pin * 1e6:.2f} | {t_pin / t_batch:.1f}× "
               f"| {f_cage * 1e6:.2f} / {f_pin * 1e6:.2f} | {f_pin / f_cage:.1f}× |")
         bad = np.flatnonzero(out & (ours != theirs))
         for i in bad[:5]:

@@ -22,7 +22,7 @@
 //! Self pairs with one to three planned joints between their links keep a joint-space map
 //! ([`crate::selfmap`], shared by the world's clones and threads): a query whose cell of
 //! such a pair is proven to collide is answered before the robot is placed, and a pair that
-//! has collided in the query's cell is tested before every other pair. Verdicts never
+//! has collided in the query's cell is tested before every other pair (and not again). Verdicts never
 //! depend on what the maps learned; [`CollisionWorld::report`] does not use them. A query
 //! answered from a map leaves the scratch space's poses as they were (call
 //! [`CollisionWorld::place`] for poses).
@@ -997,7 +997,7 @@ impl CollisionWorld {
 
     /// As [`CollisionWorld::in_collision`], for poses already in `data` (see [`CollisionWorld::place`]).
     pub fn placed_in_collision(&self, data: &CollisionData) -> bool {
-        self.placed_in_collision_with(data, Contacts::All)
+        self.placed_in_collision_with(data, Contacts::All, 0)
     }
 
     /// As [`CollisionWorld::in_collision`] with the contacts `allow` permits.
@@ -1021,7 +1021,7 @@ impl CollisionWorld {
         }
         self.place(base, q, rho, data);
         let hit = (met != 0 && self.met_self_hit(data, met))
-            || self.placed_in_collision_with(data, allow);
+            || self.placed_in_collision_with(data, allow, met);
         if hit {
             self.learn_self_hit(q, data);
         }
@@ -1096,7 +1096,9 @@ impl CollisionWorld {
         allow == Contacts::HandOnObstacle(e) && self.robot.hand.contains(&a)
     }
 
-    fn placed_in_collision_with(&self, data: &CollisionData, allow: Contacts) -> bool {
+    /// The pair loop; the self maps' pairs in `met` (a bit per map) were just tested free
+    /// by [`Self::met_self_hit`] and are not tested again.
+    fn placed_in_collision_with(&self, data: &CollisionData, allow: Contacts, met: u64) -> bool {
         let m = self.margin;
         // The links' boxes first, inline: most pairs end there (a link without geometry has
         // an empty box, which meets nothing).
@@ -1111,7 +1113,10 @@ impl CollisionWorld {
                 && !self.contact_allowed(a, b, allow)
                 && placed_hit(self.robot_body(data, a), self.object_body(data, b), m)
         }) || self.self_pairs.iter().enumerate().any(|(k, &(a, b))| {
-            let hit = ra[a].intersects(&ra[b])
+            let tested =
+                met != 0 && matches!(self.self_map_of[k], Some(i) if i < 64 && met & (1 << i) != 0);
+            let hit = !tested
+                && ra[a].intersects(&ra[b])
                 && placed_hit(self.robot_body(data, a), self.robot_body(data, b), m);
             if hit {
                 data.self_hit.set(k as u32);

@@ -8,8 +8,8 @@
 //! pair before every other ([`crate::collision::CollisionWorld::in_collision`]), since
 //! configurations that collide come in clusters (an IK sweep, a search stuck against a
 //! joint fold) and the pair loop would otherwise test the obstacle and object pairs first.
-//! On its second collision a cell is classified, once, at its centre: when the pair's
-//! shapes' signed distance there (penetration depth where they overlap), plus the most any
+//! On its eighth collision (`CLASSIFY_AT`) a cell is classified, once, at its centre:
+//! when the pair's shapes' signed distance there (penetration depth where they overlap), plus the most any
 //! point of either link can move within the cell ([`crate::model::KinematicTree::joints_between`]:
 //! lever arm × half the cell's width, summed over the joints), is still at or below the
 //! collision margin for some pair of convex shapes, the cell is *hit*: every query in it
@@ -30,12 +30,19 @@ use crate::geometry::Collider;
 use crate::math::{Pose, Real};
 
 const UNKNOWN: u8 = 0;
-/// Collided once, not classified yet.
-const SEEN: u8 = 1;
+/// Met: the pair has collided in the cell `1..CLASSIFY_AT` times, not classified yet.
+const MET: u8 = 1;
 /// Classified: every configuration in the cell collides.
-const HIT: u8 = 2;
+const HIT: u8 = 254;
 /// Classified: not proven; the pair has collided here.
-const OPEN: u8 = 3;
+const OPEN: u8 = 255;
+
+/// The collision in a cell that classifies it. A classification is a penetration depth
+/// (tens of microseconds between two hull meshes): on random configurations, where few
+/// cells are met twice, classifying at the second collision cost the UR5's whole-robot
+/// check 40% of its instructions; a cell that clustered queries keep meeting reaches the
+/// eighth soon.
+const CLASSIFY_AT: u8 = 8;
 
 /// The largest displacement (m) of either link within a cell per joint, at the finest:
 /// cells are as wide as that allows, within the size limits.
@@ -157,15 +164,16 @@ impl SelfMap {
             return None;
         }
         match self.state(q) {
+            UNKNOWN => None,
             HIT => Some(true),
-            SEEN | OPEN => Some(false),
-            _ => None,
+            _ => Some(false),
         }
     }
 
     /// After a query at `q` found this pair colliding: the cell's first such query marks
-    /// it met, the second returns the cell to classify and its centre (`q` with the
-    /// mapped joints moved there, written into `centre`). `None`: nothing to do.
+    /// it met, the next ones count, and the `CLASSIFY_AT`-th returns the cell to classify
+    /// and its centre (`q` with the mapped joints moved there, written into `centre`).
+    /// `None`: nothing to do.
     pub fn wants_class(&self, q: &[Real], centre: &mut [Real]) -> Option<usize> {
         let i = self.cell(q)?;
         let cells = self
@@ -173,16 +181,20 @@ impl SelfMap {
             .get_or_init(|| (0..self.len()).map(|_| AtomicU8::new(UNKNOWN)).collect());
         match cells[i].load(Ordering::Relaxed) {
             UNKNOWN => {
-                cells[i].store(SEEN, Ordering::Relaxed);
+                cells[i].store(MET, Ordering::Relaxed);
                 self.any_met.store(true, Ordering::Relaxed);
                 None
             }
-            SEEN => {
+            HIT | OPEN => None,
+            n if n + 1 < CLASSIFY_AT => {
+                cells[i].store(n + 1, Ordering::Relaxed);
+                None
+            }
+            _ => {
                 centre.copy_from_slice(q);
                 self.each_bound(i, |k, lo, hi| centre[k] = 0.5 * (lo + hi));
                 Some(i)
             }
-            _ => None,
         }
     }
 
