@@ -21,6 +21,7 @@ pub mod experiment;
 #[cfg(feature = "render")]
 pub mod figures;
 pub mod geometry;
+pub mod gjk;
 pub mod grasp;
 pub mod ik;
 pub mod io;

@@ -8,7 +8,8 @@
 //! margin: then so are the shapes they enclose); [`box_axes_separate`] (a box's face
 //! normals as separating axes); [`HullSupport::new`] (a hull's vertex
 //! graph) and [`intersects`] / [`distance`] (GJK through [`Support`], which climbs a
-//! hull's vertex graph instead of scanning every vertex); [`AxisCache`] (a separating axis
+//! hull's vertex graph instead of scanning every vertex; [`intersects`] asks the boolean
+//! GJK of [`crate::gjk`] first and parry's only near contact); [`AxisCache`] (a separating axis
 //! per pair of shapes, remembered between queries: [`AxisCache::apart`] tries it first,
 //! [`AxisCache::remember`] keeps the axis a test found).
 //!
@@ -212,8 +213,9 @@ pub fn box_axes_separate(
     })
 }
 
-/// Whether two support-mapped shapes at `pa` and `pb` intersect (GJK), and when they do
-/// not, GJK's separating direction (in `a`'s frame).
+/// Whether two support-mapped shapes at `pa` and `pb` intersect, and when they do not, a
+/// separating direction (in `a`'s frame): [`crate::gjk::overlap`] where it decides, else
+/// parry's GJK.
 #[inline]
 pub fn intersects(
     pa: &Pose,
@@ -221,13 +223,17 @@ pub fn intersects(
     pb: &Pose,
     b: &dyn SupportMap,
 ) -> (bool, Unit<Vector3<Real>>) {
-    intersection_test_support_map_support_map_with_params(
-        &pa.inv_mul(pb),
-        a,
-        b,
-        &mut VoronoiSimplex::new(),
-        None,
-    )
+    let pos12 = pa.inv_mul(pb);
+    // The boolean GJK where its answer is clear; parry's GJK near contact.
+    crate::gjk::overlap(&pos12, a, b, &pos12.translation.vector).unwrap_or_else(|| {
+        intersection_test_support_map_support_map_with_params(
+            &pos12,
+            a,
+            b,
+            &mut VoronoiSimplex::new(),
+            None,
+        )
+    })
 }
 
 /// Whether two boxes (the second at `pos12` in the first's frame) are apart: parry's
