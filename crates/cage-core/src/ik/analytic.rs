@@ -47,6 +47,9 @@ pub struct SphericalWristIk {
     /// joint's limits allow ([`Self::bend_range`]).
     bend_range: (Real, Real),
     reach: super::Reach,
+    /// `solve_all`'s sweep: each value of the free joint (its lower limit, then every
+    /// `free_step`) with the frame there, built once (`None`: degenerate at that value).
+    sweep: Vec<(Real, Option<Frame>)>,
 }
 
 /// The twists of the solved joints at a reference configuration.
@@ -124,7 +127,7 @@ impl SphericalWristIk {
         let free_before_elbow = free_through_shoulder && free.len() == 1 && free[0] < solved[2];
         let reach = super::Reach::of(&model);
         let bend_range = Self::bend_range(&model, &zero, &solved);
-        Ok(SphericalWristIk {
+        let mut ik = SphericalWristIk {
             reach,
             free_before_elbow,
             bend_range,
@@ -136,7 +139,14 @@ impl SphericalWristIk {
             zero,
             free_axis,
             free_through_shoulder,
-        })
+            sweep: Vec::new(),
+        };
+        ik.sweep = ik
+            .free_values()
+            .into_iter()
+            .map(|v| (v, ik.frame_at_value(Some(v))))
+            .collect();
+        Ok(ik)
     }
 
     /// Free joint indices.
@@ -244,6 +254,28 @@ impl SphericalWristIk {
         accept: &mut Accept<'_>,
         out: &mut Solutions,
     ) -> usize {
+        if self.free.is_empty() || self.free_axis.is_none() {
+            // The zero frame itself (not a copy of it).
+            return self.solve_in_frame(&self.zero, target, q_ref, near, ws, accept, out);
+        }
+        match self.frame_at(q_ref) {
+            Some(fr) => self.solve_in_frame(&fr, target, q_ref, near, ws, accept, out),
+            None => 0,
+        }
+    }
+
+    /// [`Self::solve_at_free`] in `fr`, the frame at `q_ref`'s free values.
+    #[allow(clippy::too_many_arguments)]
+    fn solve_in_frame(
+        &self,
+        fr: &Frame,
+        target: &Pose,
+        q_ref: &[Real],
+        near: Option<(&[Real], Real)>,
+        ws: &mut IkWorkspace,
+        accept: &mut Accept<'_>,
+        out: &mut Solutions,
+    ) -> usize {
         let mut beyond = 0;
         // Squared distance of the free joints from the seed.
         let d0: Real = near.map_or(0.0, |(seed, _)| {
@@ -254,10 +286,7 @@ impl SphericalWristIk {
         });
         let limit = near.map_or(Real::INFINITY, |n| n.1);
         let seed = near.map(|n| n.0);
-        let Some(fr) = self.frame_at(q_ref) else {
-            return 0;
-        };
-        let (g_all, p_w, elbows, ne) = Self::elbows(&fr, target);
+        let (g_all, p_w, elbows, ne) = Self::elbows(fr, target);
         // Points on axis 6 (fixed by e6) away from the wrist centre, and off it.
         let p = fr.wrist + fr.w[5] * 0.1;
         let perp = if fr.w[5].x.abs() < 0.9 {
@@ -638,13 +667,14 @@ impl IkSolver for SphericalWristIk {
         if let Some(r) = self.out_of_reach(target) {
             return r;
         }
-        let frees = self.free_values();
-        if frees.is_empty() {
+        if self.free.is_empty() {
             self.solve_at_free(target, &q_ref, None, ws, accept, out);
         } else {
-            for v in frees {
-                q_ref[self.free[0]] = v;
-                self.solve_at_free(target, &q_ref, None, ws, accept, out);
+            for (v, fr) in &self.sweep {
+                q_ref[self.free[0]] = *v;
+                if let Some(fr) = fr {
+                    self.solve_in_frame(fr, target, &q_ref, None, ws, accept, out);
+                }
             }
         }
         let n = out.len();

@@ -559,7 +559,15 @@ pub(crate) fn clamp_into_limits(model: &RobotModel, q: &mut [Real]) {
 
 pub(crate) fn wrap_pi(a: Real) -> Real {
     let t = std::f64::consts::TAU;
-    let mut x = (a + std::f64::consts::PI).rem_euclid(t) - std::f64::consts::PI;
+    let y = a + std::f64::consts::PI;
+    // `rem_euclid` returns a value already in [0, 2π) unchanged: skip its division (the
+    // result is bit for bit the same).
+    let r = if (0.0..t).contains(&y) {
+        y
+    } else {
+        y.rem_euclid(t)
+    };
+    let mut x = r - std::f64::consts::PI;
     if x <= -std::f64::consts::PI {
         x += t;
     }
@@ -569,4 +577,45 @@ pub(crate) fn wrap_pi(a: Real) -> Real {
 /// Squared joint-space distance.
 pub(crate) fn dist2(a: &[Real], b: &[Real]) -> Real {
     a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The shortcut in `wrap_pi` gives the same bits as the plain formula, in range and out.
+    #[test]
+    fn wrap_pi_is_the_plain_formula_bit_for_bit() {
+        let plain = |a: Real| {
+            let t = std::f64::consts::TAU;
+            let mut x = (a + std::f64::consts::PI).rem_euclid(t) - std::f64::consts::PI;
+            if x <= -std::f64::consts::PI {
+                x += t;
+            }
+            x
+        };
+        let pi = std::f64::consts::PI;
+        let mut values = vec![
+            0.0,
+            -0.0,
+            pi,
+            -pi,
+            2.0 * pi,
+            -2.0 * pi,
+            1e-300,
+            -1e-300,
+            40.0,
+        ];
+        for k in -3000..=3000 {
+            let a = k as Real * 0.00731;
+            values.extend([a, a.next_up(), a.next_down()]);
+        }
+        for e in [pi, -pi, 3.0 * pi, -3.0 * pi] {
+            values.extend([e.next_up(), e.next_down()]);
+        }
+        for a in values {
+            assert_eq!(wrap_pi(a).to_bits(), plain(a).to_bits(), "{a:e}");
+        }
+        assert!(wrap_pi(Real::NAN).is_nan());
+    }
 }
