@@ -22,9 +22,9 @@
 //! Self pairs with one to three planned joints between their links keep a joint-space map
 //! ([`crate::selfmap`], shared by the world's clones and threads): a query whose cell of
 //! such a pair is proven to collide is answered before the robot is placed, and a pair that
-//! has collided in the query's cell is tested before every other pair (and not again). Verdicts never
-//! depend on what the maps learned; [`CollisionWorld::report`] does not use them. A query
-//! answered from a map leaves the scratch space's poses as they were (call
+//! has collided in the query's cell is tested before every other pair (and not again).
+//! Verdicts never depend on what the maps learned; [`CollisionWorld::report`] does not use
+//! them. A query answered from a map leaves the scratch space's poses as they were (call
 //! [`CollisionWorld::place`] for poses).
 
 use std::cell::Cell;
