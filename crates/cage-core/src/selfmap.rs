@@ -12,10 +12,11 @@
 //! when the pair's shapes' signed distance there (penetration depth where they overlap),
 //! plus the most any point of either link can move within the cell
 //! ([`crate::model::KinematicTree::joints_between`]: lever arm × half the cell's width,
-//! summed over the joints), is still at or below the collision margin for some pair of convex shapes, the cell is *hit*: every query in it
-//! collides (the signed distance of convex shapes changes by no more than the largest
-//! displacement of their points), and is answered before the robot is even placed. Only
-//! the order and the shortcut depend on what was learned, never a verdict.
+//! summed over the joints), is still at or below the collision margin for some pair of
+//! convex shapes, the cell is *hit*: every query in it collides (the signed distance of
+//! convex shapes changes by no more than the largest displacement of their points), and is
+//! answered before the robot is even placed. Only the order and the shortcut depend on
+//! what was learned, never a verdict.
 //!
 //! A map's cells are allocated on its pair's first collision (most pairs never collide),
 //! and shared by every thread: atomic bytes; a cell's class depends only on the cell, so
