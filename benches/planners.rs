@@ -1,12 +1,16 @@
 //! Planning time per planner per scene at the nominal base, seed 0, one thread (the
 //! regression benches of planning). Run: `cargo bench --bench planners`; one scene:
 //! `cargo bench --bench planners -- manus-door`.
+//!
+//! `plan/SCENE/PLANNER` plans again and again on one scene, whose self-collision maps
+//! (shared by the world's clones) keep what earlier plans taught them: a warm plan.
+//! `plan/SCENE/PLANNER/cold` forgets them before each plan: a first plan.
 
 use std::hint::black_box;
 use std::time::Duration;
 
 use cage::planning::{PlanRequest, PlannerKind, Termination, plan};
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 
 #[path = "../tests/common.rs"]
 mod common;
@@ -34,6 +38,15 @@ fn planners(c: &mut Criterion) {
             );
             group.bench_function(format!("{name}/{kind}"), |b| {
                 b.iter(|| black_box(plan(&s, &g, &req, &Termination::new(None, None)).unwrap()))
+            });
+            // The same plan on a world that has learned nothing (its self-collision maps
+            // forgotten before each plan, untimed): what a first plan costs.
+            group.bench_function(format!("{name}/{kind}/cold"), |b| {
+                b.iter_batched(
+                    || s.world.forget_learned(),
+                    |()| black_box(plan(&s, &g, &req, &Termination::new(None, None)).unwrap()),
+                    BatchSize::PerIteration,
+                )
             });
         }
     }

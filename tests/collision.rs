@@ -426,3 +426,37 @@ fn self_map_hit_cells_collide_everywhere_inside() {
     assert!(answered > 3000, "{answered} cluster queries");
     assert!(proven >= 300, "{proven} cells proven over the scenes");
 }
+
+/// A world that forgets what its self maps learned has no proven cell left, in any clone,
+/// and answers as before.
+#[test]
+fn forgotten_self_maps_hold_nothing() {
+    use rand::SeedableRng;
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(5);
+    let s = common::scene("wam-easy");
+    let w = &s.world;
+    let clone = (**w).clone();
+    let mut cd = w.data();
+    let rho = s.start.clone();
+    let qs: Vec<Vec<f64>> = (0..400)
+        .map(|_| common::random_q(&s.robot, &mut rng))
+        .collect();
+    let mut verdicts = Vec::new();
+    for q in &qs {
+        for _ in 0..10 {
+            w.in_collision(&s.base_pose, q, &rho, &mut cd);
+        }
+        verdicts.push(w.in_collision(&s.base_pose, q, &rho, &mut cd));
+    }
+    let proven = |w: &cage::collision::CollisionWorld| {
+        w.self_map_hits().iter().map(|h| h.2.len()).sum::<usize>()
+    };
+    assert!(proven(w) > 0, "no cell proven: nothing to forget");
+    assert_eq!(proven(&clone), proven(w), "clones share the maps");
+    w.forget_learned();
+    assert_eq!(proven(w), 0);
+    assert_eq!(proven(&clone), 0);
+    for (q, v) in qs.iter().zip(&verdicts) {
+        assert_eq!(w.in_collision(&s.base_pose, q, &rho, &mut cd), *v);
+    }
+}

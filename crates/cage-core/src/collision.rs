@@ -1070,6 +1070,15 @@ impl CollisionWorld {
         }
     }
 
+    /// Forgets what the self maps learned, in this world and its clones: the next query
+    /// runs as on a world just built. For benches that time cold queries.
+    #[doc(hidden)]
+    pub fn forget_learned(&self) {
+        for m in self.self_maps.iter() {
+            m.forget();
+        }
+    }
+
     /// Every self map's cells proven to collide, with the pair's link names: for tests.
     #[doc(hidden)]
     pub fn self_map_hits(&self) -> Vec<(String, String, Vec<crate::selfmap::MapCell>)> {

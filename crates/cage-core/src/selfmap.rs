@@ -224,6 +224,17 @@ impl SelfMap {
         cells[i].store(if hit { HIT } else { OPEN }, Ordering::Relaxed);
     }
 
+    /// Forgets every cell: the map as if no query had been made (for measuring cold
+    /// queries; a query running meanwhile on another thread may keep what it learns).
+    pub fn forget(&self) {
+        self.any_met.store(false, Ordering::Relaxed);
+        if let Some(cells) = self.cells.get() {
+            for c in cells.iter() {
+                c.store(UNKNOWN, Ordering::Relaxed);
+            }
+        }
+    }
+
     /// The cells proven to collide, each as its ranges of the mapped joints (index in
     /// `q`, lower, upper): for tests.
     pub fn hit_cells(&self) -> Vec<MapCell> {
