@@ -2,11 +2,16 @@
 //! on WAM-easy: far from everything (home), at the seed grasp on the handle (collision-free,
 //! many near pairs: the worst case for culling; also with no remembered separating axes, and
 //! along one edge's samples as a planner checks them) and with the hand pushed into the door.
+//! And the shortcut before an IK solve, whether the shapes the tip's pose alone places lie
+//! deep in an obstacle (`tip_blocked`): at WAM-easy's seed grasp (free: what nearly every
+//! solve pays) and over WAM-harder's contact grasps at the goal (the wall blocks many).
 //! Run: `cargo bench --bench collision`.
 
 use std::hint::black_box;
 use std::path::PathBuf;
 
+use cage::collision::Contacts;
+use cage::grasp::GraspSet;
 use cage::ik::{IkSolver, IkWorkspace, Solutions};
 use cage::math::Pose;
 use cage::scene::{Scene, SceneOptions};
@@ -124,6 +129,38 @@ fn collision(c: &mut Criterion) {
     let tip = s.grasp_in_world(&s.seed_grasp, &rho, &mut s.object.data());
     c.bench_function("hand_vs_object/wam-easy/seed", |b| {
         b.iter(|| black_box(w.hand_in_collision(black_box(&tip), &rho, false, &mut d)))
+    });
+    let err = (1e-6, 1e-6);
+    assert!(!w.tip_blocked(&tip, Contacts::All, err));
+    c.bench_function("tip_blocked/wam-easy/seed", |b| {
+        b.iter(|| black_box(w.tip_blocked(black_box(&tip), Contacts::All, err)))
+    });
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/wam-harder.toml");
+    let h = Scene::load(p, &SceneOptions::default()).unwrap();
+    let g = GraspSet::load(&h, &h.grasp_cache_path().unwrap()).unwrap();
+    let mut kin = h.object.data();
+    let targets: Vec<Pose> = g
+        .contact
+        .iter()
+        .map(|&k| h.grasp_in_world(&g.grasps[k], &h.goal, &mut kin))
+        .collect();
+    let blocked = targets
+        .iter()
+        .filter(|t| h.world.tip_blocked(t, Contacts::All, err))
+        .count();
+    eprintln!(
+        "wam-harder: {blocked} of {} contact grasps at the goal blocked",
+        targets.len()
+    );
+    let mut k = 0;
+    c.bench_function("tip_blocked/wam-harder/goal_contact_grasps", |b| {
+        b.iter(|| {
+            k = (k + 1) % targets.len();
+            black_box(
+                h.world
+                    .tip_blocked(black_box(&targets[k]), Contacts::All, err),
+            )
+        })
     });
 }
 

@@ -460,3 +460,121 @@ fn forgotten_self_maps_hold_nothing() {
         assert_eq!(w.in_collision(&s.base_pose, q, &rho, &mut cd), *v);
     }
 }
+
+/// The shapes the tip's pose alone places: the test arm's hand sphere and the box of the
+/// link it is fixed to (not the base ball, which is off the second joint's axis), and a
+/// blocked tip pose is one where the hand
+/// lies deeper in the rock than the margin plus 10 µm plus the pose error allowed.
+#[test]
+fn tip_blocked_needs_the_hand_deep_in_an_obstacle() {
+    use cage::collision::Contacts;
+    let links = |w: &CollisionWorld| -> Vec<String> {
+        w.tip_pieces()
+            .pieces
+            .iter()
+            .map(|p| w.robot.tree.links[p.link].name.clone())
+            .collect()
+    };
+    // Within the arm's reach (a pair that can never touch is not checked at all), the hand
+    // approaching from −x with the box of its link behind it.
+    let rock = [0.0, 0.6, 0.4];
+    let at = |d: f64| Pose::translation(rock[0] - d, rock[1], rock[2]);
+    let exact = (0.0, 0.0);
+    // Radii 0.05 + 0.1: the hand frame 0.15 m from the rock's centre touches it.
+    let w = world(0.0, rock);
+    assert_eq!(links(&w), ["l2", "hand"]);
+    assert!(w.tip_blocked(&at(0.149), Contacts::All, exact));
+    assert!(
+        !w.tip_blocked(&at(0.15 - 5e-6), Contacts::All, exact),
+        "within the slack"
+    );
+    assert!(!w.tip_blocked(&at(0.16), Contacts::All, exact));
+    // The pose error allowed widens the slack: 1 mm of position error.
+    assert!(!w.tip_blocked(&at(0.1495), Contacts::All, (1e-3, 0.0)));
+    assert!(w.tip_blocked(&at(0.148), Contacts::All, (1e-3, 0.0)));
+    // The hand allowed on the rock.
+    assert!(!w.tip_blocked(&at(0.1), Contacts::HandOnObstacle(0), exact));
+    // With a margin, closer than the margin counts.
+    let w = world(0.02, rock);
+    assert!(w.tip_blocked(&at(0.165), Contacts::All, exact));
+    assert!(!w.tip_blocked(&at(0.171), Contacts::All, exact));
+}
+
+/// On every bundled scene the shapes placed by the tip's pose do follow the tip: at random
+/// configurations each sits where forward kinematics puts its link's shape (a ball: its
+/// centre). The WAM's wrist ball is one of them. And a tip pose called blocked, moved by up
+/// to the pose error it was asked with, leaves the arm in collision at that configuration
+/// (the full report, which uses no shortcut): blocked tip poses occur hundreds of times.
+#[test]
+fn tip_pieces_follow_the_tip_and_blocked_poses_collide() {
+    use cage::collision::Contacts;
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(17);
+    let mut blocked = 0;
+    for name in common::SCENES {
+        let s = common::scene(name);
+        let w = &s.world;
+        let tree = &s.robot.tree;
+        let pieces = &w.tip_pieces().pieces;
+        if name.starts_with("wam") {
+            assert!(
+                pieces
+                    .iter()
+                    .any(|p| tree.links[p.link].name == "wam_link6"),
+                "{name}: the wrist ball is not a tip piece"
+            );
+        }
+        let mut poses = vec![Pose::identity(); tree.links.len()];
+        let mut cd = w.data();
+        let rho = s.start.clone();
+        let err = (1e-6, 1e-6);
+        for _ in 0..4000 {
+            let q = common::random_q(&s.robot, &mut rng);
+            tree.forward(&q, &s.base_pose, &mut poses);
+            let tip = poses[s.robot.tip];
+            for p in pieces {
+                let link = &tree.links[p.link];
+                let want = link
+                    .colliders
+                    .iter()
+                    .map(|c| poses[p.link] * c.local)
+                    .map(|c| {
+                        let got = tip * p.in_tip;
+                        let dp = (c.translation.vector - got.translation.vector).norm();
+                        let ball = p.shape.as_ball().is_some();
+                        let dr = if ball {
+                            0.0
+                        } else {
+                            c.rotation.angle_to(&got.rotation)
+                        };
+                        dp.max(dr)
+                    })
+                    .fold(f64::INFINITY, f64::min);
+                assert!(
+                    want < 1e-9,
+                    "{name}: a shape of {} is {want} off",
+                    link.name
+                );
+            }
+            let axis = nalgebra::Vector3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            );
+            let moved = Pose::from_parts(
+                (tip.translation.vector + axis.normalize() * 0.9e-6).into(),
+                nalgebra::UnitQuaternion::from_scaled_axis(axis.normalize() * 0.9e-6)
+                    * tip.rotation,
+            );
+            if w.tip_blocked(&moved, Contacts::All, err) {
+                blocked += 1;
+                assert!(
+                    w.report(&s.base_pose, &q, &rho, &mut cd).in_collision(),
+                    "{name}: tip pose blocked, arm free at {q:?}"
+                );
+            }
+        }
+    }
+    eprintln!("{blocked} blocked tip poses");
+    assert!(blocked >= 200, "only {blocked} blocked tip poses");
+}

@@ -55,6 +55,19 @@ def test_collision_batch_equals_single(wam):
     assert report[0]["distance"] <= 0.0
 
 
+def test_tip_blocked_poses_leave_the_arm_in_collision():
+    """A tip pose called blocked (the wrist or hand deep in a wall) has no free arm: at
+    random configurations of WAM-harder, every one whose tip pose is blocked collides."""
+    s = cage.Scene.load(scene_path("wam-harder"))
+    rng = np.random.default_rng(3)
+    lim = s.robot.limits
+    qs = rng.uniform(lim[:, 0], lim[:, 1], size=(3000, s.robot.dof))
+    blocked = [q for q in qs if s.tip_blocked(s.base_pose @ s.robot.tip_pose(q))]
+    assert len(blocked) >= 20
+    assert all(s.in_collision(q) for q in blocked)
+    assert not s.tip_blocked(s.seed_grasp_in_world())
+
+
 def test_batch_work_releases_the_gil(wam):
     qs = np.zeros((400_000, 7))
     done = threading.Event()

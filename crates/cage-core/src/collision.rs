@@ -6,7 +6,9 @@
 //! [`CollisionWorld::hand_in_collision`] and [`CollisionWorld::hand_clearance`] (the hand
 //! alone at a pose, against the object and optionally the obstacles: the caging test's
 //! query), [`CollisionWorld::placed_shapes`] (every shape in the world, for peers and
-//! pictures), [`CollisionWorld::allowed`] (the allowed-collision matrix with reasons).
+//! pictures), [`CollisionWorld::allowed`] (the allowed-collision matrix with reasons),
+//! [`CollisionWorld::tip_blocked`] (whether a tip pose leaves the arm no collision-free
+//! configuration: the shapes the tip's pose alone places, against the obstacles).
 //!
 //! Culling: [`CollisionWorld::place`] computes one merged world AABB per link per query; a
 //! pair of shapes reaches the narrow phase only when the link AABBs, then the shape AABBs
@@ -47,6 +49,7 @@ use crate::model::{KinData, KinematicTree, RobotModel};
 use crate::narrow::AxisCache;
 use crate::object::ArticulatedObject;
 use crate::selfmap::SelfMap;
+use crate::tip_fixed::TipPieces;
 
 /// A static obstacle: shapes placed in the world.
 #[derive(Debug, Clone)]
@@ -314,6 +317,11 @@ fn box_in_world(local: &Aabb, pose: &Pose) -> Aabb {
     Aabb::new((centre - half).into(), (centre + half).into())
 }
 
+/// What a tip piece must lie inside an obstacle beyond the margin and the IK solution's
+/// pose error for [`CollisionWorld::tip_blocked`] (m): far above the penetration depth's
+/// own error, so that the full check of any solution finds the contact as well.
+const TIP_SLACK: Real = 1e-5;
+
 /// The range of body `i`'s `n` shapes among its group's shapes (`first`: the group's
 /// first-shape numbers, in the world's numbering).
 fn shape_range(first: &[usize], i: usize, n: usize) -> std::ops::Range<usize> {
@@ -570,6 +578,9 @@ pub struct CollisionWorld {
     /// (moving object link, obstacle): the object must not swing or slide into the scene.
     object_env_pairs: Vec<(usize, usize)>,
     allowed: Vec<AllowedPair>,
+    /// The robot's shapes placed by the tip's pose alone, each with the obstacles its
+    /// link is checked against ([`CollisionWorld::tip_blocked`]).
+    tip: TipPieces,
     /// The options the world was built with.
     options: CollisionOptions,
     /// The number of each robot link's, object link's and obstacle's first shape among
@@ -826,6 +837,14 @@ impl CollisionWorld {
             robot_first.push(shapes);
             shapes += c;
         }
+        let mut tip = TipPieces::of(&robot);
+        for p in &mut tip.pieces {
+            p.obstacles = env_pairs
+                .iter()
+                .filter(|&&(a, _)| a == p.link)
+                .map(|&(_, e)| e)
+                .collect();
+        }
         let obstacle_first =
             robot_first.split_off(robot.tree.links.len() + object.tree.links.len());
         let object_first = robot_first.split_off(robot.tree.links.len());
@@ -850,6 +869,7 @@ impl CollisionWorld {
             env_pairs,
             object_pairs,
             allowed,
+            tip,
             options: opts.clone(),
         })
     }
@@ -1103,6 +1123,47 @@ impl CollisionWorld {
     /// Whether the pair (robot link `a`, obstacle `e`) is one `allow` permits to touch.
     pub fn obstacle_contact_allowed(&self, a: usize, e: usize, allow: Contacts) -> bool {
         allow == Contacts::HandOnObstacle(e) && self.robot.hand.contains(&a)
+    }
+
+    /// The robot's shapes placed by the tip's pose alone ([`crate::tip_fixed`]).
+    pub fn tip_pieces(&self) -> &TipPieces {
+        &self.tip
+    }
+
+    /// Whether every configuration that puts the tip at `tip_world` collides: one of the
+    /// robot's shapes placed by the tip's pose alone ([`crate::tip_fixed`]: the hand, the
+    /// flange, a ball at a spherical wrist's centre) lies inside an obstacle deeper than
+    /// the margin plus the tip's pose error, `err` = (position tolerance, orientation
+    /// tolerance) of the IK solution, plus 10 µm. `true` only when the full check of any
+    /// such solution would find that contact too; pairs `allow` permits are skipped, as
+    /// there. The object is not tested (the hand is often close around its handle, and a
+    /// penetration depth costs more than the IK solve it would save).
+    pub fn tip_blocked(&self, tip_world: &Pose, allow: Contacts, err: (Real, Real)) -> bool {
+        let Some(all) = &self.tip.aabb else {
+            return false;
+        };
+        let m = self.margin;
+        let around = box_in_world(all, tip_world).loosened(m);
+        if !self.obstacle_aabbs.iter().any(|o| o.intersects(&around)) {
+            return false;
+        }
+        self.tip.pieces.iter().any(|p| {
+            let pw = tip_world * p.in_tip;
+            let bw = box_in_world(&p.aabb, &pw).loosened(m);
+            let depth = m - (TIP_SLACK + err.0 + err.1 * p.lever);
+            p.obstacles.iter().any(|&e| {
+                let o = &self.obstacles[e];
+                bw.intersects(&self.obstacle_aabbs[e])
+                    && !self.obstacle_contact_allowed(p.link, e, allow)
+                    && o.colliders.iter().any(|c| {
+                        let pc = o.pose * c.local;
+                        matches!(
+                            query::contact(&pw, p.shape.as_ref(), &pc, c.shape.as_ref(), depth.max(0.0)),
+                            Ok(Some(k)) if k.dist < depth
+                        )
+                    })
+            })
+        })
     }
 
     /// The pair loop; the self maps' pairs in `met` (a bit per map) were just tested free

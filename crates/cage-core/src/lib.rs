@@ -40,6 +40,7 @@ pub mod scene;
 pub mod seed;
 pub mod selfmap;
 pub mod sim;
+pub mod tip_fixed;
 
 pub use error::{Error, Result};
 pub use math::{Pose, Real};

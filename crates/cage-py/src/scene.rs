@@ -485,6 +485,21 @@ impl PyScene {
         Ok(Array1::from(out).into_pyarray(py))
     }
 
+    /// Whether no arm configuration with its tip at `tip` (4x4, world) is collision-free:
+    /// a shape that the tip's pose alone places (the hand, the flange, a ball at a
+    /// spherical wrist's centre) lies deeper in an obstacle than the margin plus the IK
+    /// tolerances. The planners skip such targets before solving; the object is not
+    /// tested.
+    fn tip_blocked(&self, py: Python<'_>, tip: PyReadonlyArray2<'_, f64>) -> PyResult<bool> {
+        let tip = pose_arg(py, &tip, "tip")?;
+        let o = &self.scene.ik_options;
+        Ok(self.scene.world.tip_blocked(
+            &tip,
+            cage_core::collision::Contacts::All,
+            (o.position_tolerance, o.orientation_tolerance),
+        ))
+    }
+
     /// Every colliding pair at (q, rho): a list of dicts {a, a_group, b, b_group, distance}.
     #[pyo3(signature = (q, rho=None, base=None))]
     fn collision_report<'py>(

@@ -173,6 +173,21 @@ impl<'a> Search<'a> {
         pose_distance_sq(a, b, self.opts.bounds.rotation_weight)
     }
 
+    /// Whether no IK solution for the world tip pose `target` can be collision-free: a
+    /// shape placed by the tip's pose alone lies deep in an obstacle
+    /// ([`crate::collision::CollisionWorld::tip_blocked`]). Such a target is not solved
+    /// for; it still counts as an IK call, so the counters do not depend on this shortcut.
+    fn tip_blocked(&mut self, target: &Pose) -> bool {
+        let o = &self.problem.ik_options;
+        let blocked = self.problem.world.tip_blocked(
+            target,
+            self.allow,
+            (o.position_tolerance, o.orientation_tolerance),
+        );
+        self.stats.ik_calls += usize::from(blocked);
+        blocked
+    }
+
     /// Runs `call` on one of the solvers with the base-frame target and the filter that
     /// rejects colliding solutions (counting IK calls and collision checks): the one place
     /// the planners' IK calls are made.
@@ -220,6 +235,9 @@ impl<'a> Search<'a> {
     }
 
     fn local_near(&mut self, target: &Pose, rho: &[Real], seed: &[Real], out: &mut [Real]) -> bool {
+        if self.tip_blocked(target) {
+            return false;
+        }
         self.solve(Solver::Local, target, rho, |ik, t, ws, accept| {
             ik.solve_near(t, seed, ws, accept, out).solved
         })
@@ -255,6 +273,9 @@ impl<'a> Search<'a> {
         seed: &[Real],
         out: &mut [Real],
     ) -> bool {
+        if self.tip_blocked(target) {
+            return false;
+        }
         let t = self.base_inv * target;
         let allow = self.allow;
         // A long search asks most targets again: cache each at once.
@@ -360,6 +381,9 @@ impl<'a> Search<'a> {
         seed: &[Real],
         out: &mut [Real],
     ) -> bool {
+        if self.tip_blocked(target) {
+            return false;
+        }
         self.solve(Solver::Reach, target, rho, |ik, t, ws, accept| {
             ik.solve_near(t, seed, ws, accept, out).solved
         })
@@ -424,9 +448,11 @@ impl<'a> Search<'a> {
     /// from those already chosen.
     pub fn ik_all(&mut self, target: &Pose, rho: &[Real], max: usize, out: &mut Solutions) {
         let mut all = Solutions::new(self.dof);
-        self.solve(Solver::Full, target, rho, |ik, t, ws, accept| {
-            ik.solve_all(t, ws, accept, &mut all)
-        });
+        if !self.tip_blocked(target) {
+            self.solve(Solver::Full, target, rho, |ik, t, ws, accept| {
+                ik.solve_all(t, ws, accept, &mut all)
+            });
+        }
         let n = all.len();
         let pen: Vec<Real> = (0..n).map(|i| self.limit_penalty(all.get(i))).collect();
         // Clearest of the limits first (penalties compared in bands of `PENALTY_BAND`);
