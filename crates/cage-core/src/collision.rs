@@ -11,12 +11,13 @@
 //! configuration: the shapes the tip's pose alone places, against the obstacles).
 //!
 //! Culling: [`CollisionWorld::place`] computes one merged world AABB per link per query; a
-//! pair of shapes reaches the narrow phase only when the link AABBs, then the shape AABBs
-//! (the link's own for a one-shape link), then the shapes' bounding capsules overlap, and
-//! a box against a round or hull shape is first tried along the box's face normals
-//! ([`crate::narrow`]). GJK climbs a large hull's vertex graph for its support points.
-//! In the narrow phase, a pair's separating axis from an earlier query on the same thread
-//! is tried first ([`crate::narrow::AxisCache`], kept in [`CollisionData`]).
+//! pair of shapes whose link AABBs, then shape AABBs (the link's own for a one-shape link)
+//! overlap is first tried along its separating axis from an earlier query on the same
+//! thread ([`crate::narrow::AxisCache`], kept in [`CollisionData`]: it answers nearly every
+//! pair of a planner's consecutive queries), then reaches the narrow phase only when the
+//! shapes' bounding capsules overlap, where a box against a round or hull shape is first
+//! tried along the box's face normals ([`crate::narrow`]). GJK climbs a large hull's vertex
+//! graph for its support points.
 //! Obstacles are static and placed once, when the world is built. The shape AABBs of an
 //! obstacle or object link with several shapes are kept (the object's computed when it is
 //! placed at a new rho), not recomputed for every robot link tested against them.
@@ -395,12 +396,6 @@ fn narrow_hit(
     let (sa, sb) = (support(ca), support(cb));
     // The second shape's pose in the first's frame (not needed by every path).
     let rel = || pa.inv_mul(pb);
-    // The axis that separated this pair last time, if it still does.
-    if let (Some(slot), Some(a), Some(b)) = (slot, &sa, &sb)
-        && AxisCache::apart(slot, a, b, &rel(), margin)
-    {
-        return false;
-    }
     let keep = |d: &Vector3<Real>| {
         if let (Some(slot), Some(a), Some(b)) = (slot, &sa, &sb) {
             AxisCache::remember(slot, d, a, b, &rel(), margin);
@@ -521,15 +516,25 @@ fn placed_hit(a: Body<'_>, b: Body<'_>, margin: Real) -> bool {
             if !one_b && !ba.intersects(&shape_aabb(&b, cb, j)) {
                 continue;
             }
+            let slot = (axis_kept(ca) && axis_kept(cb))
+                .then(|| a.axes.and_then(|c| c.slot(a.first + i, b.first + j)))
+                .flatten();
+            let pb = b.pose * cb.local;
+            // The axis that separated this pair last time, if it still does: first, as it
+            // answers nearly every pair of a planner's consecutive queries.
+            if let Some(slot) = slot
+                && slot.get() != [0.0; 3]
+                && let (Some(sa), Some(sb)) = (support(ca), support(cb))
+                && AxisCache::apart(slot, &sa, &sb, &pa.inv_mul(&pb), margin)
+            {
+                continue;
+            }
             if let (Some(x), Some(y)) = (&ca.bound, &cb.bound)
                 && x.apart(a.pose, y, b.pose, margin)
             {
                 continue;
             }
-            let slot = (axis_kept(ca) && axis_kept(cb))
-                .then(|| a.axes.and_then(|c| c.slot(a.first + i, b.first + j)))
-                .flatten();
-            if narrow_hit(&pa, ca, &(b.pose * cb.local), cb, margin, slot) {
+            if narrow_hit(&pa, ca, &pb, cb, margin, slot) {
                 return true;
             }
         }
