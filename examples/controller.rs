@@ -34,8 +34,9 @@ fn command(traj: &Trajectory, t: f64, q: &mut [f64], qd: &mut [f64]) -> usize {
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let path = match std::env::args().nth(1) {
-        Some(p) => PathBuf::from(p),
+    // A trajectory written here (no file given) is removed once read.
+    let (path, written) = match std::env::args().nth(1) {
+        Some(p) => (PathBuf::from(p), false),
         None => {
             // No file given: plan the bundled Fig. 8 task and write its trajectory.
             let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
@@ -59,10 +60,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let p =
                 std::env::temp_dir().join(format!("cage-controller-{}.json", std::process::id()));
             traj.save(&p)?;
-            p
+            (p, true)
         }
     };
     let text = std::fs::read_to_string(&path)?;
+    if written {
+        std::fs::remove_file(&path)?;
+    }
     let traj = Trajectory::from_json(&text, &path.display().to_string())?;
     let dof = traj.joint_names.len();
     let (mut q, mut qd) = (vec![0.0; dof], vec![0.0; dof]);

@@ -140,24 +140,27 @@ fn a_handle_without_collision_geometry_is_named() {
 }
 
 /// panda-lever-door with a `[robot] preshape_range` (`range`), its model paths made
-/// absolute, in a folder of its own; the file's text and path.
-fn lever_with_range(range: &str, tag: &str) -> (String, std::path::PathBuf) {
+/// absolute, in a temporary folder of its own; the file's text and path, and the folder
+/// (removed when it drops).
+fn lever_with_range(range: &str, tag: &str) -> (String, std::path::PathBuf, tempfile::TempDir) {
     let text = std::fs::read_to_string(scene_path("panda-lever-door")).unwrap();
     let pre = "preshape = { panda_finger_joint1 = 0.0175 }";
     assert!(text.contains(pre));
     let text = text.replace(pre, &format!("{pre}\npreshape_range = {range}"));
     let assets = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
     let text = text.replace("\"../", &format!("\"{}/", assets.display()));
-    let dir = std::env::temp_dir().join(format!("cage-preshape-{tag}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("lever.toml");
+    let dir = tempfile::Builder::new()
+        .prefix(&format!("cage-preshape-{tag}-"))
+        .tempdir()
+        .unwrap();
+    let path = dir.path().join("lever.toml");
     std::fs::write(&path, &text).unwrap();
-    (text, path)
+    (text, path, dir)
 }
 
 #[test]
 fn a_preshape_range_is_searched_and_each_proposal_cages_at_its_own_preshape() {
-    let (_, path) = lever_with_range("{ panda_finger_joint1 = [0.012, 0.03] }", "search");
+    let (_, path, _dir) = lever_with_range("{ panda_finger_joint1 = [0.012, 0.03] }", "search");
     let s = Scene::load(&path, &SceneOptions::default()).unwrap();
     let (lo, hi) = s.preshape_range["panda_finger_joint1"];
     assert!(lo < hi);
@@ -218,7 +221,7 @@ fn a_preshape_range_is_searched_and_each_proposal_cages_at_its_own_preshape() {
 
 #[test]
 fn a_bad_preshape_range_is_named() {
-    let (text, path) = lever_with_range("{ panda_finger_joint1 = [0.012, 0.03] }", "bad");
+    let (text, path, _dir) = lever_with_range("{ panda_finger_joint1 = [0.012, 0.03] }", "bad");
     let dir = path.parent().unwrap().to_path_buf();
     for (range, want) in [
         ("{ panda_joint1 = [0.0, 0.1] }", "is not a hand joint"),
@@ -241,7 +244,7 @@ fn a_bad_preshape_range_is_named() {
 
 #[test]
 fn a_hand_without_links_or_geometry_is_named() {
-    let (text, path) = lever_with_range("{ panda_finger_joint1 = [0.012, 0.03] }", "hand");
+    let (text, path, _dir) = lever_with_range("{ panda_finger_joint1 = [0.012, 0.03] }", "hand");
     let hands =
         "hand_links = [\"panda_grasp\", \"panda_hand\", \"panda_finger1\", \"panda_finger2\"]";
     assert!(text.contains(hands));

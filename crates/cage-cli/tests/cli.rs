@@ -13,10 +13,15 @@ fn scene(name: &str) -> PathBuf {
         .join(format!("{name}.toml"))
 }
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("cage-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d.join(name)
+/// A path `name` in a fresh temporary folder, removed with everything in it when the
+/// returned guard drops (at the end of the test).
+fn tmp(name: &str) -> (tempfile::TempDir, PathBuf) {
+    let d = tempfile::Builder::new()
+        .prefix("cage-cli-")
+        .tempdir()
+        .unwrap();
+    let p = d.path().join(name);
+    (d, p)
 }
 
 #[test]
@@ -151,7 +156,7 @@ fn a_bundled_scene_is_named_without_its_path_and_a_wrong_name_lists_them() {
 
 #[test]
 fn render_writes_png_and_svg_and_never_overwrites_silently() {
-    let png = tmp("wam.png");
+    let (_png_tmp, png) = tmp("wam.png");
     std::fs::remove_file(&png).ok();
     let out = cage()
         .args(["render", "--seed", "-o"])
@@ -180,7 +185,7 @@ fn render_writes_png_and_svg_and_never_overwrites_silently() {
         bytes,
         "the existing picture was changed"
     );
-    let svg = tmp("manus.svg");
+    let (_svg_tmp, svg) = tmp("manus.svg");
     let out = cage()
         .args(["render", "--force", "--view", "top", "--rho", "0.5", "-o"])
         .arg(&svg)
@@ -293,8 +298,8 @@ fn ik_finds_the_seed_grasp_and_reports_unreachable_poses() {
 
 #[test]
 fn grasps_writes_reuses_and_refuses_to_overwrite() {
-    let out = tmp("puma.grasps.json");
-    let img = tmp("puma.grasps.png");
+    let (_out_tmp, out) = tmp("puma.grasps.json");
+    let (_img_tmp, img) = tmp("puma.grasps.png");
     std::fs::remove_file(&out).ok();
     std::fs::remove_file(&img).ok();
     let args = |extra: &[&str]| {
@@ -363,7 +368,7 @@ fn plan_validates_writes_and_reports_failures() {
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stdout).contains("held rigidly"));
     // A plan file, never overwritten silently; CSV with a header.
-    let f = tmp("plan.csv");
+    let (_f_tmp, f) = tmp("plan.csv");
     let _ = std::fs::remove_file(&f);
     let run = |extra: &[&str]| {
         cage()
@@ -399,7 +404,7 @@ fn plan_validates_writes_and_reports_failures() {
 
 #[test]
 fn experiment_writes_tables_figures_resumes_and_refuses_other_experiments() {
-    let dir = tmp("exp-manus");
+    let (_dir_tmp, dir) = tmp("exp-manus");
     let _ = std::fs::remove_dir_all(&dir);
     let run = |extra: &[&str]| {
         cage()
@@ -490,7 +495,7 @@ fn experiment_writes_tables_figures_resumes_and_refuses_other_experiments() {
             .arg(scene("manus-door"))
             .args(bad)
             .arg("-o")
-            .arg(tmp("exp-bad"))
+            .arg(tmp("exp-bad").1)
             .output()
             .unwrap();
         assert_eq!(out.status.code(), Some(2), "{bad:?}");
@@ -578,7 +583,7 @@ fn a_post_in_the_doors_swing_makes_check_and_plan_say_invalid_task() {
 
 #[test]
 fn plan_with_a_start_and_an_end_plans_the_whole_task() {
-    let out_file = tmp("task.json");
+    let (_out_file_tmp, out_file) = tmp("task.json");
     let out = cage()
         .args([
             "plan",
@@ -611,7 +616,7 @@ fn plan_with_a_start_and_an_end_plans_the_whole_task() {
         serde_json::from_str(&std::fs::read_to_string(&out_file).unwrap()).unwrap();
     assert_eq!(v["format"], "cage-task");
     // Timed: the trajectory file, validated.
-    let traj = tmp("traj.csv");
+    let (_traj_tmp, traj) = tmp("traj.csv");
     let out = cage()
         .arg("plan")
         .arg(scene("puma-cupboard"))
@@ -657,9 +662,9 @@ fn plan_with_a_start_and_an_end_plans_the_whole_task() {
 
 #[test]
 fn task_plans_the_scenes_stages_and_writes_only_when_valid() {
-    let traj = tmp("cup.json");
-    let task = tmp("cup-task.csv");
-    let pic = tmp("cup.svg");
+    let (_traj_tmp, traj) = tmp("cup.json");
+    let (_task_tmp, task) = tmp("cup-task.csv");
+    let (_pic_tmp, pic) = tmp("cup.svg");
     let out = cage()
         .arg("task")
         .arg(scene("wam-cabinet-cup"))
@@ -720,7 +725,7 @@ fn task_plans_the_scenes_stages_and_writes_only_when_valid() {
         std::fs::remove_file(p).ok();
     }
     // A bad stage: exit 2 naming it, nothing written.
-    let dir = tmp("stages");
+    let (_dir_tmp, dir) = tmp("stages");
     std::fs::create_dir_all(&dir).unwrap();
     let text = std::fs::read_to_string(scene("wam-cabinet-cup"))
         .unwrap()
