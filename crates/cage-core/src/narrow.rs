@@ -254,13 +254,16 @@ pub fn cuboids_apart(pos12: &Pose, c1: &Cuboid, c2: &Cuboid) -> Option<Vector3<R
     (sep3 > 0.0).then_some(n3)
 }
 
-/// How far apart `a` and `b` (placed at `pos12` in `a`'s frame) are along the unit
-/// direction `d` of `a`'s frame: the least `d·y` over `b` minus the greatest `d·x` over `a`.
-/// Positive: they are at least that far apart.
+/// How far apart `a` and `b` (placed at `pos12` in `a`'s frame) are along the direction
+/// `d` of `a`'s frame: the least `d·y` over `b` minus the greatest `d·x` over `a`, in units
+/// of |d| (for a unit `d`, a distance). Positive: they are at least that far apart.
 #[inline]
 pub fn gap_along(d: &Vector3<Real>, a: &dyn SupportMap, b: &dyn SupportMap, pos12: &Pose) -> Real {
     let hi_a = a.local_support_point(d).coords.dot(d);
-    let lo_b = b.support_point(pos12, &-d).coords.dot(d);
+    // b's lowest point along d, in b's frame (one rotation, not two): d·(R s + t) =
+    // (Rᵀd)·s + d·t.
+    let db = pos12.rotation.inverse_transform_vector(d);
+    let lo_b = b.local_support_point(&-db).coords.dot(&db) + pos12.translation.vector.dot(d);
     lo_b - hi_a
 }
 
@@ -309,8 +312,13 @@ impl AxisCache {
         if x == 0.0 && y == 0.0 && z == 0.0 {
             return false;
         }
-        let d = Vector3::new(x as Real, y as Real, z as Real).normalize();
-        gap_along(&d, a, b, pos12) > margin + AXIS_SLACK
+        // Support points do not change when the direction is scaled, so the gap along the
+        // stored (nearly unit) axis is its length times the gap along the unit axis:
+        // compared in squares, without a square root and a division.
+        let d = Vector3::new(x as Real, y as Real, z as Real);
+        let gap = gap_along(&d, a, b, pos12);
+        let want = margin + AXIS_SLACK;
+        gap > 0.0 && gap * gap > want * want * d.norm_squared()
     }
 
     /// Keeps `d` (or `-d`, in `a`'s frame) in `slot` if it shows the pair more than
