@@ -1158,14 +1158,17 @@ impl CollisionWorld {
             let depth = m - (TIP_SLACK + err.0 + err.1 * p.lever);
             p.obstacles.iter().any(|&e| {
                 let o = &self.obstacles[e];
+                let boxes = &self.obstacle_shape_aabbs
+                    [shape_range(&self.obstacle_first, e, o.colliders.len())];
                 bw.intersects(&self.obstacle_aabbs[e])
                     && !self.obstacle_contact_allowed(p.link, e, allow)
-                    && o.colliders.iter().any(|c| {
+                    && o.colliders.iter().zip(boxes).any(|(c, b)| {
                         let pc = o.pose * c.local;
-                        matches!(
-                            query::contact(&pw, p.shape.as_ref(), &pc, c.shape.as_ref(), depth.max(0.0)),
-                            Ok(Some(k)) if k.dist < depth
-                        )
+                        bw.intersects(b)
+                            && matches!(
+                                query::contact(&pw, p.shape.as_ref(), &pc, c.shape.as_ref(), depth.max(0.0)),
+                                Ok(Some(k)) if k.dist < depth
+                            )
                     })
             })
         })
