@@ -183,9 +183,11 @@ fn with_task(text: &str) -> String {
 }
 
 fn load_error(text: &str) -> String {
-    let dir = std::env::temp_dir().join(format!("cage-waypoints-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let f = dir.join("bad.toml");
+    let dir = tempfile::Builder::new()
+        .prefix("cage-waypoints-")
+        .tempdir()
+        .unwrap();
+    let f = dir.path().join("bad.toml");
     let abs = scene_path("panda-lever-door")
         .parent()
         .unwrap()
