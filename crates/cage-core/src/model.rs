@@ -14,7 +14,7 @@
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use nalgebra::{Matrix6xX, Translation3, Unit, UnitQuaternion};
+use nalgebra::{Matrix6xX, Quaternion, Translation3, Unit, UnitQuaternion};
 
 use crate::error::{Error, Result, check_finite};
 use crate::geometry::{Collider, MeshMode, ShapeKind, ShapeSpec, mesh_shape, resolve_uri};
@@ -74,6 +74,10 @@ pub struct Link {
     offset: Pose,
     motion: Motion,
     q_index: usize,
+    /// A revolute joint's offset rotation (w, v) against its axis a: (w·a + v × a, v·a), so
+    /// that the offset's rotation turned by θ is (c·w − s·v·a, c·v + s·(w·a + v × a)) with c,
+    /// s of θ/2: one product fewer than composing the two quaternions.
+    turn: (Vec3, Real),
 }
 
 impl Link {
@@ -81,8 +85,15 @@ impl Link {
     fn pose_from(&self, parent: &Pose, q: &[Real]) -> Pose {
         match self.motion {
             Motion::Fixed => parent * self.offset,
-            Motion::Revolute(axis) => {
-                parent * self.offset * UnitQuaternion::from_axis_angle(&axis, q[self.q_index])
+            Motion::Revolute(_) => {
+                let (s, c) = (0.5 * q[self.q_index]).sin_cos();
+                let r = self.offset.rotation.quaternion();
+                let (u, k) = &self.turn;
+                let turned = UnitQuaternion::new_unchecked(Quaternion::from_parts(
+                    c * r.w - s * k,
+                    r.imag() * c + u * s,
+                ));
+                parent * Pose::from_parts(self.offset.translation, turned)
             }
             Motion::Prismatic(axis) => {
                 parent * self.offset * Translation3::from(axis.into_inner() * q[self.q_index])
@@ -451,6 +462,14 @@ impl KinematicTree {
                 let what = format!("{source}: link `{}` collision #{ci}", ul.name);
                 colliders.push(Collider::new(spec, &what)?);
             }
+            let turn = match motion {
+                Motion::Revolute(a) => {
+                    let r = offset.rotation.quaternion();
+                    let v = r.imag();
+                    (a.into_inner() * r.w + v.cross(&a), v.dot(&a))
+                }
+                _ => (Vec3::zeros(), 0.0),
+            };
             links.push(Link {
                 name: ul.name.clone(),
                 parent,
@@ -459,6 +478,7 @@ impl KinematicTree {
                 offset,
                 motion,
                 q_index,
+                turn,
             });
         }
         let mut active_out = Vec::new();
