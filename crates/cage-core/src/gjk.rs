@@ -173,6 +173,26 @@ fn edge_ab(
     line(s, n, d)
 }
 
+/// The signed distance of the origin beyond the face through `p`, `u`, `v` (positive:
+/// on the side away from `opposite`); `None` when the face is degenerate.
+#[inline]
+fn beyond_face(
+    p: Vector3<Real>,
+    u: Vector3<Real>,
+    v: Vector3<Real>,
+    opposite: Vector3<Real>,
+) -> Option<Real> {
+    let mut nrm = (u - p).cross(&(v - p));
+    let scale = nrm.norm();
+    if scale <= 1e-15 {
+        return None;
+    }
+    if nrm.dot(&(opposite - p)) > 0.0 {
+        nrm = -nrm;
+    }
+    Some(nrm.dot(&-p) / scale)
+}
+
 /// Tetrahedron [d, c, b, a] (a newest): the origin inside, or the face it lies beyond.
 #[inline]
 fn tetrahedron(s: &mut [Vector3<Real>; 4], n: &mut usize, d: &mut Vector3<Real>) -> Step {
@@ -182,16 +202,9 @@ fn tetrahedron(s: &mut [Vector3<Real>; 4], n: &mut usize, d: &mut Vector3<Real>)
     let faces = [(pb, pc, pd), (pc, pd, pb), (pd, pb, pc)];
     let mut inside = true;
     for (u, v, opposite) in faces {
-        let mut nrm = (u - pa).cross(&(v - pa));
-        let scale = nrm.norm();
-        if scale <= 1e-15 {
+        let Some(out) = beyond_face(pa, u, v, opposite) else {
             return Step::Unclear;
-        }
-        if nrm.dot(&(opposite - pa)) > 0.0 {
-            nrm = -nrm;
-        }
-        // Signed distance of the origin beyond this face (positive: outside).
-        let out = nrm.dot(&-pa) / scale;
+        };
         if out > 0.0 {
             // Beyond this face: go on from the triangle [u, v, a].
             s[0] = u;
@@ -204,24 +217,11 @@ fn tetrahedron(s: &mut [Vector3<Real>; 4], n: &mut usize, d: &mut Vector3<Real>)
             inside = false;
         }
     }
-    // The last face, opposite a.
-    let mut nrm = (pc - pb).cross(&(pd - pb));
-    let scale = nrm.norm();
-    if scale <= 1e-15 {
-        return Step::Unclear;
-    }
-    if nrm.dot(&(pa - pb)) > 0.0 {
-        nrm = -nrm;
-    }
-    let out = nrm.dot(&-pb) / scale;
-    if out > -TOL {
-        // Outside or on it only by rounding (the last direction pointed past it).
-        return Step::Unclear;
-    }
-    if inside {
-        Step::Enclosed
-    } else {
-        Step::Unclear
+    // The last face, opposite a: outside it, or on it only by rounding (the last direction
+    // pointed past it), is unclear.
+    match beyond_face(pb, pc, pd, pa) {
+        Some(out) if out <= -TOL && inside => Step::Enclosed,
+        _ => Step::Unclear,
     }
 }
 

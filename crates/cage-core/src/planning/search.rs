@@ -235,9 +235,17 @@ impl<'a> Search<'a> {
     }
 
     fn local_near(&mut self, target: &Pose, rho: &[Real], seed: &[Real], out: &mut [Real]) -> bool {
-        if self.tip_blocked(target) {
-            return false;
-        }
+        !self.tip_blocked(target) && self.local_solve_near(target, rho, seed, out)
+    }
+
+    /// [`Search::local_near`] for a target already found not [`Search::tip_blocked`].
+    fn local_solve_near(
+        &mut self,
+        target: &Pose,
+        rho: &[Real],
+        seed: &[Real],
+        out: &mut [Real],
+    ) -> bool {
         self.solve(Solver::Local, target, rho, |ik, t, ws, accept| {
             ik.solve_near(t, seed, ws, accept, out).solved
         })
@@ -292,7 +300,7 @@ impl<'a> Search<'a> {
         };
         // The direct solve ranks at most 64 candidates (of those within ε2 only).
         let Some(f) = entry.filter(|f| f.len() <= 64) else {
-            return self.local_near(target, rho, seed, out);
+            return self.local_solve_near(target, rho, seed, out);
         };
         self.stats.ik_calls += 1;
         let mut near = std::mem::take(&mut self.near_buf);
