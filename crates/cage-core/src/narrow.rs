@@ -33,7 +33,7 @@ use parry3d_f64::shape::{ConvexPolyhedron, Segment, SupportMap};
 use crate::math::{Pose, Real};
 
 /// Cells along each side of a cube-map face in [`HullSupport`]'s table of starting vertices.
-const SEED_GRID: usize = 4;
+const SEED_GRID: usize = 8;
 
 /// The cube-map cell of a direction: the face of its largest coordinate (and that
 /// coordinate's sign), then the other two coordinates over it, each in `SEED_GRID` bins.
@@ -117,43 +117,47 @@ impl HullSupport {
                 return None;
             }
         }
-        // Each cell's centre direction, its best vertex by a scan.
+        // Each cell's centre direction, its best vertex: by a scan for the first cell, then
+        // by a climb from the previous cell's (exact on a convex polytope, and a few steps
+        // each instead of a scan of them all). The scan looks at vertices with edges only:
+        // a point inside a merged face has none, and a walk from it would go nowhere.
         let g = SEED_GRID as Real;
-        let seeds = (0..6 * SEED_GRID * SEED_GRID)
-            .map(|cell| {
-                let (face, u, v) = (
-                    cell / (SEED_GRID * SEED_GRID),
-                    cell / SEED_GRID % SEED_GRID,
-                    cell % SEED_GRID,
-                );
-                let k = face / 2;
-                let mut d = Vector3::zeros();
-                d[k] = if face % 2 == 1 { 1.0 } else { -1.0 };
-                d[(k + 1) % 3] = (u as Real + 0.5) / g * 2.0 - 1.0;
-                d[(k + 2) % 3] = (v as Real + 0.5) / g * 2.0 - 1.0;
-                debug_assert_eq!(seed_cell(&d), cell);
-                (0..points.len())
-                    .max_by(|&i, &j| {
-                        points[i]
-                            .coords
-                            .dot(&d)
-                            .total_cmp(&points[j].coords.dot(&d))
-                    })
-                    .unwrap_or(0) as u32
-            })
-            .collect();
-        Some(HullSupport {
+        let mut hull = HullSupport {
             points,
             start,
             adj,
-            seeds,
-        })
+            seeds: vec![0; 6 * SEED_GRID * SEED_GRID],
+        };
+        let mut from = usize::MAX;
+        for cell in 0..hull.seeds.len() {
+            let (face, u, v) = (
+                cell / (SEED_GRID * SEED_GRID),
+                cell / SEED_GRID % SEED_GRID,
+                cell % SEED_GRID,
+            );
+            let k = face / 2;
+            let mut d = Vector3::zeros();
+            d[k] = if face % 2 == 1 { 1.0 } else { -1.0 };
+            d[(k + 1) % 3] = (u as Real + 0.5) / g * 2.0 - 1.0;
+            d[(k + 2) % 3] = (v as Real + 0.5) / g * 2.0 - 1.0;
+            debug_assert_eq!(seed_cell(&d), cell);
+            from = if from == usize::MAX {
+                let (p, st) = (&hull.points, &hull.start);
+                (0..p.len())
+                    .filter(|&i| st[i] < st[i + 1])
+                    .max_by(|&i, &j| p[i].coords.dot(&d).total_cmp(&p[j].coords.dot(&d)))
+                    .unwrap_or(0)
+            } else {
+                hull.climb(from, &d)
+            };
+            hull.seeds[cell] = from as u32;
+        }
+        Some(hull)
     }
 
-    /// The vertex farthest along `dir`.
+    /// The vertex farthest along `dir`, walking from vertex `at`.
     #[inline]
-    pub fn support(&self, dir: &Vector3<Real>) -> Point3<Real> {
-        let mut at = self.seeds[seed_cell(dir)] as usize;
+    fn climb(&self, mut at: usize, dir: &Vector3<Real>) -> usize {
         let mut best = self.points[at].coords.dot(dir);
         loop {
             let mut moved = false;
@@ -164,9 +168,15 @@ impl HullSupport {
                 }
             }
             if !moved {
-                return self.points[at];
+                return at;
             }
         }
+    }
+
+    /// The vertex farthest along `dir`.
+    #[inline]
+    pub fn support(&self, dir: &Vector3<Real>) -> Point3<Real> {
+        self.points[self.climb(self.seeds[seed_cell(dir)] as usize, dir)]
     }
 }
 
