@@ -476,15 +476,17 @@ fn narrow_hit(
 /// Panda hull meshes: 2.9 → 3.9 µs per whole-robot check with the cache).
 #[inline]
 fn axis_kept(c: &Collider) -> bool {
-    c.primitive
+    c.prim.is_some()
 }
 
 /// A collider's support function: its hull's climb, else parry's (none for meshes).
 #[inline]
 fn support(c: &Collider) -> Option<crate::narrow::Support<'_>> {
-    match &c.hull {
-        Some(h) => Some(crate::narrow::Support::Hull(h)),
-        None => c.shape.as_support_map().map(crate::narrow::Support::Parry),
+    use crate::narrow::Support;
+    match (&c.prim, &c.hull) {
+        (Some(p), _) => Some(Support::Primitive(p)),
+        (None, Some(h)) => Some(Support::Hull(h)),
+        (None, None) => c.shape.as_support_map().map(Support::Parry),
     }
 }
 

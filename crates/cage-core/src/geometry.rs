@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::math::{Pose, Real, Vec3};
-use crate::narrow::{BoundingCapsule, HullSupport};
+use crate::narrow::{BoundingCapsule, HullSupport, Primitive};
 
 /// How mesh collision geometry is represented.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -92,8 +92,9 @@ pub struct Collider {
     pub bound: Option<BoundingCapsule>,
     /// A large hull's vertex graph, for GJK's support points.
     pub hull: Option<Arc<HullSupport>>,
-    /// A primitive shape (box, cylinder, capsule, ball, cone): support points in a few flops.
-    pub primitive: bool,
+    /// A primitive shape (box, cylinder, capsule, ball, cone), by value: support points in
+    /// a few flops, called directly.
+    pub prim: Option<Primitive>,
 }
 
 impl std::fmt::Debug for Collider {
@@ -174,19 +175,12 @@ impl Collider {
             .as_convex_polyhedron()
             .and_then(HullSupport::new)
             .map(Arc::new);
-        let primitive = matches!(
-            shape.shape_type(),
-            parry3d_f64::shape::ShapeType::Cuboid
-                | parry3d_f64::shape::ShapeType::Cylinder
-                | parry3d_f64::shape::ShapeType::Capsule
-                | parry3d_f64::shape::ShapeType::Ball
-                | parry3d_f64::shape::ShapeType::Cone
-        );
+        let prim = Primitive::of(shape.as_ref());
         Ok(Collider {
             local_aabb,
             bound,
             hull,
-            primitive,
+            prim,
             shape,
             local,
             spec,
@@ -206,7 +200,7 @@ impl Collider {
             local_aabb: self.shape.compute_aabb(&local),
             bound: self.bound.map(|b| b.moved(t)),
             hull: self.hull.clone(),
-            primitive: self.primitive,
+            prim: self.prim,
             local,
         }
     }

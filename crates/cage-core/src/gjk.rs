@@ -35,8 +35,8 @@ const MAX_STEPS: usize = 48;
 #[inline]
 fn support(
     pos12: &Pose,
-    a: &dyn SupportMap,
-    b: &dyn SupportMap,
+    a: &(impl SupportMap + ?Sized),
+    b: &(impl SupportMap + ?Sized),
     d: &Vector3<Real>,
 ) -> Vector3<Real> {
     a.local_support_point(d).coords - b.support_point(pos12, &-d).coords
@@ -49,8 +49,8 @@ fn support(
 /// centres is a good one).
 pub fn overlap(
     pos12: &Pose,
-    a: &dyn SupportMap,
-    b: &dyn SupportMap,
+    a: &(impl SupportMap + ?Sized),
+    b: &(impl SupportMap + ?Sized),
     init: &Vector3<Real>,
 ) -> Option<(bool, Unit<Vector3<Real>>)> {
     let mut d = if init.norm_squared() > 1e-24 {

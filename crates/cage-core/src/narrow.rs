@@ -27,8 +27,9 @@ use parry3d_f64::query::details::{
 };
 use parry3d_f64::query::gjk::VoronoiSimplex;
 use parry3d_f64::query::sat;
-use parry3d_f64::shape::Cuboid;
-use parry3d_f64::shape::{ConvexPolyhedron, Segment, SupportMap};
+use parry3d_f64::shape::{
+    Ball, Capsule, Cone, ConvexPolyhedron, Cuboid, Cylinder, Segment, Shape, SupportMap, TypedShape,
+};
 
 use crate::math::{Pose, Real};
 
@@ -180,8 +181,34 @@ impl HullSupport {
     }
 }
 
-/// A shape's support function for GJK: a hull's climb, or parry's own.
+/// A primitive's parry shape held by value, so that its support point is a direct call
+/// (not two dynamic ones: the shape's, then its support map's).
+#[derive(Debug, Clone, Copy)]
+pub enum Primitive {
+    Cuboid(Cuboid),
+    Cylinder(Cylinder),
+    Capsule(Capsule),
+    Ball(Ball),
+    Cone(Cone),
+}
+
+impl Primitive {
+    /// The primitive a parry shape is, if it is one.
+    pub fn of(shape: &dyn Shape) -> Option<Primitive> {
+        Some(match shape.as_typed_shape() {
+            TypedShape::Cuboid(c) => Primitive::Cuboid(*c),
+            TypedShape::Cylinder(c) => Primitive::Cylinder(*c),
+            TypedShape::Capsule(c) => Primitive::Capsule(*c),
+            TypedShape::Ball(b) => Primitive::Ball(*b),
+            TypedShape::Cone(c) => Primitive::Cone(*c),
+            _ => return None,
+        })
+    }
+}
+
+/// A shape's support function for GJK: a primitive's, a hull's climb, or parry's own.
 pub enum Support<'a> {
+    Primitive(&'a Primitive),
     Hull(&'a HullSupport),
     Parry(&'a dyn SupportMap),
 }
@@ -190,6 +217,13 @@ impl SupportMap for Support<'_> {
     #[inline]
     fn local_support_point(&self, dir: &Vector3<Real>) -> Point3<Real> {
         match self {
+            Support::Primitive(p) => match p {
+                Primitive::Cuboid(c) => c.local_support_point(dir),
+                Primitive::Cylinder(c) => c.local_support_point(dir),
+                Primitive::Capsule(c) => c.local_support_point(dir),
+                Primitive::Ball(b) => b.local_support_point(dir),
+                Primitive::Cone(c) => c.local_support_point(dir),
+            },
             Support::Hull(h) => h.support(dir),
             Support::Parry(s) => s.local_support_point(dir),
         }
@@ -205,7 +239,7 @@ pub fn box_axes_separate(
     pb: &Pose,
     h: &Vector3<Real>,
     po: &Pose,
-    other: &dyn SupportMap,
+    other: &(impl SupportMap + ?Sized),
     margin: Real,
 ) -> Option<Vector3<Real>> {
     let rel = pb.inv_mul(po);
@@ -229,9 +263,9 @@ pub fn box_axes_separate(
 #[inline]
 pub fn intersects(
     pa: &Pose,
-    a: &dyn SupportMap,
+    a: &(impl SupportMap + ?Sized),
     pb: &Pose,
-    b: &dyn SupportMap,
+    b: &(impl SupportMap + ?Sized),
 ) -> (bool, Unit<Vector3<Real>>) {
     let pos12 = pa.inv_mul(pb);
     // The boolean GJK where its answer is clear; parry's GJK near contact.
@@ -268,7 +302,12 @@ pub fn cuboids_apart(pos12: &Pose, c1: &Cuboid, c2: &Cuboid) -> Option<Vector3<R
 /// `d` of `a`'s frame: the least `d·y` over `b` minus the greatest `d·x` over `a`, in units
 /// of |d| (for a unit `d`, a distance). Positive: they are at least that far apart.
 #[inline]
-pub fn gap_along(d: &Vector3<Real>, a: &dyn SupportMap, b: &dyn SupportMap, pos12: &Pose) -> Real {
+pub fn gap_along(
+    d: &Vector3<Real>,
+    a: &(impl SupportMap + ?Sized),
+    b: &(impl SupportMap + ?Sized),
+    pos12: &Pose,
+) -> Real {
     let hi_a = a.local_support_point(d).coords.dot(d);
     // b's lowest point along d, in b's frame (one rotation, not two): d·(R s + t) =
     // (Rᵀd)·s + d·t.
@@ -313,8 +352,8 @@ impl AxisCache {
     #[inline]
     pub fn apart(
         slot: &Cell<[f32; 3]>,
-        a: &dyn SupportMap,
-        b: &dyn SupportMap,
+        a: &(impl SupportMap + ?Sized),
+        b: &(impl SupportMap + ?Sized),
         pos12: &Pose,
         margin: Real,
     ) -> bool {
@@ -337,8 +376,8 @@ impl AxisCache {
     pub fn remember(
         slot: &Cell<[f32; 3]>,
         d: &Vector3<Real>,
-        a: &dyn SupportMap,
-        b: &dyn SupportMap,
+        a: &(impl SupportMap + ?Sized),
+        b: &(impl SupportMap + ?Sized),
         pos12: &Pose,
         margin: Real,
     ) {
@@ -360,7 +399,12 @@ impl AxisCache {
 /// The distance between two support-mapped shapes at `pa` and `pb` (GJK; 0 when they
 /// intersect).
 #[inline]
-pub fn distance(pa: &Pose, a: &dyn SupportMap, pb: &Pose, b: &dyn SupportMap) -> Real {
+pub fn distance(
+    pa: &Pose,
+    a: &(impl SupportMap + ?Sized),
+    pb: &Pose,
+    b: &(impl SupportMap + ?Sized),
+) -> Real {
     distance_support_map_support_map(&pa.inv_mul(pb), a, b)
 }
 
