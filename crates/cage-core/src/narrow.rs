@@ -6,7 +6,8 @@
 //! cylinders; around the vertices for boxes, hulls and meshes), [`BoundingCapsule::moved`],
 //! [`BoundingCapsule::apart`] (the two capsules, each at its pose, are farther apart than a
 //! margin: then so are the shapes they enclose); [`box_axes_separate`] (a box's face
-//! normals as separating axes); [`HullSupport::new`] (a hull's vertex
+//! normals as separating axes); [`Primitive::of`] (a primitive held by value, for direct
+//! support calls); [`HullSupport::new`] (a hull's vertex
 //! graph) and [`intersects`] / [`distance`] (GJK through [`Support`], which climbs a
 //! hull's vertex graph instead of scanning every vertex; [`intersects`] asks the boolean
 //! GJK of [`crate::gjk`] first and parry's only near contact); [`AxisCache`] (a separating axis
