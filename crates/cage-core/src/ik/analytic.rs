@@ -587,7 +587,7 @@ impl SphericalWristIk {
             *slot = (dist2(sols.get(i), seed), i);
         }
         let order = &mut order[..n];
-        order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         for &(d, i) in order.iter() {
             if d > limit {
                 break;

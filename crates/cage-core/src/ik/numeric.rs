@@ -335,7 +335,7 @@ impl IkSolver for NumericIk {
                 let table = self.seeds();
                 let k = self.opts.max_restarts.min(cand.len());
                 n_cand = table.nearest(target, &mut cand[..k]);
-                cand[..n_cand].sort_by(|&a, &b| {
+                cand[..n_cand].sort_unstable_by(|&a, &b| {
                     dist2(table.get(a as usize), seed_c)
                         .total_cmp(&dist2(table.get(b as usize), seed_c))
                         .then(a.cmp(&b))

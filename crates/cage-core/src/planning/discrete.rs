@@ -273,14 +273,21 @@ impl Discrete<'_> {
             if self.unreachable[p][k] {
                 continue;
             }
-            if self.s.hand_distance(w, &hand) < eps1 {
-                let d = self.s.hand_distance(w, &hand);
+            let d = self.s.hand_distance(w, &hand);
+            if d < eps1 {
                 cands.push((d, k as u32));
             }
         }
-        cands.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        let mut out = Outcome::Failed;
+        // The `max_children` nearest, nearest first (the keys are distinct: ties go by
+        // grasp index).
         let tried = cands.len().min(self.s.opts.discrete.max_children);
+        let by_distance =
+            |a: &(Real, u32), b: &(Real, u32)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
+        if tried > 0 && tried < cands.len() {
+            cands.select_nth_unstable_by(tried - 1, by_distance);
+        }
+        cands[..tried].sort_unstable_by(by_distance);
+        let mut out = Outcome::Failed;
         let variants = self.s.variants();
         let parent_cell = q_key(&self.path_q[j * dof..(j + 1) * dof], MEMO_CELL);
         'grasps: for &(_, k) in &cands[..tried] {

@@ -367,7 +367,7 @@ impl Astar<'_> {
                     (self.s.limit_band_of(q), far, i, (g, m))
                 })
                 .collect();
-            keyed.sort_by(|a, b| {
+            keyed.sort_unstable_by(|a, b| {
                 a.0.total_cmp(&b.0)
                     .then(b.1.total_cmp(&a.1))
                     .then(a.2.cmp(&b.2))

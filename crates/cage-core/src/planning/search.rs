@@ -312,7 +312,7 @@ impl<'a> Search<'a> {
         for (i, slot) in order.iter_mut().enumerate() {
             *slot = (crate::ik::dist2(cache.solution(f, i), &near), i);
         }
-        order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         self.near_buf = near;
         for &(d, i) in order.iter() {
             if d > *limit {
