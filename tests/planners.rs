@@ -478,3 +478,42 @@ fn a_randomized_search_without_progress_for_its_patience_stops_the_same_way_each
         assert_eq!(patient.stats.expansions, free.stats.expansions, "{name}");
     }
 }
+
+#[test]
+fn the_discrete_search_forward_from_the_start_finds_what_backward_alone_does_not() {
+    // WAM-easy at a placement where the backward search reaches the step next to the start
+    // within 50 expansions and then cannot take the last step for thousands more (19,493
+    // in a sweep): searching forward from the start as well finds a plan in under 200
+    // expansions, which the validator accepts; backward alone runs into the limit of 2,000.
+    let (s, g) = scene("wam-easy");
+    let at = |forward: bool| {
+        let mut req = PlanRequest::new(PlannerKind::Discrete, &s.planner);
+        req.base = Some(s.placed_base(-0.0942, 0.0511, 0.3956));
+        req.settings.discrete.forward = forward;
+        req.settings.max_expansions = Some(2000);
+        req.settings.time_limit = 0.0;
+        plan(&s, &g, &req, &Termination::new(None, None)).unwrap()
+    };
+    let both = at(true);
+    assert_valid(&s, &g, &both, "forward and backward");
+    assert!(both.stats.expansions < 2000, "{}", both.stats.expansions);
+    let back = at(false);
+    assert!(
+        matches!(&back.status, PlanStatus::Timeout { reason }
+            if reason.contains("expansion limit of 2000") && !reason.contains("forward")),
+        "{:?}",
+        back.status
+    );
+    // At the nominal base the backward search's first 100 expansions suffice: the plan is
+    // the same with or without the forward search.
+    let nominal = |forward: bool| {
+        let mut req = PlanRequest::new(PlannerKind::Discrete, &s.planner);
+        req.settings.discrete.forward = forward;
+        req.settings.time_limit = 0.0;
+        plan(&s, &g, &req, &Termination::new(None, None)).unwrap()
+    };
+    let (a, b) = (nominal(true), nominal(false));
+    assert_valid(&s, &g, &a, "nominal");
+    assert_eq!(a.steps, b.steps);
+    assert_eq!(a.stats.expansions, b.stats.expansions);
+}

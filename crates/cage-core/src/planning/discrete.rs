@@ -10,10 +10,14 @@
 //! joint space and if the edge (arm and object interpolated together) is free; a redundant
 //! arm also gets the free joint moved by ±`null_step`, tried only when the nearest fails.
 //! Roots take turns in rounds of bounded search (1.5n expansions each, ×4 per round) so that
-//! one bad root cannot hold the search. Proven failures (level, grasp, arm configuration),
-//! grasps without IK at a level (found by the feasibility pass), and failed children per
-//! parent configuration cell (level, grasp, variant, cell: checked before the child's IK
-//! solve) are memoized.
+//! one bad root cannot hold the search. After its first 100 expansions the backward search
+//! takes turns (each twice as long as the one before) with the same search run forward, from
+//! the IK solutions of every grasp at the start (contact grasps first) to a contact grasp at
+//! the goal (`[planner.discrete] forward`), its turns half as long: either direction's path
+//! is a plan, and the search fails when the backward one is exhausted. Proven failures (level, grasp, arm
+//! configuration), grasps without IK at a level (found by the feasibility pass), and failed
+//! children per parent configuration cell (level, grasp, variant, cell: checked before the
+//! child's IK solve) are memoized, per direction.
 
 use std::collections::HashSet;
 
@@ -36,6 +40,59 @@ enum Outcome {
     Stopped(StopReason),
 }
 
+/// Expansions of the backward search before the first forward ones (half as many); then the
+/// directions take turns, each turn twice as long as the one before.
+const FIRST_TURN: usize = 100;
+
+/// Which way a search runs along the levels.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Direction {
+    /// From the goal's contact grasps to the start (the paper's).
+    Backward,
+    /// From the start's grasps to a contact grasp at the goal.
+    Forward,
+}
+
+/// What one direction has proven. Not shared: a node that cannot reach the start may well
+/// reach the goal.
+#[derive(Default)]
+struct Memo {
+    /// Nodes proven to fail: (level, grasp, arm configuration cell).
+    failed: HashSet<(u32, u32, u64)>,
+    /// Children proven to fail from a parent arm configuration's memo cell: (level, grasp,
+    /// variant, cell). The child's IK depends on the parent's configuration only, not on
+    /// the parent's grasp, so this skips the IK solve that `failed` can only skip after.
+    child_failed: HashSet<(u32, u32, u8, u64)>,
+}
+
+/// One direction's rounds of bounded search, resumable between roots: the grasps at its
+/// first level in the order tried, their IK solutions computed so far, and where the
+/// current round stands.
+struct Rounds {
+    level: usize,
+    order: Vec<usize>,
+    computed: usize,
+    roots: Vec<(usize, Solutions)>,
+    /// Roots started from, over all rounds (for the failure reason).
+    tried: usize,
+    /// The next root: grasp `roots[r]`, its solution `k`.
+    r: usize,
+    k: usize,
+    /// Whether a root of the current round was cut short.
+    cut: bool,
+    /// Expansions per root in the current round.
+    budget: usize,
+}
+
+/// How a turn of one direction ended.
+enum Turn {
+    Done(PlanStatus),
+    /// A round ended without a root cut short: nothing is left in this direction.
+    Exhausted,
+    /// The turn's expansions are spent.
+    Over,
+}
+
 struct Discrete<'a> {
     s: Search<'a>,
     levels: Vec<Vec<Real>>,
@@ -43,19 +100,23 @@ struct Discrete<'a> {
     world: Vec<Vec<Pose>>,
     /// Grasps known to have no collision-free IK, per level.
     unreachable: Vec<Vec<bool>>,
-    failed: HashSet<(u32, u32, u64)>,
-    /// Children proven to fail from a parent arm configuration's memo cell: (level, grasp,
-    /// variant, cell). The child's IK depends on the parent's configuration only, not on
-    /// the parent's grasp, so this skips the IK solve that `failed` can only skip after.
-    child_failed: HashSet<(u32, u32, u8, u64)>,
+    /// Contact grasps (a forward path ends at one).
+    is_contact: Vec<bool>,
+    dir: Direction,
+    /// The current direction's memo, and the other's.
+    memo: Memo,
+    other: Memo,
     /// The path being built: grasp and arm configuration per level.
     path_g: Vec<usize>,
     path_q: Vec<Real>,
     /// Per level: the candidate list and the candidate arm configuration (scratch).
     cands: Vec<Vec<(Real, u32)>>,
     cand_q: Vec<Real>,
-    /// The lowest level the search reached (progress for the failure reason).
+    /// The lowest level the backward search reached and the highest the forward one did
+    /// (progress for the failure reason), and whether the forward search has run.
     lowest: usize,
+    highest: usize,
+    went_forward: bool,
     /// Expansions left for the current root.
     left: usize,
 }
@@ -77,13 +138,23 @@ pub(crate) fn plan_discrete(
         s,
         world: vec![Vec::new(); n],
         unreachable: vec![vec![false; m]; n],
-        failed: HashSet::new(),
-        child_failed: HashSet::new(),
+        is_contact: {
+            let mut c = vec![false; m];
+            for &g in &grasps.contact {
+                c[g] = true;
+            }
+            c
+        },
+        dir: Direction::Backward,
+        memo: Memo::default(),
+        other: Memo::default(),
         path_g: vec![0; n],
         path_q: vec![0.0; n * dof],
         cands: vec![Vec::with_capacity(m); n],
         cand_q: vec![0.0; n * dof],
         lowest: n - 1,
+        highest: 0,
+        went_forward: false,
         levels,
         left: 0,
     };
@@ -100,6 +171,22 @@ pub(crate) fn plan_discrete(
         vec![]
     };
     Ok(d.s.finish(status, steps, req))
+}
+
+impl Rounds {
+    fn new(level: usize, order: Vec<usize>, budget: usize) -> Rounds {
+        Rounds {
+            level,
+            order,
+            computed: 0,
+            roots: Vec::new(),
+            tried: 0,
+            r: 0,
+            k: 0,
+            cut: false,
+            budget,
+        }
+    }
 }
 
 impl Discrete<'_> {
@@ -156,89 +243,175 @@ impl Discrete<'_> {
         // start (n − 1 expansions) with a few steps back: a root that needs more is usually
         // one of many that share its dead end, and trying every root's dive first costs
         // less than searching around the first one (WAM-easy: 587 → 83 expansions).
-        let mut roots: Vec<(usize, Solutions)> = Vec::new();
-        let mut computed = 0usize;
-        let mut tried_roots = 0usize;
-        let mut budget = n + n / 2;
+        let budget = n + n / 2;
+        let mut back = Rounds::new(last, contacts, budget);
+        // Forward: every grasp at the start, contact grasps first (a forward path ends at
+        // one, and the grasp changes little from step to step).
+        let m = self.s.grasps.grasps.len();
+        let forward_order: Vec<usize> = (0..m)
+            .filter(|&g| self.is_contact[g])
+            .chain((0..m).filter(|&g| !self.is_contact[g]))
+            .collect();
+        let mut fwd = Rounds::new(0, forward_order, budget);
         self.s.report(&format!(
             "feasibility pass done: every one of the {n} steps has a reachable grasp; searching backward from the goal"
         ));
+        // The forward search's turns are half as long as the backward one's, and its running
+        // out of roots proves nothing: each direction's search is incomplete in its own way
+        // (nearest children only, memo cells), and over 2,000 Manus placements a forward
+        // search ran dry at 6 that the backward one solves. So only the backward search's
+        // exhaustion ends the search, and a failure costs at most half again as much.
+        let mut forward = self.s.opts.discrete.forward;
+        let mut turn = FIRST_TURN;
         loop {
-            self.s.report(&format!(
-                "a round of bounded search: {budget} expansions per root; {}",
-                self.progress()
-            ));
-            let mut cut = false;
-            let mut r = 0usize;
-            loop {
-                if r == roots.len() {
-                    // The next contact grasp's roots, computed on first use.
-                    let Some(&c) = contacts.get(computed) else {
-                        break;
+            let until = if forward {
+                self.s.stats.expansions.saturating_add(turn)
+            } else {
+                usize::MAX
+            };
+            match self.take_turn(&mut back, until) {
+                Turn::Done(status) => return status,
+                Turn::Exhausted => {
+                    return PlanStatus::NoSolution {
+                        reason: format!(
+                            "search exhausted from {} IK solutions of the contact grasps at the goal; {}",
+                            back.tried,
+                            self.progress()
+                        ),
                     };
-                    computed += 1;
-                    if self.unreachable[last][c] {
-                        continue;
+                }
+                Turn::Over => {}
+            }
+            if !self.went_forward {
+                self.went_forward = true;
+                self.s.report(&format!(
+                    "searching forward from the start too, in turns; {}",
+                    self.progress()
+                ));
+            }
+            self.switch(Direction::Forward);
+            let until = self.s.stats.expansions.saturating_add(turn / 2);
+            let r = self.take_turn(&mut fwd, until);
+            self.switch(Direction::Backward);
+            match r {
+                Turn::Done(status) => return status,
+                Turn::Exhausted => {
+                    forward = false;
+                    self.s.report(&format!(
+                        "the forward search ran out of roots; backward only from here; {}",
+                        self.progress()
+                    ));
+                }
+                Turn::Over => {}
+            }
+            turn = turn.saturating_mul(2);
+        }
+    }
+
+    /// Makes `dir` the current direction (its memo in front).
+    fn switch(&mut self, dir: Direction) {
+        if self.dir != dir {
+            std::mem::swap(&mut self.memo, &mut self.other);
+            self.dir = dir;
+        }
+    }
+
+    /// Runs the current direction's rounds until the search has made `until` expansions
+    /// (checked between roots), a plan is found, or a round ends with no root cut short.
+    fn take_turn(&mut self, rounds: &mut Rounds, until: usize) -> Turn {
+        let dof = self.s.dof;
+        let level = rounds.level;
+        loop {
+            if rounds.r == rounds.roots.len() {
+                // The next grasp's roots, computed on first use.
+                let Some(&c) = rounds.order.get(rounds.computed) else {
+                    if !rounds.cut {
+                        return Turn::Exhausted;
                     }
-                    if let Some(why) = self.s.term.reached(self.s.stats.expansions) {
-                        return self.s.stopped(why, &self.progress());
-                    }
-                    self.ensure_world(last);
-                    let target = self.world[last][c];
-                    let rho = self.levels[last].clone();
-                    let mut sols = Solutions::new(dof);
-                    self.s
-                        .roots(&target, &rho, self.s.opts.discrete.max_roots, &mut sols);
-                    if sols.is_empty() {
-                        self.unreachable[last][c] = true;
-                        continue;
-                    }
-                    roots.push((c, sols));
+                    (rounds.cut, rounds.r, rounds.k) = (false, 0, 0);
+                    rounds.budget = rounds.budget.saturating_mul(4);
+                    self.s.report(&format!(
+                        "a round of bounded search: {} expansions per root; {}",
+                        rounds.budget,
+                        self.progress()
+                    ));
+                    continue;
+                };
+                rounds.computed += 1;
+                if self.unreachable[level][c] {
                     continue;
                 }
-                let (c, sols) = (roots[r].0, std::mem::take(&mut roots[r].1));
-                for k in 0..sols.len() {
-                    tried_roots += 1;
-                    self.path_g[last] = c;
-                    self.path_q[last * dof..].copy_from_slice(sols.get(k));
-                    self.left = budget;
-                    match self.dfs(last) {
-                        Outcome::Found => return PlanStatus::Solved,
-                        Outcome::Stopped(why) => return self.s.stopped(why, &self.progress()),
-                        Outcome::Cut => cut = true,
-                        Outcome::Failed => {}
-                    }
+                if let Some(why) = self.s.term.reached(self.s.stats.expansions) {
+                    return Turn::Done(self.s.stopped(why, &self.progress()));
                 }
-                roots[r].1 = sols;
-                r += 1;
+                self.ensure_world(level);
+                let target = self.world[level][c];
+                let rho = self.levels[level].clone();
+                let mut sols = Solutions::new(dof);
+                self.s
+                    .roots(&target, &rho, self.s.opts.discrete.max_roots, &mut sols);
+                if sols.is_empty() {
+                    self.unreachable[level][c] = true;
+                    continue;
+                }
+                rounds.roots.push((c, sols));
+                continue;
             }
-            if !cut {
-                break;
+            let (c, sols) = &rounds.roots[rounds.r];
+            if rounds.k == sols.len() {
+                (rounds.r, rounds.k) = (rounds.r + 1, 0);
+                continue;
             }
-            budget *= 4;
-        }
-        PlanStatus::NoSolution {
-            reason: format!(
-                "search exhausted from {tried_roots} IK solutions of the contact grasps at the goal; {}",
-                self.progress()
-            ),
+            if self.s.stats.expansions >= until {
+                return Turn::Over;
+            }
+            self.path_g[level] = *c;
+            self.path_q[level * dof..(level + 1) * dof].copy_from_slice(sols.get(rounds.k));
+            rounds.tried += 1;
+            rounds.k += 1;
+            self.left = rounds.budget;
+            match self.dfs(level) {
+                Outcome::Found => return Turn::Done(PlanStatus::Solved),
+                Outcome::Stopped(why) => {
+                    return Turn::Done(self.s.stopped(why, &self.progress()));
+                }
+                Outcome::Cut => rounds.cut = true,
+                Outcome::Failed => {}
+            }
         }
     }
 
     fn progress(&self) -> String {
-        format!(
-            "backward from the goal the arm got no further than rho = {} (step {} of {})",
+        let last = self.levels.len() - 1;
+        let mut p = format!(
+            "backward from the goal the arm got no further than rho = {} (step {} of {last})",
             fmt_rho(&self.levels[self.lowest]),
             self.lowest,
-            self.levels.len() - 1
-        )
+        );
+        if self.went_forward {
+            p += &format!(
+                ", forward from the start no further than rho = {} (step {} of {last})",
+                fmt_rho(&self.levels[self.highest]),
+                self.highest,
+            );
+        }
+        p
     }
 
     /// Depth-first from the node at level `j` (its grasp and arm configuration in the path).
     fn dfs(&mut self, j: usize) -> Outcome {
-        self.lowest = self.lowest.min(j);
-        if j == 0 {
-            return Outcome::Found;
+        let last = self.levels.len() - 1;
+        let forward = self.dir == Direction::Forward;
+        if forward {
+            self.highest = self.highest.max(j);
+            if j == last {
+                return Outcome::Found;
+            }
+        } else {
+            self.lowest = self.lowest.min(j);
+            if j == 0 {
+                return Outcome::Found;
+            }
         }
         let dof = self.s.dof;
         let g = self.path_g[j];
@@ -247,7 +420,7 @@ impl Discrete<'_> {
             g as u32,
             q_key(&self.path_q[j * dof..(j + 1) * dof], MEMO_CELL),
         );
-        if self.failed.contains(&key) {
+        if self.memo.failed.contains(&key) {
             return Outcome::Failed;
         }
         if self.s.report_due() {
@@ -262,7 +435,8 @@ impl Discrete<'_> {
         }
         self.left -= 1;
         self.s.stats.expansions += 1;
-        let p = j - 1;
+        let p = if forward { j + 1 } else { j - 1 };
+        let contact_only = forward && p == last;
         self.ensure_world(p);
         self.ensure_world(j);
         let hand = self.world[j][g];
@@ -270,7 +444,7 @@ impl Discrete<'_> {
         let mut cands = std::mem::take(&mut self.cands[p]);
         cands.clear();
         for (k, w) in self.world[p].iter().enumerate() {
-            if self.unreachable[p][k] {
+            if self.unreachable[p][k] || (contact_only && !self.is_contact[k]) {
                 continue;
             }
             let d = self.s.hand_distance(w, &hand);
@@ -295,7 +469,7 @@ impl Discrete<'_> {
             let target = self.world[p][k];
             for v in 0..variants {
                 let ckey = (p as u32, k as u32, v as u8, parent_cell);
-                if self.child_failed.contains(&ckey) {
+                if self.memo.child_failed.contains(&ckey) {
                     continue;
                 }
                 let (q, cq) = (
@@ -314,28 +488,38 @@ impl Discrete<'_> {
                     // no variant of this grasp from this cell.
                     None => {
                         for w in 0..variants {
-                            self.child_failed
-                                .insert((p as u32, k as u32, w as u8, parent_cell));
+                            self.memo.child_failed.insert((
+                                p as u32,
+                                k as u32,
+                                w as u8,
+                                parent_cell,
+                            ));
                         }
                         continue 'grasps;
                     }
                     Some(false) => {
-                        self.child_failed.insert(ckey);
+                        self.memo.child_failed.insert(ckey);
                         continue;
                     }
                     Some(true) => {}
                 }
                 let cq = &self.cand_q[p * dof..(p + 1) * dof];
                 if self
+                    .memo
                     .failed
                     .contains(&(p as u32, k as u32, q_key(cq, MEMO_CELL)))
                 {
-                    self.child_failed.insert(ckey);
+                    self.memo.child_failed.insert(ckey);
                     continue;
                 }
                 let q = &self.path_q[j * dof..(j + 1) * dof];
-                if !self.s.edge_free(cq, &self.levels[p], q, &self.levels[j]) {
-                    self.child_failed.insert(ckey);
+                let free = if forward {
+                    self.s.edge_free(q, &self.levels[j], cq, &self.levels[p])
+                } else {
+                    self.s.edge_free(cq, &self.levels[p], q, &self.levels[j])
+                };
+                if !free {
+                    self.memo.child_failed.insert(ckey);
                     continue;
                 }
                 self.path_q[p * dof..(p + 1) * dof]
@@ -343,7 +527,7 @@ impl Discrete<'_> {
                 self.path_g[p] = k;
                 match self.dfs(p) {
                     Outcome::Failed => {
-                        self.child_failed.insert(ckey);
+                        self.memo.child_failed.insert(ckey);
                     }
                     o => {
                         out = o;
@@ -354,7 +538,7 @@ impl Discrete<'_> {
         }
         self.cands[p] = cands;
         if matches!(out, Outcome::Failed) {
-            self.failed.insert(key);
+            self.memo.failed.insert(key);
         }
         out
     }

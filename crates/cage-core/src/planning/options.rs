@@ -109,6 +109,15 @@ pub struct DiscreteSettings {
     pub max_roots: usize,
     /// [12] Candidate grasps tried per search node, nearest first.
     pub max_children: usize,
+    /// [true] Search forward from the start too: after the backward search's first 100
+    /// expansions, the two directions take turns (the forward one half as long, each turn
+    /// twice as long as the one before); the forward search starts from the IK solutions
+    /// of every grasp at the start and ends at a contact grasp at the goal. Either
+    /// direction's path is a plan; the search fails when the backward one is exhausted.
+    /// Where the start is the easy end, this finds plans the backward search takes seconds
+    /// for in tens of milliseconds (WAM-easy, see docs/decisions.md). false: backward only
+    /// (the paper's Algorithm 1).
+    pub forward: bool,
 }
 
 impl Default for DiscreteSettings {
@@ -116,6 +125,7 @@ impl Default for DiscreteSettings {
         DiscreteSettings {
             max_roots: 32,
             max_children: 12,
+            forward: true,
         }
     }
 }
