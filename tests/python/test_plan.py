@@ -136,6 +136,22 @@ def test_a_stalled_randomized_tree_restarts_and_says_so():
     assert r.status == "timeout" and "expansion limit of 3000" in r.reason, r.reason
 
 
+def test_the_discrete_search_forward_from_the_start_is_an_option():
+    # WAM-easy at a placement where the backward search needs thousands of expansions for
+    # its last step: with the forward turns (the default) a valid plan inside 2,000, without
+    # them the expansion limit.
+    s = cage.Scene.load(scene_path("wam-easy"))
+    g = cage.GraspSet.load(s, scene_path("wam-easy").with_suffix(".grasps.json"))
+    kw = dict(planner="discrete", base=(-0.0942, 0.0511, 0.3956), max_expansions=2000,
+              time_limit=0.0)
+    r = cage.plan(s, g, **kw)
+    assert r.solved and r.valid and r.stats["expansions"] < 2000, r.reason
+    r = cage.plan(s, g, options={"discrete": {"forward": False}}, **kw)
+    assert r.status == "timeout" and "expansion limit of 2000" in r.reason, r.reason
+    with pytest.raises(cage.InvalidValueError, match="options"):
+        cage.plan(s, g, options={"discrete": {"forward": 1.5}}, **kw)
+
+
 def test_ctrl_c_cancels_a_long_plan():
     # A discrete search that runs for many seconds (WAM-easy at a placement where the arm
     # gets no further than three steps from the start: over 8 s without an end on the
