@@ -14,10 +14,10 @@
 //! takes turns (each twice as long as the one before) with the same search run forward, from
 //! the IK solutions of every grasp at the start (contact grasps first) to a contact grasp at
 //! the goal (`[planner.discrete] forward`), its turns half as long: either direction's path
-//! is a plan, and the search fails when the backward one is exhausted. Proven failures (level, grasp, arm
-//! configuration), grasps without IK at a level (found by the feasibility pass), and failed
-//! children per parent configuration cell (level, grasp, variant, cell: checked before the
-//! child's IK solve) are memoized, per direction.
+//! is a plan, and the search fails when the backward one is exhausted. Proven failures
+//! (level, grasp, arm configuration), grasps without IK at a level (found by the feasibility
+//! pass), and failed children per parent configuration cell (level, grasp, variant, cell:
+//! checked before the child's IK solve) are memoized, per direction.
 
 use std::collections::HashSet;
 
@@ -398,7 +398,8 @@ impl Discrete<'_> {
         p
     }
 
-    /// Depth-first from the node at level `j` (its grasp and arm configuration in the path).
+    /// Depth-first from the node at level `j` (its grasp and arm configuration in the path),
+    /// toward the start (backward) or the goal (forward).
     fn dfs(&mut self, j: usize) -> Outcome {
         let last = self.levels.len() - 1;
         let forward = self.dir == Direction::Forward;
