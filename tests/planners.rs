@@ -483,7 +483,7 @@ fn a_randomized_search_without_progress_for_its_patience_stops_the_same_way_each
 fn the_discrete_search_forward_from_the_start_finds_what_backward_alone_does_not() {
     // WAM-easy at a placement where the backward search reaches the step next to the start
     // within 50 expansions and then cannot take the last step for thousands more (19,493
-    // in a sweep): searching forward from the start as well finds a plan in under 200
+    // in a sweep): searching forward from the start as well finds a plan in a few hundred
     // expansions, which the validator accepts; backward alone runs into the limit of 2,000.
     let (s, g) = scene("wam-easy");
     let at = |forward: bool| {
@@ -504,7 +504,7 @@ fn the_discrete_search_forward_from_the_start_finds_what_backward_alone_does_not
         "{:?}",
         back.status
     );
-    // At the nominal base the backward search's first 100 expansions suffice: the plan is
+    // At the nominal base the backward search's first 300 expansions suffice: the plan is
     // the same with or without the forward search.
     let nominal = |forward: bool| {
         let mut req = PlanRequest::new(PlannerKind::Discrete, &s.planner);

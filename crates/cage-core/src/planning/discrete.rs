@@ -10,7 +10,7 @@
 //! joint space and if the edge (arm and object interpolated together) is free; a redundant
 //! arm also gets the free joint moved by ±`null_step`, tried only when the nearest fails.
 //! Roots take turns in rounds of bounded search (1.5n expansions each, ×4 per round) so that
-//! one bad root cannot hold the search. After its first 100 expansions the backward search
+//! one bad root cannot hold the search. After its first 300 expansions the backward search
 //! takes turns (each twice as long as the one before) with the same search run forward, from
 //! the IK solutions of every grasp at the start (contact grasps first) to a contact grasp at
 //! the goal (`[planner.discrete] forward`), its turns half as long: either direction's path
@@ -42,7 +42,7 @@ enum Outcome {
 
 /// Expansions of the backward search before the first forward ones (half as many); then the
 /// directions take turns, each turn twice as long as the one before.
-const FIRST_TURN: usize = 100;
+const FIRST_TURN: usize = 300;
 
 /// Which way a search runs along the levels.
 #[derive(Clone, Copy, PartialEq, Eq)]

@@ -109,7 +109,7 @@ pub struct DiscreteSettings {
     pub max_roots: usize,
     /// [12] Candidate grasps tried per search node, nearest first.
     pub max_children: usize,
-    /// [true] Search forward from the start too: after the backward search's first 100
+    /// [true] Search forward from the start too: after the backward search's first 300
     /// expansions, the two directions take turns (the forward one half as long, each turn
     /// twice as long as the one before); the forward search starts from the IK solutions
     /// of every grasp at the start and ends at a contact grasp at the goal. Either
