@@ -517,3 +517,31 @@ fn the_discrete_search_forward_from_the_start_finds_what_backward_alone_does_not
     assert_eq!(a.steps, b.steps);
     assert_eq!(a.stats.expansions, b.stats.expansions);
 }
+
+#[test]
+fn the_fixed_baseline_asks_no_ik_or_edge_question_twice() {
+    // WAM-easy at a placement where the baseline's first three rigid grasps reach the goal
+    // again and again and fail on an edge: each failure makes the chain beyond the edge
+    // searchable again, and the search walks back down the same chain, bit for bit. Before
+    // its answers were remembered the plan took 39,601 expansions, 96,582 IK calls and
+    // 450,008 collision checks; remembered, the search takes the same course (the same
+    // expansions and plan) and asks each question once.
+    let (s, g) = scene("wam-easy");
+    let mut req = PlanRequest::new(PlannerKind::Fixed, &s.planner);
+    req.base = Some(s.placed_base(
+        -0.09245609426373935,
+        0.15157084772049711,
+        -0.16593428850033298,
+    ));
+    req.settings.time_limit = 0.0;
+    let p = plan(&s, &g, &req, &Termination::new(None, None)).unwrap();
+    assert_valid(&s, &g, &p, "fixed at the placement");
+    assert_eq!(p.grasp_switches(), 0);
+    assert_eq!(p.stats.expansions, 39_601);
+    assert!(p.stats.ik_calls < 20_000, "{}", p.stats.ik_calls);
+    assert!(
+        p.stats.collision_checks < 30_000,
+        "{}",
+        p.stats.collision_checks
+    );
+}

@@ -8,8 +8,18 @@
 //! the goal back, once a chain reaches the goal: a node that cannot reach the goal fails
 //! whichever edge led into it, so the search finds the same chains with far fewer edge
 //! checks. Every contact grasp is tried before the baseline reports failure.
+//!
+//! A failed edge makes the nodes beyond it searchable again, and the search usually walks
+//! back down the same chain (the same IK answers, bit for bit) to the same edges: on WAM
+//! easy 87% of the baseline's edge checks were repeats. So each edge's verdict and each
+//! IK answer of a grasp's search are kept ([`ExactMemo`]), keyed by their exact question
+//! (level, variant, configurations): the counts of IK calls and collision checks change,
+//! never a plan or the search's course.
 
 use std::collections::HashSet;
+use std::hash::{Hash, Hasher};
+
+use rustc_hash::{FxHashMap, FxHasher};
 
 use super::search::{Search, fmt_rho, q_key};
 use super::{Plan, PlanRequest, PlanStatus, Step, Termination};
@@ -20,6 +30,9 @@ use crate::math::Real;
 use crate::problem::Problem;
 
 const MEMO_CELL: Real = 0.02;
+/// A cap on the answers each memo keeps (about 12 MB of joint values for a 7-DOF arm); a
+/// search that outgrows it asks the rest afresh.
+const MAX_MEMO: usize = 100_000;
 
 /// Plans with one grasp held rigidly.
 pub(crate) fn plan_fixed(
@@ -64,6 +77,7 @@ pub(crate) fn plan_fixed(
     let mut no_ik: Vec<usize> = vec![0; n];
     let (mut unreachable, mut broken, mut furthest) = (0usize, 0usize, 0usize);
     let mut seen: HashSet<(u32, u64)> = HashSet::new();
+    let (mut edges, mut ik) = (ExactMemo::default(), ExactMemo::default());
     for (k, &c) in grasps.contact.iter().enumerate() {
         if s.report_due() {
             s.report(&format!(
@@ -99,12 +113,15 @@ pub(crate) fn plan_fixed(
             &mut roots,
         );
         seen.clear();
+        ik.clear();
         let mut f = Forward {
             tasks: &tasks,
             levels: &levels,
             grasp: g,
             chain: &mut chain,
             seen: &mut seen,
+            edges: &mut edges,
+            ik: &mut ik,
             furthest: 0,
         };
         for k in 0..roots.len() {
@@ -164,6 +181,10 @@ struct Forward<'r> {
     grasp: crate::math::Pose,
     chain: &'r mut [Real],
     seen: &'r mut HashSet<(u32, u64)>,
+    /// Edge verdicts (all grasps: an edge is its two configurations) and this grasp's IK
+    /// answers, each by its exact question.
+    edges: &'r mut ExactMemo,
+    ik: &'r mut ExactMemo,
     furthest: usize,
 }
 
@@ -197,10 +218,30 @@ impl Forward<'_> {
             {
                 let (done, rest) = self.chain.split_at_mut((i + 1) * dof);
                 let (prev, cur) = (&done[i * dof..], &mut rest[..dof]);
-                match s.ik_variant(&target, &self.levels[i + 1], prev, v, eps, cur) {
-                    None => break,
-                    Some(false) => continue,
-                    Some(true) => {}
+                let tag = (3 * (i + 1) + v) as u32;
+                let answer = match self.ik.look(tag, [prev, &[]]) {
+                    Some((verdict, at)) => {
+                        if verdict == 2 {
+                            cur.copy_from_slice(&self.ik.values[at..at + dof]);
+                        }
+                        verdict
+                    }
+                    None => {
+                        let found = s.ik_variant(&target, &self.levels[i + 1], prev, v, eps, cur);
+                        let verdict = match found {
+                            None => 0,
+                            Some(false) => 1,
+                            Some(true) => 2,
+                        };
+                        let kept: &[Real] = if verdict == 2 { cur } else { &[] };
+                        self.ik.keep(tag, [prev, &[]], verdict, kept);
+                        verdict
+                    }
+                };
+                match answer {
+                    0 => break,
+                    1 => continue,
+                    _ => {}
                 }
             }
             match self.dfs(s, i + 1) {
@@ -215,7 +256,15 @@ impl Forward<'_> {
                 &self.chain[i * dof..(i + 1) * dof],
                 &self.chain[(i + 1) * dof..(i + 2) * dof],
             );
-            if s.edge_free(prev, &self.levels[i], cur, &self.levels[i + 1]) {
+            let free = match self.edges.look(i as u32, [prev, cur]) {
+                Some((verdict, _)) => verdict == 1,
+                None => {
+                    let free = s.edge_free(prev, &self.levels[i], cur, &self.levels[i + 1]);
+                    self.edges.keep(i as u32, [prev, cur], u8::from(free), &[]);
+                    free
+                }
+            };
+            if free {
                 return Some(Ok(()));
             }
             // The chain beyond the edge does reach the goal: its nodes are not dead ends,
@@ -228,5 +277,93 @@ impl Forward<'_> {
             }
         }
         None
+    }
+}
+
+/// Answers remembered by their exact question: a tag (a level, a variant) and the bits of
+/// one or two configurations, hashed, then compared with the stored values on a hit. Each
+/// entry holds a small verdict and, for an IK answer, the configuration found.
+#[derive(Default)]
+struct ExactMemo {
+    /// Hash of (tag, key) → (tag, offset of the key in `values`, verdict).
+    map: FxHashMap<u64, (u32, u32, u8)>,
+    /// Each entry's key values, then its answer's values.
+    values: Vec<Real>,
+}
+
+impl ExactMemo {
+    fn hash(tag: u32, key: [&[Real]; 2]) -> u64 {
+        let mut h = FxHasher::default();
+        tag.hash(&mut h);
+        for x in key.iter().flat_map(|k| k.iter()) {
+            x.to_bits().hash(&mut h);
+        }
+        h.finish()
+    }
+
+    /// The verdict remembered for (`tag`, `key`) and the offset of its answer's values.
+    fn look(&self, tag: u32, key: [&[Real]; 2]) -> Option<(u8, usize)> {
+        let &(t, at, verdict) = self.map.get(&Self::hash(tag, key))?;
+        let mut at = at as usize;
+        if t != tag {
+            return None;
+        }
+        for k in key {
+            let stored = &self.values[at..at + k.len()];
+            if !stored
+                .iter()
+                .zip(k)
+                .all(|(a, b)| a.to_bits() == b.to_bits())
+            {
+                return None;
+            }
+            at += k.len();
+        }
+        Some((verdict, at))
+    }
+
+    /// Remembers `verdict` and `answer` for (`tag`, `key`), unless the memo is full or the
+    /// hash is taken (by the same question, or by another one: then it is asked afresh).
+    fn keep(&mut self, tag: u32, key: [&[Real]; 2], verdict: u8, answer: &[Real]) {
+        let h = Self::hash(tag, key);
+        if self.map.len() >= MAX_MEMO || self.map.contains_key(&h) {
+            return;
+        }
+        self.map.insert(h, (tag, self.values.len() as u32, verdict));
+        for k in key {
+            self.values.extend_from_slice(k);
+        }
+        self.values.extend_from_slice(answer);
+    }
+
+    fn clear(&mut self) {
+        self.map.clear();
+        self.values.clear();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::ExactMemo;
+
+    #[test]
+    fn a_memo_answers_only_the_exact_question_it_was_asked() {
+        let mut m = ExactMemo::default();
+        let (a, b) = ([0.1, -0.2, 0.3], [0.0, 1.0, 2.0]);
+        m.keep(7, [&a, &b], 2, &[4.0, 5.0]);
+        let (verdict, at) = m.look(7, [&a, &b]).unwrap();
+        assert_eq!(verdict, 2);
+        assert_eq!(&m.values[at..at + 2], &[4.0, 5.0]);
+        // Another tag, another order of the configurations, or one bit off: not answered.
+        assert!(m.look(8, [&a, &b]).is_none());
+        assert!(m.look(7, [&b, &a]).is_none());
+        let nudged = [0.1, -0.2, f64::from_bits(0.3f64.to_bits() + 1)];
+        assert!(m.look(7, [&nudged, &b]).is_none());
+        assert!(m.look(7, [&[0.1, -0.2, 0.3], &[-0.0, 1.0, 2.0]]).is_none());
+        // A second answer to a question already held does not replace the first.
+        m.keep(7, [&a, &b], 0, &[]);
+        assert_eq!(m.look(7, [&a, &b]).unwrap().0, 2);
+        m.clear();
+        assert!(m.look(7, [&a, &b]).is_none());
     }
 }
