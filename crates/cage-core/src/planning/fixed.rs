@@ -218,30 +218,29 @@ impl Forward<'_> {
             {
                 let (done, rest) = self.chain.split_at_mut((i + 1) * dof);
                 let (prev, cur) = (&done[i * dof..], &mut rest[..dof]);
+                // At most three variants per level (`Search::variants`).
                 let tag = (3 * (i + 1) + v) as u32;
-                let answer = match self.ik.look(tag, [prev, &[]]) {
+                // The answer of `Search::ik_variant` stored as a verdict: 0 for `None`, 1
+                // for `Some(false)`, 2 for `Some(true)` (with the configuration found).
+                let found = match self.ik.look(tag, [prev, &[]]) {
                     Some((verdict, at)) => {
                         if verdict == 2 {
                             cur.copy_from_slice(&self.ik.values[at..at + dof]);
                         }
-                        verdict
+                        (verdict > 0).then_some(verdict == 2)
                     }
                     None => {
                         let found = s.ik_variant(&target, &self.levels[i + 1], prev, v, eps, cur);
-                        let verdict = match found {
-                            None => 0,
-                            Some(false) => 1,
-                            Some(true) => 2,
-                        };
-                        let kept: &[Real] = if verdict == 2 { cur } else { &[] };
+                        let verdict = found.map_or(0, |ok| 1 + u8::from(ok));
+                        let kept: &[Real] = if found == Some(true) { cur } else { &[] };
                         self.ik.keep(tag, [prev, &[]], verdict, kept);
-                        verdict
+                        found
                     }
                 };
-                match answer {
-                    0 => break,
-                    1 => continue,
-                    _ => {}
+                match found {
+                    None => break,
+                    Some(false) => continue,
+                    Some(true) => {}
                 }
             }
             match self.dfs(s, i + 1) {
