@@ -80,11 +80,25 @@ fn every_scene_from_home_and_from_random_starts_plans_the_whole_task() {
             assert!(t.status.is_solved(), "{name} start {k}: {:?}", t.status);
             let kinds: Vec<SegmentKind> = t.segments.iter().map(|s| s.kind).collect();
             use SegmentKind::*;
+            // The open hand approaches (closed part of the way at the pre-grasp pose where
+            // the open hand does not fit), closes onto the grasp, opens off the last one and
+            // retreats; a hand that approaches at its preshape (the WAM's hook) does not move.
+            let arm: Vec<SegmentKind> = kinds.iter().copied().filter(|k| !k.moves_hand()).collect();
             assert_eq!(
-                kinds,
+                arm,
                 [Free, Approach, Caging, Retreat, Free],
                 "{name} start {k}"
             );
+            let caging = kinds.iter().position(|k| *k == Caging).unwrap();
+            if s.hand.opens() {
+                assert_eq!(kinds[caging - 1], CloseHand, "{name} start {k}: {kinds:?}");
+                assert_eq!(kinds[caging + 1], OpenHand, "{name} start {k}: {kinds:?}");
+            } else {
+                assert!(
+                    !kinds.iter().any(|k| k.moves_hand()),
+                    "{name} start {k}: {kinds:?}"
+                );
+            }
             let r = validate_task(
                 &s,
                 &g,
@@ -95,14 +109,21 @@ fn every_scene_from_home_and_from_random_starts_plans_the_whole_task() {
             );
             assert!(r.is_valid(), "{name} start {k}: {r}");
             let len = t.segment_lengths();
+            let of = |kind: SegmentKind| -> f64 {
+                kinds
+                    .iter()
+                    .zip(&len)
+                    .filter(|(k, _)| **k == kind)
+                    .map(|(_, l)| l)
+                    .sum()
+            };
             lines.push(format!(
-                "{name} start {k}: {:.1} ms; lengths free {:.2}, approach {:.2}, caging {:.2}, retreat {:.2}, free {:.2} rad",
+                "{name} start {k}: {:.1} ms; lengths free {:.2}, approach {:.2}, caging {:.2}, retreat {:.2} rad",
                 t.seconds * 1e3,
-                len[0],
-                len[1],
-                len[2],
-                len[3],
-                len[4]
+                of(Free),
+                of(Approach),
+                of(Caging),
+                of(Retreat)
             ));
         }
     }
@@ -301,22 +322,37 @@ fn a_joint_turning_back_at_its_limit_stays_within_it() {
     assert!(r.is_valid(), "{r}");
 }
 
-/// A task re-planned after the approach starts with the fingers around the handle: the hand
-/// backs off it first (a `retreat` segment), and the whole task still validates.
+/// A task re-planned after the approach starts with the hand closed around the handle (where
+/// a task from home first cages it): the hand opens and backs off first (`open_hand` and
+/// `retreat` segments; only the retreat for a hand that approaches at its preshape), and the
+/// whole task still validates.
 #[test]
 fn a_start_with_the_hand_on_the_handle_backs_off_first() {
-    use cage::planning::plan;
     for name in SCENES {
         let (s, g) = scene(name);
-        let preq = PlanRequest::new(PlannerKind::Discrete, &s.planner);
-        let p = plan(&s, &g, &preq, &Termination::new(None, None)).unwrap();
-        assert!(p.status.is_solved(), "{name}: {:?}", p.status);
-        let q0 = p.steps[0].q.clone();
+        let first = plan_task(
+            &s,
+            &g,
+            &request(&s, s.home.clone(), End::Stay),
+            &Termination::new(None, None),
+        )
+        .unwrap();
+        assert!(first.status.is_solved(), "{name}: {:?}", first.status);
+        let caging = first
+            .segments
+            .iter()
+            .find(|x| x.kind == SegmentKind::Caging)
+            .expect("a caging segment");
+        let q0 = caging.q[0].clone();
         let req = request(&s, q0.clone(), End::Stay);
         let t = plan_task(&s, &g, &req, &Termination::new(None, None)).unwrap();
         assert!(t.status.is_solved(), "{name}: {:?}", t.status);
-        // The first grasp of a plan cages the handle (or touches it): the hand backs off it.
-        assert_eq!(t.segments[0].kind, SegmentKind::Retreat, "{name}");
+        let expected = if s.hand.opens() {
+            SegmentKind::OpenHand
+        } else {
+            SegmentKind::Retreat
+        };
+        assert_eq!(t.segments[0].kind, expected, "{name}");
         let r = validate_task(
             &s,
             &g,

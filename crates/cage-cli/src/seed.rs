@@ -113,8 +113,8 @@ pub fn run(a: &SeedArgs, g: &Global, out: &mut impl Write) -> Result<ExitCode> {
     } else {
         writeln!(
             out,
-            "{}: {} hand poses tried, {} backed off from the handle, {} cage at the start, {} along the task and robust, {} reachable ({secs:.2} s)",
-            s.name, p.tried, p.backed_off, p.caged, p.robust, p.reachable
+            "{}: {} hand poses tried, {} backed off from the handle, {} cage at the start, {} along the task and robust, {} the hand gets into, {} reachable ({secs:.2} s)",
+            s.name, p.tried, p.backed_off, p.caged, p.robust, p.enterable, p.reachable
         )?;
         for (i, c) in p.candidates.iter().enumerate() {
             let pre: Vec<String> = c
@@ -136,8 +136,8 @@ pub fn run(a: &SeedArgs, g: &Global, out: &mut impl Write) -> Result<ExitCode> {
     }
     let Some(best) = p.candidates.first() else {
         eprintln!(
-            "no seed grasp found: none of the hand poses around the handle cages along the task and is reachable from the nominal base ({} caged at the start, {} robust)",
-            p.caged, p.robust
+            "no seed grasp found: none of the hand poses around the handle cages along the task, lets the hand open and back off, and is reachable from the nominal base ({} caged at the start, {} robust, {} the hand gets into)",
+            p.caged, p.robust, p.enterable
         );
         return Ok(ExitCode::from(1));
     };

@@ -1344,7 +1344,15 @@ impl CollisionWorld {
     /// Places the hand alone with its tip frame at `tip_world` (the arm is not moved: its
     /// link poses in `data` are stale until the next [`CollisionWorld::place`]).
     pub fn place_hand(&self, tip_world: &Pose, data: &mut CollisionData) {
-        for (&l, off) in self.robot.hand.iter().zip(&self.robot.hand_offsets) {
+        self.place_hand_shaped(tip_world, &self.robot.hand_offsets, data);
+    }
+
+    /// As [`CollisionWorld::place_hand`] with the hand links at `offsets` (their poses in
+    /// the tip frame, in the order of the robot's `hand`): the hand opened or closed
+    /// ([`crate::hand::Hand::offsets`]).
+    pub fn place_hand_shaped(&self, tip_world: &Pose, offsets: &[Pose], data: &mut CollisionData) {
+        debug_assert_eq!(offsets.len(), self.robot.hand.len());
+        for (&l, off) in self.robot.hand.iter().zip(offsets) {
             data.robot.poses[l] = tip_world * off;
             if let Some(local) = &self.robot_local[l] {
                 data.robot_aabbs[l] =
@@ -1380,6 +1388,38 @@ impl CollisionWorld {
                     && (0..self.obstacles.len())
                         .any(|e| placed_hit(body, self.obstacle_body(e), m)))
         })
+    }
+
+    /// The first pair of the placed hand (after [`CollisionWorld::place_hand_shaped`] and
+    /// [`CollisionWorld::place_object`]) and the object or an obstacle that touches, as
+    /// (hand link, object link or obstacle, signed distance in m).
+    pub fn placed_hand_contact(&self, data: &CollisionData) -> Option<(String, String, Real)> {
+        let m = self.margin;
+        let rl = &self.robot.tree.links;
+        for &a in &self.robot.hand {
+            let body = self.robot_body(data, a);
+            for (b, link) in self.object.tree.links.iter().enumerate() {
+                let other = self.object_body(data, b);
+                if placed_hit(body, other, m) {
+                    return Some((
+                        rl[a].name.clone(),
+                        link.name.clone(),
+                        placed_distance(body, other),
+                    ));
+                }
+            }
+            for (e, o) in self.obstacles.iter().enumerate() {
+                let other = self.obstacle_body(e);
+                if placed_hit(body, other, m) {
+                    return Some((
+                        rl[a].name.clone(),
+                        o.name.clone(),
+                        placed_distance(body, other),
+                    ));
+                }
+            }
+        }
+        None
     }
 
     /// As [`CollisionWorld::placed_hand_in_collision`] without obstacles, against only the

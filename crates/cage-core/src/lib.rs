@@ -5,7 +5,7 @@
 //! [`geometry`] (shapes, meshes, `package://`), [`narrow`] (the narrow phase's fast paths: bounding
 //! capsules, hill-climbing hull support), [`model`] (URDF → kinematic trees, robots,
 //! FK, Jacobians), [`object`] (articulated objects), [`path`] (the object path: waypoints), [`selfmap`] (self pairs' joint-space cells proven to collide), [`collision`] (the collision world and
-//! its queries), [`item`] (movable items: a cup the hand carries), [`ik`] (inverse kinematics), [`problem`] (robot + object + obstacles +
+//! its queries), [`item`] (movable items: a cup the hand carries), [`hand`] (the hand's preshape, open shape and the openings between), [`ik`] (inverse kinematics), [`problem`] (robot + object + obstacles +
 //! task: what every algorithm takes), [`caging`] (the cage, robustness and contact
 //! tests), [`grasp`] (grasp sets: generation, files, the cache policy), [`planning`] (the
 //! planners, plans, the validator, plan files), [`experiment`] (many base placements,
@@ -23,6 +23,7 @@ pub mod figures;
 pub mod geometry;
 pub mod gjk;
 pub mod grasp;
+pub mod hand;
 pub mod ik;
 pub mod io;
 pub mod item;

@@ -123,6 +123,26 @@ pub struct LoadOptions {
     pub mesh_mode: MeshMode,
 }
 
+/// A movable joint that is not planned (a hand joint, or one that mimics it), as the URDF
+/// gives it: what [`KinematicTree::refrozen`] needs to freeze it at another value.
+#[derive(Debug, Clone)]
+pub struct FrozenJoint {
+    pub name: String,
+    /// The link it moves (its child).
+    pub link: usize,
+    pub lower: Real,
+    pub upper: Real,
+    pub prismatic: bool,
+    /// The URDF's velocity limit (rad/s or m/s); `None` when it gives none (or 0).
+    pub velocity: Option<Real>,
+    /// The URDF's effort limit (N·m or N); `None` when it gives none (or 0).
+    pub effort: Option<Real>,
+    /// `(leader, multiplier, offset)` when it mimics another joint.
+    pub mimic: Option<(String, Real, Real)>,
+    origin: Pose,
+    motion: Motion,
+}
+
 /// A URDF compiled into a flat list of links with a set of active joints.
 #[derive(Debug, Clone)]
 pub struct KinematicTree {
@@ -132,8 +152,10 @@ pub struct KinematicTree {
     pub name: String,
     pub links: Vec<Link>,
     pub active: Vec<ActiveJoint>,
-    /// Every frozen movable joint and the value it was frozen at.
+    /// Every frozen movable joint and the value it was frozen at (sorted by name).
     pub frozen: Vec<(String, Real)>,
+    /// Every frozen movable joint as the URDF gives it (in link order).
+    pub frozen_joints: Vec<FrozenJoint>,
     /// Pose of the URDF root in the reference link's frame (constant).
     root_offset: Pose,
     /// Index of the reference link (whose frame is the model frame).
@@ -416,6 +438,7 @@ impl KinematicTree {
             new_index[l] = n;
         }
         let mut links = Vec::with_capacity(order.len());
+        let mut frozen_joints = Vec::new();
         for &l in &order {
             let ul = &urdf.links[l];
             let (parent, joint, offset, motion, q_index) = match parent_joint[l] {
@@ -444,8 +467,30 @@ impl KinematicTree {
                         (p, Some(joint.name.clone()), origin, m, qi)
                     } else {
                         let v = frozen_val.get(&j).copied().unwrap_or(0.0);
-                        let offset =
-                            origin * motion_pose(&joint_motion(&joint.joint_type, axis), v);
+                        let motion = joint_motion(&joint.joint_type, axis);
+                        let offset = origin * motion_pose(&motion, v);
+                        if !matches!(motion, Motion::Fixed) {
+                            let (lower, upper) = limits_of(joint);
+                            let positive = |v: f64| (v.is_finite() && v > 0.0).then_some(v);
+                            frozen_joints.push(FrozenJoint {
+                                name: joint.name.clone(),
+                                link: links.len(),
+                                lower,
+                                upper,
+                                prismatic: matches!(motion, Motion::Prismatic(_)),
+                                velocity: positive(joint.limit.velocity),
+                                effort: positive(joint.limit.effort),
+                                mimic: joint.mimic.as_ref().map(|m| {
+                                    (
+                                        m.joint.clone(),
+                                        m.multiplier.unwrap_or(1.0),
+                                        m.offset.unwrap_or(0.0),
+                                    )
+                                }),
+                                origin,
+                                motion,
+                            });
+                        }
                         (
                             p,
                             Some(joint.name.clone()),
@@ -531,6 +576,7 @@ impl KinematicTree {
             links,
             active: active_out,
             frozen,
+            frozen_joints,
             root_offset: Pose::identity(),
             reference,
             by_name,
@@ -562,6 +608,91 @@ impl KinematicTree {
     /// Number of active joints.
     pub fn dof(&self) -> usize {
         self.active.len()
+    }
+
+    /// A frozen movable joint by name.
+    pub fn frozen_joint(&self, name: &str) -> Option<&FrozenJoint> {
+        self.frozen_joints.iter().find(|j| j.name == name)
+    }
+
+    /// The value a frozen joint is held at.
+    pub fn frozen_value(&self, name: &str) -> Option<Real> {
+        self.frozen.iter().find(|(n, _)| n == name).map(|(_, v)| *v)
+    }
+
+    /// The same tree with the frozen joints named in `values` held there instead (a hand
+    /// opened or closed); joints that mimic one of them follow it, the rest stay. Refuses
+    /// a name that is not a frozen joint, a joint that mimics another, and a value (given or
+    /// followed) outside the joint's limits, naming `what`, the joint and the value.
+    pub fn refrozen(&self, values: &HashMap<String, Real>, what: &str) -> Result<KinematicTree> {
+        let names: Vec<String> = self.frozen_joints.iter().map(|j| j.name.clone()).collect();
+        for (name, v) in values {
+            let Some(j) = self.frozen_joint(name) else {
+                return Err(Error::UnknownName {
+                    file: self.source.clone(),
+                    kind: "hand joint",
+                    name: format!("{what}.{name}"),
+                    known: names,
+                });
+            };
+            if let Some((leader, ..)) = &j.mimic {
+                return Err(Error::Model {
+                    file: self.source.clone(),
+                    element: "joint",
+                    name: name.clone(),
+                    message: format!("in {what}: it mimics `{leader}`; give `{leader}` instead"),
+                });
+            }
+            check_finite(&self.source, &format!("{what}.{name}"), &[*v])?;
+        }
+        // Values in link order: a leader's link comes before its followers' only when it is
+        // their ancestor, so resolve followers by lookup, leaders first.
+        let mut now: HashMap<String, Real> = self.frozen.iter().cloned().collect();
+        for (name, v) in values {
+            now.insert(name.clone(), *v);
+        }
+        for _ in 0..self.frozen_joints.len() {
+            let mut changed = false;
+            for j in &self.frozen_joints {
+                if let Some((leader, m, o)) = &j.mimic
+                    && let Some(lv) = now.get(leader).copied()
+                {
+                    let v = m * lv + o;
+                    if now.get(&j.name).is_none_or(|old| (old - v).abs() > 0.0) {
+                        now.insert(j.name.clone(), v);
+                        changed = true;
+                    }
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+        let mut tree = self.clone();
+        for j in &self.frozen_joints {
+            let v = now.get(&j.name).copied().unwrap_or(0.0);
+            if v < j.lower - 1e-9 || v > j.upper + 1e-9 {
+                return Err(Error::OutOfRange {
+                    file: self.source.clone(),
+                    element: format!("{what}: joint `{}`", j.name),
+                    value: v,
+                    lower: j.lower,
+                    upper: j.upper,
+                });
+            }
+            tree.links[j.link].offset = j.origin * motion_pose(&j.motion, v);
+        }
+        for f in tree.frozen.iter_mut() {
+            if let Some(v) = now.get(&f.0) {
+                f.1 = *v;
+            }
+        }
+        let zeros = vec![0.0; tree.dof()];
+        let mut poses = vec![Pose::identity(); tree.links.len()];
+        tree.root_offset = Pose::identity();
+        tree.forward(&zeros, &Pose::identity(), &mut poses);
+        tree.root_offset = poses[tree.reference].inverse();
+        Ok(tree)
     }
 
     /// The index of a link by name.
@@ -725,6 +856,14 @@ impl KinematicTree {
             .zip(q)
             .all(|(j, &v)| j.kind == JointKind::Continuous || (v >= j.lower && v <= j.upper))
     }
+}
+
+/// The pose of each of `hand` in the tip's frame.
+fn hand_offsets(tree: &KinematicTree, tip: usize, hand: &[usize]) -> Vec<Pose> {
+    let mut poses = vec![Pose::identity(); tree.links.len()];
+    tree.forward(&vec![0.0; tree.dof()], &Pose::identity(), &mut poses);
+    let tip_inv = poses[tip].inverse();
+    hand.iter().map(|&l| tip_inv * poses[l]).collect()
 }
 
 /// Resolves the value of every joint that is not planned: the preshape, else the mimic
@@ -1028,10 +1167,7 @@ impl RobotModel {
             hand.iter()
                 .all(|&l| tree.rigid_group(l) == tree.rigid_group(tip))
         );
-        let mut data = KinData::new(&tree);
-        tree.forward(&vec![0.0; tree.dof()], &Pose::identity(), &mut data.poses);
-        let tip_inv = data.poses[tip].inverse();
-        let hand_offsets = hand.iter().map(|&l| tip_inv * data.poses[l]).collect();
+        let hand_offsets = hand_offsets(&tree, tip, &hand);
         let chain: Vec<usize> = (0..tree.links.len())
             .filter(|&l| tree.is_ancestor(l, tip))
             .collect();
@@ -1047,6 +1183,19 @@ impl RobotModel {
     /// Number of planned joints.
     pub fn dof(&self) -> usize {
         self.tree.dof()
+    }
+
+    /// The same robot with its hand joints at `values` (see [`KinematicTree::refrozen`]):
+    /// the open hand, or a hand between open and the preshape. `what` names the values in
+    /// errors.
+    pub fn with_hand(&self, values: &HashMap<String, Real>, what: &str) -> Result<RobotModel> {
+        let tree = self.tree.refrozen(values, what)?;
+        let hand_offsets = hand_offsets(&tree, self.tip, &self.hand);
+        Ok(RobotModel {
+            tree,
+            hand_offsets,
+            ..self.clone()
+        })
     }
 
     /// Fresh scratch space for this model.

@@ -27,7 +27,7 @@
 //! # Ok(()) }
 //! ```
 
-use std::sync::{Arc, OnceLock};
+use std::sync::{Arc, Mutex, OnceLock};
 
 use serde::Serialize;
 
@@ -35,6 +35,7 @@ use crate::collision::{
     CollisionData, CollisionOptions, CollisionWorld, Contact, Contacts, Obstacle,
 };
 use crate::error::{Error, Result, check_range};
+use crate::hand::Hand;
 use crate::ik::{Ik, IkOptions};
 use crate::item::{Item, ItemState};
 use crate::math::{Pose, Real, pose_from_xyz_rpy};
@@ -98,8 +99,12 @@ pub struct Problem {
     /// Movable items; `world` holds each as an obstacle at its first resting pose (after
     /// the static obstacles, in this order).
     pub items: Arc<Vec<Item>>,
+    /// The hand's joints, its caging preshape (as `robot` holds it) and its open shape.
+    pub hand: Arc<Hand>,
     ik: Option<Arc<Ik>>,
     task_collision: Arc<OnceLock<Option<TaskCollision>>>,
+    /// This problem with the hand at other openings, built on first use.
+    openings: Arc<Mutex<Vec<(u64, Problem)>>>,
 }
 
 impl Problem {
@@ -117,6 +122,7 @@ impl Problem {
             collision: CollisionOptions::default(),
             ik: IkOptions::default(),
             items: Vec::new(),
+            open_hand: Default::default(),
         }
     }
 
@@ -154,6 +160,7 @@ impl Problem {
             goal,
             via,
             task_collision: Arc::new(OnceLock::new()),
+            openings: Arc::default(),
             ..self.clone()
         })
     }
@@ -196,8 +203,38 @@ impl Problem {
             robot: world.robot.clone(),
             world: Arc::new(world),
             task_collision: Arc::new(OnceLock::new()),
+            openings: Arc::default(),
             ..self.clone()
         })
+    }
+
+    /// The same problem with the hand at `opening` (0: the caging preshape, this problem
+    /// itself; 1: open; see [`Hand`]): the robot's hand links moved, the world rebuilt
+    /// around them (the allowed-collision matrix kept). Built once per opening and kept.
+    /// Call it on a problem whose hand is at the preshape (as built, or from
+    /// [`Problem::with_items`] / [`Problem::with_task`]).
+    pub fn at_opening(&self, opening: Real) -> Result<Problem> {
+        if opening == 0.0 || !self.hand.opens() {
+            return Ok(self.clone());
+        }
+        check_range("<hand>", "opening", opening, 0.0, 1.0)?;
+        let key = opening.to_bits();
+        let mut cache = self.openings.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((_, p)) = cache.iter().find(|(k, _)| *k == key) {
+            return Ok(p.clone());
+        }
+        let values = self.hand.map(&self.hand.values(opening));
+        let robot = Arc::new(self.robot.with_hand(&values, "the hand's shape")?);
+        let world = self.world.rebuilt(robot, self.world.obstacles.clone())?;
+        let p = Problem {
+            robot: world.robot.clone(),
+            world: Arc::new(world),
+            task_collision: Arc::new(OnceLock::new()),
+            openings: Arc::default(),
+            ..self.clone()
+        };
+        cache.push((key, p.clone()));
+        Ok(p)
     }
 
     /// The world index of a resting item's obstacle (by name), in a problem from
@@ -401,9 +438,17 @@ pub struct ProblemBuilder {
     collision: CollisionOptions,
     ik: IkOptions,
     items: Vec<Item>,
+    open_hand: std::collections::HashMap<String, Real>,
 }
 
 impl ProblemBuilder {
+    /// The open hand's joint values, by name (joints left out open to the limit that opens
+    /// them; see [`Hand`]). The robot as given holds the caging preshape.
+    pub fn open_hand(mut self, values: std::collections::HashMap<String, Real>) -> Self {
+        self.open_hand = values;
+        self
+    }
+
     /// One more movable item (resting at its pose until a task picks it up).
     pub fn item(mut self, item: Item) -> Self {
         self.items.push(item);
@@ -548,6 +593,7 @@ impl ProblemBuilder {
         let collision = self.collision;
         let robot = world.robot.clone();
         let object = world.object.clone();
+        let hand = Arc::new(Hand::new(&robot, &self.open_hand, "open_preshape")?);
         self.ik.validate()?;
         let ik = if robot.dof() >= 6 {
             Some(Arc::new(Ik::new(robot.clone(), &self.ik)?))
@@ -568,8 +614,10 @@ impl ProblemBuilder {
             ik_options: self.ik,
             collision,
             items: Arc::new(self.items),
+            hand,
             ik,
             task_collision: Arc::new(OnceLock::new()),
+            openings: Arc::default(),
         })
     }
 }

@@ -92,6 +92,12 @@ pub struct RobotSpec {
     /// preshapes evenly across them, and `--write` keeps the best in `preshape`).
     #[serde(default, skip_serializing_if = "HashMap::is_empty")]
     pub preshape_range: HashMap<String, [Real; 2]>,
+    /// Hand joint values of the open hand, which approaches and leaves a grasp (joints left
+    /// out open to the limit that moves their geometry farthest from the approach axis, or
+    /// stay; see [`crate::hand`]). The value of the preshape itself keeps a joint still: a
+    /// hook that slides onto its handle.
+    #[serde(default, skip_serializing_if = "HashMap::is_empty")]
+    pub open_preshape: HashMap<String, Real>,
     /// Nominal pose of the base link in the world.
     #[serde(default)]
     pub base_pose: PoseSpec,
@@ -601,7 +607,8 @@ impl Scene {
                     .collect(),
                 acm_samples: spec.collision.acm_samples,
             })
-            .ik(spec.ik.clone());
+            .ik(spec.ik.clone())
+            .open_hand(spec.robot.open_preshape.clone());
         if let Some(h) = &spec.robot.home {
             builder = builder.home(h.clone());
         }
@@ -613,7 +620,16 @@ impl Scene {
             let start = points.pop().expect("two points");
             builder.task(start, goal, spec.task.step)
         };
-        let problem = builder.build().map_err(|e| problem_error(e, &file))?;
+        let problem = builder.build().map_err(|e| {
+            if e.to_string().contains("open_preshape") {
+                Error::Scene {
+                    file: file.clone(),
+                    message: format!("[robot] {e}"),
+                }
+            } else {
+                problem_error(e, &file)
+            }
+        })?;
         spec.limits
             .validate(problem.robot.dof())
             .map_err(|e| in_section(e, &file, "limits"))?;
@@ -755,6 +771,7 @@ impl Scene {
             out.backed_off += p.backed_off;
             out.caged += p.caged;
             out.robust += p.robust;
+            out.enterable += p.enterable;
             out.reachable += p.reachable;
             out.candidates.extend(p.candidates);
         }

@@ -57,6 +57,9 @@ pub struct SeedOptions {
     /// [4] Preshapes tried evenly across a scene's `[robot] preshape_range`, besides its
     /// own preshape (`Scene::propose_seeds`; unused without a range).
     pub preshapes: usize,
+    /// [0.08] How far (m) the open hand must back off a proposal clear of everything (the
+    /// task's pre-grasp distance; see [`entry`]).
+    pub approach: Real,
 }
 
 impl Default for SeedOptions {
@@ -70,6 +73,7 @@ impl Default for SeedOptions {
             robust_copies: 24,
             seed: 0,
             preshapes: 4,
+            approach: 0.08,
         }
     }
 }
@@ -83,6 +87,7 @@ impl SeedOptions {
                 message,
             })
         };
+        crate::error::check_range("<seed options>", "approach", self.approach, 0.0, 1.0)?;
         for (what, v, lo, hi) in [
             ("top", self.top, 1, 1000),
             ("around", self.around, 1, 360),
@@ -131,7 +136,100 @@ pub struct SeedProposal {
     pub backed_off: usize,
     pub caged: usize,
     pub robust: usize,
+    /// Of the robust ones, those the hand can get into: see [`entry`].
+    pub enterable: usize,
     pub reachable: usize,
+}
+
+/// How the hand gets into (and out of) grasp `g` at object configuration `rho`, the hand
+/// alone (the arm is not checked): an open shape (hand joint values, in
+/// [`crate::hand::Hand::joints`] order) and an opening of it ([`crate::hand::OPENINGS`])
+/// to which the hand moves from the preshape with every shape on the way clear of the
+/// object and the obstacles, and from which it backs off `approach` m straight out along
+/// the approach axis (tip −z) clear of them, checked every 5 mm. The hand's own open shape
+/// is tried first; when `search` is set and it does not work, shapes with each joint that
+/// opens at one of 5 values across its limits (the others at the preshape's). `None`: no
+/// way in.
+pub fn entry(
+    problem: &Problem,
+    g: &Pose,
+    rho: &[Real],
+    approach: Real,
+    search: bool,
+) -> Option<(Vec<Real>, Real)> {
+    let world = &*problem.world;
+    let hand = &problem.hand;
+    let robot = &problem.robot;
+    let mut cd = world.data();
+    let tip = problem.object.task_frame(rho, &mut problem.object.data()) * g;
+    world.place_object(rho, &mut cd);
+    let clear = |values: &[Real], at: &Pose, cd: &mut crate::collision::CollisionData| {
+        robot
+            .with_hand(&hand.map(values), "the hand's shape")
+            .is_ok_and(|r| {
+                world.place_hand_shaped(at, &r.hand_offsets, cd);
+                !world.placed_hand_in_collision(true, cd)
+            })
+    };
+    if !clear(&hand.preshape, &tip, &mut cd) {
+        return None;
+    }
+    let steps = (approach / 0.005).ceil().max(1.0) as usize;
+    let works = |open: &[Real], cd: &mut crate::collision::CollisionData| {
+        crate::hand::OPENINGS.iter().copied().find(|&opening| {
+            let at = |s: Real| -> Vec<Real> {
+                hand.preshape
+                    .iter()
+                    .zip(open)
+                    .map(|(p, o)| p + s * opening * (o - p))
+                    .collect()
+            };
+            let n = 50;
+            (0..=n).all(|i| clear(&at(i as Real / n as Real), &tip, cd))
+                && crate::planning::back_off_directions(None)
+                    .iter()
+                    .any(|dir| {
+                        (1..=steps).all(|i| {
+                            let d = approach * i as Real / steps as Real;
+                            let off = Translation3::new(dir[0] * d, dir[1] * d, dir[2] * d);
+                            clear(&at(1.0), &(tip * off), cd)
+                        })
+                    })
+        })
+    };
+    if let Some(o) = works(&hand.open, &mut cd) {
+        return Some((hand.open.clone(), o));
+    }
+    if !search {
+        return None;
+    }
+    // The joints a shape may move: those that open by default (the rest, like the
+    // Barrett spread, stay).
+    let tree = &robot.tree;
+    let moving: Vec<usize> = (0..hand.joints.len())
+        .filter(|&k| hand.open_from[k] != crate::hand::OpenFrom::Kept)
+        .collect();
+    let values: Vec<Vec<Real>> = moving
+        .iter()
+        .map(|&k| {
+            let j = tree.frozen_joint(&hand.joints[k]).expect("a hand joint");
+            (0..5)
+                .map(|i| j.lower + (j.upper - j.lower) * i as Real / 4.0)
+                .collect()
+        })
+        .collect();
+    let total: usize = values.iter().map(Vec::len).product();
+    for mut idx in 0..total {
+        let mut open = hand.preshape.clone();
+        for (m, &k) in moving.iter().enumerate() {
+            open[k] = values[m][idx % values[m].len()];
+            idx /= values[m].len();
+        }
+        if let Some(o) = works(&open, &mut cd) {
+            return Some((open, o));
+        }
+    }
+    None
 }
 
 /// Points of the handle link's shapes in the handle frame (corners, rims, hull vertices).
@@ -473,6 +571,12 @@ pub fn propose(
         .copied()
         .collect();
     let n_robust = robust.len();
+    // Stage 2b: the hand gets in (opens at the grasp and backs off with the open hand).
+    let robust: Vec<Pose> = robust
+        .into_par_iter()
+        .filter(|g| entry(problem, g, &start, opts.approach, false).is_some())
+        .collect();
+    let n_enterable = robust.len();
     // Stage 3: reachable at the start; coverage of the levels; robustness count.
     let ik = problem.ik()?;
     // At most 64 levels, evenly spaced: a fine task step must not make the proposal (run
@@ -531,6 +635,7 @@ pub fn propose(
         backed_off,
         caged: n_caged,
         robust: n_robust,
+        enterable: n_enterable,
         reachable,
     })
 }

@@ -19,7 +19,7 @@ use crate::scene::PyScene;
 /// `[seed_grasp]` or `GraspSet.generate`; `coverage`, the share of task levels where it is
 /// reachable collision-free; `robust`, the jittered copies of 24 that cage; `offset`, m from
 /// the handle's centre; `preshape`, the range's joints' values it was found at, a dict) and
-/// the counts `tried`, `backed_off`, `caged`, `robust`, `reachable`.
+/// the counts `tried`, `backed_off`, `caged`, `robust`, `enterable`, `reachable`.
 /// The GIL is released while it runs.
 #[pyfunction]
 #[pyo3(signature = (scene, top=5, seed=0, preshapes=4))]
@@ -59,6 +59,7 @@ pub(crate) fn seed<'py>(
         ("backed_off", p.backed_off),
         ("caged", p.caged),
         ("robust", p.robust),
+        ("enterable", p.enterable),
         ("reachable", p.reachable),
     ] {
         out.set_item(k, v)?;

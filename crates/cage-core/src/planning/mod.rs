@@ -12,6 +12,7 @@
 mod discrete;
 mod file;
 mod fixed;
+mod hand_motion;
 mod ik_cache;
 mod motion;
 mod node_index;
@@ -36,6 +37,7 @@ pub(crate) use search::fmt_rho;
 pub use search::start_blocked;
 pub use smooth::{SmoothReport, smooth};
 pub use stage::{Stage, StageKind, Target, check_stages};
+pub use straight::back_off_directions;
 pub use task::{
     End, Segment, SegmentKind, TaskPlan, TaskRequest, TaskSettings, plan_task, task_from_plan,
 };

@@ -3,9 +3,11 @@
 //!
 //! Entry points (crate-internal): [`back_off`] (the first of a list of directions along
 //! which the hand backs off a pose), [`back_off_directions`], [`Releases`] (the ways off a
-//! caging step: the step itself, then nearby grasps of it), [`release`] (the first).
+//! caging step: the step itself, then nearby grasps of it; the hand opened at each, then
+//! the line with the open hand) → [`Release`].
 
 use super::Step;
+use super::hand_motion::hand_motion;
 use super::search::{Search, dist};
 use super::task::TaskSettings;
 use crate::collision::Contacts;
@@ -17,7 +19,7 @@ use crate::math::{Pose, Real, pose_from_xyz_rpy};
 /// and corners, the ones leaning out of the palm first (a hand whose fingers wrap the
 /// handle may slide off its end, or lift off it; an arm near a joint limit may need to).
 /// `first` (tip frame), when given, is tried before all of them.
-pub(crate) fn back_off_directions(first: Option<[Real; 3]>) -> Vec<[Real; 3]> {
+pub fn back_off_directions(first: Option<[Real; 3]>) -> Vec<[Real; 3]> {
     let mut dirs: Vec<[Real; 3]> = Vec::new();
     for x in [-1.0, 0.0, 1.0] {
         for y in [-1.0, 0.0, 1.0] {
@@ -37,20 +39,20 @@ pub(crate) fn back_off_directions(first: Option<[Real; 3]>) -> Vec<[Real; 3]> {
     dirs
 }
 
-/// The straight back-off from the hand at `tip` (the arm at `q_grasp`): the first of
-/// `dirs` along which [`straight_line`] works (contacts `allow` ignored on the way, none at
-/// the far end), or the reason the first direction failed. Grasp first.
+/// The straight back-off from the hand at `tip` (the arm at `q_grasp`) in `s`'s world (the
+/// hand at the opening it holds along the line): the first of `dirs` along which
+/// [`straight_line`] works, every contact counted, or the reason the first direction
+/// failed. Grasp first.
 pub(crate) fn back_off(
     s: &mut Search<'_>,
     q_grasp: &[Real],
     rho: &[Real],
     tip: &Pose,
     settings: &TaskSettings,
-    allow: Contacts,
     dirs: &[[Real; 3]],
 ) -> std::result::Result<Vec<Vec<Real>>, String> {
     let mut first_reason = None;
-    let before = std::mem::replace(&mut s.allow, allow);
+    let before = std::mem::replace(&mut s.allow, Contacts::All);
     for &dir in dirs {
         match straight_line(s, q_grasp, rho, tip, dir, settings) {
             Ok(line) => {
@@ -125,10 +127,27 @@ fn straight_line(
     Ok(out)
 }
 
+/// A way onto or off a caging step: the step itself or a regrasp step beside it, the hand's
+/// motion there between the preshape and the opening it holds along the straight line, and
+/// the line.
+#[derive(Debug, Clone)]
+pub(crate) struct Release {
+    /// A nearby grasp the hand moves to first (the caller adds it to the caging plan).
+    pub regrasp: Option<Step>,
+    /// The hand's opening along the line (1: open).
+    pub opening: Real,
+    /// The openings the hand passes at the grasp, from the preshape (0) to `opening`.
+    pub hand: Vec<Real>,
+    /// The arm along the line, grasp first.
+    pub line: Vec<Vec<Real>>,
+}
+
 /// The straight back-offs from a caging step (grasp first), in order: from the step itself,
 /// then from each other grasp of a pool at the same object configuration that the arm
 /// reaches within the bounds (nearest hand first) — a regrasp step, which the caller adds to
-/// the caging plan. Computed one at a time ([`Releases::next`]), so that a caller who can
+/// the caging plan. At each, the hand opens from the preshape to the opening of `open`'s
+/// world (its motion checked) and the line is planned and checked in that world, every
+/// contact counted. Computed one at a time ([`Releases::next`]), so that a caller who can
 /// use the first pays for the first.
 pub(crate) struct Releases {
     step: Step,
@@ -150,20 +169,38 @@ impl Releases {
         }
     }
 
-    /// The next working back-off, or the reason none (more) works.
+    /// The hand opened at `q` and the line off `hand` from there, or why not.
+    fn off(
+        s: &Search<'_>,
+        open: &mut Search<'_>,
+        opening: Real,
+        q: &[Real],
+        rho: &[Real],
+        hand: &Pose,
+        settings: &TaskSettings,
+    ) -> std::result::Result<(Vec<Real>, Vec<Vec<Real>>), String> {
+        let motion = hand_motion(s.problem, &s.base, q, rho, 0.0, opening)?;
+        let line = back_off(open, q, rho, hand, settings, &back_off_directions(None))?;
+        Ok((motion, line))
+    }
+
+    /// The next working back-off, or the reason none (more) works. `s` searches the world
+    /// with the hand at the preshape (the regrasp steps), `open` the same world with the
+    /// hand at `opening` (the lines).
+    #[allow(clippy::too_many_arguments)]
     pub fn next(
         &mut self,
         s: &mut Search<'_>,
+        open: &mut Search<'_>,
+        opening: Real,
         grasps: &GraspSet,
         pool: &[usize],
         (eps1, eps2): (Real, Real),
         settings: &TaskSettings,
-    ) -> std::result::Result<(Option<Step>, Vec<Vec<Real>>), String> {
+    ) -> std::result::Result<Release, String> {
         let step = self.step.clone();
         let task = s.task(&step.rho);
         let hand = task * grasps.grasps[step.grasp];
-        let dirs = back_off_directions(None);
-        let on = Contacts::HandOnHandle;
         if self.others.is_none() {
             let mut others: Vec<(Real, usize)> = pool
                 .iter()
@@ -173,8 +210,15 @@ impl Releases {
                 .collect();
             others.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal));
             self.others = Some(others);
-            match back_off(s, &step.q, &step.rho, &hand, settings, on, &dirs) {
-                Ok(line) => return Ok((None, line)),
+            match Self::off(s, open, opening, &step.q, &step.rho, &hand, settings) {
+                Ok((motion, line)) => {
+                    return Ok(Release {
+                        regrasp: None,
+                        opening,
+                        hand: motion,
+                        line,
+                    });
+                }
                 Err(why) => self.why = why,
             }
         }
@@ -190,13 +234,20 @@ impl Releases {
             {
                 continue;
             }
-            if let Ok(line) = back_off(s, &q, &step.rho, &target, settings, on, &dirs) {
+            if let Ok((motion, line)) =
+                Self::off(s, open, opening, &q, &step.rho, &target, settings)
+            {
                 let regrasp = Step {
                     rho: step.rho.clone(),
                     q: q.clone(),
                     grasp: g,
                 };
-                return Ok((Some(regrasp), line));
+                return Ok(Release {
+                    regrasp: Some(regrasp),
+                    opening,
+                    hand: motion,
+                    line,
+                });
             }
         }
         Err(format!(
@@ -208,16 +259,4 @@ impl Releases {
             }
         ))
     }
-}
-
-/// The first straight back-off from a caging step (see [`Releases`]).
-pub(crate) fn release(
-    s: &mut Search<'_>,
-    grasps: &GraspSet,
-    step: &Step,
-    pool: &[usize],
-    eps: (Real, Real),
-    settings: &TaskSettings,
-) -> std::result::Result<(Option<Step>, Vec<Vec<Real>>), String> {
-    Releases::new(step).next(s, grasps, pool, eps, settings)
 }

@@ -14,13 +14,13 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::hand_motion::hand_motion;
 use super::motion::{MotionSettings, plan_motion};
 use super::search::{Search, dist};
 use super::stage::{Stage, StageKind, Target, check_stages};
-use super::straight::{Releases, back_off, back_off_directions, release};
+use super::straight::{Release, Releases, back_off, back_off_directions};
 use super::{Plan, PlanRequest, PlanStatus, SmoothReport, Termination, plan, smooth};
 use crate::caging::cages;
-use crate::collision::Contacts;
 use crate::error::{Error, Result, check_range};
 use crate::grasp::GraspSet;
 use crate::ik::Solutions;
@@ -149,17 +149,16 @@ pub enum SegmentKind {
     Place,
     /// The straight line off the item left there.
     Release,
+    /// The hand opens, the arm still (off a caging grasp, off an item put down).
+    OpenHand,
+    /// The hand closes, the arm still (onto a caging grasp, around an item's grip).
+    CloseHand,
 }
 
 impl SegmentKind {
-    /// The contacts a segment's checks ignore: the hand on the handle on the straight lines
-    /// onto and off it, the hand on the item (obstacle `item_obstacle`) onto and off it.
-    pub fn contacts(self, item_obstacle: Option<usize>) -> Contacts {
-        match (self, item_obstacle) {
-            (SegmentKind::Approach | SegmentKind::Retreat, _) => Contacts::HandOnHandle,
-            (SegmentKind::Pick | SegmentKind::Release, Some(e)) => Contacts::HandOnObstacle(e),
-            _ => Contacts::All,
-        }
+    /// Whether only the hand moves.
+    pub fn moves_hand(self) -> bool {
+        matches!(self, SegmentKind::OpenHand | SegmentKind::CloseHand)
     }
 }
 
@@ -179,6 +178,10 @@ pub struct Segment {
     pub rho: Vec<Vec<Real>>,
     /// The caging grasp per waypoint (caging segments only).
     pub grasp: Vec<Option<usize>>,
+    /// The hand's opening per waypoint (0: the caging preshape, 1: open; see
+    /// [`crate::hand::Hand`]): constant along every segment but `open_hand` and
+    /// `close_hand`, where only it changes.
+    pub hand: Vec<Real>,
 }
 
 impl Segment {
@@ -190,12 +193,14 @@ impl Segment {
         }
     }
 
+    /// A segment that keeps the object still and the hand at `opening`.
     fn free(
         kind: SegmentKind,
         stage: usize,
         item: Option<usize>,
         q: Vec<Vec<Real>>,
         rho: &[Real],
+        opening: Real,
     ) -> Segment {
         let n = q.len();
         Segment {
@@ -204,9 +209,65 @@ impl Segment {
             item,
             rho: vec![rho.to_vec(); n],
             grasp: vec![None; n],
+            hand: vec![opening; n],
             q,
         }
     }
+
+    /// The hand through `openings` with the arm at `q` and the object at `rho`: `open_hand`
+    /// when it ends more open than it starts, else `close_hand`.
+    fn hand_motion(
+        stage: usize,
+        item: Option<usize>,
+        q: &[Real],
+        rho: &[Real],
+        openings: Vec<Real>,
+    ) -> Segment {
+        let n = openings.len();
+        let opens = openings.last() > openings.first();
+        Segment {
+            kind: if opens {
+                SegmentKind::OpenHand
+            } else {
+                SegmentKind::CloseHand
+            },
+            stage,
+            item,
+            q: vec![q.to_vec(); n],
+            rho: vec![rho.to_vec(); n],
+            grasp: vec![None; n],
+            hand: openings,
+        }
+    }
+
+    /// The caging segment of a plan's steps (the hand at the preshape).
+    fn caging(stage: usize, steps: &[super::Step]) -> Segment {
+        Segment {
+            kind: SegmentKind::Caging,
+            stage,
+            item: None,
+            q: steps.iter().map(|s| s.q.clone()).collect(),
+            rho: steps.iter().map(|s| s.rho.clone()).collect(),
+            grasp: steps.iter().map(|s| Some(s.grasp)).collect(),
+            hand: vec![0.0; steps.len()],
+        }
+    }
+}
+
+/// The openings a straight line onto or off a grasp is tried with, in order
+/// ([`crate::hand::OPENINGS`]; only the preshape for a hand that does not open).
+fn line_openings(problem: &Problem) -> &'static [Real] {
+    if problem.hand.opens() {
+        &crate::hand::OPENINGS
+    } else {
+        &[0.0]
+    }
+}
+
+/// The hand's opening at the start of a task: open, or the preshape for a hand that does
+/// not open.
+fn start_opening(problem: &Problem) -> Real {
+    if problem.hand.opens() { 1.0 } else { 0.0 }
 }
 
 /// A planned task: the status, the stages planned, one caging plan per caging segment (in
@@ -281,39 +342,57 @@ pub fn task_from_plan(
         return Ok(task);
     }
     let local = Termination::new(None, None);
-    let mut s = Search::new(problem, grasps, &preq, &local)?;
     let eps = (
         preq.settings.bounds.epsilon1,
         preq.settings.epsilon2(planner),
     );
     let all: Vec<usize> = (0..grasps.grasps.len()).collect();
     let mut steps = plan.steps.clone();
-    match Releases::new(&steps[0]).next(&mut s, grasps, &all, eps, settings) {
-        Err(why) => {
+    let mut s = Search::new(problem, grasps, &preq, &local)?;
+    let mut why = String::new();
+    let mut found = None;
+    for &opening in line_openings(problem) {
+        let open = problem.at_opening(opening)?;
+        let mut so = Search::new(&open, grasps, &preq, &local)?;
+        match Releases::new(&steps[0]).next(&mut s, &mut so, opening, grasps, &all, eps, settings) {
+            Ok(r) => {
+                found = Some(r);
+                break;
+            }
+            Err(w) => {
+                if why.is_empty() {
+                    why = w;
+                }
+            }
+        }
+    }
+    match found {
+        None => {
             task.status = PlanStatus::NoSolution {
                 reason: format!("approach: {why}"),
             };
         }
-        Ok((regrasp, mut line)) => {
+        Some(r) => {
+            let mut line = r.line;
             line.reverse();
-            if let Some(step) = regrasp {
+            if let Some(step) = r.regrasp {
                 steps.insert(0, step);
             }
+            let mut closing = r.hand;
+            closing.reverse();
+            let rho = steps[0].rho.clone();
+            let at = line.last().expect("nonempty").clone();
             task.segments.push(Segment::free(
                 SegmentKind::Approach,
                 0,
                 None,
                 line,
-                &steps[0].rho,
+                &rho,
+                r.opening,
             ));
-            task.segments.push(Segment {
-                kind: SegmentKind::Caging,
-                stage: 0,
-                item: None,
-                q: steps.iter().map(|s| s.q.clone()).collect(),
-                rho: steps.iter().map(|s| s.rho.clone()).collect(),
-                grasp: steps.iter().map(|s| Some(s.grasp)).collect(),
-            });
+            task.segments
+                .push(Segment::hand_motion(0, None, &at, &rho, closing));
+            task.segments.push(Segment::caging(0, &steps));
             task.caging[0].steps = steps;
         }
     }
@@ -385,6 +464,7 @@ pub fn plan_task(
         caging: Vec::new(),
         smoothing: Vec::new(),
         motions: 0,
+        hand: start_opening(problem),
     };
     let mut status = PlanStatus::Solved;
     // A hand that starts on the handle (a task re-planned after the approach, fingers still
@@ -507,10 +587,12 @@ struct Run<'a> {
     caging: Vec<Plan>,
     smoothing: Vec<Option<SmoothReport>>,
     motions: usize,
+    /// The hand's opening now (a task starts with the hand open).
+    hand: Real,
 }
 
 impl Run<'_> {
-    /// The problem with the items where they are now.
+    /// The problem with the items where they are now (the hand at the preshape).
     fn world(&self) -> Result<Problem> {
         if self.problem.items.is_empty() {
             return Ok(self.problem.clone());
@@ -531,7 +613,8 @@ impl Run<'_> {
         self.q.clone().unwrap_or_else(|| self.problem.home.clone())
     }
 
-    /// A free motion in `world`, pushed as a segment of stage `k`.
+    /// A free motion in `world` (the hand at the preshape; the motion is planned with the
+    /// hand as it is now), pushed as a segment of stage `k`.
     fn free_motion(
         &mut self,
         world: &Problem,
@@ -542,8 +625,9 @@ impl Run<'_> {
     ) -> Result<Outcome> {
         let segment = self.motions;
         self.motions += 1;
+        let shaped = world.at_opening(self.hand)?;
         let m = plan_motion(
-            world,
+            &shaped,
             &self.base,
             &self.rho,
             from,
@@ -555,18 +639,55 @@ impl Run<'_> {
         Ok(match m {
             Err(f) => no(format!("free motion {what}: {}", f.reason)),
             Ok(m) => {
-                let seg = Segment::free(SegmentKind::Free, k, self.held, m.path, &self.rho);
+                let seg = Segment::free(
+                    SegmentKind::Free,
+                    k,
+                    self.held,
+                    m.path,
+                    &self.rho,
+                    self.hand,
+                );
                 self.segments.push(seg);
                 Ok(())
             }
         })
     }
 
-    /// When the hand starts on the handle — touching nothing but the handle, or caging it
-    /// (the grasp set's cage test at the hand's pose; a free motion cannot leave a cage) —
-    /// the straight back-off from it (a first `retreat` segment); the reason when it cannot
-    /// back off. Nothing when the hand starts off the handle (or the start collides
-    /// otherwise: the first free motion reports that).
+    /// The hand through `openings` at the arm's configuration `q`, pushed as a segment of
+    /// stage `k` (nothing when it does not move).
+    fn push_hand(&mut self, k: usize, item: Option<usize>, q: &[Real], openings: Vec<Real>) {
+        let (Some(&first), Some(&last)) = (openings.first(), openings.last()) else {
+            return;
+        };
+        if first == last {
+            return;
+        }
+        self.segments
+            .push(Segment::hand_motion(k, item, q, &self.rho, openings));
+        self.hand = last;
+    }
+
+    /// The hand from its opening now to `to` at `q` in `world` (the hand at the preshape),
+    /// checked; the reason when a shape on the way touches something.
+    fn move_hand(
+        &mut self,
+        world: &Problem,
+        k: usize,
+        q: &[Real],
+        to: Real,
+    ) -> std::result::Result<(), String> {
+        if self.hand == to {
+            return Ok(());
+        }
+        let openings = hand_motion(world, &self.base, q, &self.rho, self.hand, to)?;
+        self.push_hand(k, None, q, openings);
+        Ok(())
+    }
+
+    /// When the hand starts caging the handle (the grasp set's cage test at the hand's pose;
+    /// a free motion cannot leave a cage), it opens and backs off first (`open_hand` and
+    /// `retreat` segments); the reason when it cannot. Nothing when the hand starts off the
+    /// handle (or the start collides: the first free motion reports that).
     fn off_the_handle(&mut self) -> Result<Option<String>> {
         let Some(q0) = self.q.clone() else {
             return Ok(None);
@@ -577,47 +698,56 @@ impl Run<'_> {
         let mut s = Search::new(&world, self.grasps, &preq, &local)?;
         let mut data = world.robot.data();
         let tip = world.robot.tip_kinematics(&q0, &self.base, &mut data);
-        if s.config_free(&q0, &self.rho) {
-            let mut cd = world.world.data();
-            world.world.place_object(&self.rho, &mut cd);
-            let g = cd.object_poses()[world.world.object.handle].inverse() * tip;
-            let mut rng = stream(self.req.plan.seed, Stream::Query);
-            if !cages(
-                &world.world,
-                &g,
-                &self.rho,
-                &self.grasps.options.cage,
-                &mut rng,
-                &mut cd,
-            ) {
-                return Ok(None);
-            }
-        } else {
-            s.allow = Contacts::HandOnHandle;
-            if !s.config_free(&q0, &self.rho) {
-                return Ok(None);
-            }
+        if !s.config_free(&q0, &self.rho) {
+            return Ok(None);
         }
-        let dirs = back_off_directions(None);
-        match back_off(
-            &mut s,
-            &q0,
+        let mut cd = world.world.data();
+        world.world.place_object(&self.rho, &mut cd);
+        let g = cd.object_poses()[world.world.object.handle].inverse() * tip;
+        let mut rng = stream(self.req.plan.seed, Stream::Query);
+        if !cages(
+            &world.world,
+            &g,
             &self.rho,
-            &tip,
-            &self.req.settings,
-            Contacts::HandOnHandle,
-            &dirs,
+            &self.grasps.options.cage,
+            &mut rng,
+            &mut cd,
         ) {
-            Err(why) => Ok(Some(format!(
-                "the start configuration has the hand on the handle and it cannot back off: {why}"
-            ))),
-            Ok(line) => {
-                self.q = Some(line.last().expect("nonempty").clone());
-                let seg = Segment::free(SegmentKind::Retreat, 0, None, line, &self.rho);
-                self.segments.push(seg);
-                Ok(None)
+            return Ok(None);
+        }
+        // The hand starts closed around the handle.
+        self.hand = 0.0;
+        let dirs = back_off_directions(None);
+        let mut why = String::new();
+        for &opening in line_openings(&world) {
+            let openings = match hand_motion(&world, &self.base, &q0, &self.rho, 0.0, opening) {
+                Ok(o) => o,
+                Err(w) => {
+                    why = w;
+                    continue;
+                }
+            };
+            let open = world.at_opening(opening)?;
+            let mut so = Search::new(&open, self.grasps, &preq, &local)?;
+            match back_off(&mut so, &q0, &self.rho, &tip, &self.req.settings, &dirs) {
+                Err(w) => {
+                    if why.is_empty() {
+                        why = w;
+                    }
+                }
+                Ok(line) => {
+                    self.push_hand(0, None, &q0, openings);
+                    self.q = Some(line.last().expect("nonempty").clone());
+                    let seg =
+                        Segment::free(SegmentKind::Retreat, 0, None, line, &self.rho, opening);
+                    self.segments.push(seg);
+                    return Ok(None);
+                }
             }
         }
+        Ok(Some(format!(
+            "the start configuration has the hand around the handle and it cannot open and back off: {why}"
+        )))
     }
 
     /// An `open` or `close` stage.
@@ -641,18 +771,53 @@ impl Run<'_> {
             preq.settings.epsilon2(preq.planner),
         );
         let settings = &self.req.settings;
-        // The straight lines first (they may add a regrasp step to the caging plan), then
-        // the free motion.
-        // The approach: from the plan's first step, or from a nearby grasp of it (a
-        // regrasp step) when the step's back-off or the free motion to its pre-grasp pose
-        // fails — up to APPROACHES ways onto the handle, tried in order below.
+        // The hand on the straight lines: open, else less and less open.
+        let shaped: Vec<(Real, Problem)> = line_openings(&world)
+            .iter()
+            .map(|&o| world.at_opening(o).map(|p| (o, p)))
+            .collect::<Result<_>>()?;
+        let mut searches: Vec<(Real, Search<'_>)> = shaped
+            .iter()
+            .map(|(o, p)| Search::new(p, self.grasps, &preq, &local).map(|s| (*o, s)))
+            .collect::<Result<_>>()?;
         let all: Vec<usize> = (0..self.grasps.grasps.len()).collect();
-        let mut approaches = Releases::new(&caging.steps[0]);
-        let first_approach = match &self.q {
-            None => None,
-            Some(_) => match approaches.next(&mut s, self.grasps, &all, eps, settings) {
+        // The ways onto (or off) a step: with the hand at the first opening that has any.
+        let ways = |step: &super::Step,
+                    pool: &[usize],
+                    s: &mut Search<'_>,
+                    searches: &mut [(Real, Search<'_>)],
+                    n: usize|
+         -> std::result::Result<Vec<Release>, String> {
+            let mut why = String::new();
+            for (opening, so) in searches.iter_mut() {
+                let mut out = Vec::new();
+                let mut ways = Releases::new(step);
+                while out.len() < n {
+                    match ways.next(s, so, *opening, self.grasps, pool, eps, settings) {
+                        Ok(r) => out.push(r),
+                        Err(w) => {
+                            if why.is_empty() {
+                                why = w;
+                            }
+                            break;
+                        }
+                    }
+                }
+                if !out.is_empty() {
+                    return Ok(out);
+                }
+            }
+            Err(why)
+        };
+        // The straight lines first (they may add a regrasp step to the caging plan), then
+        // the free motion. The approach: from the plan's first step, or from a nearby grasp
+        // of it (a regrasp step) when the step's back-off or the free motion to its
+        // pre-grasp pose fails — up to APPROACHES ways onto the handle.
+        let approaches = match &self.q {
+            None => Vec::new(),
+            Some(_) => match ways(&caging.steps[0], &all, &mut s, &mut searches, APPROACHES) {
                 Err(why) => return Ok(no(format!("approach: {why}"))),
-                Ok(a) => Some(a),
+                Ok(a) => a,
             },
         };
         let retreat = if last {
@@ -663,68 +828,71 @@ impl Run<'_> {
                 .last()
                 .expect("a solved plan has steps")
                 .clone();
-            match release(
-                &mut s,
-                self.grasps,
-                &step,
-                &self.grasps.contact,
-                eps,
-                settings,
-            ) {
+            match ways(&step, &self.grasps.contact, &mut s, &mut searches, 1) {
                 Err(why) => return Ok(no(format!("retreat: {why}"))),
-                Ok((regrasp, line)) => {
-                    if let Some(step) = regrasp {
+                Ok(mut r) => {
+                    let r = r.remove(0);
+                    if let Some(step) = r.regrasp.clone() {
                         caging.steps.push(step);
                     }
-                    Some(line)
+                    Some(r)
                 }
             }
         };
-        if let (Some(q0), Some(mut option)) = (self.q.clone(), first_approach) {
-            let mut tried = 1;
-            loop {
-                let (regrasp, mut line) = option;
+        drop((s, searches));
+        if let Some(q0) = self.q.clone() {
+            let mut last_err = None;
+            for a in approaches {
+                let mut line = a.line;
                 line.reverse();
-                let mark = self.segments.len();
-                match self.free_motion(&world, k, &q0, &line[0], "to the pre-grasp pose")? {
-                    Ok(()) => {
-                        if let Some(step) = regrasp {
-                            caging.steps.insert(0, step);
+                let mark = (self.segments.len(), self.hand);
+                let pre_grasp = line[0].clone();
+                let grasp_q = line.last().expect("nonempty").clone();
+                // At the pre-grasp pose the hand takes the line's opening.
+                let reached =
+                    match self.free_motion(&world, k, &q0, &pre_grasp, "to the pre-grasp pose")? {
+                        Ok(()) => self.move_hand(&world, k, &pre_grasp, a.opening),
+                        Err(e) => {
+                            last_err = Some(e);
+                            self.segments.truncate(mark.0);
+                            self.hand = mark.1;
+                            continue;
                         }
-                        let seg = Segment::free(SegmentKind::Approach, k, None, line, &self.rho);
-                        self.segments.push(seg);
-                        break;
-                    }
-                    Err(e) => {
-                        self.segments.truncate(mark);
-                        let next = (tried < APPROACHES)
-                            .then(|| approaches.next(&mut s, self.grasps, &all, eps, settings));
-                        match next {
-                            Some(Ok(o)) => {
-                                tried += 1;
-                                option = o;
-                            }
-                            _ => return Ok(Err(e)),
-                        }
-                    }
+                    };
+                if let Err(why) = reached {
+                    last_err = Some(PlanStatus::NoSolution {
+                        reason: format!("at the pre-grasp pose: {why}"),
+                    });
+                    self.segments.truncate(mark.0);
+                    self.hand = mark.1;
+                    continue;
                 }
+                if let Some(step) = a.regrasp {
+                    caging.steps.insert(0, step);
+                }
+                let seg = Segment::free(SegmentKind::Approach, k, None, line, &self.rho, a.opening);
+                self.segments.push(seg);
+                let mut closing = a.hand;
+                closing.reverse();
+                self.push_hand(k, None, &grasp_q, closing);
+                last_err = None;
+                break;
+            }
+            if let Some(e) = last_err {
+                return Ok(Err(e));
             }
         }
-        drop(s);
+        // Without a start configuration the task starts holding the first grasp.
+        self.hand = 0.0;
         let steps = &caging.steps;
-        self.segments.push(Segment {
-            kind: SegmentKind::Caging,
-            stage: k,
-            item: None,
-            q: steps.iter().map(|s| s.q.clone()).collect(),
-            rho: steps.iter().map(|s| s.rho.clone()).collect(),
-            grasp: steps.iter().map(|s| Some(s.grasp)).collect(),
-        });
+        self.segments.push(Segment::caging(k, steps));
         self.rho = to.to_vec();
         self.q = Some(steps.last().expect("nonempty").q.clone());
-        if let Some(line) = retreat {
-            self.q = Some(line.last().expect("nonempty").clone());
-            let seg = Segment::free(SegmentKind::Retreat, k, None, line, &self.rho);
+        if let Some(r) = retreat {
+            let at = self.q.clone().expect("set above");
+            self.push_hand(k, None, &at, r.hand);
+            self.q = Some(r.line.last().expect("nonempty").clone());
+            let seg = Segment::free(SegmentKind::Retreat, k, None, r.line, &self.rho, r.opening);
             self.segments.push(seg);
         }
         self.caging.push(caging);
@@ -732,20 +900,17 @@ impl Run<'_> {
         Ok(Ok(()))
     }
 
-    /// Collision-free IK solutions for a world tip pose in `world` (contacts `allow`
-    /// ignored), nearest `near` first.
+    /// Collision-free IK solutions for a world tip pose in `world`, nearest `near` first.
     fn solutions(
         &self,
         world: &Problem,
         k: usize,
         tip: &Pose,
         near: &[Real],
-        allow: Contacts,
     ) -> Result<Vec<Vec<Real>>> {
         let preq = self.plan_request(k);
         let local = Termination::new(None, None);
         let mut s = Search::new(world, self.grasps, &preq, &local)?;
-        s.allow = allow;
         let mut sols = Solutions::new(s.dof);
         s.ik_all(tip, &self.rho, usize::MAX, &mut sols);
         let mut out: Vec<Vec<Real>> = (0..sols.len()).map(|i| sols.get(i).to_vec()).collect();
@@ -766,14 +931,17 @@ impl Run<'_> {
         let goal = match to {
             Target::Home => self.problem.home.clone(),
             Target::Joints(q) => q.clone(),
-            Target::Tip(p) => match self.solutions(&world, k, p, &q0, Contacts::All)?.first() {
-                Some(q) => q.clone(),
-                None => {
-                    return Ok(no(
-                        "no collision-free IK solution puts the tip at the target pose".into(),
-                    ));
+            Target::Tip(p) => {
+                let shaped = world.at_opening(self.hand)?;
+                match self.solutions(&shaped, k, p, &q0)?.first() {
+                    Some(q) => q.clone(),
+                    None => {
+                        return Ok(no(
+                            "no collision-free IK solution puts the tip at the target pose".into(),
+                        ));
+                    }
                 }
-            },
+            }
         };
         if let Err(e) = self.free_motion(&world, k, &q0, &goal, "to the target")? {
             return Ok(Err(e));
@@ -782,12 +950,13 @@ impl Run<'_> {
         Ok(Ok(()))
     }
 
-    /// A `carry` stage: pick item `i` up, lift it, carry it, put it at `to`. The arm's
-    /// configurations at the pick and at the place are chosen together: of the IK
-    /// solutions for each, the pairs nearest each other in joint space first (a carry
-    /// that changes the arm's branch is a long, narrow free motion), each with its straight
-    /// lines checked; the first [`CARRY_PAIRS`] pairs whose lines work are tried for the
-    /// free motions.
+    /// A `carry` stage: pick item `i` up (the open hand onto its grip, the hand closed
+    /// around it), lift it, carry it, put it at `to`. The arm's configurations at the pick
+    /// and at the place are chosen together: of the IK solutions for each, the pairs
+    /// nearest each other in joint space first (a carry that changes the arm's branch is a
+    /// long, narrow free motion), each with its straight lines and the hand's closing
+    /// checked; the first [`CARRY_PAIRS`] pairs whose lines work are tried for the free
+    /// motions.
     fn carry(&mut self, k: usize, i: usize, to: &Pose) -> Result<Outcome> {
         let item = self.problem.items[i].clone();
         let ItemState::Resting(at) = self.states[i] else {
@@ -798,19 +967,16 @@ impl Run<'_> {
         let local = Termination::new(None, None);
         let q0 = self.q_now();
         let resting = self.world()?;
-        let e = resting
-            .item_obstacle(i)
-            .expect("a resting item is an obstacle");
+        let open_hand = start_opening(&resting);
+        let resting_open = resting.at_opening(open_hand)?;
         self.states[i] = ItemState::Held;
         let holding = self.world();
         self.states[i] = ItemState::Resting(at);
         let holding = holding?;
         let grip = item.tip_at(&at);
         let place_tip = item.tip_at(to);
-        // The fingers may touch the item on the straight line onto it.
-        let on_item = Contacts::HandOnObstacle(e);
-        let mut picks = self.solutions(&resting, k, &grip, &q0, on_item)?;
-        let mut places = self.solutions(&holding, k, &place_tip, &q0, Contacts::All)?;
+        let mut picks = self.solutions(&resting, k, &grip, &q0)?;
+        let mut places = self.solutions(&holding, k, &place_tip, &q0)?;
         picks.truncate(self.req.settings.grip_solutions);
         places.truncate(self.req.settings.grip_solutions);
         if picks.is_empty() {
@@ -839,55 +1005,42 @@ impl Run<'_> {
         let mut pick_lines: Vec<Line> = vec![None; picks.len()];
         let mut lift_lines: Vec<Line> = vec![None; picks.len()];
         let mut place_lines: Vec<Line> = vec![None; places.len()];
-        let mut s_rest = Search::new(&resting, self.grasps, &preq, &local)?;
+        let mut closings: Vec<Line> = vec![None; picks.len()];
+        let mut s_open = Search::new(&resting_open, self.grasps, &preq, &local)?;
         let mut s_hold = Search::new(&holding, self.grasps, &preq, &local)?;
         let rho = self.rho.clone();
+        let base = self.base;
         let mut why = String::new();
         let mut tried = 0;
         for (_, a, b) in pairs {
-            // The three straight lines of this pair, each computed once over all pairs.
+            // The straight lines and the hand's closing of this pair, each computed once
+            // over all pairs.
             let lines = (|| -> std::result::Result<_, String> {
+                let closing = cached(&mut closings[a], || {
+                    hand_motion(&resting, &base, &picks[a], &rho, open_hand, 0.0)
+                        .map(|o| vec![o])
+                        .map_err(|w| format!("closing the hand on `{}`: {w}", item.name))
+                })?;
                 let pick = cached(&mut pick_lines[a], || {
-                    back_off(
-                        &mut s_rest,
-                        &picks[a],
-                        &rho,
-                        &grip,
-                        &settings,
-                        on_item,
-                        &dirs,
-                    )
-                    .map_err(|w| format!("approach onto `{}`: {w}", item.name))
+                    back_off(&mut s_open, &picks[a], &rho, &grip, &settings, &dirs)
+                        .map_err(|w| format!("approach onto `{}`: {w}", item.name))
                 })?;
                 let lift = cached(&mut lift_lines[a], || {
-                    let all = Contacts::All;
-                    back_off(
-                        &mut s_hold,
-                        &picks[a],
-                        &rho,
-                        &grip,
-                        &settings,
-                        all,
-                        &lift_dirs,
-                    )
-                    .map_err(|w| format!("lifting `{}`: {w}", item.name))
+                    back_off(&mut s_hold, &picks[a], &rho, &grip, &settings, &lift_dirs)
+                        .map_err(|w| format!("lifting `{}`: {w}", item.name))
                 })?;
                 let place = cached(&mut place_lines[b], || {
-                    let all = Contacts::All;
-                    back_off(
-                        &mut s_hold,
-                        &places[b],
-                        &rho,
-                        &place_tip,
-                        &settings,
-                        all,
-                        &dirs,
-                    )
-                    .map_err(|w| format!("putting `{}` at its target: {w}", item.name))
+                    back_off(&mut s_hold, &places[b], &rho, &place_tip, &settings, &dirs)
+                        .map_err(|w| format!("putting `{}` at its target: {w}", item.name))
                 })?;
-                Ok((pick, lift, place))
+                Ok((
+                    closing.into_iter().next().unwrap_or_default(),
+                    pick,
+                    lift,
+                    place,
+                ))
             })();
-            let (pick, lift, mut place) = match lines {
+            let (closing, pick, lift, mut place) = match lines {
                 Ok(l) => l,
                 Err(w) => {
                     why = w;
@@ -901,7 +1054,7 @@ impl Run<'_> {
             let mut pick = pick;
             pick.reverse();
             place.reverse();
-            let mark = (self.segments.len(), self.motions);
+            let mark = (self.segments.len(), self.motions, self.hand);
             let q_lifted = lift.last().expect("nonempty").clone();
             let to_item = self.free_motion(&resting, k, &q0, &pick[0], "to the item")?;
             match to_item {
@@ -913,16 +1066,36 @@ impl Run<'_> {
                 Err(other) => return Ok(Err(other)),
                 Ok(()) => {}
             }
-            self.segments
-                .push(Segment::free(SegmentKind::Pick, k, Some(i), pick, &rho));
+            if let Err(w) = self.move_hand(&resting, k, &pick[0], open_hand) {
+                why = format!("opening the hand above `{}`: {w}", item.name);
+                self.segments.truncate(mark.0);
+                self.hand = mark.2;
+                continue;
+            }
+            self.segments.push(Segment::free(
+                SegmentKind::Pick,
+                k,
+                Some(i),
+                pick,
+                &rho,
+                open_hand,
+            ));
+            self.push_hand(k, Some(i), &picks[a], closing);
             self.held = Some(i);
-            self.segments
-                .push(Segment::free(SegmentKind::Lift, k, Some(i), lift, &rho));
+            self.segments.push(Segment::free(
+                SegmentKind::Lift,
+                k,
+                Some(i),
+                lift,
+                &rho,
+                0.0,
+            ));
             let what = format!("carrying `{}`", item.name);
             match self.free_motion(&holding, k, &q_lifted, &place[0], &what)? {
                 Err(PlanStatus::NoSolution { reason }) => {
                     why = reason;
                     self.held = None;
+                    self.hand = mark.2;
                     self.segments.truncate(mark.0);
                     continue;
                 }
@@ -930,15 +1103,22 @@ impl Run<'_> {
                 Ok(()) => {}
             }
             self.q = Some(place.last().expect("nonempty").clone());
-            self.segments
-                .push(Segment::free(SegmentKind::Place, k, Some(i), place, &rho));
+            self.segments.push(Segment::free(
+                SegmentKind::Place,
+                k,
+                Some(i),
+                place,
+                &rho,
+                0.0,
+            ));
             self.states[i] = ItemState::Held;
             return Ok(Ok(()));
         }
         Ok(no(why))
     }
 
-    /// A `release` stage: the item rests where the hand holds it; the hand backs off.
+    /// A `release` stage: the item rests where the hand holds it; the hand opens and backs
+    /// off.
     fn release(&mut self, k: usize) -> Result<Outcome> {
         let i = self.held.expect("check_stages refuses releasing nothing");
         let item = &self.problem.items[i];
@@ -950,32 +1130,33 @@ impl Run<'_> {
             .forward_kinematics(&q, &self.base, &mut data);
         self.states[i] = ItemState::Resting(item.pose_in_hand(&tip));
         let world = self.world()?;
-        let e = world
-            .item_obstacle(i)
-            .expect("a resting item is an obstacle");
         let preq = self.plan_request(k);
         let local = Termination::new(None, None);
-        let mut s = Search::new(&world, self.grasps, &preq, &local)?;
         let dirs = back_off_directions(None);
-        let allow = Contacts::HandOnObstacle(e);
-        let line = match back_off(
-            &mut s,
-            &q,
-            &self.rho,
-            &tip,
-            &self.req.settings,
-            allow,
-            &dirs,
-        ) {
+        let open_hand = start_opening(&world);
+        let opening = match hand_motion(&world, &self.base, &q, &self.rho, 0.0, open_hand) {
+            Ok(o) => o,
+            Err(w) => return Ok(no(format!("letting go of `{}`: {w}", item.name))),
+        };
+        let open = world.at_opening(open_hand)?;
+        let mut s = Search::new(&open, self.grasps, &preq, &local)?;
+        let line = match back_off(&mut s, &q, &self.rho, &tip, &self.req.settings, &dirs) {
             Ok(line) => line,
             Err(w) => return Ok(no(format!("backing off `{}`: {w}", item.name))),
         };
         drop(s);
         self.held = None;
+        self.push_hand(k, Some(i), &q, opening);
         self.q = Some(line.last().expect("nonempty").clone());
         let rho = self.rho.clone();
-        self.segments
-            .push(Segment::free(SegmentKind::Release, k, Some(i), line, &rho));
+        self.segments.push(Segment::free(
+            SegmentKind::Release,
+            k,
+            Some(i),
+            line,
+            &rho,
+            open_hand,
+        ));
         Ok(Ok(()))
     }
 }
@@ -998,12 +1179,13 @@ struct TaskFile {
 }
 
 impl TaskPlan {
-    /// Versioned JSON (`cage-task` version 2): the status, the base, the joint names, the
-    /// stages and every segment.
+    /// Versioned JSON (`cage-task` version 3): the status, the base, the joint names, the
+    /// hand joints with their preshape and open values, the stages and every segment (its
+    /// hand openings among them).
     pub fn to_json(&self) -> String {
         let f = TaskFile {
             format: "cage-task".into(),
-            version: 2,
+            version: 3,
             cage_version: env!("CARGO_PKG_VERSION").into(),
             planner: self.planner.clone(),
             seed: self.seed,
@@ -1017,10 +1199,13 @@ impl TaskPlan {
         serde_json::to_string_pretty(&f).expect("serializable") + "\n"
     }
 
-    /// CSV: `segment, stage, kind, item, <object joints>, <arm joints>, grasp` per waypoint.
+    /// CSV: `segment, stage, kind, item, <object joints>, <arm joints>, grasp, hand_opening`
+    /// per waypoint.
     pub fn to_csv(&self, object_joints: &[String]) -> String {
         let mut s =
             super::file::csv_header("segment,stage,kind,item", object_joints, &self.joint_names);
+        s.pop();
+        s.push_str(",hand_opening\n");
         let opt = |v: Option<usize>| v.map(|g| g.to_string()).unwrap_or_default();
         for (k, seg) in self.segments.iter().enumerate() {
             let kind = serde_json::to_value(seg.kind).expect("serializable");
@@ -1036,7 +1221,11 @@ impl TaskPlan {
                     s.push(',');
                     s.push_str(&v.to_string());
                 }
-                s.push_str(&format!(",{}\n", opt(seg.grasp[i])));
+                s.push_str(&format!(
+                    ",{},{}\n",
+                    opt(seg.grasp[i]),
+                    seg.hand.get(i).copied().unwrap_or(0.0)
+                ));
             }
         }
         s

@@ -183,9 +183,16 @@ pub fn validate_task(
     let mut stage_now = 0usize;
     let mut index = 0usize;
     let mut prev_end: Option<(Vec<Real>, Vec<Real>)> = None;
+    let mut hand_now: Option<Real> = None;
+    // The item the hand last let go of (a `release` stage's segments name it).
+    let mut released: Option<usize> = None;
     for (k, seg) in task.segments.iter().enumerate() {
         let what = format!("segment {k} ({:?}, stage {})", seg.kind, seg.stage);
-        if seg.q.is_empty() || seg.q.len() != seg.rho.len() || seg.q.len() != seg.grasp.len() {
+        if seg.q.is_empty()
+            || seg.q.len() != seg.rho.len()
+            || seg.q.len() != seg.grasp.len()
+            || seg.q.len() != seg.hand.len()
+        {
             fail(
                 index,
                 FailureKind::Shape,
@@ -211,6 +218,19 @@ pub fn validate_task(
                 format!("{what} does not start where the segment before ended"),
             );
         }
+        if let Some(h) = hand_now
+            && seg.hand[0] != h
+        {
+            fail(
+                index,
+                FailureKind::JointJump,
+                format!(
+                    "{what} starts with the hand at opening {:.3} where the segment before left it at {h:.3}",
+                    seg.hand[0]
+                ),
+            );
+        }
+        check_hand_values(problem, seg, index, &what, &mut fail);
         if seg.rho[0] != rho_now {
             fail(
                 index,
@@ -228,7 +248,7 @@ pub fn validate_task(
                 Some(StageKind::Carry { item, .. }) => {
                     problem.items.iter().position(|it| &it.name == item)
                 }
-                Some(StageKind::Release) => track.held,
+                Some(StageKind::Release) => track.held.or(released),
                 Some(StageKind::Move { .. }) => track.held,
                 _ => None,
             };
@@ -239,6 +259,11 @@ pub fn validate_task(
                     format!("{what}: item {i} does not belong to this stage"),
                 );
             }
+        }
+        if seg.held().is_none()
+            && let Some(i) = track.held
+        {
+            released = Some(i);
         }
         if let Err(why) = track.hold(seg.held(), &seg.q[0]) {
             fail(index, FailureKind::Shape, format!("{what}: {why}"));
@@ -289,15 +314,15 @@ pub fn validate_task(
                     }
                 },
             }
+        } else if seg.kind.moves_hand() {
+            check_hand_segment(world, &base, seg, index, &what, &mut fail);
         } else {
-            let item_obstacle = match seg.kind {
-                SegmentKind::Pick | SegmentKind::Release => {
-                    seg.item.and_then(|i| world.item_obstacle(i))
+            match world.at_opening(seg.hand[0].clamp(0.0, 1.0)) {
+                Ok(shaped) => {
+                    check_free_segment(&shaped, &base, seg, opts, index, &what, &mut fail)
                 }
-                _ => None,
-            };
-            let allow = seg.kind.contacts(item_obstacle);
-            check_free_segment(world, &base, seg, allow, opts, index, &what, &mut fail);
+                Err(e) => fail(index, FailureKind::Shape, format!("{what}: {e}")),
+            }
         }
         // A carry ends with the item at its target.
         if seg.kind == SegmentKind::Place
@@ -322,6 +347,7 @@ pub fn validate_task(
             }
         }
         index += seg.q.len();
+        hand_now = seg.hand.last().copied();
         prev_end = Some((
             seg.q.last().expect("nonempty").clone(),
             seg.rho.last().expect("nonempty").clone(),
@@ -381,14 +407,129 @@ fn failures_push(fail: &mut impl FnMut(usize, FailureKind, String), f: Failure) 
     fail(f.step, f.kind, f.detail);
 }
 
-/// A segment off the handle: the object still, every waypoint in the limits and
-/// collision-free, every edge collision-free at the resolution.
-#[allow(clippy::too_many_arguments)]
+/// The hand's openings along a segment against its kind: each within [0, 1]; at the
+/// preshape (0) while caging and while an item is in the hand; open (above 0) on the
+/// straight lines onto and off a grasp or an item when the hand can open; constant but on
+/// `open_hand` (never closing) and `close_hand` (never opening).
+fn check_hand_values(
+    problem: &Problem,
+    seg: &super::Segment,
+    index: usize,
+    what: &str,
+    fail: &mut impl FnMut(usize, FailureKind, String),
+) {
+    for (i, h) in seg.hand.iter().enumerate() {
+        if !(0.0..=1.0).contains(h) {
+            fail(
+                index + i,
+                FailureKind::Shape,
+                format!("{what}, waypoint {i}: hand opening {h} outside [0, 1]"),
+            );
+            return;
+        }
+    }
+    let closed = seg.kind == SegmentKind::Caging || seg.held().is_some();
+    let line = matches!(
+        seg.kind,
+        SegmentKind::Approach | SegmentKind::Retreat | SegmentKind::Pick | SegmentKind::Release
+    );
+    for (i, w) in seg.hand.windows(2).enumerate() {
+        let bad = match seg.kind {
+            SegmentKind::OpenHand => w[1] < w[0],
+            SegmentKind::CloseHand => w[1] > w[0],
+            _ => w[1] != w[0],
+        };
+        if bad {
+            fail(
+                index + i + 1,
+                FailureKind::Shape,
+                format!(
+                    "{what}, waypoint {}: the hand moves from opening {:.3} to {:.3}",
+                    i + 1,
+                    w[0],
+                    w[1]
+                ),
+            );
+            return;
+        }
+    }
+    if closed && let Some(i) = seg.hand.iter().position(|h| *h != 0.0) {
+        fail(
+            index + i,
+            FailureKind::Shape,
+            format!(
+                "{what}, waypoint {i}: the hand is at opening {:.3}; it holds its preshape (0) while it cages or carries",
+                seg.hand[i]
+            ),
+        );
+    }
+    if line
+        && problem.hand.opens()
+        && let Some(i) = seg.hand.iter().position(|h| *h == 0.0)
+    {
+        fail(
+            index + i,
+            FailureKind::Shape,
+            format!(
+                "{what}, waypoint {i}: the hand is at its caging preshape on a straight line onto or off a grasp; it opens first"
+            ),
+        );
+    }
+}
+
+/// An `open_hand` or `close_hand` segment: the arm and the object still, and every shape
+/// of the hand between successive waypoints (at [`crate::hand::SWEEP_STEP`]) clear of
+/// the object and the obstacles.
+fn check_hand_segment(
+    world: &Problem,
+    base: &Pose,
+    seg: &super::Segment,
+    index: usize,
+    what: &str,
+    fail: &mut impl FnMut(usize, FailureKind, String),
+) {
+    if seg.q.iter().any(|q| *q != seg.q[0]) || seg.rho.iter().any(|r| *r != seg.rho[0]) {
+        fail(
+            index,
+            FailureKind::Shape,
+            format!("{what}: the arm or the object moves while the hand opens or closes"),
+        );
+        return;
+    }
+    if !world.robot.tree.within_limits(&seg.q[0]) {
+        fail(
+            index,
+            FailureKind::JointLimits,
+            format!("{what}, waypoint 0"),
+        );
+    }
+    let mut cd = world.world.data();
+    let mut openings = vec![seg.hand[0]];
+    for w in seg.hand.windows(2) {
+        openings.extend(world.hand.sweep(w[0], w[1]).into_iter().skip(1));
+    }
+    for s in openings {
+        if let Some(why) =
+            super::hand_motion::hand_shape_contact(world, base, &seg.q[0], &seg.rho[0], s, &mut cd)
+        {
+            let i = seg
+                .hand
+                .iter()
+                .position(|h| (*h - s).abs() < 1e-12)
+                .unwrap_or(0);
+            fail(index + i, FailureKind::Collision, format!("{what}: {why}"));
+            return;
+        }
+    }
+}
+
+/// A segment off the handle in `world` (the hand at the segment's opening): the object
+/// still, every waypoint in the limits and collision-free, every edge collision-free at
+/// the resolution, every contact counted.
 fn check_free_segment(
     world: &Problem,
     base: &Pose,
     seg: &super::Segment,
-    allow: Contacts,
     opts: &ValidationOptions,
     index: usize,
     what: &str,
@@ -396,6 +537,7 @@ fn check_free_segment(
 ) {
     let tree = &world.robot.tree;
     let mut cd = world.world.data();
+    let allow = Contacts::All;
     for (i, (q, rho)) in seg.q.iter().zip(&seg.rho).enumerate() {
         if !tree.within_limits(q) {
             fail(

@@ -19,6 +19,7 @@ use serde::{Deserialize, Serialize};
 use super::task::{SegmentKind, TaskPlan};
 use super::timing::{Limits, Spline, parameterize};
 use super::validate::{Failure, FailureKind, Report};
+use crate::collision::Contacts;
 use crate::error::{Error, Result, check_range};
 use crate::math::Real;
 use crate::problem::Problem;
@@ -132,6 +133,8 @@ pub struct TrajectorySample {
     pub item: Option<usize>,
     /// The caging grasp (caging segments).
     pub grasp: Option<usize>,
+    /// The hand's opening (0: the caging preshape, 1: open; see [`crate::hand::Hand`]).
+    pub hand: Real,
 }
 
 impl TrajectorySample {
@@ -144,12 +147,36 @@ impl TrajectorySample {
     }
 }
 
+/// What a controller that drives the hand by action is told: from `t` on, the hand takes
+/// `shape` (`q`: the hand joints' values, in [`Trajectory::hand_joint_names`] order).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GripperCommand {
+    pub t: Real,
+    pub shape: HandShape,
+    pub q: Vec<Real>,
+}
+
+/// A hand shape a gripper command names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HandShape {
+    /// The open hand (or the partly open hand of a tight approach).
+    Open,
+    /// The caging preshape.
+    Preshape,
+}
+
 /// A timed trajectory: samples at the period within each segment, every segment from rest
-/// to rest, the last sample of a segment and the first of the next at the same time.
+/// to rest; time strictly increases (a segment's first sample, where the one before ended
+/// at rest, belongs to the segment before).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Trajectory {
     pub samples: Vec<TrajectorySample>,
     pub joint_names: Vec<String>,
+    /// The hand joints (see [`crate::hand::Hand::joints`]).
+    pub hand_joint_names: Vec<String>,
+    /// The hand joints' values at each sample.
+    pub hand_q: Vec<Vec<Real>>,
     pub object_joints: Vec<String>,
     /// Stage names, in order.
     pub stages: Vec<String>,
@@ -165,6 +192,47 @@ pub struct Trajectory {
 impl Trajectory {
     pub fn duration(&self) -> Real {
         self.samples.last().map_or(0.0, |s| s.t)
+    }
+
+    /// The hand's commands for a controller that drives it by action: its shape at the
+    /// start, then one where each `open_hand` or `close_hand` motion begins (at the
+    /// sample before its first, where the arm rests), naming the shape it goes to.
+    pub fn gripper(&self) -> Vec<GripperCommand> {
+        let n = self.samples.len();
+        let command = |t: Real, at: usize| {
+            let h = self.samples[at].hand;
+            GripperCommand {
+                t,
+                shape: if h == 0.0 {
+                    HandShape::Preshape
+                } else {
+                    HandShape::Open
+                },
+                q: self.hand_q.get(at).cloned().unwrap_or_default(),
+            }
+        };
+        let mut out = Vec::new();
+        let mut i = 0;
+        while i < n {
+            let segment = self.samples[i].segment;
+            let mut j = i;
+            while j + 1 < n && self.samples[j + 1].segment == segment {
+                j += 1;
+            }
+            if i == 0 {
+                out.push(command(self.samples[0].t, 0));
+            }
+            if self.samples[i].kind.moves_hand() {
+                let t = if i == 0 {
+                    self.samples[0].t
+                } else {
+                    self.samples[i - 1].t
+                };
+                out.push(command(t, j));
+            }
+            i = j + 1;
+        }
+        out
     }
 }
 
@@ -203,13 +271,23 @@ pub fn time_task(
                 message,
             })?
             .clone();
-        let item_obstacle = match seg.kind {
-            SegmentKind::Pick | SegmentKind::Release => {
-                seg.item.and_then(|i| world.item_obstacle(i))
+        if seg.kind.moves_hand() {
+            let timed = time_hand(problem, seg, k, t0, settings.period);
+            if let Some(last) = timed.last() {
+                let duration = last.t - t0;
+                push_samples(&mut samples, timed);
+                segments.push((t0, duration, 1.0));
+                t0 += duration;
             }
-            _ => None,
-        };
-        let allow = seg.kind.contacts(item_obstacle);
+            continue 'segments;
+        }
+        let world = world
+            .at_opening(seg.hand[0].clamp(0.0, 1.0))
+            .map_err(|e| Error::Invalid {
+                what: "trajectory".into(),
+                message: e.to_string(),
+            })?;
+        let allow = Contacts::All;
         if cd_len_differs(&cd, &world) {
             cd = world.world.data();
         }
@@ -352,6 +430,7 @@ pub fn time_task(
                         kind: seg.kind,
                         item: seg.item,
                         grasp: dense_grasp[knot_of(s)],
+                        hand: seg.hand[0],
                     });
                 }
                 if worst <= 1.0 + 1e-9 {
@@ -371,13 +450,19 @@ pub fn time_task(
             attempt += 1;
             densify /= 2.0;
         };
-        samples.extend(seg_samples);
+        push_samples(&mut samples, seg_samples);
         segments.push((t0, duration, scale));
         t0 += duration;
     }
+    let hand_q = samples
+        .iter()
+        .map(|x| problem.hand.values(x.hand))
+        .collect();
     Ok(Trajectory {
         samples,
         joint_names: problem.robot.tree.joint_names(),
+        hand_joint_names: problem.hand.joints.clone(),
+        hand_q,
         object_joints: problem.object.tree.joint_names(),
         stages: task.stages.iter().map(|s| s.name.clone()).collect(),
         items: problem.items.iter().map(|i| i.name.clone()).collect(),
@@ -385,6 +470,82 @@ pub fn time_task(
         velocity,
         acceleration: settings.acceleration,
         period: settings.period,
+    })
+}
+
+/// Appends a segment's samples; its first is dropped when it falls at the time of the last
+/// one before (the boundary, where both segments rest at the same configuration, belongs
+/// to the segment before), so that time strictly increases.
+fn push_samples(samples: &mut Vec<TrajectorySample>, seg: Vec<TrajectorySample>) {
+    let skip = match (samples.last(), seg.first()) {
+        (Some(a), Some(b)) => usize::from(b.t <= a.t),
+        _ => 0,
+    };
+    samples.extend(seg.into_iter().skip(skip));
+}
+
+/// An `open_hand` or `close_hand` segment in time, from rest to rest: the arm still, the
+/// opening from the segment's first to its last along a half cosine, as fast as the
+/// slowest hand joint's velocity limit allows at the middle.
+fn time_hand(
+    problem: &Problem,
+    seg: &super::Segment,
+    k: usize,
+    t0: Real,
+    period: Real,
+) -> Vec<TrajectorySample> {
+    let hand = &problem.hand;
+    let (a, b) = (seg.hand[0], *seg.hand.last().expect("nonempty"));
+    let slowest = (0..hand.joints.len())
+        .map(|j| ((hand.open[j] - hand.preshape[j]) * (b - a)).abs() / hand.velocity[j])
+        .fold(0.0, Real::max);
+    let duration = slowest * std::f64::consts::FRAC_PI_2;
+    if duration <= 0.0 {
+        return Vec::new();
+    }
+    let n = (duration / period).ceil().max(1.0) as usize;
+    let dof = seg.q[0].len();
+    (0..=n)
+        .map(|m| {
+            let t = (m as Real * period).min(duration);
+            let u = 0.5 * (1.0 - (std::f64::consts::PI * t / duration).cos());
+            TrajectorySample {
+                t: t0 + t,
+                q: seg.q[0].clone(),
+                qd: vec![0.0; dof],
+                qdd: vec![0.0; dof],
+                rho: seg.rho[0].clone(),
+                segment: k,
+                stage: seg.stage,
+                kind: seg.kind,
+                item: seg.item,
+                grasp: None,
+                hand: if m == n { b } else { a + (b - a) * u },
+            }
+        })
+        .collect()
+}
+
+/// Why a sample's hand opening does not fit its kind: outside [0, 1]; not the preshape
+/// while caging or carrying; the preshape on a straight line onto or off a grasp or an item
+/// while the hand can open.
+fn hand_rule(problem: &Problem, s: &TrajectorySample) -> Option<String> {
+    if !(0.0..=1.0).contains(&s.hand) {
+        return Some(format!("hand opening {} outside [0, 1]", s.hand));
+    }
+    if (s.kind == SegmentKind::Caging || s.held().is_some()) && s.hand != 0.0 {
+        return Some(format!(
+            "the hand is at opening {:.3}; it holds its preshape (0) while it cages or carries",
+            s.hand
+        ));
+    }
+    let line = matches!(
+        s.kind,
+        SegmentKind::Approach | SegmentKind::Retreat | SegmentKind::Pick | SegmentKind::Release
+    );
+    (line && problem.hand.opens() && s.hand == 0.0).then(|| {
+        "the hand is at its caging preshape on a straight line onto or off a grasp; it opens first"
+            .to_string()
     })
 }
 
@@ -408,6 +569,7 @@ pub fn validate_trajectory(
     };
     let tree = &problem.robot.tree;
     let mut cd = problem.world.data();
+    let mut hcd = problem.world.data();
     let mut track = super::task_check::ItemTrack::new(problem, *base);
     let tol = 1e-6;
     for (i, s) in traj.samples.iter().enumerate() {
@@ -453,12 +615,32 @@ pub fn validate_trajectory(
         if i > 0 {
             let p = &traj.samples[i - 1];
             let dt = s.t - p.t;
-            if !(dt >= 0.0 && dt <= traj.period * (1.0 + tol)) {
+            if !(dt > 0.0 && dt <= traj.period * (1.0 + tol)) {
                 fail(
                     i,
                     FailureKind::Shape,
-                    format!("time step {dt} at t = {:.3} s", s.t),
+                    format!(
+                        "time step {dt} at t = {:.3} s (time must strictly increase, by at most the period {})",
+                        s.t, traj.period
+                    ),
                 );
+            }
+            let hand = &problem.hand;
+            let (a, b) = (hand.values(p.hand), hand.values(s.hand));
+            for j in 0..a.len() {
+                if (b[j] - a[j]).abs() > hand.velocity[j] * dt * (1.0 + 1e-3) + 1e-9 {
+                    fail(
+                        i,
+                        FailureKind::JointJump,
+                        format!(
+                            "t = {:.3} s: hand joint {} moves {:.4} in {dt:.4} s (limit {:.4}/s)",
+                            s.t,
+                            hand.joints[j],
+                            (b[j] - a[j]).abs(),
+                            hand.velocity[j]
+                        ),
+                    );
+                }
             }
             for j in 0..s.q.len() {
                 if (s.q[j] - p.q[j]).abs() > traj.velocity[j] * dt * (1.0 + 1e-3) + 1e-9 {
@@ -480,14 +662,35 @@ pub fn validate_trajectory(
                 break;
             }
         };
-        let item_obstacle = match s.kind {
-            SegmentKind::Pick | SegmentKind::Release => s.item.and_then(|i| world.item_obstacle(i)),
-            _ => None,
+        if let Some(why) = hand_rule(problem, s) {
+            fail(
+                i,
+                FailureKind::Shape,
+                format!("t = {:.3} s ({:?}): {why}", s.t, s.kind),
+            );
+            continue;
+        }
+        let hit = if s.kind.moves_hand() {
+            super::hand_motion::hand_shape_contact(world, base, &s.q, &s.rho, s.hand, &mut hcd)
+        } else {
+            match world.at_opening(s.hand) {
+                Ok(shaped) => {
+                    if cd_len_differs(&cd, &shaped) {
+                        cd = shaped.world.data();
+                    }
+                    super::task_check::sample_collision(
+                        &shaped,
+                        base,
+                        &s.q,
+                        &s.rho,
+                        &mut cd,
+                        Contacts::All,
+                    )
+                }
+                Err(e) => Some(e.to_string()),
+            }
         };
-        let allow = s.kind.contacts(item_obstacle);
-        if let Some(pair) =
-            super::task_check::sample_collision(world, base, &s.q, &s.rho, &mut cd, allow)
-        {
+        if let Some(pair) = hit {
             fail(
                 i,
                 FailureKind::Collision,
@@ -540,14 +743,21 @@ struct TrajectoryFile {
     kind: Vec<SegmentKind>,
     /// Caging grasp per sample (null off the handle).
     grasp: Vec<Option<usize>>,
+    /// The hand joints, and per sample the hand's opening and the joints' values.
+    hand_joint_names: Vec<String>,
+    hand: Vec<Real>,
+    hand_q: Vec<Vec<Real>>,
+    /// The hand's commands for a controller that drives it by action.
+    gripper: Vec<GripperCommand>,
 }
 
 impl Trajectory {
-    /// Versioned JSON (`cage-trajectory` version 1), arrays per field.
+    /// Versioned JSON (`cage-trajectory` version 3: the hand's channels and commands), arrays
+    /// per field.
     pub fn to_json(&self) -> String {
         let f = TrajectoryFile {
             format: "cage-trajectory".into(),
-            version: 2,
+            version: 3,
             cage_version: env!("CARGO_PKG_VERSION").into(),
             joint_names: self.joint_names.clone(),
             object_joints: self.object_joints.clone(),
@@ -567,6 +777,10 @@ impl Trajectory {
             item: self.samples.iter().map(|s| s.item).collect(),
             kind: self.samples.iter().map(|s| s.kind).collect(),
             grasp: self.samples.iter().map(|s| s.grasp).collect(),
+            hand_joint_names: self.hand_joint_names.clone(),
+            hand: self.samples.iter().map(|s| s.hand).collect(),
+            hand_q: self.hand_q.clone(),
+            gripper: self.gripper(),
         };
         serde_json::to_string(&f).expect("serializable") + "\n"
     }
@@ -579,9 +793,9 @@ impl Trajectory {
         };
         let f: TrajectoryFile =
             serde_json::from_str(text).map_err(|e| bad(format!("not a trajectory file: {e}")))?;
-        if f.format != "cage-trajectory" || !(1..=2).contains(&f.version) {
+        if f.format != "cage-trajectory" || f.version != 3 {
             return Err(bad(format!(
-                "format `{}` version {} (this cage reads `cage-trajectory` versions 1 and 2)",
+                "format `{}` version {} (this cage reads `cage-trajectory` version 3; versions 1 and 2 were made before the hand opened and closed: plan and time the task again)",
                 f.format, f.version
             )));
         }
@@ -594,12 +808,26 @@ impl Trajectory {
             f.segment.len(),
             f.kind.len(),
             f.grasp.len(),
+            f.stage.len(),
+            f.item.len(),
+            f.hand.len(),
+            f.hand_q.len(),
         ]
         .iter()
         .any(|&m| m != n)
-            || (f.version >= 2 && (f.stage.len() != n || f.item.len() != n))
         {
             return Err(bad("fields of different lengths".into()));
+        }
+        if let Some(i) = f
+            .hand_q
+            .iter()
+            .position(|h| h.len() != f.hand_joint_names.len())
+        {
+            return Err(bad(format!(
+                "sample {i}: {} hand joint values for {} hand joints",
+                f.hand_q[i].len(),
+                f.hand_joint_names.len()
+            )));
         }
         let samples = (0..n)
             .map(|i| TrajectorySample {
@@ -613,11 +841,14 @@ impl Trajectory {
                 kind: f.kind[i],
                 item: f.item.get(i).copied().flatten(),
                 grasp: f.grasp[i],
+                hand: f.hand[i],
             })
             .collect();
         Ok(Trajectory {
             samples,
             joint_names: f.joint_names,
+            hand_joint_names: f.hand_joint_names,
+            hand_q: f.hand_q,
             object_joints: f.object_joints,
             stages: f.stages,
             items: f.items,
@@ -628,8 +859,8 @@ impl Trajectory {
         })
     }
 
-    /// CSV: `t, segment, stage, kind, item, <object joints>, <q>, <qd>, <qdd>, grasp` per
-    /// sample (stage and item by name).
+    /// CSV: `t, segment, stage, kind, item, <object joints>, <q>, <qd>, <qdd>, grasp,
+    /// hand_opening, <hand joints>` per sample (stage and item by name).
     pub fn to_csv(&self) -> String {
         let mut s = String::from("t,segment,stage,kind,item");
         for n in &self.object_joints {
@@ -640,8 +871,12 @@ impl Trajectory {
                 s.push_str(&format!(",{n}{suffix}"));
             }
         }
-        s.push_str(",grasp\n");
-        for x in &self.samples {
+        s.push_str(",grasp,hand_opening");
+        for n in &self.hand_joint_names {
+            s.push_str(&format!(",{n}"));
+        }
+        s.push('\n');
+        for (i, x) in self.samples.iter().enumerate() {
             let kind = serde_json::to_value(x.kind).expect("serializable");
             let name = |names: &[String], i: Option<usize>| {
                 i.and_then(|i| names.get(i))
@@ -660,9 +895,14 @@ impl Trajectory {
                 s.push_str(&format!(",{v}"));
             }
             match x.grasp {
-                Some(g) => s.push_str(&format!(",{g}\n")),
-                None => s.push_str(",\n"),
+                Some(g) => s.push_str(&format!(",{g}")),
+                None => s.push(','),
             }
+            s.push_str(&format!(",{}", x.hand));
+            for v in self.hand_q.get(i).into_iter().flatten() {
+                s.push_str(&format!(",{v}"));
+            }
+            s.push('\n');
         }
         s
     }
