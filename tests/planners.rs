@@ -396,7 +396,11 @@ fn a_randomized_search_that_stops_progressing_stops_before_its_limit() {
     let (s, g) = scene("wam-easy");
     let at = |trees: usize| {
         let mut req = PlanRequest::new(PlannerKind::Randomized, &s.planner);
-        req.base = Some(s.placed_base(0.365, 0.148, -0.244));
+        req.base = Some(s.placed_base(
+            -0.09418614126418112,
+            0.05106630720839603,
+            0.3955515754152834,
+        ));
         req.settings.randomized.stall_expansions = 50;
         req.settings.randomized.stall_trees = trees;
         req.settings.max_expansions = Some(2000);
@@ -422,15 +426,18 @@ fn a_randomized_search_that_stops_progressing_stops_before_its_limit() {
 
 #[test]
 fn a_randomized_search_without_progress_for_its_patience_stops_the_same_way_each_time() {
-    // WAM-easy at a placement where the search gets within a few steps of the start and no
-    // further: with a patience of 100 expansions it stops as stalled, long before the
-    // 20,000-expansion limit it runs into without one (patience 0), at the same expansion
-    // every time (the rule counts expansions, not seconds), and only after at least as
-    // many fruitless expansions as the rule asks for.
+    // WAM-easy at a placement where the search stops progressing for a long while: with a
+    // patience of 100 expansions it stops as stalled, long before the search without one
+    // (patience 0) ends, at the same expansion every time (the rule counts expansions, not
+    // seconds), and only after at least as many fruitless expansions as the rule asks for.
     let (s, g) = scene("wam-easy");
     let at = |patience: usize| {
         let mut req = PlanRequest::new(PlannerKind::Randomized, &s.planner);
-        req.base = Some(s.placed_base(0.365, 0.148, -0.244));
+        req.base = Some(s.placed_base(
+            -0.09418614126418112,
+            0.05106630720839603,
+            0.3955515754152834,
+        ));
         req.settings.randomized.patience = patience;
         req.settings.max_expansions = Some(20_000);
         req.settings.time_limit = 0.0;
@@ -458,10 +465,14 @@ fn a_randomized_search_without_progress_for_its_patience_stops_the_same_way_each
     assert_eq!(again.stats.expansions, p.stats.expansions);
     assert_eq!(again.stats.ik_calls, p.stats.ik_calls);
     assert_eq!(again.status, p.status);
+    // Without a patience the search goes on well past where the rule stops it (here to a
+    // plan after many more expansions, with the hook's grasp set; before it, to the limit).
     let unbounded = at(0);
     assert!(
-        matches!(&unbounded.status, PlanStatus::Timeout { reason } if reason.contains("expansion limit of 20000")),
-        "{:?}",
+        unbounded.stats.expansions > 2 * p.stats.expansions,
+        "{} vs {}: {:?}",
+        unbounded.stats.expansions,
+        p.stats.expansions,
         unbounded.status
     );
     // At every scene's nominal base the default patience changes no plan.
@@ -520,27 +531,29 @@ fn the_discrete_search_forward_from_the_start_finds_what_backward_alone_does_not
 
 #[test]
 fn the_fixed_baseline_asks_no_ik_or_edge_question_twice() {
-    // WAM-easy at a placement where the baseline's first three rigid grasps reach the goal
-    // again and again and fail on an edge: each failure makes the chain beyond the edge
-    // searchable again, and the search walks back down the same chain, bit for bit. Before
-    // its answers were remembered the plan took 39,601 expansions, 96,582 IK calls and
-    // 450,008 collision checks; remembered, the search takes the same course (the same
-    // expansions and plan) and asks each question once.
+    // WAM-easy at the placement where the baseline's success takes longest of a
+    // 400-placement sweep (seed 0): its search walks back down the same chains after failed
+    // edges. With its answers remembered it asks each IK and edge question once: 14,924
+    // expansions with 41,186 IK calls and 45,344 collision checks (measured 2026-12-22 with
+    // the hook preshape; without the memo the same course asked several times as many, as
+    // the WAM's earlier grasp set showed: 39,601 expansions, 96,582 IK calls and 450,008
+    // collision checks before, under 20,000 and 30,000 after). The course (expansions, plan)
+    // is pinned, and the questions may not grow.
     let (s, g) = scene("wam-easy");
     let mut req = PlanRequest::new(PlannerKind::Fixed, &s.planner);
     req.base = Some(s.placed_base(
-        -0.09245609426373935,
-        0.15157084772049711,
-        -0.16593428850033298,
+        0.36669670279887423,
+        0.446105978940797,
+        0.20214517188786418,
     ));
     req.settings.time_limit = 0.0;
     let p = plan(&s, &g, &req, &Termination::new(None, None)).unwrap();
     assert_valid(&s, &g, &p, "fixed at the placement");
     assert_eq!(p.grasp_switches(), 0);
-    assert_eq!(p.stats.expansions, 39_601);
-    assert!(p.stats.ik_calls < 20_000, "{}", p.stats.ik_calls);
+    assert_eq!(p.stats.expansions, 14_924);
+    assert!(p.stats.ik_calls <= 41_186, "{}", p.stats.ik_calls);
     assert!(
-        p.stats.collision_checks < 30_000,
+        p.stats.collision_checks <= 45_344,
         "{}",
         p.stats.collision_checks
     );

@@ -1,7 +1,9 @@
 """An independent second engine for `cage simulate`: the scene's URDFs converted to MJCF here
 (from the files, not from cage's models) and played in MuJoCo with the same torque limits,
-damping, friction and densities, the same trajectory (from `cage.simulate`'s result), the
-same rule that the hand passes the handle on the straight lines.
+damping, friction and densities and the same trajectory (from `cage.simulate`'s result):
+the arm's joints and the hand's (every movable joint of the hand is a MuJoCo joint, driven
+by a PD servo to the trajectory's hand channels, the mimic joints to their leaders'), with
+every contact on.
 
 Only what the bundled scenes use: primitive collision shapes (box, cylinder, sphere), box
 obstacles, robots whose URDF root is the scene's base link.
@@ -213,6 +215,9 @@ class Peer:
     object_joints: list[str]
     efforts: np.ndarray
     hand_geoms: list[int]
+    # The hand's movable joints (driven ones and the joints that mimic them).
+    hand_joints: list[Joint]
+    preshape: dict[str, float]
 
 
 def build(scene_file: pathlib.Path, base: list[float], sim: dict[str, Any] | None = None) -> Peer:
@@ -253,6 +258,7 @@ def build(scene_file: pathlib.Path, base: list[float], sim: dict[str, Any] | Non
             f'quat="{" ".join(map(str, q))}"/>'
         )
     preshape = dict(sc["robot"].get("preshape", {}))
+    hand_joints = [j for j in robot.joints if j.kind != "fixed" and j.child in hand_links and j.name not in planned]
     friction = s["friction"]
     xml = f"""
 <mujoco model="peer">
@@ -269,7 +275,7 @@ def build(scene_file: pathlib.Path, base: list[float], sim: dict[str, Any] | Non
   <worldbody>
     {"".join(obstacles)}
     <body name="r/{robot.root()}" pos="{base[0]} {base[1]} {base[2]}" quat="{base[3]} {base[4]} {base[5]} {base[6]}">
-      {bodies(robot, robot.root(), set(planned), preshape, lambda l: "hand" if l in hand_links else "arm", s["robot_density"], 0.0, "r/")}
+      {bodies(robot, robot.root(), set(planned) | {j.name for j in hand_joints}, preshape, lambda l: "hand" if l in hand_links else "arm", s["robot_density"], 0.0, "r/")}
     </body>
     <body name="o/{obj.root()}" pos="{oxyz[0]} {oxyz[1]} {oxyz[2]}" quat="{" ".join(map(str, oq))}">
       {bodies(obj, obj.root(), set(task_joints), {}, lambda l: "object", s["object_density"], s["damping"], "o/")}
@@ -288,7 +294,23 @@ def build(scene_file: pathlib.Path, base: list[float], sim: dict[str, Any] | Non
         for i in range(m.ngeom)
         if m.geom(i).name.startswith("r/") and m.geom(i).name.split("/")[1] in hand_links
     ]
-    return Peer(m, d, planned, task_joints, efforts, hand)
+    return Peer(m, d, planned, task_joints, efforts, hand, hand_joints, preshape)
+
+
+def hand_targets(peer: Peer, names: list[str], values: np.ndarray) -> np.ndarray:
+    """Every hand joint's target: the driven ones from `values` (in `names` order), a joint
+    that mimics another from its leader's, the rest at the preshape."""
+    given = dict(zip(names, (float(v) for v in values)))
+    by_name = {j.name: j for j in peer.hand_joints}
+
+    def value(j: Joint) -> float:
+        if j.name in given:
+            return given[j.name]
+        if j.mimic is not None and j.mimic[0] in by_name:
+            return j.mimic[1] * value(by_name[j.mimic[0]]) + j.mimic[2]
+        return peer.preshape.get(j.name, min(max(0.0, j.lower), j.upper))
+
+    return np.array([value(j) for j in peer.hand_joints], dtype=float)
 
 
 def play(peer: Peer, traj: dict[str, Any], settle: float = 0.5) -> dict[str, Any]:
@@ -297,9 +319,14 @@ def play(peer: Peer, traj: dict[str, Any], settle: float = 0.5) -> dict[str, Any
     rq = [m.joint(f"r/{n}").qposadr[0] for n in peer.robot_joints]
     rv = [m.joint(f"r/{n}").dofadr[0] for n in peer.robot_joints]
     oq = [m.joint(f"o/{n}").qposadr[0] for n in peer.object_joints]
-    t, q, qd, rho, passing = traj["t"], traj["q"], traj["qd"], traj["rho"], traj["passing"]
+    t, q, qd, rho = traj["t"], traj["q"], traj["qd"], traj["rho"]
+    names, hq = list(traj["hand_joint_names"]), traj["hand_q"]
+    hqa = [m.joint(f"r/{j.name}").qposadr[0] for j in peer.hand_joints]
+    hva = [m.joint(f"r/{j.name}").dofadr[0] for j in peer.hand_joints]
+    h_eff = np.array([j.effort if j.effort > 0 else 50.0 for j in peer.hand_joints], dtype=float)
     d.qpos[rq] = q[0]
     d.qpos[oq] = rho[0]
+    d.qpos[hqa] = hand_targets(peer, names, hq[0])
     mujoco.mj_forward(m, d)
     end = float(t[-1])
     steps = int(math.ceil((end + settle) / TIMESTEP))
@@ -314,12 +341,14 @@ def play(peer: Peer, traj: dict[str, Any], settle: float = 0.5) -> dict[str, Any
             qt = q[k] + w * (q[k + 1] - q[k])
             vt = qd[k] + w * (qd[k + 1] - qd[k])
             rt = rho[k] + w * (rho[k + 1] - rho[k])
+            ht = hq[k] + w * (hq[k + 1] - hq[k])
         else:
-            qt, vt, rt = q[k], np.zeros_like(q[k]), rho[k]
-        on = not (bool(passing[k]) and now < end)
-        m.geom_contype[peer.hand_geoms] = 3 if on else 1
+            qt, vt, rt, ht = q[k], np.zeros_like(q[k]), rho[k], hq[k]
         tau = KP * (qt - d.qpos[rq]) + KV * (vt - d.qvel[rv])
         d.qfrc_applied[rv] = np.clip(tau, -peer.efforts, peer.efforts)
+        if hqa:
+            tau_h = KP * (hand_targets(peer, names, ht) - d.qpos[hqa]) - KV * d.qvel[hva]
+            d.qfrc_applied[hva] = np.clip(tau_h, -h_eff, h_eff)
         mujoco.mj_step(m, d)
         lag = max(lag, float(np.max(np.abs(d.qpos[oq] - rt))))
     return {"final_rho": d.qpos[oq].copy(), "max_lag": lag}

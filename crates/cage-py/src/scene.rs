@@ -132,7 +132,7 @@ impl PyScene {
     /// `cage.seed`'s best, and `seed_proposed` is true). Settings are the defaults; the
     /// grasp set is generated in memory (there is no file to cache it beside).
     #[staticmethod]
-    #[pyo3(signature = (robot, object, start, goal, seed_grasp=None, step=0.05, obstacles=None, base=None, home=None, name="problem", margin=0.0, via=None))]
+    #[pyo3(signature = (robot, object, start, goal, seed_grasp=None, step=0.05, obstacles=None, base=None, home=None, name="problem", margin=0.0, via=None, open_preshape=None))]
     #[allow(clippy::too_many_arguments)]
     fn from_models(
         py: Python<'_>,
@@ -148,6 +148,7 @@ impl PyScene {
         name: &str,
         margin: f64,
         via: Option<Vec<Vec<f64>>>,
+        open_preshape: Option<std::collections::HashMap<String, f64>>,
     ) -> PyResult<Self> {
         let seed = seed_grasp
             .map(|g| pose_arg(py, &g, "seed_grasp"))
@@ -167,6 +168,7 @@ impl PyScene {
             .object(object.object.clone())
             .obstacles(obstacles)
             .ik(robot.ik_options.clone())
+            .open_hand(open_preshape.unwrap_or_default())
             .collision(cage_core::collision::CollisionOptions {
                 margin,
                 ..Default::default()
@@ -415,6 +417,30 @@ impl PyScene {
 
     /// Whether the scene file had no `[seed_grasp]` and the seed was proposed at load
     /// (`cage.seed`'s best).
+    /// The hand: `joints` (the hand joints a task moves), `preshape` and `open` (their
+    /// values at the caging preshape and open), `open_from` (per joint: `given`, `lower`,
+    /// `upper` or `kept`: how the open value was decided).
+    #[getter]
+    fn hand<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let h = &self.scene.problem.hand;
+        let d = PyDict::new(py);
+        d.set_item("joints", h.joints.clone())?;
+        d.set_item("preshape", h.preshape.clone())?;
+        d.set_item("open", h.open.clone())?;
+        let from: Vec<String> = h
+            .open_from
+            .iter()
+            .map(|f| {
+                serde_json::to_value(f)
+                    .ok()
+                    .and_then(|v| v.as_str().map(String::from))
+                    .unwrap_or_default()
+            })
+            .collect();
+        d.set_item("open_from", from)?;
+        Ok(d)
+    }
+
     #[getter]
     fn seed_proposed(&self) -> bool {
         self.scene.seed_proposed

@@ -228,13 +228,12 @@ pub(crate) fn simulate<'py>(
     tr.set_item("q", rows(&q).into_pyarray(py))?;
     tr.set_item("qd", rows(&qd).into_pyarray(py))?;
     tr.set_item("rho", rows(&rho).into_pyarray(py))?;
-    let passing = smp.iter().map(|x| {
-        matches!(
-            x.kind,
-            cage_core::planning::SegmentKind::Approach | cage_core::planning::SegmentKind::Retreat
-        )
-    });
-    tr.set_item("passing", Array1::from_iter(passing).into_pyarray(py))?;
+    tr.set_item(
+        "hand",
+        Array1::from_iter(smp.iter().map(|x| x.hand)).into_pyarray(py),
+    )?;
+    tr.set_item("hand_q", rows(&traj.hand_q).into_pyarray(py))?;
+    tr.set_item("hand_joint_names", traj.hand_joint_names.clone())?;
     tr.set_item("joint_names", traj.joint_names.clone())?;
     d.set_item("trajectory", tr)?;
     let b = truth.translation.vector;

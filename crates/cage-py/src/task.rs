@@ -182,6 +182,10 @@ pub(crate) fn task<'py>(
         e.set_item("rho", rows(&s.rho).into_pyarray(py))?;
         let g: Vec<i64> = s.grasp.iter().map(|g| g.map_or(-1, |x| x as i64)).collect();
         e.set_item("grasp", numpy::ndarray::Array1::from(g).into_pyarray(py))?;
+        e.set_item(
+            "hand",
+            numpy::ndarray::Array1::from(s.hand.clone()).into_pyarray(py),
+        )?;
         segs.append(e)?;
     }
     d.set_item("segments", segs)?;
@@ -218,6 +222,11 @@ pub(crate) fn task<'py>(
             .map(|s| s.held().map_or(-1, |x| x as i64))
             .collect();
         e.set_item("held", numpy::ndarray::Array1::from(held).into_pyarray(py))?;
+        let hand: Vec<f64> = traj.samples.iter().map(|s| s.hand).collect();
+        e.set_item("hand", numpy::ndarray::Array1::from(hand).into_pyarray(py))?;
+        e.set_item("hand_q", rows(&traj.hand_q).into_pyarray(py))?;
+        e.set_item("hand_joint_names", traj.hand_joint_names.clone())?;
+        e.set_item("gripper", to_py(py, &traj.gripper())?)?;
         e.set_item("valid", r.is_valid())?;
         e.set_item("failures", to_py(py, &r.failures)?)?;
         e.set_item(

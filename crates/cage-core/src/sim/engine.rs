@@ -45,6 +45,8 @@ struct Joint {
 /// An articulated body (robot or object).
 struct Articulation {
     joints: Vec<Joint>,
+    /// Every collider: its link, its handle, its shape's pose in the link frame.
+    colliders: Vec<(usize, ColliderHandle, Pose)>,
 }
 
 impl Articulation {
@@ -147,6 +149,7 @@ impl Articulation {
                 },
             ));
         }
+        let mut colliders = Vec::new();
         for l in 0..n {
             let (body, body_pose) = match tree.rigid_group(l) {
                 Some(g) => (body_of[g].expect("built above"), poses[g]),
@@ -166,11 +169,13 @@ impl Articulation {
                     .colliders
                     .insert_with_parent(collider, body, &mut w.bodies);
                 w.tagged.push((tag(l), h));
+                colliders.push((l, h, c.local));
             }
         }
         joints.sort_by_key(|(a, _)| *a);
         Articulation {
             joints: joints.into_iter().map(|(_, j)| j).collect(),
+            colliders,
         }
     }
 
@@ -235,7 +240,14 @@ pub struct Engine {
     object: Articulation,
     stiffness: Real,
     damping: Real,
-    hand_on_object: bool,
+    /// The robot (for the hand's shapes), the hand's colliders (index into `robot.hand`,
+    /// handle, shape pose in the link frame), the tip's pose in the body the hand rides on,
+    /// and the hand's opening now.
+    model: std::sync::Arc<crate::model::RobotModel>,
+    hand: std::sync::Arc<crate::hand::Hand>,
+    fingers: Vec<(usize, ColliderHandle, Pose)>,
+    tip_in_body: Pose,
+    opening: Real,
     /// Simulated time (s).
     pub t: Real,
 }
@@ -315,6 +327,24 @@ impl Engine {
                     .insert_with_parent(collider, fixed, &mut sets.bodies);
             }
         }
+        // The hand's colliders ride on the tip's body; the fingers move with the hand's
+        // opening (ideal position servos: [`Engine::set_hand`]).
+        let tree = &problem.robot.tree;
+        let mut poses = vec![Pose::identity(); tree.links.len()];
+        tree.forward(q0, base, &mut poses);
+        let tip = problem.robot.tip;
+        let body_pose = tree
+            .rigid_group(tip)
+            .map_or(*base, |g| poses[g]);
+        let tip_in_body = body_pose.inv_mul(&poses[tip]);
+        let fingers = robot
+            .colliders
+            .iter()
+            .filter_map(|(l, h, local)| {
+                let i = problem.robot.hand.iter().position(|x| x == l)?;
+                Some((i, *h, *local))
+            })
+            .collect();
         let mut q = vec![0.0; q0.len()];
         robot.read(&sets.bodies, &mut q);
         let mut r = vec![0.0; rho0.len()];
@@ -348,9 +378,32 @@ impl Engine {
             object,
             stiffness,
             damping,
-            hand_on_object: true,
+            model: problem.robot.clone(),
+            hand: problem.hand.clone(),
+            fingers,
+            tip_in_body,
+            opening: 0.0,
             t: 0.0,
         })
+    }
+
+    /// Puts the hand at `opening` (0: the caging preshape, 1: open; see
+    /// [`crate::hand::Hand`]): each finger's colliders move to where its links are at that
+    /// shape, relative to the body the hand rides on (the fingers as ideal position servos:
+    /// they take the commanded shape whatever pushes on them). Every contact stays on.
+    pub fn set_hand(&mut self, opening: Real) -> Result<()> {
+        if opening == self.opening || !self.hand.opens() {
+            self.opening = opening;
+            return Ok(());
+        }
+        let offsets = self.hand.offsets(&self.model, opening)?;
+        for (i, h, local) in &self.fingers {
+            if let Some(c) = self.sets.colliders.get_mut(*h) {
+                c.set_position_wrt_parent(self.tip_in_body * offsets[*i] * local);
+            }
+        }
+        self.opening = opening;
+        Ok(())
     }
 
     /// One time step with the arm's joint servos aimed at `q` moving at `qd`.
@@ -381,27 +434,6 @@ impl Engine {
         );
         self.t += self.params.dt;
         self.contacts()
-    }
-
-    /// Whether the hand touches the object: off on the straight approach and retreat, where
-    /// the planner lets the hand pass the handle (the fingers open; the frozen preshape is
-    /// the closed hand), on everywhere else.
-    pub fn set_hand_on_object(&mut self, on: bool) {
-        if on == self.hand_on_object {
-            return;
-        }
-        self.hand_on_object = on;
-        let filter = if on {
-            G_OBJECT | G_OBSTACLE
-        } else {
-            G_OBSTACLE
-        };
-        for &(tag, h) in &self.sets.tagged {
-            if tag == HAND {
-                self.sets.colliders[h]
-                    .set_collision_groups(InteractionGroups::new(G_ROBOT, filter));
-            }
-        }
     }
 
     /// The contacts after the last step.

@@ -33,7 +33,7 @@ mod run {
     use crate::math::{Pose, Real};
     use crate::model::JointKind;
     use crate::planning::{
-        Plan, PlannerSettings, SegmentKind, TaskSettings, Trajectory, TrajectorySettings,
+        Plan, PlannerSettings, TaskSettings, Trajectory, TrajectorySettings,
         ValidationOptions, task_from_plan, time_task, validate,
     };
     use crate::problem::Problem;
@@ -113,7 +113,8 @@ mod run {
     }
 
     /// The target (q, qd, rho) of a trajectory at time `t` (clamped to its ends), linear
-    /// between samples; `cursor` is the sample index the last call stopped at.
+    /// between samples; `cursor` is the sample index the last call stopped at. Returns the
+    /// hand's opening there.
     fn target(
         traj: &Trajectory,
         t: Real,
@@ -121,7 +122,7 @@ mod run {
         q: &mut [Real],
         qd: &mut [Real],
         rho: &mut [Real],
-    ) {
+    ) -> Real {
         let s = &traj.samples;
         while *cursor + 1 < s.len() && s[*cursor + 1].t <= t {
             *cursor += 1;
@@ -135,7 +136,7 @@ mod run {
             } else {
                 qd.copy_from_slice(&a.qd);
             }
-            return;
+            return a.hand;
         };
         let w = ((t - a.t) / (b.t - a.t)).clamp(0.0, 1.0);
         for i in 0..q.len() {
@@ -145,12 +146,13 @@ mod run {
         for ((r, x), y) in rho.iter_mut().zip(&a.rho).zip(&b.rho) {
             *r = x + w * (y - x);
         }
+        a.hand + w * (b.hand - a.hand)
     }
 
     /// Plays `traj` on `engine` from its start up to `until` (its end when `None`; times
     /// relative to the trajectory's start), then holds the last targets for `settle` seconds.
-    /// On the straight approach and retreat the hand passes through the object (see
-    /// [`Engine::set_hand_on_object`]).
+    /// The hand takes the trajectory's opening at every step ([`Engine::set_hand`]); every
+    /// contact is on throughout.
     pub fn play(
         engine: &mut Engine,
         traj: &Trajectory,
@@ -168,12 +170,10 @@ mod run {
         let mut cursor = 0;
         for i in 1..=steps {
             let t = (i as Real * dt).min(end);
-            target(traj, t, &mut cursor, &mut q, &mut qd, &mut rho_plan);
-            let passing = matches!(
-                traj.samples[cursor].kind,
-                SegmentKind::Approach | SegmentKind::Retreat
-            ) && t < end;
-            engine.set_hand_on_object(!passing);
+            let opening = target(traj, t, &mut cursor, &mut q, &mut qd, &mut rho_plan);
+            engine
+                .set_hand(opening)
+                .expect("the trajectory's hand openings lie within [0, 1] (checked on load)");
             let c = engine.step(&q, &qd);
             engine.q(&mut q_sim);
             engine.rho(&mut rho);
@@ -241,6 +241,18 @@ mod run {
             {
                 return Err(bad(format!("sample {i} has the wrong number of values")));
             }
+            if !(0.0..=1.0).contains(&s.hand) {
+                return Err(bad(format!(
+                    "sample {i} (t = {}) has the hand at opening {}, outside [0, 1]",
+                    s.t, s.hand
+                )));
+            }
+        }
+        if traj.hand_joint_names != problem.hand.joints {
+            return Err(bad(format!(
+                "its hand joints {:?} are not the scene's {:?}",
+                traj.hand_joint_names, problem.hand.joints
+            )));
         }
         Ok(())
     }
