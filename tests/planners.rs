@@ -541,11 +541,7 @@ fn the_fixed_baseline_asks_no_ik_or_edge_question_twice() {
     // is pinned, and the questions may not grow.
     let (s, g) = scene("wam-easy");
     let mut req = PlanRequest::new(PlannerKind::Fixed, &s.planner);
-    req.base = Some(s.placed_base(
-        0.36669670279887423,
-        0.446105978940797,
-        0.20214517188786418,
-    ));
+    req.base = Some(s.placed_base(0.36669670279887423, 0.446105978940797, 0.20214517188786418));
     req.settings.time_limit = 0.0;
     let p = plan(&s, &g, &req, &Termination::new(None, None)).unwrap();
     assert_valid(&s, &g, &p, "fixed at the placement");

@@ -364,3 +364,218 @@ fn a_start_with_the_hand_on_the_handle_backs_off_first() {
         assert!(r.is_valid(), "{name}: {r}");
     }
 }
+
+/// The open hand as each bundled hand's joint limits decide it (no `open_preshape` given):
+/// the Panda's fingers at their upper limit, the Manus's and the Puma's claws at their
+/// lower, the Barrett's fingers straight (lower) and its spread where the preshape has it.
+#[test]
+fn each_hand_opens_to_the_limit_that_moves_its_fingers_away_from_the_approach_axis() {
+    use cage::hand::{Hand, OpenFrom};
+    use std::collections::HashMap;
+    let cases: [(&str, &[(&str, f64, OpenFrom)]); 4] = [
+        (
+            "panda-drawer",
+            &[("panda_finger_joint1", 0.04, OpenFrom::Upper)],
+        ),
+        (
+            "manus-door",
+            &[(
+                "manus_finger_left_joint",
+                -std::f64::consts::FRAC_PI_4,
+                OpenFrom::Lower,
+            )],
+        ),
+        (
+            "puma-cupboard",
+            &[(
+                "claw_finger_left_joint",
+                -std::f64::consts::FRAC_PI_4,
+                OpenFrom::Lower,
+            )],
+        ),
+        (
+            "wam-easy",
+            &[
+                ("bh_spread1", std::f64::consts::PI, OpenFrom::Kept),
+                ("bh_finger1_joint", 0.0, OpenFrom::Lower),
+                ("bh_finger3_joint", 0.0, OpenFrom::Lower),
+            ],
+        ),
+    ];
+    for (name, want) in cases {
+        let (s, _) = scene(name);
+        let hand = Hand::new(&s.robot, &HashMap::new(), "open_preshape").unwrap();
+        for (joint, value, from) in want {
+            let k = hand.joints.iter().position(|j| j == joint).unwrap();
+            assert!(
+                (hand.open[k] - value).abs() < 1e-9,
+                "{name} {joint}: {}",
+                hand.open[k]
+            );
+            assert_eq!(hand.open_from[k], *from, "{name} {joint}");
+        }
+    }
+    // Mimic joints follow their leaders, and are not hand joints of their own.
+    let (s, _) = scene("wam-easy");
+    assert!(!s.hand.joints.iter().any(|j| j.contains("distal")));
+}
+
+#[test]
+fn a_bad_open_hand_is_an_error_naming_the_field_and_the_value() {
+    use cage::hand::Hand;
+    use std::collections::HashMap;
+    let (s, _) = scene("panda-drawer");
+    let bad = |k: &str, v: f64| {
+        let m: HashMap<String, f64> = [(k.to_string(), v)].into_iter().collect();
+        Hand::new(&s.robot, &m, "[robot] open_preshape")
+            .unwrap_err()
+            .to_string()
+    };
+    let e = bad("panda_finger_joint1", 0.09);
+    assert!(
+        e.contains("open_preshape.panda_finger_joint1") && e.contains("0.09"),
+        "{e}"
+    );
+    let e = bad("panda_joint2", 0.0);
+    assert!(e.contains("planned"), "{e}");
+    let e = bad("panda_finger_joint2", 0.01);
+    assert!(e.contains("mimics"), "{e}");
+    let e = bad("no_such_joint", 0.0);
+    assert!(e.contains("no_such_joint"), "{e}");
+    // The same through a scene file: the file, the section and the value are named.
+    let text = std::fs::read_to_string(common::scene_path("panda-drawer"))
+        .unwrap()
+        .replace(
+            "[robot]\n",
+            "[robot]\nopen_preshape = { panda_finger_joint1 = 0.5 }\n",
+        );
+    let e = cage::scene::Scene::from_toml(
+        &text,
+        common::scene_path("panda-drawer"),
+        &Default::default(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("panda-drawer") && e.contains("open_preshape") && e.contains("0.5"),
+        "{e}"
+    );
+}
+
+/// A trajectory tampered with is refused, naming the sample: a finger closed into the handle
+/// on the approach, a repeated time stamp, an approach sample with the caging preshape.
+#[test]
+fn a_tampered_hand_or_clock_fails_the_trajectory_validator() {
+    use cage::planning::{TrajectorySettings, time_task, validate_trajectory};
+    let (s, g) = scene("panda-drawer");
+    assert!(s.hand.opens());
+    let req = request(&s, s.home.clone(), End::Home);
+    let t = plan_task(&s, &g, &req, &Termination::new(None, None)).unwrap();
+    assert!(t.status.is_solved(), "{:?}", t.status);
+    let traj = time_task(&s, &t, &TrajectorySettings::default()).unwrap();
+    assert!(validate_trajectory(&s, &traj, &t.base, Some(&s.home)).is_valid());
+    // Time strictly increases.
+    assert!(traj.samples.windows(2).all(|w| w[1].t > w[0].t));
+    let at = |kind: SegmentKind| traj.samples.iter().position(|x| x.kind == kind).unwrap();
+    // A repeated time stamp.
+    let mut bad = traj.clone();
+    let i = at(SegmentKind::Caging) + 3;
+    bad.samples[i].t = bad.samples[i - 1].t;
+    let r = validate_trajectory(&s, &bad, &t.base, Some(&s.home));
+    assert!(
+        r.failures
+            .iter()
+            .any(|f| f.step == i && f.detail.contains("strictly")),
+        "{r}"
+    );
+    // An approach sample at the caging preshape.
+    let mut bad = traj.clone();
+    let i = at(SegmentKind::Approach) + 2;
+    bad.samples[i].hand = 0.0;
+    let r = validate_trajectory(&s, &bad, &t.base, Some(&s.home));
+    assert!(
+        r.failures
+            .iter()
+            .any(|f| f.step == i && f.detail.contains("preshape")),
+        "{r}"
+    );
+    // The fingers closing too early: the hand at the preshape a few samples before the grasp
+    // on the close_hand motion, moved at once (a jump) from where it was.
+    let mut bad = traj.clone();
+    let i = at(SegmentKind::CloseHand) + 1;
+    bad.samples[i].hand = 0.0;
+    let r = validate_trajectory(&s, &bad, &t.base, Some(&s.home));
+    assert!(
+        r.failures
+            .iter()
+            .any(|f| f.step == i && f.detail.contains("hand joint")),
+        "{r}"
+    );
+    // The task validator likewise: an approach waypoint with the preshape, a hand segment
+    // whose arm moves.
+    let mut bad = t.clone();
+    let k = bad
+        .segments
+        .iter()
+        .position(|x| x.kind == SegmentKind::Approach)
+        .unwrap();
+    let n = bad.segments[k].hand.len();
+    bad.segments[k].hand = vec![0.0; n];
+    let o = ValidationOptions::from(&s.planner);
+    let r = validate_task(&s, &g, &bad, Some(&s.home), Some(&s.home), &o);
+    assert!(r.to_string().contains("preshape"), "{r}");
+    let mut bad = t.clone();
+    let k = bad
+        .segments
+        .iter()
+        .position(|x| x.kind == SegmentKind::CloseHand)
+        .unwrap();
+    bad.segments[k].q[1][0] += 0.05;
+    let r = validate_task(&s, &g, &bad, Some(&s.home), Some(&s.home), &o);
+    assert!(r.to_string().contains("moves while the hand"), "{r}");
+    // The gripper commands: open at the start, then one per hand motion.
+    let cmds = traj.gripper();
+    let motions = t.segments.iter().filter(|x| x.kind.moves_hand()).count();
+    assert_eq!(cmds.len(), motions + 1, "{cmds:?}");
+    assert!(cmds.windows(2).all(|w| w[1].t > w[0].t), "{cmds:?}");
+}
+
+/// A hand shape that passes through the handle is refused by the task validator: the
+/// `close_hand` motion's shapes checked against the object.
+#[test]
+fn a_hand_that_closes_through_the_handle_fails_the_task_validator() {
+    let (s, g) = scene("manus-door");
+    assert!(s.hand.opens());
+    let req = request(&s, s.home.clone(), End::Stay);
+    let t = plan_task(&s, &g, &req, &Termination::new(None, None)).unwrap();
+    assert!(t.status.is_solved(), "{:?}", t.status);
+    let o = ValidationOptions::from(&s.planner);
+    assert!(validate_task(&s, &g, &t, Some(&s.home), None, &o).is_valid());
+    // Close the hand one approach step early, 1 cm before the grasp: the approach's
+    // second-to-last waypoint with the closing motion there. The preshape hand at that
+    // pose passes through the handle (the reason the hand opens at all).
+    let mut bad = t.clone();
+    let a = bad
+        .segments
+        .iter()
+        .position(|x| x.kind == SegmentKind::Approach)
+        .unwrap();
+    let c = a + 1;
+    assert_eq!(bad.segments[c].kind, SegmentKind::CloseHand);
+    let n = bad.segments[a].q.len();
+    let early = bad.segments[a].q[n - 3].clone();
+    for q in bad.segments[c].q.iter_mut() {
+        *q = early.clone();
+    }
+    bad.segments[a].q.truncate(n - 2);
+    bad.segments[a].rho.truncate(n - 2);
+    bad.segments[a].grasp.truncate(n - 2);
+    bad.segments[a].hand.truncate(n - 2);
+    let r = validate_task(&s, &g, &bad, Some(&s.home), None, &o);
+    assert!(
+        r.failures
+            .iter()
+            .any(|f| f.detail.contains("CloseHand") && f.detail.contains("touches")),
+        "{r}"
+    );
+}

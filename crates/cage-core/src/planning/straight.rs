@@ -52,6 +52,9 @@ pub(crate) fn back_off(
     dirs: &[[Real; 3]],
 ) -> std::result::Result<Vec<Vec<Real>>, String> {
     let mut first_reason = None;
+    // How far the other directions got: (no IK, a jump, a collision on the way, touching
+    // at the far end).
+    let mut counts = [0usize; 4];
     let before = std::mem::replace(&mut s.allow, Contacts::All);
     for &dir in dirs {
         match straight_line(s, q_grasp, rho, tip, dir, settings) {
@@ -60,15 +63,29 @@ pub(crate) fn back_off(
                 return Ok(line);
             }
             Err(why) => {
+                let k = if why.starts_with("no collision-free IK") {
+                    0
+                } else if why.starts_with("the arm would jump") {
+                    1
+                } else if why.starts_with("the hand collides") {
+                    2
+                } else {
+                    3
+                };
+                counts[k] += 1;
                 first_reason.get_or_insert(why);
             }
         }
     }
     s.allow = before;
     Err(format!(
-        "{} (along the first direction; no other of {} directions works either)",
+        "{} (along the first direction; of all {} directions, {} found no collision-free IK solution on the way, {} would make the arm jump, {} collide between solutions, {} still touch something at the far end)",
         first_reason.unwrap_or_default(),
-        dirs.len()
+        dirs.len(),
+        counts[0],
+        counts[1],
+        counts[2],
+        counts[3]
     ))
 }
 

@@ -299,22 +299,38 @@ pub fn time_task(
         let (seg_samples, duration, scale) = loop {
             let caging = seg.kind == SegmentKind::Caging;
             let kdim = if caging { seg.rho[0].len() } else { 0 };
-            let points: Vec<Vec<Real>> = seg
-                .q
-                .iter()
-                .zip(&seg.rho)
-                .map(|(q, r)| {
-                    let mut p = q.clone();
-                    if caging {
-                        p.extend_from_slice(r);
-                    }
-                    p
-                })
-                .collect();
+            // Waypoints within a quarter of the densification step of the one kept
+            // before them are left out (the last is kept): a spline with a short interval
+            // beside long ones (a free motion's last small step onto its goal) has a
+            // spike in its derivative that stalls the parameterization. A grasp switch at
+            // such a point takes effect at the next point kept; the samples are checked
+            // for collisions below as ever.
+            let merge = densify / 4.0;
+            let mut points: Vec<Vec<Real>> = Vec::with_capacity(seg.q.len());
+            let mut grasps: Vec<Option<usize>> = Vec::with_capacity(seg.q.len());
+            let last = seg.q.len() - 1;
+            for (i, (q, r)) in seg.q.iter().zip(&seg.rho).enumerate() {
+                let mut p = q.clone();
+                if caging {
+                    p.extend_from_slice(r);
+                }
+                let near = points.last().is_some_and(|a: &Vec<Real>| {
+                    a.iter().zip(&p).all(|(x, y)| (x - y).abs() < merge)
+                });
+                if near && i < last {
+                    continue;
+                }
+                if near && points.len() > 1 {
+                    points.pop();
+                    grasps.pop();
+                }
+                points.push(p);
+                grasps.push(seg.grasp[i]);
+            }
             // Dense waypoints along the straight edges, each keeping its edge's grasp.
             let mut dense: Vec<Vec<Real>> = vec![points[0].clone()];
-            let mut dense_grasp: Vec<Option<usize>> = vec![seg.grasp[0]];
-            for (w, g) in points.windows(2).zip(seg.grasp.iter().skip(1)) {
+            let mut dense_grasp: Vec<Option<usize>> = vec![grasps[0]];
+            for (w, g) in points.windows(2).zip(grasps.iter().skip(1)) {
                 let span = w[0]
                     .iter()
                     .zip(&w[1])
@@ -351,7 +367,7 @@ pub fn time_task(
                 acceleration: acc.clone(),
             };
             let intervals = (settings.intervals_per_waypoint * (points.len() - 1)).max(100);
-            let timing = parameterize(&spline, &limits, intervals)?;
+            let timing = parameterize_retrying(&spline, &limits, intervals)?;
             let raw = timing.sample(&spline, settings.period / 4.0);
             // The uniform slow-down that keeps every limit at every sample.
             let mut scale: Real = 1.0;
@@ -471,6 +487,28 @@ pub fn time_task(
         acceleration: settings.acceleration,
         period: settings.period,
     })
+}
+
+/// [`parameterize`] on `intervals`, and when the path stalls on that grid (two grid points
+/// where it must be at rest, between the path's ends), on finer grids shifted against it
+/// (2n + 1, 4n + 3): a degenerate grid point is one of the grid's, not of the path's.
+fn parameterize_retrying(
+    spline: &Spline,
+    limits: &Limits,
+    intervals: usize,
+) -> Result<super::timing::Timing> {
+    let mut n = intervals;
+    let mut first = None;
+    for _ in 0..3 {
+        match parameterize(spline, limits, n) {
+            Ok(t) => return Ok(t),
+            Err(e) => {
+                first.get_or_insert(e);
+            }
+        }
+        n = 2 * n + 1;
+    }
+    Err(first.expect("tried"))
 }
 
 /// Appends a segment's samples; its first is dropped when it falls at the time of the last

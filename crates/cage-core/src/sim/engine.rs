@@ -333,9 +333,7 @@ impl Engine {
         let mut poses = vec![Pose::identity(); tree.links.len()];
         tree.forward(q0, base, &mut poses);
         let tip = problem.robot.tip;
-        let body_pose = tree
-            .rigid_group(tip)
-            .map_or(*base, |g| poses[g]);
+        let body_pose = tree.rigid_group(tip).map_or(*base, |g| poses[g]);
         let tip_in_body = body_pose.inv_mul(&poses[tip]);
         let fingers = robot
             .colliders

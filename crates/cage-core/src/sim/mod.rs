@@ -33,8 +33,8 @@ mod run {
     use crate::math::{Pose, Real};
     use crate::model::JointKind;
     use crate::planning::{
-        Plan, PlannerSettings, TaskSettings, Trajectory, TrajectorySettings,
-        ValidationOptions, task_from_plan, time_task, validate,
+        Plan, PlannerSettings, TaskSettings, Trajectory, TrajectorySettings, ValidationOptions,
+        task_from_plan, time_task, validate,
     };
     use crate::problem::Problem;
 
