@@ -262,12 +262,18 @@ def test_whole_task_from_the_robots_configuration(manus):
     t = cage.task(s, s.home, g, end=None, planner="randomized")
     assert t["status"] == "solved" and t["valid"], t["reason"]
     kinds = [seg["kind"] for seg in t["segments"]]
-    assert kinds == ["free", "approach", "caging"]
+    # The open hand approaches and closes onto the grasp (a hand closed part of the way at
+    # the pre-grasp pose where the open one does not fit).
+    assert [k for k in kinds if k not in ("open_hand", "close_hand")] == ["free", "approach", "caging"]
+    assert kinds[kinds.index("caging") - 1] == "close_hand", kinds
     first = t["segments"][0]["q"]
     np.testing.assert_array_equal(first[0], s.home)
-    caging = t["segments"][2]
+    caging = t["segments"][kinds.index("caging")]
     assert caging["q"].shape[1] == 6 and (caging["grasp"] >= 0).all()
-    assert (t["segments"][1]["grasp"] == -1).all()
+    assert (caging["hand"] == 0).all()
+    approach = t["segments"][kinds.index("approach")]
+    assert (approach["grasp"] == -1).all() and (approach["hand"] > 0).all()
+    assert s.hand["joints"] == ["manus_finger_left_joint"] and s.hand["open_from"] == ["lower"]
     (sm,) = t["smoothing"]
     assert sm["switches_after"] <= sm["switches_before"]
     assert t["stages"] == ["open"]
@@ -280,7 +286,12 @@ def test_whole_task_from_the_robots_configuration(manus):
     assert np.all(np.abs(timed["qd"]) <= timed["velocity_limits"] * (1 + 1e-6))
     assert np.all(np.abs(timed["qdd"]) <= timed["acceleration_limit"] * (1 + 1e-6))
     np.testing.assert_allclose(timed["q"][0], s.home, atol=1e-9)
-    assert np.all(np.diff(timed["t"]) <= 0.004 + 1e-12)
+    assert np.all(np.diff(timed["t"]) <= 0.004 + 1e-12) and np.all(np.diff(timed["t"]) > 0)
+    # The hand's channels: one value per hand joint per sample, and the gripper commands.
+    assert timed["hand_q"].shape == (len(timed["t"]), 1)
+    assert timed["hand_joint_names"] == s.hand["joints"]
+    shapes = [c["shape"] for c in timed["gripper"]]
+    assert shapes[0] == "open" and "preshape" in shapes, shapes
     with pytest.raises(cage.InvalidValueError, match="start configuration"):
         cage.task(s, np.zeros(3), g)
     with pytest.raises(cage.InvalidValueError, match="home"):

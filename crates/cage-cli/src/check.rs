@@ -63,6 +63,20 @@ fn print_check(out: &mut impl Write, r: &CheckReport) -> std::io::Result<()> {
             .collect();
         writeln!(out, "  frozen joints: {}", f.join(", "))?;
     }
+    if !rb.hand_joints.is_empty() {
+        let h: Vec<String> = rb
+            .hand_joints
+            .iter()
+            .map(|j| {
+                let from = serde_json::to_value(j.open_from)
+                    .ok()
+                    .and_then(|v| v.as_str().map(String::from))
+                    .unwrap_or_default();
+                format!("{} {:.4} -> {:.4} ({from})", j.name, j.preshape, j.open)
+            })
+            .collect();
+        writeln!(out, "  hand joints, preshape -> open: {}", h.join(", "))?;
+    }
     let ob = &r.object;
     writeln!(
         out,

@@ -638,7 +638,25 @@ fn plan_with_a_start_and_an_end_plans_the_whole_task() {
     );
     assert!(csv.lines().count() > 100);
     std::fs::remove_file(&traj).ok();
-    assert_eq!(v["segments"].as_array().unwrap().len(), 5);
+    // free, approach, close_hand, caging, open_hand, retreat, free: the Puma's claw opens.
+    let kinds: Vec<&str> = v["segments"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x["kind"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        kinds,
+        [
+            "free",
+            "approach",
+            "close_hand",
+            "caging",
+            "open_hand",
+            "retreat",
+            "free"
+        ]
+    );
     std::fs::remove_file(&out_file).ok();
     // Bad input: exit 2 naming it.
     for bad in [

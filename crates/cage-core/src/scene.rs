@@ -907,6 +907,18 @@ impl Scene {
                     .map(|&l| rt.links[l].name.clone())
                     .collect(),
                 frozen_joints: rt.frozen.clone(),
+                hand_joints: self
+                    .hand
+                    .joints
+                    .iter()
+                    .enumerate()
+                    .map(|(k, name)| HandJointSummary {
+                        name: name.clone(),
+                        preshape: self.hand.preshape[k],
+                        open: self.hand.open[k],
+                        open_from: self.hand.open_from[k],
+                    })
+                    .collect(),
                 base_pose: PoseSpec::from_pose(&self.base_pose),
             },
             object: ObjectSummary {
@@ -1169,7 +1181,19 @@ pub struct RobotSummary {
     pub collision_shapes: usize,
     pub hand_links: Vec<String>,
     pub frozen_joints: Vec<(String, Real)>,
+    /// The hand joints a task moves: their preshape and open values.
+    pub hand_joints: Vec<HandJointSummary>,
     pub base_pose: PoseSpec,
+}
+
+/// A hand joint in [`RobotSummary`].
+#[derive(Debug, Clone, Serialize)]
+pub struct HandJointSummary {
+    pub name: String,
+    pub preshape: Real,
+    pub open: Real,
+    /// How the open value was decided (`given`, `lower`, `upper`, `kept`).
+    pub open_from: crate::hand::OpenFrom,
 }
 
 #[derive(Debug, Clone, Serialize)]
