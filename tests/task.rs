@@ -372,7 +372,8 @@ fn a_start_with_the_hand_on_the_handle_backs_off_first() {
 fn each_hand_opens_to_the_limit_that_moves_its_fingers_away_from_the_approach_axis() {
     use cage::hand::{Hand, OpenFrom};
     use std::collections::HashMap;
-    let cases: [(&str, &[(&str, f64, OpenFrom)]); 4] = [
+    type Want<'a> = &'a [(&'a str, f64, OpenFrom)];
+    let cases: [(&str, Want); 4] = [
         (
             "panda-drawer",
             &[("panda_finger_joint1", 0.04, OpenFrom::Upper)],
@@ -578,4 +579,56 @@ fn a_hand_that_closes_through_the_handle_fails_the_task_validator() {
             .any(|f| f.detail.contains("CloseHand") && f.detail.contains("touches")),
         "{r}"
     );
+}
+
+/// The ROS 2 export: a FollowJointTrajectory goal per controller (arm, hand) whose layout
+/// is the message definition's (one position, velocity and acceleration per joint per
+/// point, `time_from_start` strictly increasing), read back equal, the arm's points the
+/// trajectory's samples.
+#[test]
+fn the_ros2_export_is_a_follow_joint_trajectory_goal_per_controller() {
+    use cage::planning::{Ros2Goal, TrajectorySettings, save_ros2, time_task};
+    let (s, g) = scene("puma-cupboard");
+    let req = request(&s, s.home.clone(), End::Home);
+    let t = plan_task(&s, &g, &req, &Termination::new(None, None)).unwrap();
+    assert!(t.status.is_solved(), "{:?}", t.status);
+    let traj = time_task(&s, &t, &TrajectorySettings::default()).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("traj.yaml");
+    let written = save_ros2(&traj, &path).unwrap();
+    assert_eq!(written.len(), 2, "{written:?}");
+    let arm = Ros2Goal::from_yaml(&std::fs::read_to_string(&written[0]).unwrap(), "arm").unwrap();
+    assert_eq!(arm, Ros2Goal::arm(&traj));
+    let tr = &arm.trajectory;
+    assert_eq!(tr.joint_names, traj.joint_names);
+    assert_eq!(tr.points.len(), traj.samples.len());
+    for (p, x) in tr.points.iter().zip(&traj.samples) {
+        assert_eq!(p.positions.len(), 6);
+        assert_eq!(p.velocities.len(), 6);
+        assert_eq!(p.accelerations.len(), 6);
+        assert!((p.time_from_start.nanos() as f64 * 1e-9 - x.t).abs() < 1e-9);
+    }
+    assert!(
+        tr.points
+            .windows(2)
+            .all(|w| w[1].time_from_start.nanos() > w[0].time_from_start.nanos())
+    );
+    let hand = Ros2Goal::from_yaml(&std::fs::read_to_string(&written[1]).unwrap(), "hand").unwrap();
+    assert_eq!(hand.trajectory.joint_names, s.hand.joints);
+    // Open at the start, the preshape while caging: both shapes appear.
+    let first = hand.trajectory.points[0].positions[0];
+    assert!((first - s.hand.open[0]).abs() < 1e-12);
+    assert!(
+        hand.trajectory
+            .points
+            .iter()
+            .any(|p| (p.positions[0] - s.hand.preshape[0]).abs() < 1e-12)
+    );
+    // A tampered goal is refused: a repeated time, a point short of a joint.
+    let mut bad = arm.clone();
+    bad.trajectory.points[5].time_from_start = bad.trajectory.points[4].time_from_start;
+    assert!(bad.check().unwrap_err().contains("point 5"));
+    let mut bad = arm.clone();
+    bad.trajectory.points[2].velocities.pop();
+    assert!(bad.check().unwrap_err().contains("velocities"));
 }

@@ -329,3 +329,23 @@ def test_fig8_stages_from_the_scene_and_from_dicts():
         cage.task(s, grasps=g, stages=[{"kind": "carry", "to": {"xyz": [0.8, -0.4, 1.0]}}])
     with pytest.raises(cage.InvalidValueError, match="stage dicts"):
         cage.task(s, grasps=g, stages=[{"kind": "open", "speed": 3}])
+
+
+def test_the_task_writes_ros2_goals_for_arm_and_hand(manus, tmp_path):
+    import yaml
+
+    s, g = manus
+    out = tmp_path / "traj.yaml"
+    t = cage.task(s, s.home, g, planner="discrete", ros2=out)
+    timed = t["trajectory"]
+    assert timed["valid"], timed["failures"]
+    assert timed["ros2_files"] == [str(out), str(tmp_path / "traj.hand.yaml")]
+    arm = yaml.safe_load(out.read_text())["trajectory"]
+    assert arm["joint_names"] == s.robot.joint_names
+    ns = [p["time_from_start"]["sec"] * 10**9 + p["time_from_start"]["nanosec"] for p in arm["points"]]
+    assert all(b > a for a, b in zip(ns, ns[1:]))
+    assert all(len(p["positions"]) == len(p["velocities"]) == len(p["accelerations"]) == 6 for p in arm["points"])
+    hand = yaml.safe_load((tmp_path / "traj.hand.yaml").read_text())["trajectory"]
+    assert hand["joint_names"] == s.hand["joints"]
+    with pytest.raises(ValueError, match="yaml"):
+        cage.task(s, s.home, g, ros2=tmp_path / "traj.json")

@@ -62,6 +62,10 @@ pub struct PlanArgs {
     /// the object at up to 0.5 rad/s) and write the trajectory: .json or .csv.
     #[arg(long, requires = "start_q")]
     trajectory: Option<PathBuf>,
+    /// Also write the timed whole task in the ROS 2 layout (.yaml): the arm's
+    /// FollowJointTrajectory goal, and the hand's beside it (NAME.hand.yaml).
+    #[arg(long, requires = "start_q")]
+    ros2: Option<PathBuf>,
     /// Sampling period of the trajectory, e.g. 4ms (default 4 ms).
     #[arg(long, value_parser = seconds_arg, requires = "trajectory")]
     period: Option<f64>,
@@ -131,6 +135,7 @@ pub fn run(a: &PlanArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Result<
     };
     let term = termination(g);
     if a.start_q.is_some() || a.end.is_some() {
+        crate::task::check_ros2_output(&a.ros2, a.force)?;
         let whole = crate::task::Whole {
             start_q: a.start_q.clone(),
             end: crate::task::end_arg(a.end.as_deref())?,
@@ -138,6 +143,7 @@ pub fn run(a: &PlanArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Result<
             smooth: !a.no_smooth,
             task_file: a.output.clone(),
             trajectory: a.trajectory.clone(),
+            ros2: a.ros2.clone(),
             period: a.period,
             picture: None,
         };

@@ -29,6 +29,11 @@ pub struct TaskArgs {
     /// Also write the planned task (its segments): .json or .csv.
     #[arg(long)]
     plan: Option<PathBuf>,
+    /// Also write the trajectory in the ROS 2 layout (.yaml): the arm's
+    /// control_msgs/action/FollowJointTrajectory goal, and the hand's beside it
+    /// (NAME.hand.yaml), for `ros2 action send_goal ... "$(cat FILE)"`.
+    #[arg(long)]
+    ros2: Option<PathBuf>,
     /// Overwrite existing output files.
     #[arg(long)]
     force: bool,
@@ -79,6 +84,8 @@ pub(crate) struct Whole {
     pub smooth: bool,
     pub task_file: Option<PathBuf>,
     pub trajectory: Option<PathBuf>,
+    /// The ROS 2 goals (the trajectory is timed for them).
+    pub ros2: Option<PathBuf>,
     pub period: Option<f64>,
     /// Draw the task (one panel per stage) in this view.
     pub picture: Option<(PathBuf, View)>,
@@ -109,6 +116,27 @@ pub(crate) fn end_arg(v: Option<&[String]>) -> Result<End> {
     Ok(End::At(q))
 }
 
+/// Refuses a ROS 2 output path that exists (or whose hand file does) without `--force`,
+/// or that does not end in .yaml or .yml.
+pub(crate) fn check_ros2_output(p: &Option<PathBuf>, force: bool) -> Result<()> {
+    let Some(o) = p else {
+        return Ok(());
+    };
+    if !matches!(o.extension().and_then(|e| e.to_str()), Some("yaml" | "yml")) {
+        bail!("{}: the ROS 2 file must end in .yaml or .yml", o.display());
+    }
+    let stem = o
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    for f in [o.clone(), o.with_file_name(format!("{stem}.hand.yaml"))] {
+        if f.exists() && !force {
+            bail!("{} exists; pass --force to overwrite it", f.display());
+        }
+    }
+    Ok(())
+}
+
 /// Refuses an output path that exists (without `--force`) or has another extension.
 fn check_output(p: &Option<PathBuf>, force: bool, what: &str) -> Result<()> {
     if let Some(o) = p {
@@ -125,6 +153,7 @@ fn check_output(p: &Option<PathBuf>, force: bool, what: &str) -> Result<()> {
 pub fn run(a: &TaskArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Result<ExitCode> {
     check_output(&a.output, a.force, "trajectory")?;
     check_output(&a.plan, a.force, "task")?;
+    check_ros2_output(&a.ros2, a.force)?;
     let view = match View::parse_list(&a.view)?.as_slice() {
         [v] => *v,
         _ => bail!("--view {}: one of front, side, top", a.view),
@@ -162,6 +191,7 @@ pub fn run(a: &TaskArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Result<
         smooth: !a.no_smooth,
         task_file: a.plan.clone(),
         trajectory: Some(a.output.clone().unwrap_or_default()),
+        ros2: a.ros2.clone(),
         period: a.period,
         picture: a.picture.clone().map(|p| (p, view)),
     };
@@ -206,7 +236,11 @@ pub(crate) fn run_whole(
         )
     });
     let mut valid = report.as_ref().is_none_or(|r| r.is_valid());
-    let timed = match (&w.trajectory, t.status.is_solved() && valid) {
+    let wants_time = w
+        .trajectory
+        .clone()
+        .or_else(|| w.ros2.as_ref().map(|_| PathBuf::new()));
+    let timed = match (&wants_time, t.status.is_solved() && valid) {
         (Some(path), true) => {
             let mut settings = s.limits.clone();
             if let Some(p) = w.period {
@@ -230,6 +264,13 @@ pub(crate) fn run_whole(
             && !path.as_os_str().is_empty()
         {
             traj.save(path)?;
+        }
+        if let (Some((traj, _, _)), Some(path)) = (&timed, &w.ros2) {
+            for f in cage_core::planning::save_ros2(traj, path)? {
+                if !g.quiet {
+                    eprintln!("wrote {}", f.display());
+                }
+            }
         }
         if let Some((path, view)) = &w.picture
             && t.status.is_solved()

@@ -34,9 +34,12 @@ fn rows(v: &[Vec<f64>]) -> Array2<f64> {
 /// kind, item, held (the item in the hand, or None), q (n, dof), rho (n, k), grasp (n,)
 /// with -1 off the handle}`. With `period` (s), also `trajectory`: the task timed under the
 /// scene's `[limits]` (TOPP-RA) and sampled, `{t, q, qd, qdd, rho, segment, stage, grasp,
-/// held (-1: none), valid, failures}`.
+/// held (-1: none), hand (the opening), hand_q (N, hand joints), hand_joint_names,
+/// gripper (commands), valid, failures}`; with `ros2` (a .yaml path) the timed task is
+/// also written there as the arm's FollowJointTrajectory goal, and the hand's beside it
+/// (NAME.hand.yaml), when everything validated (`ros2_files` names what was written).
 #[pyfunction]
-#[pyo3(signature = (scene, q_start=None, grasps=None, end=None, stages=None, planner=None, seed=0, time_limit=None, base=None, smooth=true, period=None))]
+#[pyo3(signature = (scene, q_start=None, grasps=None, end=None, stages=None, planner=None, seed=0, time_limit=None, base=None, smooth=true, period=None, ros2=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn task<'py>(
     py: Python<'py>,
@@ -51,7 +54,17 @@ pub(crate) fn task<'py>(
     base: Option<&Bound<'_, PyAny>>,
     smooth: bool,
     period: Option<f64>,
+    ros2: Option<std::path::PathBuf>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    if let Some(p) = &ros2
+        && !matches!(p.extension().and_then(|e| e.to_str()), Some("yaml" | "yml"))
+    {
+        return Err(pyo3::exceptions::PyValueError::new_err(format!(
+            "ros2={}: the ROS 2 file must end in .yaml or .yml",
+            p.display()
+        )));
+    }
+    let period = period.or_else(|| ros2.as_ref().map(|_| 0.004));
     let sc = scene.scene.clone();
     let mut settings = sc.planner.clone();
     if let Some(t) = time_limit {
@@ -148,7 +161,11 @@ pub(crate) fn task<'py>(
                     let traj = cage_core::planning::time_task(&sc, &t, &settings)?;
                     let r =
                         cage_core::planning::validate_trajectory(&sc, &traj, &t.base, Some(&q0));
-                    Some((traj, r))
+                    let files = match &ros2 {
+                        Some(path) if r.is_valid() => cage_core::planning::save_ros2(&traj, path)?,
+                        _ => Vec::new(),
+                    };
+                    Some((traj, r, files))
                 }
                 _ => None,
             };
@@ -189,7 +206,7 @@ pub(crate) fn task<'py>(
         segs.append(e)?;
     }
     d.set_item("segments", segs)?;
-    if let Some((traj, r)) = timed {
+    if let Some((traj, r, files)) = timed {
         let e = PyDict::new(py);
         let col = |f: &dyn Fn(&cage_core::planning::TrajectorySample) -> Vec<f64>| {
             rows(&traj.samples.iter().map(f).collect::<Vec<_>>())
@@ -228,6 +245,7 @@ pub(crate) fn task<'py>(
         e.set_item("hand_joint_names", traj.hand_joint_names.clone())?;
         e.set_item("gripper", to_py(py, &traj.gripper())?)?;
         e.set_item("valid", r.is_valid())?;
+        e.set_item("ros2_files", files)?;
         e.set_item("failures", to_py(py, &r.failures)?)?;
         e.set_item(
             "velocity_limits",

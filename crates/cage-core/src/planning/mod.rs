@@ -18,6 +18,7 @@ mod motion;
 mod node_index;
 mod options;
 mod randomized;
+mod ros2;
 mod search;
 mod smooth;
 mod stage;
@@ -33,6 +34,7 @@ pub use options::{
     Bounds, DiscreteSettings, FixedSettings, MOVED_KEYS, PlanRequest, PlannerKind, PlannerSettings,
     RandomizedSettings,
 };
+pub use ros2::{Ros2Goal, save_ros2};
 pub(crate) use search::fmt_rho;
 pub use search::start_blocked;
 pub use smooth::{SmoothReport, smooth};
@@ -44,7 +46,8 @@ pub use task::{
 pub use task_check::{GRAZE, TaskFrame, item_poses, validate_task};
 pub use timing::{Limits, Sample, Spline, Timing, parameterize};
 pub use trajectory::{
-    Trajectory, TrajectorySample, TrajectorySettings, time_task, validate_trajectory,
+    GripperCommand, HandShape, Trajectory, TrajectorySample, TrajectorySettings, time_task,
+    validate_trajectory,
 };
 pub use validate::{Failure, FailureKind, Report, ValidationOptions, validate};
 

@@ -254,6 +254,7 @@ def task(
     base: Any = None,
     smooth: bool = True,
     period: Optional[float] = None,
+    ros2: Optional[Union[str, PathLike[str]]] = None,
 ) -> dict[str, Any]: ...
 
 def simulate(
