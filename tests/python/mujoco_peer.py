@@ -262,7 +262,7 @@ def build(scene_file: pathlib.Path, base: list[float], sim: dict[str, Any] | Non
     friction = s["friction"]
     xml = f"""
 <mujoco model="peer">
-  <compiler angle="radian" inertiafromgeom="true"/>
+  <compiler angle="radian" inertiafromgeom="true" boundmass="1e-4" boundinertia="1e-8"/>
   <option timestep="{TIMESTEP}" gravity="0 0 {-9.81 if s.get('gravity') else 0}" integrator="implicitfast"/>
   <default>
     <geom friction="{friction} 0.005 0.0001" condim="3" solref="0.004 1"/>

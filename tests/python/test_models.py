@@ -21,19 +21,19 @@ def pose(xyz, yaw=0.0):
 def wam_cabinet(**extra):
     robot = cage.RobotModel.from_urdf(
         REPO / "assets/robots/wam/wam.urdf", base_link="wam_pedestal", tip_link="bh_grasp",
-        preshape={"bh_finger1_joint": 0.75, "bh_finger2_joint": 0.75,
-                  "bh_finger3_joint": 1.3, "bh_spread1": 0.0})
+        preshape={"bh_finger1_joint": 0.5, "bh_finger2_joint": 0.5,
+                  "bh_finger3_joint": 0.5, "bh_spread1": math.pi})
     cabinet = cage.ObjectModel.from_urdf(
         REPO / "assets/objects/cabinet.urdf", joints=["right_door_hinge"],
         handle_link="right_handle", pose=pose([0.9651, -0.52206, 0.75285], math.pi / 2))
-    # Palm facing the door, fingers 1-2 above the bar (the wam-easy seed grasp).
-    seed = np.eye(4)
-    seed[:3, :3] = [[0, 0, -1], [0, 1, 0], [1, 0, 0]]
-    seed[:3, 3] = [0.03, 0.0, 0.008]
+    # The hook around the bar, palm towards the door: the wam-easy seed grasp.
+    seed = cage.Scene.load(REPO / "assets/scenes/wam-easy.toml").seed_grasp
     obstacles = [{"name": "table", "box": [0.72, 0.46, 0.74],
                   "pose": pose([0.9651, -0.52206, 0.37])}] + extra.pop("obstacles", [])
+    # The hook slides onto the bar as it is: its open shape is the preshape.
+    hook = {"bh_finger1_joint": 0.5, "bh_finger2_joint": 0.5, "bh_finger3_joint": 0.5}
     return cage.Scene.from_models(robot, cabinet, start=[0.0], goal=[math.pi / 2],
-                                  seed_grasp=seed, obstacles=obstacles,
+                                  seed_grasp=seed, obstacles=obstacles, open_preshape=hook,
                                   base=pose([0.2, 0.3, 0.0]), name="wam-in-memory", **extra)
 
 

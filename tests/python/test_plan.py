@@ -111,8 +111,8 @@ def test_a_stalled_randomized_tree_restarts_and_says_so():
     # restarts off, one tree and no such words. A negative patience is refused.
     s = cage.Scene.load(scene_path("wam-easy"))
     g = cage.GraspSet.load(s, scene_path("wam-easy").with_suffix(".grasps.json"))
-    kw = dict(planner="randomized", base=(0.365, 0.148, -0.244), max_expansions=400,
-              time_limit=0.0)
+    kw = dict(planner="randomized", base=(-0.09418614126418112, 0.05106630720839603,
+                                         0.3955515754152834), max_expansions=400, time_limit=0.0)
     r = cage.plan(s, g, options={"randomized": {"stall_expansions": 50}}, **kw)
     assert r.status == "timeout" and "trees restarted after stalling" in r.reason, r.reason
     r = cage.plan(s, g, options={"randomized": {"stall_expansions": 0}}, **kw)
@@ -125,15 +125,16 @@ def test_a_stalled_randomized_tree_restarts_and_says_so():
     with pytest.raises(cage.InvalidValueError, match="options"):
         cage.plan(s, g, options={"randomized": {"stall_expansions": -1}}, **kw)
     # With a patience of 100 the search stops by itself, the same way each time (the rule
-    # counts expansions); with patience 0 it runs to the expansion limit.
+    # counts expansions); with patience 0 it goes on well past that (here to a plan).
     kw = dict(kw, max_expansions=20000)
     r = cage.plan(s, g, options={"randomized": {"patience": 100}}, **kw)
     assert r.status == "timeout" and r.reason.startswith("stalled: no progress"), r.reason
     assert "(patience 100)" in r.reason and r.stats["expansions"] < 20000, r.reason
     again = cage.plan(s, g, options={"randomized": {"patience": 100}}, **kw)
     assert again.stats["expansions"] == r.stats["expansions"] and again.reason == r.reason
+    patient = r.stats["expansions"]
     r = cage.plan(s, g, options={"randomized": {"patience": 0}}, **dict(kw, max_expansions=3000))
-    assert r.status == "timeout" and "expansion limit of 3000" in r.reason, r.reason
+    assert r.stats["expansions"] > 2 * patient, (r.status, r.reason, r.stats["expansions"])
 
 
 def test_the_discrete_search_forward_from_the_start_is_an_option():
@@ -153,19 +154,19 @@ def test_the_discrete_search_forward_from_the_start_is_an_option():
 
 
 def test_ctrl_c_cancels_a_long_plan():
-    # A discrete search that runs for many seconds (WAM-easy at a placement where the arm
-    # gets no further than three steps from the start: over 8 s without an end on the
-    # development machine; the exhaustive Puma search used here before now ends in 0.3 s):
-    # a SIGINT 0.3 s in must come out of cage.plan as KeyboardInterrupt (a plan that
-    # returned would reach the fail).
+    # A discrete search that runs long (WAM-easy at a placement where the backward search
+    # needs thousands of expansions for its last step, with the forward turns off: 0.68 s
+    # and 11,059 expansions on the development machine): a SIGINT 0.15 s in must come out
+    # of cage.plan as KeyboardInterrupt (a plan that returned would reach the fail).
     s = cage.Scene.load(scene_path("wam-easy"))
     g = cage.GraspSet.load(s, scene_path("wam-easy").with_suffix(".grasps.json"))
-    timer = threading.Timer(0.3, lambda: signal.raise_signal(signal.SIGINT))
+    timer = threading.Timer(0.15, lambda: signal.raise_signal(signal.SIGINT))
     timer.start()
     try:
         with pytest.raises(KeyboardInterrupt):
             r = cage.plan(
-                s, g, planner="discrete", time_limit=120.0, base=(0.365, 0.148, -0.244),
+                s, g, planner="discrete", time_limit=120.0, base=(-0.0942, 0.0511, 0.3956),
+                options={"discrete": {"forward": False}},
             )
             pytest.fail(f"no interrupt: {r!r}")
     finally:
@@ -339,7 +340,7 @@ def test_the_task_writes_ros2_goals_for_arm_and_hand(manus, tmp_path):
     t = cage.task(s, s.home, g, planner="discrete", ros2=out)
     timed = t["trajectory"]
     assert timed["valid"], timed["failures"]
-    assert timed["ros2_files"] == [str(out), str(tmp_path / "traj.hand.yaml")]
+    assert [str(f) for f in timed["ros2_files"]] == [str(out), str(tmp_path / "traj.hand.yaml")]
     arm = yaml.safe_load(out.read_text())["trajectory"]
     assert arm["joint_names"] == s.robot.joint_names
     ns = [p["time_from_start"]["sec"] * 10**9 + p["time_from_start"]["nanosec"] for p in arm["points"]]

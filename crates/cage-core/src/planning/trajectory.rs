@@ -10,9 +10,10 @@
 //! TOPP-RA enforces the limits at its grid points; between them a sample can exceed them a
 //! little (as toppra's own trajectories do). Each segment is therefore checked at its
 //! samples and, where a limit is exceeded, slowed uniformly in time until none is: the
-//! trajectory always keeps every limit at every sample. Positions stay within the joint
-//! limits too: where the spline passes a limit between waypoints (a joint that turns back at
-//! a waypoint on its limit), the segment is densified, and the overshoot left is clamped.
+//! trajectory always keeps every limit at every sample. Positions (the object's too, while
+//! caging) stay within the joint limits as well: where the spline passes a limit between
+//! waypoints (a joint that turns back at a waypoint on its limit), the segment is
+//! densified, and the overshoot left is clamped.
 
 use serde::{Deserialize, Serialize};
 
@@ -412,7 +413,13 @@ pub fn time_task(
                     // them (by a rounding error, or by up to a milliradian where the joint
                     // turns back at the limit): put the position back, and densify (below)
                     // while the overshoot is more than a rounding error.
-                    for (v, j) in q.iter_mut().zip(&problem.robot.tree.active) {
+                    let joints = problem
+                        .robot
+                        .tree
+                        .active
+                        .iter()
+                        .chain(problem.object.tree.active.iter().take(kdim));
+                    for (v, j) in q.iter_mut().zip(joints) {
                         if j.kind != crate::model::JointKind::Continuous {
                             let c = v.clamp(j.lower, j.upper);
                             overshoot = overshoot.max((*v - c).abs());
