@@ -68,11 +68,13 @@ fn print_check(out: &mut impl Write, r: &CheckReport) -> std::io::Result<()> {
             .hand_joints
             .iter()
             .map(|j| {
-                let from = serde_json::to_value(j.open_from)
-                    .ok()
-                    .and_then(|v| v.as_str().map(String::from))
-                    .unwrap_or_default();
-                format!("{} {:.4} -> {:.4} ({from})", j.name, j.preshape, j.open)
+                format!(
+                    "{} {:.4} -> {:.4} ({})",
+                    j.name,
+                    j.preshape,
+                    j.open,
+                    j.open_from.name()
+                )
             })
             .collect();
         writeln!(out, "  hand joints, preshape -> open: {}", h.join(", "))?;

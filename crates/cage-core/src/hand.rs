@@ -50,6 +50,18 @@ pub enum OpenFrom {
     Kept,
 }
 
+impl OpenFrom {
+    /// As the files and messages name it: `given`, `lower`, `upper` or `kept`.
+    pub fn name(self) -> &'static str {
+        match self {
+            OpenFrom::Given => "given",
+            OpenFrom::Lower => "lower",
+            OpenFrom::Upper => "upper",
+            OpenFrom::Kept => "kept",
+        }
+    }
+}
+
 /// The hand's joints, its caging preshape and its open shape.
 #[derive(Debug, Clone)]
 pub struct Hand {
@@ -252,5 +264,17 @@ impl Hand {
             return Ok(self.grid[i as usize].clone());
         }
         self.offsets_of(robot, opening)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::OpenFrom;
+
+    #[test]
+    fn names_are_the_serialized_names() {
+        for f in [OpenFrom::Given, OpenFrom::Lower, OpenFrom::Upper, OpenFrom::Kept] {
+            assert_eq!(serde_json::to_value(f).unwrap(), f.name());
+        }
     }
 }

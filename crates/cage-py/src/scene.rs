@@ -427,16 +427,7 @@ impl PyScene {
         d.set_item("joints", h.joints.clone())?;
         d.set_item("preshape", h.preshape.clone())?;
         d.set_item("open", h.open.clone())?;
-        let from: Vec<String> = h
-            .open_from
-            .iter()
-            .map(|f| {
-                serde_json::to_value(f)
-                    .ok()
-                    .and_then(|v| v.as_str().map(String::from))
-                    .unwrap_or_default()
-            })
-            .collect();
+        let from: Vec<&str> = h.open_from.iter().map(|f| f.name()).collect();
         d.set_item("open_from", from)?;
         Ok(d)
     }
