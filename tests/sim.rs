@@ -245,3 +245,51 @@ fn with_gravity_the_arm_is_compensated_and_still_opens_the_door() {
     assert!(o.success, "{}", o.reason);
     assert!(o.peaks.tracking_error < 0.05, "{:?}", o.peaks);
 }
+
+/// A staged task written as a user would — open, home, close, home — on WAM easy and the
+/// Panda drawer, timed and played with every contact on and the fingers moving: the object
+/// ends within 1° (5 mm) of closed, and it opened on the way.
+#[test]
+fn open_home_close_home_leaves_the_object_closed_in_physics() {
+    use cage::planning::{
+        End, Stage, Target, TaskRequest, plan_task, time_task, validate_trajectory,
+    };
+    for name in ["wam-easy", "panda-drawer"] {
+        let (s, g) = scene_and_grasps(name);
+        let stages = vec![
+            Stage::open(s.goal.clone()),
+            Stage::move_to(Target::Home),
+            Stage::close(s.start.clone()),
+            Stage::move_to(Target::Home),
+        ];
+        let req = TaskRequest {
+            plan: PlanRequest::new(PlannerKind::Discrete, &s.planner),
+            q_start: Some(s.home.clone()),
+            stages,
+            end: End::Stay,
+            settings: TaskSettings::default(),
+        };
+        let t = plan_task(&s, &g, &req, &Termination::new(None, None)).unwrap();
+        assert!(t.status.is_solved(), "{name}: {:?}", t.status);
+        let traj = time_task(&s, &t, &s.limits).unwrap();
+        let r = validate_trajectory(&s, &traj, &t.base, Some(&s.home));
+        assert!(r.is_valid(), "{name}: {r}");
+        let o = simulate(&s, &traj, &t.base, &s.sim).unwrap();
+        let tol = if s.object.tree.active[0].kind == cage::model::JointKind::Prismatic {
+            0.005
+        } else {
+            1f64.to_radians()
+        };
+        assert!(
+            (o.final_rho[0] - s.start[0]).abs() < tol,
+            "{name}: ends at {:?} ({})",
+            o.final_rho,
+            o.reason
+        );
+        let opened = o.trace.rho.iter().map(|r| r[0]).fold(f64::MIN, f64::max);
+        assert!(
+            (opened - s.goal[0]).abs() < 5f64.to_radians(),
+            "{name}: opened only to {opened}"
+        );
+    }
+}

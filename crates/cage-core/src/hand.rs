@@ -273,7 +273,12 @@ mod tests {
 
     #[test]
     fn names_are_the_serialized_names() {
-        for f in [OpenFrom::Given, OpenFrom::Lower, OpenFrom::Upper, OpenFrom::Kept] {
+        for f in [
+            OpenFrom::Given,
+            OpenFrom::Lower,
+            OpenFrom::Upper,
+            OpenFrom::Kept,
+        ] {
             assert_eq!(serde_json::to_value(f).unwrap(), f.name());
         }
     }
