@@ -69,3 +69,40 @@ def test_both_engines_fail_ten_cm_farther(name: str) -> None:
     goal = np.asarray(far["goal"])
     assert not far["success"], far["reason"]
     assert np.any(np.abs(peer["final_rho"] - goal) > SUCCESS[kind(name)]), peer
+
+
+def quat_of(m: np.ndarray) -> list[float]:
+    """[x, y, z, qw, qx, qy, qz] of a 4x4 pose (a rotation about z and small tilts)."""
+    r = m[:3, :3]
+    w = math.sqrt(max(0.0, 1.0 + r[0, 0] + r[1, 1] + r[2, 2])) / 2.0
+    x = (r[2, 1] - r[1, 2]) / (4.0 * w)
+    y = (r[0, 2] - r[2, 0]) / (4.0 * w)
+    z = (r[1, 0] - r[0, 1]) / (4.0 * w)
+    return [float(m[0, 3]), float(m[1, 3]), float(m[2, 3]), w, x, y, z]
+
+
+@pytest.mark.parametrize("name", [
+    "wam-easy",
+    # Known, not yet fixed (2026-12-22): in MuJoCo the drawer lags the closing hand by up to
+    # 5 cm (the handle moves within the cage), the open hand's retreat then catches the
+    # handle where the plan has it closed, and the drawer ends 3.4 cm open (cage's own
+    # physics closes it: tests/sim.rs). Needs the clearance margin of issue 36 item 3.
+    # Strict, so that the fix is noticed.
+    pytest.param("panda-drawer", marks=pytest.mark.xfail(
+        strict=True, reason="MuJoCo leaves the drawer 3.4 cm open after the close stage")),
+])
+def test_open_home_close_home_leaves_the_object_closed_in_mujoco(name: str) -> None:
+    # The staged task a user would write, timed by cage and played in MuJoCo with the hand's
+    # joints driven and every contact on: the object ends within 1° / 5 mm of closed.
+    s = cage.Scene.load(str(scene_path(name)))
+    g = cage.GraspSet.load(s, scene_path(name).with_suffix(".grasps.json"))
+    stages = [{"kind": "open"}, {"kind": "move", "to": "home"},
+              {"kind": "close"}, {"kind": "move", "to": "home"}]
+    t = cage.task(s, s.home, g, stages=stages, planner="discrete", period=0.004)
+    assert t["status"] == "solved" and t["valid"], (t["reason"], t["failures"])
+    traj = t["trajectory"]
+    assert traj["valid"], traj["failures"]
+    peer = mp.play(mp.build(scene_path(name), quat_of(np.asarray(t["base"]))), traj)
+    closed = {"revolute": math.radians(1.0), "prismatic": 0.005}[kind(name)]
+    assert np.all(np.abs(peer["final_rho"] - np.asarray(s.start)) <= closed), peer
+    assert peer["max_lag"] < 0.25, peer
