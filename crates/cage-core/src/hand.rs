@@ -4,7 +4,8 @@
 //! Entry points: [`Hand::new`] (from the robot as loaded at its preshape, with the open
 //! shape given or derived by [`Hand::derive_open`]), [`Hand::values`] (joint values at an
 //! opening), [`Hand::sweep`] (the openings a hand motion is checked at), [`Hand::offsets`]
-//! (the hand links' poses in the tip frame at an opening).
+//! (the hand links' poses in the tip frame at an opening), [`back_off_directions`] (the
+//! directions a hand backs off a grasp along, in the order tried).
 //!
 //! The hand joints are the robot's frozen movable joints that move a hand link and mimic no
 //! other joint (the Barrett hand's spread and three finger joints; the distal joints and the
@@ -265,6 +266,31 @@ impl Hand {
         }
         self.offsets_of(robot, opening)
     }
+}
+
+/// Directions (in the tip frame) the hand backs off a grasp along, in the order tried: out
+/// along the approach axis first, then the 25 other directions of the cube's faces, edges
+/// and corners, the ones leaning out of the palm first (a hand whose fingers wrap the
+/// handle may slide off its end, or lift off it; an arm near a joint limit may need to).
+/// `first` (tip frame), when given, is tried before all of them.
+pub fn back_off_directions(first: Option<[Real; 3]>) -> Vec<[Real; 3]> {
+    let mut dirs: Vec<[Real; 3]> = Vec::new();
+    for x in [-1.0, 0.0, 1.0] {
+        for y in [-1.0, 0.0, 1.0] {
+            for z in [-1.0, 0.0, 1.0] {
+                let n: Real = ((x * x + y * y + z * z) as Real).sqrt();
+                if n > 0.0 {
+                    dirs.push([x / n, y / n, z / n]);
+                }
+            }
+        }
+    }
+    // Most negative z (out of the palm) first; ties in a fixed order.
+    dirs.sort_by(|a, b| a[2].partial_cmp(&b[2]).unwrap_or(std::cmp::Ordering::Equal));
+    if let Some(f) = first {
+        dirs.insert(0, f);
+    }
+    dirs
 }
 
 #[cfg(test)]

@@ -186,15 +186,13 @@ pub fn entry(
             };
             let n = 50;
             (0..=n).all(|i| clear(&at(i as Real / n as Real), &tip, cd))
-                && crate::planning::back_off_directions(None)
-                    .iter()
-                    .any(|dir| {
-                        (1..=steps).all(|i| {
-                            let d = approach * i as Real / steps as Real;
-                            let off = Translation3::new(dir[0] * d, dir[1] * d, dir[2] * d);
-                            clear(&at(1.0), &(tip * off), cd)
-                        })
+                && crate::hand::back_off_directions(None).iter().any(|dir| {
+                    (1..=steps).all(|i| {
+                        let d = approach * i as Real / steps as Real;
+                        let off = Translation3::new(dir[0] * d, dir[1] * d, dir[2] * d);
+                        clear(&at(1.0), &(tip * off), cd)
                     })
+                })
         })
     };
     if let Some(o) = works(&hand.open, &mut cd) {

@@ -21,8 +21,18 @@ pub(crate) fn hand_shape_contact(
     opening: Real,
     cd: &mut crate::collision::CollisionData,
 ) -> Option<String> {
+    world.world.place(base, q, rho, cd);
+    placed_hand_shape_contact(world, opening, cd)
+}
+
+/// As [`hand_shape_contact`] with the arm and the object already placed in `cd`: only the
+/// hand's links move to the shape at `opening` (a hand motion places the arm once).
+fn placed_hand_shape_contact(
+    world: &Problem,
+    opening: Real,
+    cd: &mut crate::collision::CollisionData,
+) -> Option<String> {
     let w = &world.world;
-    w.place(base, q, rho, cd);
     let tip = cd.robot_poses()[world.robot.tip];
     let offsets = match world.hand.offsets(&world.robot, opening) {
         Ok(o) => o,
@@ -53,8 +63,9 @@ pub(crate) fn hand_motion(
     let hand: &Hand = &world.hand;
     let openings = hand.sweep(from, to);
     let mut cd = world.world.data();
+    world.world.place(base, q, rho, &mut cd);
     for &s in &openings {
-        if let Some(why) = hand_shape_contact(world, base, q, rho, s, &mut cd) {
+        if let Some(why) = placed_hand_shape_contact(world, s, &mut cd) {
             let verb = if to > from { "opening" } else { "closing" };
             return Err(format!("the hand {verb}: {why}"));
         }

@@ -39,7 +39,6 @@ pub(crate) use search::fmt_rho;
 pub use search::start_blocked;
 pub use smooth::{SmoothReport, smooth};
 pub use stage::{Stage, StageKind, Target, check_stages};
-pub use straight::back_off_directions;
 pub use task::{
     End, Segment, SegmentKind, TaskPlan, TaskRequest, TaskSettings, plan_task, task_from_plan,
 };

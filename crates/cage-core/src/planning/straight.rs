@@ -12,32 +12,8 @@ use super::search::{Search, dist};
 use super::task::TaskSettings;
 use crate::collision::Contacts;
 use crate::grasp::GraspSet;
+pub(crate) use crate::hand::back_off_directions;
 use crate::math::{Pose, Real, pose_from_xyz_rpy};
-
-/// Directions (in the tip frame) the hand backs off a grasp along, in the order tried: out
-/// along the approach axis first, then the 25 other directions of the cube's faces, edges
-/// and corners, the ones leaning out of the palm first (a hand whose fingers wrap the
-/// handle may slide off its end, or lift off it; an arm near a joint limit may need to).
-/// `first` (tip frame), when given, is tried before all of them.
-pub fn back_off_directions(first: Option<[Real; 3]>) -> Vec<[Real; 3]> {
-    let mut dirs: Vec<[Real; 3]> = Vec::new();
-    for x in [-1.0, 0.0, 1.0] {
-        for y in [-1.0, 0.0, 1.0] {
-            for z in [-1.0, 0.0, 1.0] {
-                let n: Real = ((x * x + y * y + z * z) as Real).sqrt();
-                if n > 0.0 {
-                    dirs.push([x / n, y / n, z / n]);
-                }
-            }
-        }
-    }
-    // Most negative z (out of the palm) first; ties in a fixed order.
-    dirs.sort_by(|a, b| a[2].partial_cmp(&b[2]).unwrap_or(std::cmp::Ordering::Equal));
-    if let Some(f) = first {
-        dirs.insert(0, f);
-    }
-    dirs
-}
 
 /// The straight back-off from the hand at `tip` (the arm at `q_grasp`) in `s`'s world (the
 /// hand at the opening it holds along the line): the first of `dirs` along which
