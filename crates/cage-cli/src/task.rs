@@ -9,8 +9,8 @@ use std::process::ExitCode;
 use anyhow::{Result, bail};
 use cage_core::grasp::GraspSet;
 use cage_core::planning::{
-    End, PlanRequest, PlannerKind, Stage, TaskRequest, TaskSettings, Termination,
-    ValidationOptions, plan_task, time_task, validate_task, validate_trajectory,
+    CLEARANCE_REPORTED, End, GAP_RAMP, PlanRequest, PlannerKind, SegmentClearance, Stage,
+    TaskRequest, TaskSettings, Termination, checked_task,
 };
 use cage_core::render::{View, task_picture, write_image};
 use cage_core::scene::Scene;
@@ -198,6 +198,46 @@ pub fn run(a: &TaskArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Result<
     run_whole(&whole, s, g, &grasps, req, &term, out)
 }
 
+/// A length in mm below 1 cm, else in cm.
+fn length(m: f64) -> String {
+    if m.abs() < 0.01 {
+        format!("{:.1} mm", m * 1e3)
+    } else {
+        format!("{:.1} cm", m * 1e2)
+    }
+}
+
+/// What a segment keeps, for the summary: the gap a free motion promises (and why less than
+/// asked), and the least distance at its waypoints with that pair.
+fn clearance_note(c: Option<&SegmentClearance>, keeps: bool) -> String {
+    let Some(c) = c else {
+        return String::new();
+    };
+    let least = match &c.least {
+        Some(l) => format!(
+            "least {} (`{}` to `{}`, waypoint {})",
+            length(l.distance),
+            l.link,
+            l.other,
+            l.waypoint
+        ),
+        None => format!("nothing within {}", length(CLEARANCE_REPORTED)),
+    };
+    if !keeps {
+        return format!("checked exactly, {least}");
+    }
+    let g = c.promised;
+    if g.is_full() {
+        format!("keeps {}, {least}", length(g.full))
+    } else {
+        format!(
+            "keeps {} (an end is that close; the {} asked from {GAP_RAMP} rad off its ends), {least}",
+            length(g.ends),
+            length(g.full)
+        )
+    }
+}
+
 /// Plans, validates, times (when `w.trajectory` is given: an empty path times without
 /// writing), validates the trajectory, writes, summarizes.
 pub(crate) fn run_whole(
@@ -209,11 +249,6 @@ pub(crate) fn run_whole(
     term: &Termination,
     out: &mut impl Write,
 ) -> Result<ExitCode> {
-    let q_end = match &w.end {
-        End::Stay => None,
-        End::Home => Some(s.home.clone()),
-        End::At(q) => Some(q.clone()),
-    };
     let req = TaskRequest {
         plan,
         q_start: w.start_q.clone(),
@@ -224,35 +259,22 @@ pub(crate) fn run_whole(
             ..TaskSettings::default()
         },
     };
-    let t = plan_task(s, grasps, &req, term)?;
-    let report = t.status.is_solved().then(|| {
-        validate_task(
-            s,
-            grasps,
-            &t,
-            w.start_q.as_deref(),
-            q_end.as_deref(),
-            &ValidationOptions::from(&req.plan.settings),
-        )
-    });
-    let mut valid = report.as_ref().is_none_or(|r| r.is_valid());
     let wants_time = w
         .trajectory
         .clone()
         .or_else(|| w.ros2.as_ref().map(|_| PathBuf::new()));
-    let timed = match (&wants_time, t.status.is_solved() && valid) {
-        (Some(path), true) => {
-            let mut settings = s.limits.clone();
-            if let Some(p) = w.period {
-                settings.period = p;
-            }
-            let traj = time_task(s, &t, &settings)?;
-            let r = validate_trajectory(s, &traj, &t.base, w.start_q.as_deref());
-            valid &= r.is_valid();
-            Some((traj, r, path.clone()))
-        }
-        _ => None,
-    };
+    let mut timing = s.limits.clone();
+    if let Some(p) = w.period {
+        timing.period = p;
+    }
+    let checked = checked_task(s, grasps, &req, wants_time.as_ref().map(|_| &timing), term)?;
+    let (t, report) = (&checked.task, &checked.report);
+    let valid = checked.valid();
+    let timed = checked
+        .trajectory
+        .as_ref()
+        .zip(wants_time.as_ref())
+        .map(|((traj, r), path)| (traj, r, path.clone()));
     // Nothing is written unless everything validated.
     if valid {
         if let Some(o) = &w.task_file
@@ -275,7 +297,7 @@ pub(crate) fn run_whole(
         if let Some((path, view)) = &w.picture
             && t.status.is_solved()
         {
-            let svg = task_picture(s, &t, *view, 3)?;
+            let svg = task_picture(s, t, *view, 3)?;
             write_image(&svg, path)?;
         }
     }
@@ -286,10 +308,13 @@ pub(crate) fn run_whole(
             .segments
             .iter()
             .zip(&lengths)
-            .map(|(sg, l)| {
+            .enumerate()
+            .map(|(k, (sg, l))| {
                 serde_json::json!({
                     "stage": stage_name(sg.stage), "kind": sg.kind,
                     "waypoints": sg.q.len(), "length": l,
+                    "hand": [sg.hand.first(), sg.hand.last()],
+                    "clearance": checked.clearances.get(k),
                 })
             })
             .collect();
@@ -337,15 +362,21 @@ pub(crate) fn run_whole(
             .map(|s| s.name.chars().count())
             .max()
             .unwrap_or(0);
-        for (sg, l) in t.segments.iter().zip(&lengths) {
+        for (k, (sg, l)) in t.segments.iter().zip(&lengths).enumerate() {
             let kind = serde_json::to_value(sg.kind)?;
+            let motion = if sg.kind.moves_hand() {
+                let (a, b) = (sg.hand[0], sg.hand[sg.hand.len() - 1]);
+                format!("the hand {:.0} -> {:.0} % open", a * 100.0, b * 100.0)
+            } else {
+                format!("{l:.2} rad")
+            };
             writeln!(
                 out,
-                "  {:<width$}  {:<8} {:>4} waypoints, {:.2} rad",
+                "  {:<width$}  {:<10} {:>4} waypoints, {motion}; {}",
                 stage_name(sg.stage),
                 kind.as_str().unwrap_or(""),
                 sg.q.len(),
-                l
+                clearance_note(checked.clearances.get(k), sg.kind.keeps_clearance())
             )?;
         }
         for r in t.smoothing.iter().flatten() {

@@ -198,7 +198,18 @@ pub struct CollisionOptions {
     pub allowed: Vec<(String, String)>,
     /// Random configurations sampled to find always-colliding link pairs. Default 1000.
     pub acm_samples: usize,
+    /// The gap (m, in [0, 0.1]) that the whole task's free motions keep from the obstacles,
+    /// the object and the items (every robot link, and what the hand holds), on top of the
+    /// margin ([`CollisionWorld::keeping`]). A free motion whose end is closer keeps what its
+    /// ends keep; the straight lines go on past their length (up to twice) until their far
+    /// end keeps it. Self pairs, the straight lines themselves, the hand's motions and
+    /// caging keep the exact check. Default 0.01.
+    pub clearance: Real,
 }
+
+/// The clearance default (m): a few centimetres of tracking lag at the elbow of a real arm
+/// are a centimetre or less near the hand, where the free motions pass closest.
+pub const DEFAULT_CLEARANCE: Real = 0.01;
 
 impl Default for CollisionOptions {
     fn default() -> Self {
@@ -206,6 +217,7 @@ impl Default for CollisionOptions {
             margin: 0.0,
             allowed: Vec::new(),
             acm_samples: 1000,
+            clearance: DEFAULT_CLEARANCE,
         }
     }
 }
@@ -255,8 +267,10 @@ pub struct CollisionData {
     /// Every object shape's world AABB (unloosened), in shape order: placed with the
     /// object, so that a pair test against a link of many shapes looks them up.
     object_shape_aabbs: Vec<Aabb>,
-    /// The rho the object was last placed at (placing is skipped when it is unchanged).
+    /// The rho the object was last placed at (placing is skipped when it is unchanged), and
+    /// the padding of its boxes then (worlds keeping different gaps share scratch space).
     object_rho: Vec<Real>,
+    object_pad: Real,
     object_valid: bool,
     /// Separating axes of shape pairs from earlier queries on this thread.
     axes: AxisCache,
@@ -296,6 +310,21 @@ fn link_aabbs(tree: &KinematicTree) -> Vec<Option<Aabb>> {
             let mut it = l.colliders.iter();
             let first = it.next()?.local_aabb;
             Some(it.fold(first, |acc, c| acc.merged(&c.local_aabb)))
+        })
+        .collect()
+}
+
+/// Each obstacle's box: its shapes' (in `shape_aabbs`, in order) merged, padded by `pad`.
+fn obstacle_boxes(obstacles: &[Obstacle], shape_aabbs: &[Aabb], pad: Real) -> Vec<Aabb> {
+    let mut shape_boxes = shape_aabbs.iter();
+    obstacles
+        .iter()
+        .map(|o| {
+            shape_boxes
+                .by_ref()
+                .take(o.colliders.len())
+                .fold(Aabb::new_invalid(), |acc, b| acc.merged(b))
+                .loosened(pad)
         })
         .collect()
 }
@@ -497,7 +526,7 @@ fn placed_hit(a: Body<'_>, b: Body<'_>, margin: Real) -> bool {
     if a.colliders.is_empty() || b.colliders.is_empty() || !a.aabb.intersects(b.aabb) {
         return false;
     }
-    // A body with one shape has that shape's box as its own (already tested above).
+    // A body with one shape has that shape's box as its own (tested above against `b`'s).
     let (one_a, one_b) = (a.colliders.len() == 1, b.colliders.len() == 1);
     let shape_aabb = |body: &Body<'_>, c: &Collider, k: usize| match body.shape_aabbs {
         Some(s) => s[k],
@@ -505,7 +534,9 @@ fn placed_hit(a: Body<'_>, b: Body<'_>, margin: Real) -> bool {
     };
     for (i, ca) in a.colliders.iter().enumerate() {
         let ba = if one_a {
-            *a.aabb
+            // Its box is padded by the margin the body was placed with, which may be less
+            // than this pair's (a robot link against an obstacle where a gap is kept).
+            a.aabb.loosened(margin)
         } else {
             let ba = shape_aabb(&a, ca, i).loosened(margin);
             if !ba.intersects(b.aabb) {
@@ -567,6 +598,14 @@ pub struct CollisionWorld {
     pub object: Arc<ArticulatedObject>,
     pub obstacles: Vec<Obstacle>,
     pub margin: Real,
+    /// The gap (m) the robot keeps here from the obstacles and the object, on top of the
+    /// margin ([`CollisionWorld::keeping`]; 0: the exact check).
+    gap: Real,
+    /// The margin plus the gap: the distance at which a robot link collides with an
+    /// obstacle or the object, and the padding of the obstacles' and the object's boxes
+    /// (the links' are padded by the margin: a pair's boxes meet whenever the narrow phase
+    /// could find the pair colliding, and self pairs see no more pairs than without a gap).
+    box_pad: Real,
     robot_local: Vec<Option<Aabb>>,
     object_local: Vec<Option<Aabb>>,
     /// Obstacles are static: their world AABBs are computed once (and each shape's, in
@@ -637,6 +676,7 @@ impl CollisionWorld {
         known_always: Option<&BTreeSet<(usize, usize)>>,
     ) -> Result<Self> {
         crate::error::check_range("<collision options>", "margin", opts.margin, 0.0, 1.0)?;
+        crate::error::check_range("<collision options>", "clearance", opts.clearance, 0.0, 0.1)?;
         let rt = &robot.tree;
         let robot_local = link_aabbs(rt);
         let object_local = link_aabbs(&object.tree);
@@ -648,18 +688,7 @@ impl CollisionWorld {
                     .map(|c| box_in_world(&c.local_aabb, &o.pose))
             })
             .collect();
-        // Each obstacle's box: its shapes' merged, padded by the margin.
-        let mut shape_boxes = obstacle_shape_aabbs.iter();
-        let obstacle_aabbs: Vec<Aabb> = obstacles
-            .iter()
-            .map(|o| {
-                shape_boxes
-                    .by_ref()
-                    .take(o.colliders.len())
-                    .fold(Aabb::new_invalid(), |acc, b| acc.merged(b))
-                    .loosened(opts.margin)
-            })
-            .collect();
+        let obstacle_aabbs = obstacle_boxes(&obstacles, &obstacle_shape_aabbs, opts.margin);
         let geo: Vec<usize> = (0..rt.links.len())
             .filter(|&l| !rt.links[l].colliders.is_empty())
             .collect();
@@ -866,6 +895,8 @@ impl CollisionWorld {
             object,
             obstacles,
             margin: opts.margin,
+            gap: 0.0,
+            box_pad: opts.margin,
             robot_local,
             object_local,
             obstacle_aabbs,
@@ -881,7 +912,8 @@ impl CollisionWorld {
         })
     }
 
-    /// Fresh per-thread scratch space.
+    /// Fresh per-thread scratch space (it serves this world and every world
+    /// [`CollisionWorld::keeping`] a gap made from it).
     pub fn data(&self) -> CollisionData {
         CollisionData {
             robot: self.robot.data(),
@@ -898,6 +930,7 @@ impl CollisionWorld {
                     .sum()
             ],
             object_rho: vec![Real::NAN; self.object.dof()],
+            object_pad: self.box_pad,
             object_valid: false,
             axes: AxisCache::new(self.shapes),
             self_hit: Cell::new(NO_PAIR),
@@ -970,14 +1003,14 @@ impl CollisionWorld {
     /// Places the object at `rho` (FK and AABBs into `data`); nothing to do when `data`
     /// already holds that configuration.
     pub fn place_object(&self, rho: &[Real], data: &mut CollisionData) {
-        if data.object_valid && data.object_rho == rho {
+        if data.object_valid && data.object_rho == rho && data.object_pad == self.box_pad {
             return;
         }
         self.object.forward(rho, &mut data.object);
         world_aabbs(
             &self.object_local,
             &data.object.poses,
-            self.margin,
+            self.box_pad,
             &mut data.object_aabbs,
         );
         // Only links of several shapes look theirs up (a link's one shape has its box).
@@ -995,6 +1028,7 @@ impl CollisionWorld {
             k += n;
         }
         data.object_rho.copy_from_slice(rho);
+        data.object_pad = self.box_pad;
         data.object_valid = true;
     }
 
@@ -1184,14 +1218,15 @@ impl CollisionWorld {
         // an empty box, which meets nothing).
         let (ra, oa) = (&data.robot_aabbs, &data.object_aabbs);
         data.self_hit.set(NO_PAIR);
+        let pad = self.box_pad;
         self.env_pairs.iter().any(|&(a, e)| {
             ra[a].intersects(&self.obstacle_aabbs[e])
                 && !self.obstacle_contact_allowed(a, e, allow)
-                && placed_hit(self.robot_body(data, a), self.obstacle_body(e), m)
+                && placed_hit(self.robot_body(data, a), self.obstacle_body(e), pad)
         }) || self.object_pairs.iter().any(|&(a, b)| {
             ra[a].intersects(&oa[b])
                 && !self.contact_allowed(a, b, allow)
-                && placed_hit(self.robot_body(data, a), self.object_body(data, b), m)
+                && placed_hit(self.robot_body(data, a), self.object_body(data, b), pad)
         }) || self.self_pairs.iter().enumerate().any(|(k, &(a, b))| {
             let tested =
                 met != 0 && matches!(self.self_map_of[k], Some(i) if i < 64 && met & (1 << i) != 0);
@@ -1205,7 +1240,8 @@ impl CollisionWorld {
         })
     }
 
-    /// Every colliding pair (signed distance ≤ margin), deepest first.
+    /// Every colliding pair (signed distance ≤ margin; against the obstacles and the object,
+    /// ≤ the margin plus the gap this world keeps), deepest first.
     pub fn report(
         &self,
         base: &Pose,
@@ -1218,7 +1254,7 @@ impl CollisionWorld {
         let ol = &self.object.tree.links;
         let m = self.margin;
         let mut contacts = Vec::new();
-        let mut push = |a: &str, ag, b: &str, bg, x: Body<'_>, y: Body<'_>| {
+        let mut push = |a: &str, ag, b: &str, bg, x: Body<'_>, y: Body<'_>, m: Real| {
             if placed_hit(x, y, m) {
                 let d = placed_distance(x, y).min(m);
                 contacts.push(Contact {
@@ -1238,6 +1274,7 @@ impl CollisionWorld {
                 Group::Environment,
                 self.robot_body(data, a),
                 self.obstacle_body(e),
+                self.box_pad,
             );
         }
         for &(a, b) in &self.object_pairs {
@@ -1248,6 +1285,7 @@ impl CollisionWorld {
                 Group::Object,
                 self.robot_body(data, a),
                 self.object_body(data, b),
+                self.box_pad,
             );
         }
         for &(a, b) in &self.self_pairs {
@@ -1258,6 +1296,7 @@ impl CollisionWorld {
                 Group::Robot,
                 self.robot_body(data, a),
                 self.robot_body(data, b),
+                m,
             );
         }
         contacts.sort_by(|x, y| x.distance.total_cmp(&y.distance));
@@ -1472,6 +1511,73 @@ impl CollisionWorld {
             }
         }
         best
+    }
+
+    /// This world with the robot keeping `gap` (m, on top of the margin; clamped into
+    /// [0, 0.1]) from the obstacles, the object and the items: a query there collides when a
+    /// robot link comes closer than that. Self pairs and the hand-only queries keep the
+    /// margin. Cheap (no sampling; the pairs and the learned self maps shared).
+    pub fn keeping(&self, gap: Real) -> CollisionWorld {
+        let gap = if gap.is_finite() {
+            gap.clamp(0.0, 0.1)
+        } else {
+            0.0
+        };
+        let box_pad = self.margin + gap;
+        CollisionWorld {
+            gap,
+            obstacle_aabbs: obstacle_boxes(&self.obstacles, &self.obstacle_shape_aabbs, box_pad),
+            box_pad,
+            ..self.clone()
+        }
+    }
+
+    /// The gap (m) the robot keeps in this world ([`CollisionWorld::keeping`]; 0: exact).
+    pub fn gap(&self) -> Real {
+        self.gap
+    }
+
+    /// The clearance asked for ([`CollisionOptions::clearance`]).
+    pub fn clearance(&self) -> Real {
+        self.options.clearance
+    }
+
+    /// The smallest signed distance (m) from a robot link to an obstacle or the object,
+    /// with the pair (link, obstacle or object link), for the robot placed in `data`
+    /// ([`CollisionWorld::place`]); pairs whose boxes are farther apart than `within` are
+    /// skipped (their distance is larger). `None` when no pair is that close.
+    pub fn placed_clearance(
+        &self,
+        data: &CollisionData,
+        within: Real,
+    ) -> Option<(Real, String, String)> {
+        let (ra, oa) = (&data.robot_aabbs, &data.object_aabbs);
+        let near = |x: &Aabb, y: &Aabb| x.loosened(within).intersects(y);
+        let mut best: Option<(Real, usize, Option<usize>, usize)> = None;
+        let mut take = |d: Real, a: usize, obstacle: Option<usize>, b: usize| {
+            if d <= within && best.is_none_or(|x| d < x.0) {
+                best = Some((d, a, obstacle, b));
+            }
+        };
+        for &(a, e) in &self.env_pairs {
+            if near(&ra[a], &self.obstacle_aabbs[e]) {
+                let d = placed_distance(self.robot_body(data, a), self.obstacle_body(e));
+                take(d, a, Some(e), 0);
+            }
+        }
+        for &(a, b) in &self.object_pairs {
+            if near(&ra[a], &oa[b]) {
+                let d = placed_distance(self.robot_body(data, a), self.object_body(data, b));
+                take(d, a, None, b);
+            }
+        }
+        best.map(|(d, a, e, b)| {
+            let other = match e {
+                Some(e) => self.obstacles[e].name.clone(),
+                None => self.object.tree.links[b].name.clone(),
+            };
+            (d, self.robot.tree.links[a].name.clone(), other)
+        })
     }
 
     /// Every shape in the world with its pose (after [`CollisionWorld::place`]).

@@ -69,6 +69,15 @@ impl std::fmt::Display for TaskCollision {
     }
 }
 
+/// `world` keeping the gap `like` keeps.
+fn keep_as(world: CollisionWorld, like: &CollisionWorld) -> CollisionWorld {
+    if like.gap() > 0.0 {
+        world.keeping(like.gap())
+    } else {
+        world
+    }
+}
+
 /// A robot, an object, obstacles and a task: what every algorithm plans for.
 ///
 /// Immutable once built and cheap to share (models behind `Arc`); scratch space is per
@@ -105,6 +114,8 @@ pub struct Problem {
     task_collision: Arc<OnceLock<Option<TaskCollision>>>,
     /// This problem with the hand at other openings, built on first use.
     openings: Arc<Mutex<Vec<(u64, Problem)>>>,
+    /// This problem's world keeping a gap, per gap, built on first use.
+    kept: Arc<Mutex<Vec<(u64, Problem)>>>,
 }
 
 impl Problem {
@@ -161,6 +172,7 @@ impl Problem {
             via,
             task_collision: Arc::new(OnceLock::new()),
             openings: Arc::default(),
+            kept: Arc::default(),
             ..self.clone()
         })
     }
@@ -198,12 +210,13 @@ impl Problem {
                 message: format!("{held} items are held; the hand holds one at a time"),
             });
         }
-        let world = self.world.rebuilt(robot, obstacles)?;
+        let world = keep_as(self.world.rebuilt(robot, obstacles)?, &self.world);
         Ok(Problem {
             robot: world.robot.clone(),
             world: Arc::new(world),
             task_collision: Arc::new(OnceLock::new()),
             openings: Arc::default(),
+            kept: Arc::default(),
             ..self.clone()
         })
     }
@@ -225,16 +238,43 @@ impl Problem {
         }
         let values = self.hand.map(&self.hand.values(opening));
         let robot = Arc::new(self.robot.with_hand(&values, "the hand's shape")?);
-        let world = self.world.rebuilt(robot, self.world.obstacles.clone())?;
+        let world = keep_as(
+            self.world.rebuilt(robot, self.world.obstacles.clone())?,
+            &self.world,
+        );
         let p = Problem {
             robot: world.robot.clone(),
             world: Arc::new(world),
             task_collision: Arc::new(OnceLock::new()),
             openings: Arc::default(),
+            kept: Arc::default(),
             ..self.clone()
         };
         cache.push((key, p.clone()));
         Ok(p)
+    }
+
+    /// The same problem in the world where the robot keeps `gap` (m) from the obstacles,
+    /// the object and the items ([`CollisionWorld::keeping`]; 0: the exact check). Built
+    /// once per gap and kept.
+    pub fn keeping(&self, gap: Real) -> Problem {
+        if gap == self.world.gap() {
+            return self.clone();
+        }
+        let key = gap.to_bits();
+        let mut cache = self.kept.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((_, p)) = cache.iter().find(|(k, _)| *k == key) {
+            return p.clone();
+        }
+        let p = Problem {
+            world: Arc::new(self.world.keeping(gap)),
+            task_collision: Arc::new(OnceLock::new()),
+            openings: Arc::default(),
+            kept: Arc::default(),
+            ..self.clone()
+        };
+        cache.push((key, p.clone()));
+        p
     }
 
     /// The world index of a resting item's obstacle (by name), in a problem from
@@ -618,6 +658,7 @@ impl ProblemBuilder {
             ik,
             task_collision: Arc::new(OnceLock::new()),
             openings: Arc::default(),
+            kept: Arc::default(),
         })
     }
 }

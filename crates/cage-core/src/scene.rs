@@ -361,6 +361,15 @@ pub struct CollisionSpec {
     /// Mesh representation: "convex_hull" (default) or "trimesh".
     #[serde(default)]
     pub mesh: MeshMode,
+    /// The gap (m, in [0, 0.1]) the whole task's free motions keep from the obstacles, the
+    /// object and the items, and its straight lines for every link but the hand (see
+    /// [`CollisionOptions::clearance`]). Default 0.01.
+    #[serde(default = "default_clearance")]
+    pub clearance: Real,
+}
+
+fn default_clearance() -> Real {
+    crate::collision::DEFAULT_CLEARANCE
 }
 
 fn default_acm_samples() -> usize {
@@ -374,6 +383,7 @@ impl Default for CollisionSpec {
             acm_samples: default_acm_samples(),
             allowed: Vec::new(),
             mesh: MeshMode::ConvexHull,
+            clearance: default_clearance(),
         }
     }
 }
@@ -606,6 +616,7 @@ impl Scene {
                     .map(|[a, b]| (a.clone(), b.clone()))
                     .collect(),
                 acm_samples: spec.collision.acm_samples,
+                clearance: spec.collision.clearance,
             })
             .ik(spec.ik.clone())
             .open_hand(spec.robot.open_preshape.clone());
@@ -1073,6 +1084,13 @@ fn parse_scene(text: &str, file: &str) -> Result<SceneFile> {
         message,
     };
     let value: toml::Table = toml::from_str(text).map_err(|e| scene_err(e.to_string()))?;
+    if let Some(toml::Value::Table(l)) = value.get("limits")
+        && let Some(c) = l.get("clearance")
+    {
+        return Err(scene_err(format!(
+            "[limits] `clearance = {c}`: the clearance is a collision setting; write it as [collision] clearance"
+        )));
+    }
     if let Some(toml::Value::Table(p)) = value.get("planner") {
         for (old, new) in MOVED_KEYS {
             if p.contains_key(old) {

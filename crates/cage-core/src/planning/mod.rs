@@ -7,8 +7,11 @@
 //! [`Plan`] (the result: [`PlanStatus`], steps of object configuration, arm configuration
 //! and grasp index, [`PlanStats`]); [`Termination`] (expansions, time, cancel flag);
 //! [`validate`] with [`ValidationOptions`] → [`Report`]; [`Plan::to_json`] /
-//! [`Plan::from_json`] / [`Plan::to_csv`].
+//! [`Plan::from_json`] / [`Plan::to_csv`]. The whole task: [`checked_task`] (plan →
+//! validate → time → validate) → [`CheckedTask`].
 
+mod checked;
+mod clearance;
 mod discrete;
 mod file;
 mod fixed;
@@ -29,6 +32,8 @@ mod timing;
 mod trajectory;
 mod validate;
 
+pub use checked::{CheckedTask, checked_task};
+pub use clearance::{GAP_RAMP, GapCheck, MotionGap, motion_gap};
 pub use motion::{Motion, MotionFailure, MotionSettings, path_length, plan_motion};
 pub use options::{
     Bounds, DiscreteSettings, FixedSettings, MOVED_KEYS, PlanRequest, PlannerKind, PlannerSettings,
@@ -42,7 +47,10 @@ pub use stage::{Stage, StageKind, Target, check_stages};
 pub use task::{
     End, Segment, SegmentKind, TaskPlan, TaskRequest, TaskSettings, plan_task, task_from_plan,
 };
-pub use task_check::{GRAZE, TaskFrame, item_poses, validate_task};
+pub use task_check::{
+    CLEARANCE_REPORTED, GRAZE, LeastClearance, SegmentClearance, TaskFrame, item_poses,
+    segment_clearances, validate_task,
+};
 pub use timing::{Limits, Sample, Spline, Timing, parameterize};
 pub use trajectory::{
     GripperCommand, HandShape, Trajectory, TrajectorySample, TrajectorySettings, time_task,

@@ -14,10 +14,14 @@ use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 
 use super::Termination;
+use super::clearance::{GapCheck, MotionGap, motion_gap};
 use super::search::dist;
 use crate::error::{Result, check_range};
 use crate::math::{Pose, Real};
-use crate::problem::{EdgeScratch, Problem};
+use crate::problem::Problem;
+
+/// What a free motion's search keeps beyond its gap (m; see [`MotionGap::with_slack`]).
+const SEARCH_SLACK: Real = 0.002;
 
 /// Settings of free motions. Defaults in brackets.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -69,6 +73,9 @@ pub struct Motion {
     pub length_found: Real,
     pub length: Real,
     pub seconds: Real,
+    /// The gap the path keeps from the obstacles, the object and the items
+    /// ([`super::motion_gap`]).
+    pub gap: MotionGap,
 }
 
 /// Why no free motion was found (not an error: the planner's answer).
@@ -132,28 +139,18 @@ impl Tree {
 }
 
 struct Checker<'a> {
-    problem: &'a Problem,
     base: &'a Pose,
     rho: &'a [Real],
     res: Real,
-    scratch: EdgeScratch,
+    gap: GapCheck,
 }
 
 impl Checker<'_> {
     fn edge(&mut self, a: &[Real], b: &[Real]) -> bool {
-        self.problem.edge_free(
-            self.base,
-            a,
-            self.rho,
-            b,
-            self.rho,
-            self.res,
-            &mut self.scratch,
-        )
+        self.gap.edge(self.base, a, b, self.rho, self.res)
     }
     fn point(&mut self, q: &[Real]) -> bool {
-        self.problem
-            .config_free(self.base, q, self.rho, &mut self.scratch)
+        self.gap.free(self.base, q, self.rho)
     }
 }
 
@@ -193,7 +190,9 @@ fn extend(tree: &mut Tree, target: &[Real], step: Real, check: &mut Checker<'_>)
 
 /// A collision-free free motion of the arm from `from` to `to`, the base at `base` and the
 /// object held at `rho`, by RRT-Connect (trees from both ends, each new node pulling the
-/// other tree towards it) and random shortcutting. Bad input (wrong lengths, values outside
+/// other tree towards it) and random shortcutting, keeping [`motion_gap`] from the
+/// obstacles, the object and the items (`problem` as built: its world's exact check plus
+/// that gap). Bad input (wrong lengths, values outside
 /// the limits, bad settings) is an error; a start or goal in collision, or no path within
 /// the iterations or the termination, is a [`MotionFailure`] saying so.
 ///
@@ -214,17 +213,21 @@ pub fn plan_motion(
     term: &Termination,
 ) -> Result<std::result::Result<Motion, MotionFailure>> {
     settings.validate()?;
-    let m = plan_motion_at(problem, base, rho, from, to, settings, rng, term)?;
+    let tree = &problem.robot.tree;
+    tree.check_q(from, "motion start")?;
+    tree.check_q(to, "motion goal")?;
+    problem.object.check_rho(rho, "motion rho")?;
+    let gap = motion_gap(problem, base, rho, from, to);
+    let m = plan_motion_at(problem, gap, base, rho, from, to, settings, rng, term)?;
     let Ok(found) = &m else {
         return Ok(m);
     };
     let fine = settings.edge_resolution / 4.0;
     let mut check = Checker {
-        problem,
         base,
         rho,
         res: fine,
-        scratch: problem.edge_scratch(),
+        gap: GapCheck::with_gap(problem, gap, from, to),
     };
     if found.path.windows(2).all(|w| check.edge(&w[0], &w[1])) {
         return Ok(m);
@@ -244,21 +247,63 @@ pub fn plan_motion(
             path.push(w[1].clone());
             continue;
         }
-        match plan_motion_at(problem, base, rho, &w[0], &w[1], &finer, rng, term)? {
+        // The piece keeps the whole motion's gap: its ends are the motion's waypoints.
+        match plan_piece(
+            problem,
+            gap,
+            (from, to),
+            base,
+            rho,
+            &w[0],
+            &w[1],
+            &finer,
+            rng,
+            term,
+        )? {
             Ok(sub) => path.extend(sub.path.into_iter().skip(1)),
-            Err(_) => return plan_motion_at(problem, base, rho, from, to, &finer, rng, term),
+            Err(_) => return plan_motion_at(problem, gap, base, rho, from, to, &finer, rng, term),
         }
     }
     tidy(&mut path, from, to);
     motion.length = path_length(&path);
     motion.path = path;
-    motion.collision_checks += check.scratch.checks;
+    motion.collision_checks += check.gap.checks;
     Ok(Ok(motion))
 }
 
 #[allow(clippy::too_many_arguments)]
 fn plan_motion_at(
     problem: &Problem,
+    gap: MotionGap,
+    base: &Pose,
+    rho: &[Real],
+    from: &[Real],
+    to: &[Real],
+    settings: &MotionSettings,
+    rng: &mut Pcg64Mcg,
+    term: &Termination,
+) -> Result<std::result::Result<Motion, MotionFailure>> {
+    plan_piece(
+        problem,
+        gap,
+        (from, to),
+        base,
+        rho,
+        from,
+        to,
+        settings,
+        rng,
+        term,
+    )
+}
+
+/// A free motion from `from` to `to` on the way of one from `whole.0` to `whole.1` (whose
+/// gap it keeps).
+#[allow(clippy::too_many_arguments)]
+fn plan_piece(
+    problem: &Problem,
+    gap: MotionGap,
+    whole: (&[Real], &[Real]),
     base: &Pose,
     rho: &[Real],
     from: &[Real],
@@ -273,17 +318,18 @@ fn plan_motion_at(
     problem.object.check_rho(rho, "motion rho")?;
     let started = std::time::Instant::now();
     let mut check = Checker {
-        problem,
         base,
         rho,
         res: settings.edge_resolution,
-        scratch: problem.edge_scratch(),
+        // The search keeps a little more than the gap at its coarse resolution, so that its
+        // edges keep the gap when checked finely (an edge that does not is planned again).
+        gap: GapCheck::with_gap(problem, gap.with_slack(SEARCH_SLACK), whole.0, whole.1),
     };
     let fail = |reason: String, iterations: usize, check: &Checker<'_>| {
         Ok(Err(MotionFailure {
             reason,
             iterations,
-            collision_checks: check.scratch.checks,
+            collision_checks: check.gap.checks,
         }))
     };
     for (what, q) in [("start", from), ("goal", to)] {
@@ -316,12 +362,13 @@ fn plan_motion_at(
         shortcut(&mut path, settings.shortcut_tries, check, rng);
         tidy(&mut path, from, to);
         Ok(Ok(Motion {
+            gap,
             length: path_length(&path),
             length_found,
             path,
             iterations,
             nodes,
-            collision_checks: check.scratch.checks,
+            collision_checks: check.gap.checks,
             seconds: started.elapsed().as_secs_f64(),
         }))
     };

@@ -535,6 +535,20 @@ impl<'a> Search<'a> {
 
     /// Whether the arm at `q` with the object at `rho` is collision-free (with the contacts
     /// `allow` permits), counted.
+    /// Whether the robot at (q, rho) keeps the clearance from the obstacles, the object
+    /// and the items ([`crate::collision::CollisionOptions::clearance`]; distances only:
+    /// call it on a configuration known to be collision-free).
+    pub fn keeps_clearance(&mut self, q: &[Real], rho: &[Real]) -> bool {
+        let w = &self.problem.world;
+        let gap = w.clearance();
+        if gap <= 0.0 {
+            return true;
+        }
+        w.place(&self.base, q, rho, &mut self.cd);
+        w.placed_clearance(&self.cd, w.margin + gap)
+            .is_none_or(|c| c.0 > w.margin + gap)
+    }
+
     pub fn config_free(&mut self, q: &[Real], rho: &[Real]) -> bool {
         self.stats.collision_checks += 1;
         !self

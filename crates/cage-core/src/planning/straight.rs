@@ -55,7 +55,7 @@ pub(crate) fn back_off(
     }
     s.allow = before;
     Err(format!(
-        "{} (along the first direction; of all {} directions, {} found no collision-free IK solution on the way, {} would make the arm jump, {} collide between solutions, {} still touch something at the far end)",
+        "{} (along the first direction; of all {} directions, {} found no collision-free IK solution on the way, {} would make the arm jump, {} collide between solutions, {} fail otherwise)",
         first_reason.unwrap_or_default(),
         dirs.len(),
         counts[0],
@@ -67,7 +67,11 @@ pub(crate) fn back_off(
 
 /// The arm configurations along the straight line from the tip at `tip` (the arm at
 /// `q_grasp`) moved by `settings.approach` along `dir` (tip frame), each solved near the one
-/// before and checked: within the joint step, collision-free along the edge. Grasp first.
+/// before and checked in `s`'s world: within the joint step, free along the edge. The far
+/// end starts or ends a free motion, which keeps the clearance from there; where the robot
+/// does not keep it yet at `settings.approach`, the line goes on, up to twice as far, and
+/// ends at the first point that keeps it (at `settings.approach` when none does: the free
+/// motion then keeps what the far end keeps near it, [`super::motion_gap`]). Grasp first.
 fn straight_line(
     s: &mut Search<'_>,
     q_grasp: &[Real],
@@ -77,46 +81,43 @@ fn straight_line(
     settings: &TaskSettings,
 ) -> std::result::Result<Vec<Vec<Real>>, String> {
     let distance = settings.approach;
-    let n = (distance / settings.approach_step).ceil() as usize;
+    let n = (distance / settings.approach_step).ceil().max(1.0) as usize;
+    let step = distance / n as Real;
     let mut out = vec![q_grasp.to_vec()];
     let mut q = vec![0.0; s.dof];
-    for k in 1..=n {
-        let d = distance * k as Real / n as Real;
+    for k in 1..=2 * n {
+        let d = step * k as Real;
         let target = tip * pose_from_xyz_rpy([dir[0] * d, dir[1] * d, dir[2] * d], [0.0; 3]);
         let prev = out.last().expect("nonempty").clone();
-        if !s.ik_near(&target, rho, &prev, &mut q) {
-            return Err(format!(
-                "no collision-free IK solution {:.3} m back from the grasp",
-                d
-            ));
-        }
-        if dist(&prev, &q) > settings.approach_joint_step {
-            return Err(format!(
+        let why = if !s.ik_near(&target, rho, &prev, &mut q) {
+            format!("no collision-free IK solution {d:.3} m back from the grasp")
+        } else if dist(&prev, &q) > settings.approach_joint_step {
+            format!(
                 "the arm would jump {:.3} rad between {:.3} and {:.3} m back from the grasp",
                 dist(&prev, &q),
-                d - distance / n as Real,
+                d - step,
                 d
-            ));
-        }
-        if !s.edge_free(&prev, rho, &q, rho) {
-            return Err(format!(
+            )
+        } else if !s.edge_free(&prev, rho, &q, rho) {
+            format!(
                 "the hand collides backing off between {:.3} and {:.3} m",
-                d - distance / n as Real,
+                d - step,
                 d
-            ));
+            )
+        } else {
+            out.push(q.clone());
+            if k >= n && s.keeps_clearance(&q, rho) {
+                return Ok(out);
+            }
+            continue;
+        };
+        if k <= n {
+            return Err(why);
         }
-        out.push(q.clone());
+        break;
     }
-    // The far end starts or ends a free motion: the hand must be clear of everything there.
-    let end = out.last().expect("nonempty").clone();
-    let allow = std::mem::replace(&mut s.allow, Contacts::All);
-    let clear = s.config_free(&end, rho);
-    s.allow = allow;
-    if !clear {
-        return Err(format!(
-            "{distance:.3} m back from the grasp the hand still touches something"
-        ));
-    }
+    // No point keeps the clearance within twice the length: the line as long as asked.
+    out.truncate(n + 1);
     Ok(out)
 }
 

@@ -160,6 +160,17 @@ impl SegmentKind {
     pub fn moves_hand(self) -> bool {
         matches!(self, SegmentKind::OpenHand | SegmentKind::CloseHand)
     }
+
+    /// Whether a segment of this kind keeps the clearance from the obstacles, the object
+    /// and the items ([`crate::collision::CollisionOptions::clearance`];
+    /// [`super::motion_gap`]): free motions do; the other segments are checked exactly — a
+    /// straight line ends or starts with the hand on what it grasps and the arm reaching in
+    /// beside it (its far end, where a free motion joins, keeps the clearance where it can),
+    /// caging is the paper's exact check, and only the hand moves on `open_hand` and
+    /// `close_hand`.
+    pub fn keeps_clearance(self) -> bool {
+        self == SegmentKind::Free
+    }
 }
 
 /// A segment: waypoints (q, rho, grasp); straight edges between them.
@@ -185,6 +196,22 @@ pub struct Segment {
 }
 
 impl Segment {
+    /// The gap the segment keeps from the obstacles, the object and the items in `world`
+    /// (the world along it, the hand at its opening): a free motion keeps
+    /// [`super::motion_gap`] of its ends; the other kinds are checked exactly.
+    pub fn gap(&self, world: &Problem, base: &Pose) -> super::MotionGap {
+        match (self.kind.keeps_clearance(), self.q.first(), self.q.last()) {
+            (true, Some(a), Some(b)) => super::motion_gap(world, base, &self.rho[0], a, b),
+            _ => super::MotionGap::NONE,
+        }
+    }
+
+    /// The collision checks along the segment in `world` (see [`Segment::gap`]).
+    pub fn checks(&self, world: &Problem, base: &Pose) -> super::GapCheck {
+        let (a, b) = (&self.q[0], &self.q[self.q.len() - 1]);
+        super::GapCheck::with_gap(world, self.gap(world, base), a, b)
+    }
+
     /// The item in the hand along the segment.
     pub fn held(&self) -> Option<usize> {
         match self.kind {
@@ -933,6 +960,7 @@ impl Run<'_> {
             Target::Joints(q) => q.clone(),
             Target::Tip(p) => {
                 let shaped = world.at_opening(self.hand)?;
+                let shaped = shaped.keeping(shaped.world.clearance());
                 match self.solutions(&shaped, k, p, &q0)?.first() {
                     Some(q) => q.clone(),
                     None => {
@@ -998,13 +1026,14 @@ impl Run<'_> {
             }
         }
         pairs.sort_by(|x, y| x.0.total_cmp(&y.0).then((x.1, x.2).cmp(&(y.1, y.2))));
+        type Line = Option<std::result::Result<Vec<Vec<Real>>, String>>;
         let dirs = back_off_directions(None);
         let up = grip.rotation.inverse() * nalgebra::Vector3::z();
         let lift_dirs = back_off_directions(Some([up.x, up.y, up.z]));
-        type Line = Option<std::result::Result<Vec<Vec<Real>>, String>>;
         let mut pick_lines: Vec<Line> = vec![None; picks.len()];
         let mut lift_lines: Vec<Line> = vec![None; picks.len()];
         let mut place_lines: Vec<Line> = vec![None; places.len()];
+        let mut release_lines: Vec<Line> = vec![None; places.len()];
         let mut closings: Vec<Line> = vec![None; picks.len()];
         let mut s_open = Search::new(&resting_open, self.grasps, &preq, &local)?;
         let mut s_hold = Search::new(&holding, self.grasps, &preq, &local)?;
@@ -1032,6 +1061,26 @@ impl Run<'_> {
                 let place = cached(&mut place_lines[b], || {
                     back_off(&mut s_hold, &places[b], &rho, &place_tip, &settings, &dirs)
                         .map_err(|w| format!("putting `{}` at its target: {w}", item.name))
+                })?;
+                // The hand lets go there: the `release` stage's line, in its world (the item
+                // resting where this place puts it), planned again there the same way.
+                cached(&mut release_lines[b], || {
+                    let mut data = self.problem.robot.data();
+                    let tip = self
+                        .problem
+                        .robot
+                        .forward_kinematics(&places[b], &base, &mut data);
+                    let mut states = self.states.clone();
+                    states[i] = ItemState::Resting(item.pose_in_hand(&tip));
+                    let left = self
+                        .problem
+                        .with_items(&states)
+                        .and_then(|w| w.at_opening(open_hand))
+                        .map_err(|e| e.to_string())?;
+                    let mut s = Search::new(&left, self.grasps, &preq, &local)
+                        .map_err(|e| e.to_string())?;
+                    back_off(&mut s, &places[b], &rho, &tip, &settings, &dirs)
+                        .map_err(|w| format!("letting go of `{}` at its target: {w}", item.name))
                 })?;
                 Ok((
                     closing.into_iter().next().unwrap_or_default(),

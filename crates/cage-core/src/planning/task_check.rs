@@ -15,6 +15,7 @@ use crate::item::ItemState;
 use crate::math::{Pose, Real};
 use crate::model::KinData;
 use crate::problem::Problem;
+use serde::Serialize;
 
 /// How far the tip may be from an item's grip when it picks the item up (m, rad).
 const GRIP_TOLERANCE: (Real, Real) = (1e-4, 1e-3);
@@ -142,6 +143,83 @@ pub fn item_poses(
         );
     }
     Ok(out)
+}
+
+/// The clearance of one segment of a task: what it promises and what it keeps.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SegmentClearance {
+    /// The gap the segment promises: a free motion's [`super::motion_gap`], none for the
+    /// other kinds (checked exactly).
+    pub promised: super::MotionGap,
+    /// The smallest distance (m) from a robot link to an obstacle, the object or a resting
+    /// item over the segment's waypoints, with that pair (robot link, other) and the
+    /// waypoint; `None` when nothing comes within [`CLEARANCE_REPORTED`] of the robot.
+    pub least: Option<LeastClearance>,
+}
+
+/// The closest pair of a segment (see [`SegmentClearance`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LeastClearance {
+    pub distance: Real,
+    pub link: String,
+    pub other: String,
+    pub waypoint: usize,
+}
+
+/// Distances beyond this (m) are reported as "more than" it ([`segment_clearances`]).
+pub const CLEARANCE_REPORTED: Real = 0.1;
+
+/// Per segment of `task`, the gap it promises and the least distance it keeps at its
+/// waypoints, in the world of its moment (the items where the task put them, the hand at
+/// its opening). Segments the validator would refuse (ragged, a pick-up off the grip) get
+/// `least: None`.
+pub fn segment_clearances(problem: &Problem, task: &TaskPlan) -> Vec<SegmentClearance> {
+    let base = task.base;
+    let mut track = ItemTrack::new(problem, base);
+    let mut out = Vec::with_capacity(task.segments.len());
+    for seg in &task.segments {
+        let none = SegmentClearance {
+            promised: super::MotionGap::NONE,
+            least: None,
+        };
+        let (Some(q0), Some(&h)) = (seg.q.first(), seg.hand.first()) else {
+            out.push(none);
+            continue;
+        };
+        if seg.rho.len() != seg.q.len() || track.hold(seg.held(), q0).is_err() {
+            out.push(none);
+            continue;
+        }
+        let Ok(world) = track.world().map(|w| w.at_opening(h.clamp(0.0, 1.0))) else {
+            out.push(none);
+            continue;
+        };
+        let Ok(world) = world else {
+            out.push(none);
+            continue;
+        };
+        let w = &world.world;
+        let mut cd = w.data();
+        let mut least: Option<LeastClearance> = None;
+        for (i, (q, rho)) in seg.q.iter().zip(&seg.rho).enumerate() {
+            w.place(&base, q, rho, &mut cd);
+            if let Some((d, link, other)) = w.placed_clearance(&cd, CLEARANCE_REPORTED)
+                && least.as_ref().is_none_or(|l| d < l.distance)
+            {
+                least = Some(LeastClearance {
+                    distance: d,
+                    link,
+                    other,
+                    waypoint: i,
+                });
+            }
+        }
+        out.push(SegmentClearance {
+            promised: seg.gap(&world, &base),
+            least,
+        });
+    }
+    out
 }
 
 /// Distance and angle between two poses.
@@ -536,8 +614,7 @@ fn check_free_segment(
     fail: &mut impl FnMut(usize, FailureKind, String),
 ) {
     let tree = &world.robot.tree;
-    let mut cd = world.world.data();
-    let allow = Contacts::All;
+    let mut check = seg.checks(world, base);
     for (i, (q, rho)) in seg.q.iter().zip(&seg.rho).enumerate() {
         if !tree.within_limits(q) {
             fail(
@@ -546,14 +623,11 @@ fn check_free_segment(
                 format!("{what}, waypoint {i}"),
             );
         }
-        if world.world.in_collision_with(base, q, rho, &mut cd, allow) {
+        if let Some(why) = check.failure(base, q, rho, false) {
             fail(
                 index + i,
                 FailureKind::Collision,
-                format!(
-                    "{what}, waypoint {i}: {}",
-                    first_pair(world, base, q, rho, allow)
-                ),
+                format!("{what}, waypoint {i}: {why}"),
             );
         }
         if i == 0 {
@@ -579,9 +653,9 @@ fn check_free_segment(
             for (v, (x, y)) in p.iter_mut().zip(a.iter().zip(q)) {
                 *v = x + t * (y - x);
             }
-            // Between waypoints, a contact shallower than GRAZE is one the planner's own
-            // (differently placed) edge checks could not see: a graze, not a collision.
-            if let Some(pair) = sample_collision(world, base, &p, rho, &mut cd, allow) {
+            // Between waypoints, a contact (or a shortfall of the gap) shallower than GRAZE
+            // is one the planner's own (differently placed) edge checks could not see.
+            if let Some(pair) = check.failure(base, &p, rho, true) {
                 fail(
                     index + i,
                     FailureKind::EdgeCollision,
@@ -595,26 +669,6 @@ fn check_free_segment(
             }
         }
     }
-}
-
-/// The first colliding pair that `allow` does not permit, for messages.
-pub(crate) fn first_pair(
-    world: &Problem,
-    base: &Pose,
-    q: &[Real],
-    rho: &[Real],
-    allow: Contacts,
-) -> String {
-    deepest_contact(world, base, q, rho, allow)
-        .map(|c| {
-            format!(
-                "`{}` touches `{}` ({:.2} mm deep)",
-                c.a,
-                c.b,
-                -c.distance * 1e3
-            )
-        })
-        .unwrap_or_default()
 }
 
 /// The deepest colliding pair that `allow` does not permit.
@@ -650,30 +704,6 @@ pub(crate) fn deepest_contact(
 /// fingertip travel on a one-metre arm), and a surface the path passes tangentially can be
 /// touched between two of them by up to about half that spacing.
 pub const GRAZE: Real = 5e-4;
-
-/// Whether a trajectory sample collides: a contact `allow` does not permit, deeper than
-/// [`GRAZE`]; the pair and depth when it does.
-pub(crate) fn sample_collision(
-    world: &Problem,
-    base: &Pose,
-    q: &[Real],
-    rho: &[Real],
-    cd: &mut crate::collision::CollisionData,
-    allow: Contacts,
-) -> Option<String> {
-    if !world.world.in_collision_with(base, q, rho, cd, allow) {
-        return None;
-    }
-    let c = deepest_contact(world, base, q, rho, allow)?;
-    (-c.distance > GRAZE).then(|| {
-        format!(
-            "`{}` touches `{}` ({:.2} mm deep)",
-            c.a,
-            c.b,
-            -c.distance * 1e3
-        )
-    })
-}
 
 /// Where everything is at one moment of a task.
 #[derive(Debug, Clone, PartialEq)]

@@ -20,7 +20,6 @@ use serde::{Deserialize, Serialize};
 use super::task::{SegmentKind, TaskPlan};
 use super::timing::{Limits, Spline, parameterize};
 use super::validate::{Failure, FailureKind, Report};
-use crate::collision::Contacts;
 use crate::error::{Error, Result, check_range};
 use crate::math::Real;
 use crate::problem::Problem;
@@ -237,11 +236,6 @@ impl Trajectory {
     }
 }
 
-/// Whether scratch space made for another world does not fit this one.
-fn cd_len_differs(cd: &crate::collision::CollisionData, world: &Problem) -> bool {
-    cd.robot_poses().len() != world.robot.tree.links.len()
-}
-
 /// Times every segment of a solved task (see the module doc).
 pub fn time_task(
     problem: &Problem,
@@ -261,7 +255,6 @@ pub fn time_task(
     let mut segments = Vec::new();
     let mut t0 = 0.0;
     let mut track = super::task_check::ItemTrack::new(problem, task.base);
-    let mut cd = problem.world.data();
     'segments: for (k, seg) in task.segments.iter().enumerate() {
         // Where the items are along this segment, and the contacts it may make.
         let _ = track.hold(seg.held(), &seg.q[0]);
@@ -288,10 +281,7 @@ pub fn time_task(
                 what: "trajectory".into(),
                 message: e.to_string(),
             })?;
-        let allow = Contacts::All;
-        if cd_len_differs(&cd, &world) {
-            cd = world.world.data();
-        }
+        let mut check = seg.checks(&world, &task.base);
         // The spline through the densified waypoints can cut a corner of the validated
         // polyline, or pass a joint limit that a waypoint sits on: where a sample collides
         // or was put back into the limits, densify further (at most 4 halvings).
@@ -461,12 +451,9 @@ pub fn time_task(
                 }
                 scale *= worst * (1.0 + 1e-6);
             }
-            let hit = seg_samples.iter().any(|x| {
-                super::task_check::sample_collision(
-                    &world, &task.base, &x.q, &x.rho, &mut cd, allow,
-                )
-                .is_some()
-            });
+            let hit = seg_samples
+                .iter()
+                .any(|x| check.failure(&task.base, &x.q, &x.rho, true).is_some());
             if (!hit && overshoot <= 1e-9) || attempt == 4 {
                 break (seg_samples, duration, scale);
             }
@@ -613,10 +600,23 @@ pub fn validate_trajectory(
         failures.push(Failure { step, kind, detail })
     };
     let tree = &problem.robot.tree;
-    let mut cd = problem.world.data();
     let mut hcd = problem.world.data();
     let mut track = super::task_check::ItemTrack::new(problem, *base);
     let tol = 1e-6;
+    // Each segment's ends (sample indices): the sample before its first (where the one
+    // before it ends), and its last; the gap of a free motion is its ends' (see
+    // [`super::Segment::gap`]).
+    let mut spans: std::collections::BTreeMap<usize, (usize, usize)> = Default::default();
+    for (i, s) in traj.samples.iter().enumerate() {
+        spans
+            .entry(s.segment)
+            .and_modify(|e| e.1 = i)
+            .or_insert((i.saturating_sub(1), i));
+    }
+    let mut checks: std::collections::BTreeMap<
+        usize,
+        std::result::Result<super::GapCheck, String>,
+    > = Default::default();
     for (i, s) in traj.samples.iter().enumerate() {
         if !tree.within_limits(&s.q) {
             let out: Vec<String> = tree
@@ -718,21 +718,25 @@ pub fn validate_trajectory(
         let hit = if s.kind.moves_hand() {
             super::hand_motion::hand_shape_contact(world, base, &s.q, &s.rho, s.hand, &mut hcd)
         } else {
-            match world.at_opening(s.hand) {
-                Ok(shaped) => {
-                    if cd_len_differs(&cd, &shaped) {
-                        cd = shaped.world.data();
-                    }
-                    super::task_check::sample_collision(
-                        &shaped,
-                        base,
-                        &s.q,
-                        &s.rho,
-                        &mut cd,
-                        Contacts::All,
-                    )
-                }
-                Err(e) => Some(e.to_string()),
+            // One check per segment: the world of its items and opening, and a free
+            // motion's gap from its ends.
+            let check = checks.entry(s.segment).or_insert_with(|| {
+                let (a, b) = spans[&s.segment];
+                let (from, to) = (&traj.samples[a].q, &traj.samples[b].q);
+                world
+                    .at_opening(s.hand)
+                    .map(|w| {
+                        if s.kind.keeps_clearance() {
+                            super::GapCheck::new(&w, base, &s.rho, from, to)
+                        } else {
+                            super::GapCheck::with_gap(&w, super::MotionGap::NONE, from, to)
+                        }
+                    })
+                    .map_err(|e| e.to_string())
+            });
+            match check {
+                Ok(c) => c.failure(base, &s.q, &s.rho, true),
+                Err(e) => Some(e.clone()),
             }
         };
         if let Some(pair) = hit {
