@@ -361,6 +361,10 @@ fn bundled_grasp_files_are_up_to_date_and_reproducible() {
             "{name}: made with other options"
         );
         assert!(
+            set.grew_from(&s.seed_grasp),
+            "{name}: grew from another seed"
+        );
+        assert!(
             set.grasps.len() >= 300 && set.contact.len() >= 100,
             "{name}: {} grasps, {} contact",
             set.grasps.len(),
@@ -520,4 +524,34 @@ fn a_two_joint_handle_blocked_in_both_joints_is_caged_in_every_direction() {
         &mut d,
     );
     assert_eq!(v.escaped, Some(vec![0.0, 1.0]));
+}
+
+/// A cache grown from another seed grasp does not fit: after `[seed_grasp]` changes, the
+/// set is stale and says why; a set that does not record its seed is stale too.
+#[test]
+fn a_grasp_cache_knows_its_seed_grasp() {
+    use cage::grasp::CacheState;
+    let s = scene("manus-door");
+    let path = s.grasp_cache_path().unwrap();
+    assert!(matches!(
+        GraspSet::cache_state(&s, &s.seed_grasp, &s.grasps, 0, &path),
+        CacheState::Fits(_)
+    ));
+    let moved = s.seed_grasp * cage::math::pose_from_xyz_rpy([0.0, 0.0, 0.002], [0.0; 3]);
+    match GraspSet::cache_state(&s, &moved, &s.grasps, 0, &path) {
+        CacheState::Stale(why) => assert!(why.contains("another seed grasp"), "{why}"),
+        _ => panic!("a cache grown from another seed fits"),
+    }
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v.as_object_mut().unwrap().remove("seed_grasp");
+    let dir = std::env::temp_dir().join(format!("cage-seed-cache-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let old = dir.join("old.grasps.json");
+    std::fs::write(&old, serde_json::to_string_pretty(&v).unwrap()).unwrap();
+    match GraspSet::cache_state(&s, &s.seed_grasp, &s.grasps, 0, &old) {
+        CacheState::Stale(why) => assert!(why.contains("does not record"), "{why}"),
+        _ => panic!("a cache without its seed fits"),
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
 }

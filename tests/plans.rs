@@ -60,6 +60,7 @@ fn setup() -> (Scene, GraspSet, Plan) {
         steps.push(Step { rho, q, grasp: g });
     }
     let plan = Plan {
+        scene: s.name.clone(),
         status: PlanStatus::Solved,
         steps,
         base: s.base_pose,
@@ -198,4 +199,41 @@ fn plan_files_round_trip() {
             .to_string()
             .contains("version 2")
     );
+}
+
+/// A plan or trajectory file says which scene it was made for; handed to another scene it
+/// is refused, naming both (a file that does not say is let through to the validators).
+#[test]
+fn a_file_made_for_another_scene_is_refused_naming_both() {
+    use cage::planning::{MotionFile, PlanRequest, PlannerKind, Termination, plan};
+    let (s, g) = common::scene_and_grasps("manus-door");
+    let other = common::scene("panda-drawer");
+    let p = plan(
+        &s,
+        &g,
+        &PlanRequest::new(PlannerKind::Discrete, &s.planner),
+        &Termination::new(None, None),
+    )
+    .unwrap();
+    assert_eq!(p.scene, "manus-door");
+    let dir = std::env::temp_dir().join(format!("cage-made-for-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("plan.json");
+    p.save(&path, &s.object.tree.joint_names()).unwrap();
+    assert!(matches!(
+        MotionFile::load_for(&s, &path).unwrap(),
+        MotionFile::Plan(_)
+    ));
+    let e = MotionFile::load_for(&other, &path).unwrap_err().to_string();
+    assert!(
+        e.contains("plan.json") && e.contains("`manus-door`") && e.contains("`panda-drawer`"),
+        "{e}"
+    );
+    // Without the stamp (a file from before it), the file loads.
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("\"scene\": \"manus-door\",", "");
+    std::fs::write(&path, text).unwrap();
+    assert!(MotionFile::load_for(&other, &path).is_ok());
+    std::fs::remove_dir_all(&dir).unwrap();
 }

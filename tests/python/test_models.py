@@ -83,6 +83,14 @@ def test_bad_models_give_clear_errors():
         cage.Scene.from_models(robot, cabinet, start=[0.0], goal=[1.0], seed_grasp=np.eye(4),
                                obstacles=[{"name": "x", "sphere": 0.1, "pose": pose([3, 0, 0])},
                                           {"name": "x", "sphere": 0.1, "pose": pose([4, 0, 0])}])
+    # The clearance: 1 cm by default, in [0, 0.1] m, refused outside naming it and the value.
+    s = cage.Scene.from_models(robot, cabinet, start=[0.0], goal=[1.0], seed_grasp=np.eye(4),
+                               clearance=0.02)
+    assert s.clearance == 0.02
+    for bad in (-0.01, 0.2):
+        with pytest.raises(cage.InvalidValueError, match=f"clearance.*{bad}"):
+            cage.Scene.from_models(robot, cabinet, start=[0.0], goal=[1.0],
+                                   seed_grasp=np.eye(4), clearance=bad)
 
 
 def test_default_hand_of_example_robot_data_panda(share):

@@ -281,6 +281,15 @@ def test_whole_task_from_the_robots_configuration(manus):
     # Joined: each segment starts where the one before ended.
     for a, b in zip(t["segments"], t["segments"][1:]):
         np.testing.assert_array_equal(a["q"][-1], b["q"][0])
+    # The free motion keeps the scene's clearance (1 cm, or what a near end keeps); the
+    # other segments are checked exactly; the least distance met is at least what is kept.
+    assert len(t["clearances"]) == len(t["segments"])
+    for seg, c in zip(t["segments"], t["clearances"]):
+        if seg["kind"] == "free":
+            assert c["promised"]["full"] == 0.01 and 0 <= c["promised"]["ends"] <= 0.01
+            assert c["least"] is None or c["least"]["distance"] >= c["promised"]["ends"] - 1e-9
+        else:
+            assert c["promised"] == {"full": 0.0, "ends": 0.0}
     # Timed: every sample within the limits, from rest at the start.
     timed = cage.task(s, s.home, g, planner="discrete", period=0.004)["trajectory"]
     assert timed["valid"], timed["failures"]

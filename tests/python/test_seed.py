@@ -48,6 +48,14 @@ def test_cli_seed_write_keeps_comments_and_the_result_plans(tmp_path):
     assert s.cage_test(s.seed_grasp)["caged"]
     grasps = cage.GraspSet.generate(s, seed=0)
     assert cage.plan(s, grasps, planner="discrete").solved
+    assert "grasp cache no longer fits" in r.stderr
+    # A bundled scene named by its name is never rewritten: the user is told how.
+    bundled = scene_path("panda-drawer")
+    before = bundled.read_bytes()
+    r = subprocess.run([cli, "seed", "panda-drawer", "--write", "--top", "1"], capture_output=True,
+                       text=True, cwd=tmp_path)
+    assert r.returncode != 0 and "bundled scene" in r.stderr and "by its path" in r.stderr, r.stderr
+    assert bundled.read_bytes() == before
     assert cage.plan(s, grasps, planner="randomized").solved
 
 

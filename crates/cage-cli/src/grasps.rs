@@ -60,7 +60,7 @@ pub fn run(a: &GraspsArgs, g: &Global, out: &mut impl Write) -> Result<ExitCode>
     let Some(path) = output.clone().or_else(|| s.grasp_cache_path()) else {
         bail!("the scene has no file to cache its grasp set beside; give -o");
     };
-    let state = GraspSet::cache_state(&s, &opts, *seed, &path);
+    let state = GraspSet::cache_state(&s, &s.seed_grasp, &opts, *seed, &path);
     if let CacheState::Stale(reason) = &state
         && !force
     {
@@ -74,7 +74,7 @@ pub fn run(a: &GraspsArgs, g: &Global, out: &mut impl Write) -> Result<ExitCode>
         CacheState::Fits(set) if !force => {
             if !g.quiet {
                 eprintln!(
-                    "{} is up to date (same geometry, options and seed)",
+                    "{} is up to date (same geometry, options, seed and seed grasp)",
                     path.display()
                 );
             }

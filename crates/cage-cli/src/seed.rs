@@ -5,7 +5,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use clap::Args;
 
 use crate::{Format, Global, load};
@@ -142,7 +142,17 @@ pub fn run(a: &SeedArgs, g: &Global, out: &mut impl Write) -> Result<ExitCode> {
         return Ok(ExitCode::from(1));
     };
     if a.write {
-        // The file loaded (a bundled scene's name resolves to its file).
+        // Only a file the user named by its path is rewritten: a bundled scene's name
+        // resolves to a file inside cage's own assets.
+        if !a.scene.exists() {
+            bail!(
+                "`{}` names a bundled scene ({}); --write rewrites only a scene file given by its path: copy the scene beside its models, or pass that path to change the bundled one",
+                a.scene.display(),
+                s.path
+                    .as_ref()
+                    .map_or("?".into(), |p| p.display().to_string())
+            );
+        }
         let path = s.path.clone().unwrap_or_else(|| a.scene.clone());
         write_seed(&path, best)?;
         if !g.quiet {
@@ -152,7 +162,7 @@ pub fn run(a: &SeedArgs, g: &Global, out: &mut impl Write) -> Result<ExitCode> {
                 " and its preshape into [robot] preshape".into()
             };
             eprintln!(
-                "wrote the best proposal into {}'s [seed_grasp]{pre}",
+                "wrote the best proposal into {}'s [seed_grasp]{pre}; its grasp cache no longer fits (the next `cage grasps` or `cage plan` grows a new one)",
                 path.display()
             );
         }

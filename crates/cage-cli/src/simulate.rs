@@ -7,9 +7,9 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use cage_core::grasp::GraspSet;
-use cage_core::planning::{Plan, PlanRequest, PlannerKind, TaskSettings, Trajectory, plan, smooth};
+use cage_core::planning::{MotionFile, Plan, PlanRequest, PlannerKind, TaskSettings, plan, smooth};
 use cage_core::scene::Scene;
 use cage_core::sim::study::{Offset, Study, StudySettings, Subject, base_error};
 use cage_core::sim::{SimOutcome, SimSettings, plan_trajectory, simulate};
@@ -72,24 +72,6 @@ pub struct SimulateArgs {
 impl SimulateArgs {
     pub fn scene(&self) -> &PathBuf {
         &self.scene
-    }
-}
-
-/// What the input file holds.
-enum Input {
-    Plan(Plan),
-    Trajectory(Trajectory),
-}
-
-fn read_input(path: &std::path::Path) -> Result<Input> {
-    let text = cage_core::io::read_text(path, cage_core::io::MAX_DATA_FILE_BYTES)?;
-    let file = path.display().to_string();
-    let v: serde_json::Value = serde_json::from_str(&text)
-        .with_context(|| format!("{file}: not JSON (a plan or trajectory .json file)"))?;
-    match v.get("format").and_then(|f| f.as_str()) {
-        Some("cage-plan") => Ok(Input::Plan(Plan::from_json(&text, &file)?)),
-        Some("cage-trajectory") => Ok(Input::Trajectory(Trajectory::from_json(&text, &file)?)),
-        other => bail!("{file}: format {other:?} is neither `cage-plan` nor `cage-trajectory`"),
     }
 }
 
@@ -222,12 +204,16 @@ pub fn run(a: &SimulateArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Res
     }
     let set = settings(a, s)?;
     let task = TaskSettings::default();
-    let input = a.input.as_deref().map(read_input).transpose()?;
+    let input = a
+        .input
+        .as_deref()
+        .map(|p| MotionFile::load_for(s, p))
+        .transpose()?;
     let grasps = load_grasps(s, a.grasps.as_ref(), g)?;
     if a.base_error {
         let plans: Vec<Plan> = match input {
-            Some(Input::Plan(p)) => vec![p],
-            Some(Input::Trajectory(_)) => bail!(
+            Some(MotionFile::Plan(p)) => vec![p],
+            Some(MotionFile::Trajectory(_)) => bail!(
                 "--base-error studies a plan (its approach and caging): give a plan file, or none \
                  to plan the scene here"
             ),
@@ -299,8 +285,8 @@ pub fn run(a: &SimulateArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Res
         });
     }
     let (what, traj, base) = match input {
-        Some(Input::Trajectory(t)) => ("trajectory".to_string(), t, s.base_pose),
-        Some(Input::Plan(p)) => {
+        Some(MotionFile::Trajectory(t)) => ("trajectory".to_string(), t, s.base_pose),
+        Some(MotionFile::Plan(p)) => {
             let t = plan_trajectory(s, &grasps, &p, &s.planner, &task, &s.limits)?;
             (format!("{} plan", p.planner), t, p.base)
         }

@@ -147,6 +147,9 @@ pub struct GraspSet {
     pub stats: GraspStats,
     pub seed: u64,
     pub options: GraspOptions,
+    /// The seed grasp the trees grew from (tip frame in the handle frame); `None` in a file
+    /// written before cage recorded it.
+    pub seed_grasp: Option<Pose>,
     /// Hash of the hand and object geometry the set was made for.
     pub geometry_hash: String,
     /// The scene it was made from (for messages).
@@ -168,6 +171,9 @@ struct GraspFile {
     quaternion_order: String,
     geometry_hash: String,
     seed: u64,
+    /// [x, y, z, qw, qx, qy, qz]: the seed grasp the set grew from.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    seed_grasp: Option<[Real; 7]>,
     options: GraspOptions,
     stats: GraspStats,
     configurations: Vec<Vec<Real>>,
@@ -176,6 +182,13 @@ struct GraspFile {
     contact: Vec<usize>,
     /// [configuration, node] per grasp.
     origins: Vec<(usize, usize)>,
+}
+
+/// A pose as a grasp file stores it: [x, y, z, qw, qx, qy, qz].
+fn stored(g: &Pose) -> [Real; 7] {
+    let t = g.translation.vector;
+    let q = quat_wxyz(g);
+    [t.x, t.y, t.z, q[0], q[1], q[2], q[3]]
 }
 
 /// A hash of everything a grasp set depends on: the hand's shapes and their placement on the
@@ -575,6 +588,7 @@ impl GraspSet {
             stats,
             seed,
             options: opts.clone(),
+            seed_grasp: Some(*seed_grasp),
             geometry_hash: geometry_hash(problem),
             scene: problem.name.clone(),
         })
@@ -596,17 +610,10 @@ impl GraspSet {
             quaternion_order: "wxyz".into(),
             geometry_hash: self.geometry_hash.clone(),
             seed: self.seed,
+            seed_grasp: self.seed_grasp.as_ref().map(stored),
             options: self.options.clone(),
             stats: self.stats.clone(),
-            grasps: self
-                .grasps
-                .iter()
-                .map(|g| {
-                    let t = g.translation.vector;
-                    let q = quat_wxyz(g);
-                    [t.x, t.y, t.z, q[0], q[1], q[2], q[3]]
-                })
-                .collect(),
+            grasps: self.grasps.iter().map(stored).collect(),
             contact: self.contact.clone(),
             configurations: self.configurations.clone(),
             origins: self.origins.clone(),
@@ -685,6 +692,17 @@ impl GraspSet {
                 f.configurations.len()
             )));
         }
+        let seed_grasp = f
+            .seed_grasp
+            .map(|g| {
+                crate::error::check_finite(&file, "seed_grasp", &g)?;
+                crate::math::pose_from_stored_xyz_quat_wxyz(
+                    [g[0], g[1], g[2]],
+                    [g[3], g[4], g[5], g[6]],
+                )
+                .map_err(|e| bad(format!("seed_grasp: {e}")))
+            })
+            .transpose()?;
         Ok(GraspSet {
             grasps,
             contact: f.contact,
@@ -692,6 +710,7 @@ impl GraspSet {
             origins: f.origins,
             stats: f.stats,
             seed: f.seed,
+            seed_grasp,
             options: f.options,
             geometry_hash: f.geometry_hash,
             scene: f.scene,
@@ -703,9 +722,20 @@ impl GraspSet {
         &self.options == opts && self.seed == seed
     }
 
-    /// Whether the file at `path` holds a set for this geometry, `opts` and `seed`.
+    /// Whether the set grew from `seed_grasp` (to 1e-9 m and rad; a set that does not
+    /// record its seed grasp did not).
+    pub fn grew_from(&self, seed_grasp: &Pose) -> bool {
+        self.seed_grasp.is_some_and(|g| {
+            let d = g.inverse() * seed_grasp;
+            d.translation.vector.norm() <= 1e-9 && d.rotation.angle() <= 1e-9
+        })
+    }
+
+    /// Whether the file at `path` holds a set for this geometry, `opts`, `seed` and
+    /// `seed_grasp`, and why not.
     pub fn cache_state(
         problem: &Problem,
+        seed_grasp: &Pose,
         opts: &GraspOptions,
         seed: u64,
         path: &Path,
@@ -714,16 +744,24 @@ impl GraspSet {
             return CacheState::Missing;
         }
         match Self::load(problem, path) {
-            Ok(set) if set.made_with(opts, seed) => CacheState::Fits(Box::new(set)),
-            Ok(_) => CacheState::Stale(
+            Ok(set) if !set.made_with(opts, seed) => CacheState::Stale(
                 "it was made with other [grasps] options or another seed".to_string(),
             ),
+            Ok(set) if set.seed_grasp.is_none() => CacheState::Stale(
+                "it does not record the seed grasp it grew from (an older cage wrote it)"
+                    .to_string(),
+            ),
+            Ok(set) if !set.grew_from(seed_grasp) => CacheState::Stale(
+                "it grew from another seed grasp ([seed_grasp] has changed since)".to_string(),
+            ),
+            Ok(set) => CacheState::Fits(Box::new(set)),
             Err(e) => CacheState::Stale(e.to_string()),
         }
     }
 
     /// The one grasp-cache policy (used by `cage plan`, `cage grasps` and Python): the set
-    /// in `path` when it fits (this geometry, `opts` and `seed`) and `force` is off; else a
+    /// in `path` when it fits (this geometry, `opts`, `seed` and `seed_grasp`) and `force`
+    /// is off; else a
     /// set generated from `seed_grasp`, saved to `path` when no file is there or `force` is
     /// on. A file that does not fit is never overwritten without `force`: the fresh set is
     /// returned with [`GraspSource::Regenerated`] saying why (for a warning).
@@ -739,7 +777,7 @@ impl GraspSet {
     ) -> Result<(GraspSet, GraspSource)> {
         let path = path.to_path_buf();
         if !force {
-            match Self::cache_state(problem, opts, seed, &path) {
+            match Self::cache_state(problem, seed_grasp, opts, seed, &path) {
                 CacheState::Fits(set) => return Ok((*set, GraspSource::Loaded(path))),
                 CacheState::Stale(reason) => {
                     let set = Self::generate(problem, seed_grasp, opts, seed, progress)?;

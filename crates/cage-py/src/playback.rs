@@ -6,7 +6,7 @@
 
 use std::path::PathBuf;
 
-use cage_core::planning::{Plan, Trajectory};
+use cage_core::planning::{MotionFile, Plan, Trajectory};
 use numpy::IntoPyArray;
 use numpy::ndarray::{Array1, Array2};
 use pyo3::prelude::*;
@@ -215,21 +215,9 @@ pub(crate) fn motion<'py>(
                 ),
             )
         })?;
-        let text = cage_core::io::read_text(&path, cage_core::io::MAX_DATA_FILE_BYTES).py(py)?;
-        let file = path.display().to_string();
-        if text.contains("\"cage-trajectory\"") {
-            let t = Trajectory::from_json(&text, &file).py(py)?;
-            from_trajectory(py, scene, &t)?
-        } else if text.contains("\"cage-task\"") {
-            return Err(invalid(
-                py,
-                "plan",
-                format!(
-                    "{file} is a task file; play its timed trajectory instead (`cage plan --trajectory traj.json`, or the dict cage.task returns)"
-                ),
-            ));
-        } else {
-            from_plan(py, &Plan::from_json(&text, &file).py(py)?)?
+        match MotionFile::load_for(&scene.scene, &path).py(py)? {
+            MotionFile::Trajectory(t) => from_trajectory(py, scene, &t)?,
+            MotionFile::Plan(p) => from_plan(py, &p)?,
         }
     };
     check_against_scene(py, scene, &d)?;

@@ -129,10 +129,11 @@ impl PyScene {
     /// [r, l], `mesh` path), the task from `start` to `goal` at `step` (through the object
     /// configurations `via`, in order, when given: a lever turned before the door opens), and the seed grasp
     /// (4x4, the tip frame in the handle frame; `None`: proposed from the geometry, as
-    /// `cage.seed`'s best, and `seed_proposed` is true). Settings are the defaults; the
+    /// `cage.seed`'s best, and `seed_proposed` is true), `clearance` (m) the gap the whole
+    /// task's free motions keep (default 0.01). Settings are the defaults; the
     /// grasp set is generated in memory (there is no file to cache it beside).
     #[staticmethod]
-    #[pyo3(signature = (robot, object, start, goal, seed_grasp=None, step=0.05, obstacles=None, base=None, home=None, name="problem", margin=0.0, via=None, open_preshape=None))]
+    #[pyo3(signature = (robot, object, start, goal, seed_grasp=None, step=0.05, obstacles=None, base=None, home=None, name="problem", margin=0.0, via=None, open_preshape=None, clearance=cage_core::collision::DEFAULT_CLEARANCE))]
     #[allow(clippy::too_many_arguments)]
     fn from_models(
         py: Python<'_>,
@@ -149,6 +150,7 @@ impl PyScene {
         margin: f64,
         via: Option<Vec<Vec<f64>>>,
         open_preshape: Option<std::collections::HashMap<String, f64>>,
+        clearance: f64,
     ) -> PyResult<Self> {
         let seed = seed_grasp
             .map(|g| pose_arg(py, &g, "seed_grasp"))
@@ -171,6 +173,7 @@ impl PyScene {
             .open_hand(open_preshape.unwrap_or_default())
             .collision(cage_core::collision::CollisionOptions {
                 margin,
+                clearance,
                 ..Default::default()
             });
         if let Some(h) = home {
@@ -675,6 +678,13 @@ impl PyScene {
     #[getter]
     fn margin(&self) -> f64 {
         self.scene.world.margin
+    }
+
+    /// The gap (m) the whole task's free motions keep from the obstacles, the object and the
+    /// items (`[collision] clearance`, `from_models(clearance=)`).
+    #[getter]
+    fn clearance(&self) -> f64 {
+        self.scene.world.clearance()
     }
 
     /// The `cage check` summary as a dict.

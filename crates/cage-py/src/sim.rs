@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use cage_core::grasp::{GraspSet, NoProgress};
 use cage_core::planning::{
-    Plan, PlanRequest, PlannerKind, TaskSettings, Termination, Trajectory, smooth,
+    MotionFile, Plan, PlanRequest, PlannerKind, TaskSettings, Termination, smooth,
 };
 use cage_core::sim::study::{Offset, StudySettings, Subject, base_error as study};
 use cage_core::sim::{SimSettings, plan_trajectory, simulate as run};
@@ -65,27 +65,14 @@ pub(crate) fn simulate<'py>(
         Some(g) => Arc::new(g.set.clone()),
         None => Arc::new(py.detach(|| sc.grasp_set(0, false, &NoProgress)).py(py)?.0),
     };
-    enum Input {
-        Plan(Plan),
-        Trajectory(Trajectory),
-    }
     let input = match plan {
         None => None,
         Some(p) => {
             if let Ok(pp) = p.cast::<PyPlan>() {
-                Some(Input::Plan(pp.get().plan.clone()))
+                Some(MotionFile::Plan(pp.get().plan.clone()))
             } else {
                 let path: PathBuf = p.extract()?;
-                let text =
-                    cage_core::io::read_text(&path, cage_core::io::MAX_DATA_FILE_BYTES).py(py)?;
-                let file = path.display().to_string();
-                if text.contains("\"cage-trajectory\"") {
-                    Some(Input::Trajectory(
-                        Trajectory::from_json(&text, &file).py(py)?,
-                    ))
-                } else {
-                    Some(Input::Plan(Plan::from_json(&text, &file).py(py)?))
-                }
+                Some(MotionFile::load_for(&sc, &path).py(py)?)
             }
         }
     };
@@ -119,8 +106,8 @@ pub(crate) fn simulate<'py>(
     let task = TaskSettings::default();
     if base_error {
         let plans: Vec<Plan> = match input {
-            Some(Input::Plan(p)) => vec![p],
-            Some(Input::Trajectory(_)) => {
+            Some(MotionFile::Plan(p)) => vec![p],
+            Some(MotionFile::Trajectory(_)) => {
                 return Err(invalid(
                     py,
                     "plan",
@@ -178,8 +165,8 @@ pub(crate) fn simulate<'py>(
         return to_py(py, &studies);
     }
     let (traj, base) = match input {
-        Some(Input::Trajectory(t)) => (t, sc.base_pose),
-        Some(Input::Plan(p)) => (
+        Some(MotionFile::Trajectory(t)) => (t, sc.base_pose),
+        Some(MotionFile::Plan(p)) => (
             py.detach(|| plan_trajectory(&sc, &gs, &p, &sc.planner, &task, &sc.limits))
                 .py(py)?,
             p.base,

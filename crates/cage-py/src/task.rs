@@ -5,8 +5,7 @@ use std::sync::Arc;
 
 use cage_core::grasp::{GraspSet, NoProgress};
 use cage_core::planning::{
-    End, PlanRequest, PlannerKind, TaskRequest, TaskSettings, Termination, ValidationOptions,
-    plan_task, validate_task,
+    End, PlanRequest, PlannerKind, TaskRequest, TaskSettings, Termination, checked_task,
 };
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyReadonlyArray1};
@@ -30,9 +29,12 @@ fn rows(v: &[Vec<f64>]) -> Array2<f64> {
 /// the caging plan (smoothed unless `smooth=False`) and the retreat; then with `end`
 /// ("home" or a configuration) free motion there. Runs with the GIL released. Returns a
 /// dict: `status`, `reason`, `valid`, `failures`, `seconds`, `base` (4x4), `stages` (names), `smoothing`
-/// (per caging stage: switches and path length before/after) and `segments`, each `{stage,
+/// (per caging stage: switches and path length before/after), `segments`, each `{stage,
 /// kind, item, held (the item in the hand, or None), q (n, dof), rho (n, k), grasp (n,)
-/// with -1 off the handle}`. With `period` (s), also `trajectory`: the task timed under the
+/// with -1 off the handle, hand (n,) openings}`, and `clearances`, one per segment:
+/// `{promised: {full, ends} (m: the gap a free motion keeps, 0 for the other kinds),
+/// least: {distance, link, other, waypoint} or None}` (the scene's `[collision]
+/// clearance`). With `period` (s), also `trajectory`: the task timed under the
 /// scene's `[limits]` (TOPP-RA) and sampled, `{t, q, qd, qdd, rho, segment, stage, grasp,
 /// held (-1: none), hand (the opening), hand_q (N, hand joints), hand_joint_names,
 /// gripper (commands), valid, failures}`; with `ros2` (a .yaml path) the timed task is
@@ -92,11 +94,6 @@ pub(crate) fn task<'py>(
             Err(_) => End::At(e.extract::<Vec<f64>>()?),
         },
     };
-    let q_end = match &end {
-        End::Stay => None,
-        End::Home => Some(sc.home.clone()),
-        End::At(q) => Some(q.clone()),
-    };
     let base = base.map(|b| base_arg(py, &sc, b)).transpose()?;
     let q0 = q_start.map_or_else(|| sc.home.clone(), |q| vec_arg(&q));
     let stages = match stages {
@@ -139,39 +136,34 @@ pub(crate) fn task<'py>(
             ..TaskSettings::default()
         },
     };
-    let (t, report, timed) = py
+    let timing = period.map(|p| cage_core::planning::TrajectorySettings {
+        period: p,
+        ..sc.limits.clone()
+    });
+    let (checked, files) = py
         .detach(|| -> cage_core::Result<_> {
-            let t = plan_task(&sc, &set, &req, &Termination::new(None, None))?;
-            let r = t.status.is_solved().then(|| {
-                validate_task(
-                    &sc,
-                    &set,
-                    &t,
-                    Some(&q0),
-                    q_end.as_deref(),
-                    &ValidationOptions::from(&req.plan.settings),
-                )
-            });
-            let timed = match period {
-                Some(p) if t.status.is_solved() => {
-                    let settings = cage_core::planning::TrajectorySettings {
-                        period: p,
-                        ..sc.limits.clone()
-                    };
-                    let traj = cage_core::planning::time_task(&sc, &t, &settings)?;
-                    let r =
-                        cage_core::planning::validate_trajectory(&sc, &traj, &t.base, Some(&q0));
-                    let files = match &ros2 {
-                        Some(path) if r.is_valid() => cage_core::planning::save_ros2(&traj, path)?,
-                        _ => Vec::new(),
-                    };
-                    Some((traj, r, files))
+            let c = checked_task(
+                &sc,
+                &set,
+                &req,
+                timing.as_ref(),
+                &Termination::new(None, None),
+            )?;
+            let files = match (&ros2, &c.trajectory) {
+                (Some(path), Some((traj, _))) if c.succeeded() => {
+                    cage_core::planning::save_ros2(traj, path)?
                 }
-                _ => None,
+                _ => Vec::new(),
             };
-            Ok((t, r, timed))
+            Ok((c, files))
         })
         .py(py)?;
+    let t = &checked.task;
+    let report = checked.report.clone();
+    let timed = checked
+        .trajectory
+        .as_ref()
+        .map(|(traj, r)| (traj, r, files));
     let d = PyDict::new(py);
     d.set_item("status", t.status.name())?;
     d.set_item("reason", t.status.reason())?;
@@ -206,6 +198,7 @@ pub(crate) fn task<'py>(
         segs.append(e)?;
     }
     d.set_item("segments", segs)?;
+    d.set_item("clearances", to_py(py, &checked.clearances)?)?;
     if let Some((traj, r, files)) = timed {
         let e = PyDict::new(py);
         let col = |f: &dyn Fn(&cage_core::planning::TrajectorySample) -> Vec<f64>| {

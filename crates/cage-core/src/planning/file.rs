@@ -16,6 +16,9 @@ struct PlanFile {
     format: String,
     version: u32,
     cage_version: String,
+    /// The scene it was planned for.
+    #[serde(default)]
+    scene: String,
     planner: String,
     seed: u64,
     /// {"status": "solved"} or {"status": "no_solution", "reason": "..."} (also timeout,
@@ -42,6 +45,7 @@ impl Plan {
             format: FORMAT.into(),
             version: VERSION,
             cage_version: env!("CARGO_PKG_VERSION").into(),
+            scene: self.scene.clone(),
             planner: self.planner.clone(),
             seed: self.seed,
             result: self.status.clone(),
@@ -87,6 +91,7 @@ impl Plan {
                 .map(|((q, rho), grasp)| Step { rho, q, grasp })
                 .collect();
         Ok(Plan {
+            scene: f.scene,
             status: f.result,
             steps,
             base,
@@ -133,4 +138,70 @@ pub(crate) fn csv_header(first: &str, object_joints: &[String], joint_names: &[S
     }
     s.push_str(",grasp\n");
     s
+}
+
+/// A motion file as a user hands it over: a plan or a timed trajectory
+/// ([`MotionFile::load_for`]).
+#[derive(Debug, Clone)]
+pub enum MotionFile {
+    Plan(Plan),
+    Trajectory(super::Trajectory),
+}
+
+impl MotionFile {
+    /// Reads a `cage-plan` or `cage-trajectory` JSON file (by its `format`) and refuses one
+    /// made for another scene than `problem`, naming both; a task file is refused with what
+    /// to pass instead.
+    pub fn load_for(problem: &crate::problem::Problem, path: &std::path::Path) -> Result<Self> {
+        let text = crate::io::read_text(path, crate::io::MAX_DATA_FILE_BYTES)?;
+        let file = path.display().to_string();
+        let bad = |message: String| Error::PlanFile {
+            file: file.clone(),
+            message,
+        };
+        let v: serde_json::Value = serde_json::from_str(&text)
+            .map_err(|e| bad(format!("not JSON (a plan or trajectory .json file): {e}")))?;
+        let out = match v.get("format").and_then(|f| f.as_str()) {
+            Some("cage-plan") => MotionFile::Plan(Plan::from_json(&text, &file)?),
+            Some("cage-trajectory") => {
+                MotionFile::Trajectory(super::Trajectory::from_json(&text, &file)?)
+            }
+            Some("cage-task") => {
+                return Err(Error::Invalid {
+                    what: file.clone(),
+                    message: "a task file: pass its timed trajectory instead (`cage task -o traj.json`, `cage plan --trajectory traj.json`, or the dict cage.task returns)".into(),
+                });
+            }
+            other => {
+                return Err(bad(format!(
+                    "format {other:?} is neither `cage-plan` nor `cage-trajectory`"
+                )));
+            }
+        };
+        check_made_for(out.scene(), problem, &file)?;
+        Ok(out)
+    }
+
+    /// The scene the file says it was made for (empty: it does not say).
+    pub fn scene(&self) -> &str {
+        match self {
+            MotionFile::Plan(p) => &p.scene,
+            MotionFile::Trajectory(t) => &t.scene,
+        }
+    }
+}
+
+/// Refuses a file made for another scene than `problem` (`made_for` empty: the file does
+/// not say, and is let through to the validators).
+pub fn check_made_for(made_for: &str, problem: &crate::problem::Problem, file: &str) -> Result<()> {
+    if made_for.is_empty() || made_for == problem.name {
+        return Ok(());
+    }
+    Err(Error::PlanFile {
+        file: file.into(),
+        message: format!(
+            "made for the scene `{made_for}`, not `{}`: load it with the scene it was made for",
+            problem.name
+        ),
+    })
 }

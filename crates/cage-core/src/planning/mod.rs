@@ -34,6 +34,7 @@ mod validate;
 
 pub use checked::{CheckedTask, checked_task};
 pub use clearance::{GAP_RAMP, GapCheck, MotionGap, motion_gap};
+pub use file::{MotionFile, check_made_for};
 pub use motion::{Motion, MotionFailure, MotionSettings, path_length, plan_motion};
 pub use options::{
     Bounds, DiscreteSettings, FixedSettings, MOVED_KEYS, PlanRequest, PlannerKind, PlannerSettings,
@@ -257,6 +258,8 @@ pub struct Step {
 /// A plan: the steps start to goal, with the base pose it was planned for.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Plan {
+    /// The scene (problem) it was planned for, by name; empty in a file that does not say.
+    pub scene: String,
     pub status: PlanStatus,
     pub steps: Vec<Step>,
     /// Pose of the robot's base link in the world.

@@ -722,6 +722,7 @@ impl<'a> Search<'a> {
     pub fn finish(mut self, status: PlanStatus, steps: Vec<Step>, req: &PlanRequest) -> Plan {
         self.stats.seconds = self.started.elapsed().as_secs_f64();
         Plan {
+            scene: self.problem.name.clone(),
             status,
             steps,
             base: self.base,

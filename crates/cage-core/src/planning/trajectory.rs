@@ -171,6 +171,8 @@ pub enum HandShape {
 /// at rest, belongs to the segment before).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Trajectory {
+    /// The scene (problem) it was timed for, by name; empty in a file that does not say.
+    pub scene: String,
     pub samples: Vec<TrajectorySample>,
     pub joint_names: Vec<String>,
     /// The hand joints (see [`crate::hand::Hand::joints`]).
@@ -469,6 +471,7 @@ pub fn time_task(
         .map(|x| problem.hand.values(x.hand))
         .collect();
     Ok(Trajectory {
+        scene: problem.name.clone(),
         samples,
         joint_names: problem.robot.tree.joint_names(),
         hand_joint_names: problem.hand.joints.clone(),
@@ -766,6 +769,9 @@ struct TrajectoryFile {
     format: String,
     version: u32,
     cage_version: String,
+    /// The scene it was timed for.
+    #[serde(default)]
+    scene: String,
     joint_names: Vec<String>,
     object_joints: Vec<String>,
     period: Real,
@@ -808,6 +814,7 @@ impl Trajectory {
             format: "cage-trajectory".into(),
             version: 3,
             cage_version: env!("CARGO_PKG_VERSION").into(),
+            scene: self.scene.clone(),
             joint_names: self.joint_names.clone(),
             object_joints: self.object_joints.clone(),
             period: self.period,
@@ -894,6 +901,7 @@ impl Trajectory {
             })
             .collect();
         Ok(Trajectory {
+            scene: f.scene,
             samples,
             joint_names: f.joint_names,
             hand_joint_names: f.hand_joint_names,
