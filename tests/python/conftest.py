@@ -43,3 +43,17 @@ def hide_module(monkeypatch):
 
     monkeypatch.setattr(cage._extras.importlib, "import_module", fake)
     return hidden.add
+
+
+@pytest.fixture
+def sigint():
+    """Python's own SIGINT handler for the test, whatever the suite was started with: a
+    background job (`./scripts/test &`) inherits SIGINT ignored, and a raised SIGINT would
+    then never reach Python."""
+    import signal
+
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, before)

@@ -34,6 +34,8 @@ CLI_CASES = [
     # out of range
     (["plan", MANUS, "--max-expansions", "0"], "max_expansions"),
     (["experiment", MANUS, "--trials", "0"], "trials"),
+    (["experiment", MANUS, "--trials", "-5"], "must be at least 1"),
+    (["place", MANUS, "--grid", "3", "-1", "2"], "must be at least 1"),
     (["experiment", MANUS, "--trials", "100000000"], "at most"),
     (["experiment", MANUS, "--grid", "100000", "100000", "100"], "at most"),
     (["experiment", MANUS, "--time-limit", "1000000s"], "time_limit"),

@@ -153,7 +153,7 @@ def test_the_discrete_search_forward_from_the_start_is_an_option():
         cage.plan(s, g, options={"discrete": {"forward": 1.5}}, **kw)
 
 
-def test_ctrl_c_cancels_a_long_plan():
+def test_ctrl_c_cancels_a_long_plan(sigint):
     # A discrete search that runs long (WAM-easy at a placement where the backward search
     # needs thousands of expansions for its last step, with the forward turns off: 0.68 s
     # and 11,059 expansions on the development machine): a SIGINT 0.15 s in must come out
@@ -302,6 +302,10 @@ def test_whole_task_from_the_robots_configuration(manus):
     assert timed["hand_joint_names"] == s.hand["joints"]
     shapes = [c["shape"] for c in timed["gripper"]]
     assert shapes[0] == "open" and "preshape" in shapes, shapes
+    # Any sequence where an array is taken (np.asarray semantics): a list of floats or ints.
+    listed = cage.task(s, [float(v) for v in s.home], g, planner="discrete")
+    assert listed["status"] == "solved", listed["reason"]
+    np.testing.assert_array_equal(s.robot.fk([0] * 6), s.robot.fk(np.zeros(6)))
     with pytest.raises(cage.InvalidValueError, match="start configuration"):
         cage.task(s, np.zeros(3), g)
     with pytest.raises(cage.InvalidValueError, match="home"):

@@ -39,7 +39,7 @@ def test_eight_threads_on_one_scene_plan_as_serial_calls_do(manus):
     assert all(v == verdicts[0] for v in verdicts)
 
 
-def test_ctrl_c_during_an_experiment_keeps_the_records_and_resumes(tmp_path):
+def test_ctrl_c_during_an_experiment_keeps_the_records_and_resumes(tmp_path, sigint):
     s = cage.Scene.load(scene_path("wam-easy"))
     g = cage.GraspSet.load(s, scene_path("wam-easy").with_suffix(".grasps.json"))
     out = tmp_path / "exp"

@@ -92,6 +92,16 @@ pub fn seconds_arg(s: &str) -> std::result::Result<f64, String> {
         .map_err(|_| format!("{s}: not a duration (e.g. 5s, 250ms, 2.5)"))
 }
 
+/// clap value parser of counts that must be at least 1 (`--trials`, `--grid`, `--threads`):
+/// a negative or zero count is named as such (not taken for a flag).
+pub fn count_arg(s: &str) -> std::result::Result<usize, String> {
+    match s.trim().parse::<i64>() {
+        Ok(v) if v >= 1 => Ok(v as usize),
+        Ok(v) => Err(format!("{v}: must be at least 1")),
+        Err(_) => Err(format!("{s}: not a whole number (at least 1)")),
+    }
+}
+
 /// clap value parser of `--planner` and `--planners`: the core's names.
 pub fn planner_arg(s: &str) -> std::result::Result<PlannerKind, String> {
     PlannerKind::parse(s).map_err(|e| match e {

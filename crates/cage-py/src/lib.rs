@@ -26,7 +26,7 @@ use crate::errors::EXCEPTIONS;
 use crate::grasps::PyGraspSet;
 use crate::robot::{PyIkResult, PyRobot};
 use crate::scene::PyScene;
-use numpy::PyReadonlyArray2;
+use numpy::{AllowTypeChange, PyArrayLike2};
 use pyo3::PyTypeInfo;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
@@ -36,7 +36,7 @@ use pyo3::types::{PyDict, PyTuple};
 #[pyfunction]
 fn matrix_to_xyz_quat_wxyz(
     py: Python<'_>,
-    m: PyReadonlyArray2<'_, f64>,
+    m: PyArrayLike2<'_, f64, AllowTypeChange>,
 ) -> PyResult<(Vec<f64>, Vec<f64>)> {
     let p = pose_arg(py, &m, "matrix")?;
     let t = p.translation.vector;

@@ -9,7 +9,8 @@ use cage_core::geometry::{MeshMode, ShapeKind};
 use cage_core::math::Pose;
 use cage_core::model::LoadOptions;
 use cage_core::object::ArticulatedObject;
-use numpy::{PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::PyUntypedArrayMethods;
+use numpy::{AllowTypeChange, PyArrayLike2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -33,7 +34,7 @@ impl PyObjectModel {
         path: PathBuf,
         joints: Vec<String>,
         handle_link: String,
-        pose: Option<PyReadonlyArray2<'_, f64>>,
+        pose: Option<PyArrayLike2<'_, f64, AllowTypeChange>>,
         package_paths: Option<Vec<PathBuf>>,
     ) -> PyResult<Self> {
         let pose = pose
@@ -95,7 +96,7 @@ pub(crate) fn obstacle_from_dict(
     };
     let pose = match d.get_item("pose")? {
         Some(v) => {
-            let a: PyReadonlyArray2<'_, f64> = v.extract()?;
+            let a: PyArrayLike2<'_, f64, AllowTypeChange> = v.extract()?;
             if a.shape() != [4, 4] {
                 return Err(exception_for(
                     py,

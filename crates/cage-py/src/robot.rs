@@ -10,6 +10,7 @@ use cage_core::math::{Pose, pose_to_matrix};
 use cage_core::model::{KinData, LoadOptions, RobotModel, RobotOptions};
 use cage_core::scene::Scene;
 use numpy::ndarray::{Array1, Array2, Array3, Array4};
+use numpy::{AllowTypeChange, PyArrayLike1, PyArrayLike2};
 use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyArray3, PyArray4, PyReadonlyArray1, PyReadonlyArray2,
     PyReadonlyArray3,
@@ -258,10 +259,10 @@ impl PyRobot {
     fn fk<'py>(
         &self,
         py: Python<'py>,
-        q: PyReadonlyArray1<'py, f64>,
-        base: Option<PyReadonlyArray2<'py, f64>>,
+        q: PyArrayLike1<'py, f64, AllowTypeChange>,
+        base: Option<PyArrayLike2<'py, f64, AllowTypeChange>>,
     ) -> PyResult<Bound<'py, PyArray3<f64>>> {
-        let (q, base, mut data) = self.fk_args(py, &q, base.as_ref())?;
+        let (q, base, mut data) = self.fk_args(py, &q, base.as_deref())?;
         self.model.forward_kinematics(&q, &base, &mut data);
         let n = data.poses.len();
         let mut out = Array3::zeros((n, 4, 4));
@@ -278,8 +279,8 @@ impl PyRobot {
     fn fk_batch<'py>(
         &self,
         py: Python<'py>,
-        qs: PyReadonlyArray2<'py, f64>,
-        base: Option<PyReadonlyArray2<'py, f64>>,
+        qs: PyArrayLike2<'py, f64, AllowTypeChange>,
+        base: Option<PyArrayLike2<'py, f64, AllowTypeChange>>,
     ) -> PyResult<Bound<'py, PyArray4<f64>>> {
         let arr = qs.as_array();
         let (n, d) = (arr.shape()[0], arr.shape()[1]);
@@ -329,10 +330,10 @@ impl PyRobot {
     fn tip_pose<'py>(
         &self,
         py: Python<'py>,
-        q: PyReadonlyArray1<'py, f64>,
-        base: Option<PyReadonlyArray2<'py, f64>>,
+        q: PyArrayLike1<'py, f64, AllowTypeChange>,
+        base: Option<PyArrayLike2<'py, f64, AllowTypeChange>>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let (q, base, mut data) = self.fk_args(py, &q, base.as_ref())?;
+        let (q, base, mut data) = self.fk_args(py, &q, base.as_deref())?;
         Ok(matrix_array(&self.model.forward_kinematics(&q, &base, &mut data)).into_pyarray(py))
     }
 
@@ -341,10 +342,10 @@ impl PyRobot {
     fn jacobian<'py>(
         &self,
         py: Python<'py>,
-        q: PyReadonlyArray1<'py, f64>,
-        base: Option<PyReadonlyArray2<'py, f64>>,
+        q: PyArrayLike1<'py, f64, AllowTypeChange>,
+        base: Option<PyArrayLike2<'py, f64, AllowTypeChange>>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let (q, base, mut data) = self.fk_args(py, &q, base.as_ref())?;
+        let (q, base, mut data) = self.fk_args(py, &q, base.as_deref())?;
         self.model.forward_kinematics(&q, &base, &mut data);
         self.model.tip_jacobian(&mut data);
         let j = &data.jacobian;
@@ -375,8 +376,8 @@ impl PyRobot {
     fn ik_near(
         &self,
         py: Python<'_>,
-        pose: PyReadonlyArray2<'_, f64>,
-        q_seed: PyReadonlyArray1<'_, f64>,
+        pose: PyArrayLike2<'_, f64, AllowTypeChange>,
+        q_seed: PyArrayLike1<'_, f64, AllowTypeChange>,
     ) -> PyResult<PyIkResult> {
         let target = pose_arg(py, &pose, "pose")?;
         ik_near_impl(py, self.ik(py)?, target, vec_arg(&q_seed), None)
@@ -386,7 +387,7 @@ impl PyRobot {
     fn ik_all<'py>(
         &self,
         py: Python<'py>,
-        pose: PyReadonlyArray2<'py, f64>,
+        pose: PyArrayLike2<'py, f64, AllowTypeChange>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let target = pose_arg(py, &pose, "pose")?;
         ik_all_impl(py, self.ik(py)?, target, None)
@@ -416,7 +417,7 @@ impl PyRobot {
             }
             a.iter().copied().collect()
         } else {
-            let s1: PyReadonlyArray1<'py, f64> = seeds.extract()?;
+            let s1: PyArrayLike1<'py, f64, AllowTypeChange> = seeds.extract()?;
             let one = vec_arg(&s1);
             self.model.tree.check_q(&one, "seeds").py(py)?;
             (0..n).flat_map(|_| one.iter().copied()).collect()

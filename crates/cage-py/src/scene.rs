@@ -13,7 +13,8 @@ use cage_core::math::Pose;
 use cage_core::render::{PictureOptions, View, scene_picture, write_image};
 use cage_core::scene::{Scene, SceneOptions};
 use numpy::ndarray::{Array1, Array2};
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{AllowTypeChange, PyArrayLike1, PyArrayLike2};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 use rayon::prelude::*;
@@ -28,7 +29,7 @@ impl PyScene {
     fn rho_or_start(
         &self,
         py: Python<'_>,
-        rho: Option<PyReadonlyArray1<'_, f64>>,
+        rho: Option<PyArrayLike1<'_, f64, AllowTypeChange>>,
     ) -> PyResult<Vec<f64>> {
         let rho = rho
             .map(|r| vec_arg(&r))
@@ -41,8 +42,8 @@ impl PyScene {
         &self,
         py: Python<'_>,
         q: &PyReadonlyArray1<'_, f64>,
-        rho: Option<PyReadonlyArray1<'_, f64>>,
-        base: Option<PyReadonlyArray2<'_, f64>>,
+        rho: Option<PyArrayLike1<'_, f64, AllowTypeChange>>,
+        base: Option<PyArrayLike2<'_, f64, AllowTypeChange>>,
     ) -> PyResult<(Vec<f64>, Vec<f64>, Pose)> {
         let q = vec_arg(q);
         self.scene.robot.tree.check_q(&q, "q").py(py)?;
@@ -56,7 +57,7 @@ impl PyScene {
     fn base_or_nominal(
         &self,
         py: Python<'_>,
-        base: Option<PyReadonlyArray2<'_, f64>>,
+        base: Option<PyArrayLike2<'_, f64, AllowTypeChange>>,
     ) -> PyResult<Pose> {
         Ok(base
             .map(|b| pose_arg(py, &b, "base"))
@@ -133,7 +134,7 @@ impl PyScene {
     /// task's free motions keep (default 0.01). Settings are the defaults; the
     /// grasp set is generated in memory (there is no file to cache it beside).
     #[staticmethod]
-    #[pyo3(signature = (robot, object, start, goal, seed_grasp=None, step=0.05, obstacles=None, base=None, home=None, name="problem", margin=0.0, via=None, open_preshape=None, clearance=cage_core::collision::DEFAULT_CLEARANCE))]
+    #[pyo3(signature = (robot, object, start, goal, seed_grasp=None, step=0.05, obstacles=None, base=None, home=None, name="problem", margin=0.0, via=None, open_preshape=None, clearance=0.01))]
     #[allow(clippy::too_many_arguments)]
     fn from_models(
         py: Python<'_>,
@@ -141,10 +142,10 @@ impl PyScene {
         object: &PyObjectModel,
         start: Vec<f64>,
         goal: Vec<f64>,
-        seed_grasp: Option<PyReadonlyArray2<'_, f64>>,
+        seed_grasp: Option<PyArrayLike2<'_, f64, AllowTypeChange>>,
         step: f64,
         obstacles: Option<Vec<Bound<'_, PyDict>>>,
-        base: Option<PyReadonlyArray2<'_, f64>>,
+        base: Option<PyArrayLike2<'_, f64, AllowTypeChange>>,
         home: Option<Vec<f64>>,
         name: &str,
         margin: f64,
@@ -230,9 +231,9 @@ impl PyScene {
     fn ik_near(
         &self,
         py: Python<'_>,
-        pose: PyReadonlyArray2<'_, f64>,
-        q_seed: Option<PyReadonlyArray1<'_, f64>>,
-        rho: Option<PyReadonlyArray1<'_, f64>>,
+        pose: PyArrayLike2<'_, f64, AllowTypeChange>,
+        q_seed: Option<PyArrayLike1<'_, f64, AllowTypeChange>>,
+        rho: Option<PyArrayLike1<'_, f64, AllowTypeChange>>,
         collision_free: bool,
     ) -> PyResult<PyIkResult> {
         let target = self.scene.base_pose.inverse() * pose_arg(py, &pose, "pose")?;
@@ -254,8 +255,8 @@ impl PyScene {
     fn ik_all<'py>(
         &self,
         py: Python<'py>,
-        pose: PyReadonlyArray2<'py, f64>,
-        rho: Option<PyReadonlyArray1<'py, f64>>,
+        pose: PyArrayLike2<'py, f64, AllowTypeChange>,
+        rho: Option<PyArrayLike1<'py, f64, AllowTypeChange>>,
         collision_free: bool,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let target = self.scene.base_pose.inverse() * pose_arg(py, &pose, "pose")?;
@@ -274,8 +275,8 @@ impl PyScene {
     fn cage_test<'py>(
         &self,
         py: Python<'py>,
-        grasp: PyReadonlyArray2<'py, f64>,
-        rho: Option<PyReadonlyArray1<'py, f64>>,
+        grasp: PyArrayLike2<'py, f64, AllowTypeChange>,
+        rho: Option<PyArrayLike1<'py, f64, AllowTypeChange>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let g = pose_arg(py, &grasp, "grasp")?;
         let rho = self.rho_or_start(py, rho)?;
@@ -300,8 +301,8 @@ impl PyScene {
     fn robust_test(
         &self,
         py: Python<'_>,
-        grasp: PyReadonlyArray2<'_, f64>,
-        rho: Option<PyReadonlyArray1<'_, f64>>,
+        grasp: PyArrayLike2<'_, f64, AllowTypeChange>,
+        rho: Option<PyArrayLike1<'_, f64, AllowTypeChange>>,
         seed: u64,
     ) -> PyResult<bool> {
         let g = pose_arg(py, &grasp, "grasp")?;
@@ -327,8 +328,8 @@ impl PyScene {
     fn contact_test(
         &self,
         py: Python<'_>,
-        grasp: PyReadonlyArray2<'_, f64>,
-        rho: Option<PyReadonlyArray1<'_, f64>>,
+        grasp: PyArrayLike2<'_, f64, AllowTypeChange>,
+        rho: Option<PyArrayLike1<'_, f64, AllowTypeChange>>,
     ) -> PyResult<bool> {
         let g = pose_arg(py, &grasp, "grasp")?;
         let rho = self.rho_or_start(py, rho)?;
@@ -344,7 +345,7 @@ impl PyScene {
     fn seed_grasp_in_world<'py>(
         &self,
         py: Python<'py>,
-        rho: Option<PyReadonlyArray1<'py, f64>>,
+        rho: Option<PyArrayLike1<'py, f64, AllowTypeChange>>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let rho = self.rho_or_start(py, rho)?;
         Ok(matrix_array(&self.scene.grasp_in_world(
@@ -445,7 +446,7 @@ impl PyScene {
     fn task_frame<'py>(
         &self,
         py: Python<'py>,
-        rho: Option<PyReadonlyArray1<'py, f64>>,
+        rho: Option<PyArrayLike1<'py, f64, AllowTypeChange>>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let rho = self.rho_or_start(py, rho)?;
         let mut d = self.scene.object.data();
@@ -458,9 +459,9 @@ impl PyScene {
     fn in_collision(
         &self,
         py: Python<'_>,
-        q: PyReadonlyArray1<'_, f64>,
-        rho: Option<PyReadonlyArray1<'_, f64>>,
-        base: Option<PyReadonlyArray2<'_, f64>>,
+        q: PyArrayLike1<'_, f64, AllowTypeChange>,
+        rho: Option<PyArrayLike1<'_, f64, AllowTypeChange>>,
+        base: Option<PyArrayLike2<'_, f64, AllowTypeChange>>,
     ) -> PyResult<bool> {
         let (q, rho, base) = self.q_rho_base(py, &q, rho, base)?;
         let mut data = self.scene.world.data();
@@ -472,9 +473,9 @@ impl PyScene {
     fn in_collision_batch<'py>(
         &self,
         py: Python<'py>,
-        qs: PyReadonlyArray2<'py, f64>,
-        rho: Option<PyReadonlyArray1<'py, f64>>,
-        base: Option<PyReadonlyArray2<'py, f64>>,
+        qs: PyArrayLike2<'py, f64, AllowTypeChange>,
+        rho: Option<PyArrayLike1<'py, f64, AllowTypeChange>>,
+        base: Option<PyArrayLike2<'py, f64, AllowTypeChange>>,
     ) -> PyResult<Bound<'py, PyArray1<bool>>> {
         let arr = qs.as_array();
         let d = arr.shape()[1];
@@ -510,7 +511,11 @@ impl PyScene {
     /// spherical wrist's centre) lies deeper in an obstacle than the margin plus the IK
     /// tolerances. The planners skip such targets before solving; the object is not
     /// tested.
-    fn tip_blocked(&self, py: Python<'_>, tip: PyReadonlyArray2<'_, f64>) -> PyResult<bool> {
+    fn tip_blocked(
+        &self,
+        py: Python<'_>,
+        tip: PyArrayLike2<'_, f64, AllowTypeChange>,
+    ) -> PyResult<bool> {
         let tip = pose_arg(py, &tip, "tip")?;
         let o = &self.scene.ik_options;
         Ok(self.scene.world.tip_blocked(
@@ -525,9 +530,9 @@ impl PyScene {
     fn collision_report<'py>(
         &self,
         py: Python<'py>,
-        q: PyReadonlyArray1<'py, f64>,
-        rho: Option<PyReadonlyArray1<'py, f64>>,
-        base: Option<PyReadonlyArray2<'py, f64>>,
+        q: PyArrayLike1<'py, f64, AllowTypeChange>,
+        rho: Option<PyArrayLike1<'py, f64, AllowTypeChange>>,
+        base: Option<PyArrayLike2<'py, f64, AllowTypeChange>>,
     ) -> PyResult<Bound<'py, PyList>> {
         let (q, rho, base) = self.q_rho_base(py, &q, rho, base)?;
         let mut data = self.scene.world.data();
@@ -552,9 +557,9 @@ impl PyScene {
     fn shapes<'py>(
         &self,
         py: Python<'py>,
-        q: PyReadonlyArray1<'py, f64>,
-        rho: Option<PyReadonlyArray1<'py, f64>>,
-        base: Option<PyReadonlyArray2<'py, f64>>,
+        q: PyArrayLike1<'py, f64, AllowTypeChange>,
+        rho: Option<PyArrayLike1<'py, f64, AllowTypeChange>>,
+        base: Option<PyArrayLike2<'py, f64, AllowTypeChange>>,
     ) -> PyResult<Bound<'py, PyList>> {
         let (q, rho, base) = self.q_rho_base(py, &q, rho, base)?;
         let mut data = self.scene.world.data();
@@ -599,9 +604,9 @@ impl PyScene {
     fn shape_poses<'py>(
         &self,
         py: Python<'py>,
-        qs: PyReadonlyArray2<'py, f64>,
-        rhos: Option<PyReadonlyArray2<'py, f64>>,
-        base: Option<PyReadonlyArray2<'py, f64>>,
+        qs: PyArrayLike2<'py, f64, AllowTypeChange>,
+        rhos: Option<PyArrayLike2<'py, f64, AllowTypeChange>>,
+        base: Option<PyArrayLike2<'py, f64, AllowTypeChange>>,
     ) -> PyResult<Bound<'py, numpy::PyArray4<f64>>> {
         let qs = qs.as_array();
         let n = qs.nrows();
@@ -700,8 +705,8 @@ impl PyScene {
         &self,
         py: Python<'_>,
         path: PathBuf,
-        q: Option<PyReadonlyArray1<'_, f64>>,
-        rho: Option<PyReadonlyArray1<'_, f64>>,
+        q: Option<PyArrayLike1<'_, f64, AllowTypeChange>>,
+        rho: Option<PyArrayLike1<'_, f64, AllowTypeChange>>,
         view: &str,
         seed: bool,
     ) -> PyResult<()> {

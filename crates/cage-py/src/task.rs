@@ -7,8 +7,9 @@ use cage_core::grasp::{GraspSet, NoProgress};
 use cage_core::planning::{
     End, PlanRequest, PlannerKind, TaskRequest, TaskSettings, Termination, checked_task,
 };
+use numpy::IntoPyArray;
 use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyReadonlyArray1};
+use numpy::{AllowTypeChange, PyArrayLike1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -46,7 +47,7 @@ fn rows(v: &[Vec<f64>]) -> Array2<f64> {
 pub(crate) fn task<'py>(
     py: Python<'py>,
     scene: &PyScene,
-    q_start: Option<PyReadonlyArray1<'_, f64>>,
+    q_start: Option<PyArrayLike1<'_, f64, AllowTypeChange>>,
     grasps: Option<&PyGraspSet>,
     end: Option<Bound<'py, PyAny>>,
     stages: Option<Bound<'py, PyAny>>,
