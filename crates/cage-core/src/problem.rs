@@ -426,40 +426,71 @@ impl Problem {
         if n < 2 {
             return true;
         }
+        for m in CoarseToFine::new(n) {
+            let t = m as Real / n as Real;
+            for (v, (x, y)) in s.q.iter_mut().zip(qa.iter().zip(qb)) {
+                *v = x + t * (y - x);
+            }
+            for (v, (x, y)) in s.rho.iter_mut().zip(rho_a.iter().zip(rho_b)) {
+                *v = x + t * (y - x);
+            }
+            s.checks += 1;
+            if self
+                .world
+                .in_collision_with(base, &s.q, &s.rho, &mut s.cd, s.allow)
+            {
+                return false;
+            }
+        }
+        true
+    }
+}
+
+/// The interior points `1..n` of an edge cut into `n` equal pieces, coarse to fine: every
+/// `stride`-th point first (the largest power of two below `n`), then the points halfway
+/// between those, and so on down to every point, each once. A collision along an edge is
+/// found early this way.
+pub(crate) struct CoarseToFine {
+    n: usize,
+    stride: usize,
+    step: usize,
+    m: usize,
+}
+
+impl CoarseToFine {
+    pub(crate) fn new(n: usize) -> Self {
         let mut stride = 1usize;
         while stride * 2 < n {
             stride *= 2;
         }
-        let mut first = true;
+        CoarseToFine {
+            n,
+            stride: if n < 2 { 0 } else { stride },
+            step: stride,
+            m: stride,
+        }
+    }
+}
+
+impl Iterator for CoarseToFine {
+    type Item = usize;
+    fn next(&mut self) -> Option<usize> {
         loop {
-            let (start, step) = if first {
-                (stride, stride)
-            } else {
-                (stride, 2 * stride)
-            };
-            let mut m = start;
-            while m < n {
-                let t = m as Real / n as Real;
-                for (v, (x, y)) in s.q.iter_mut().zip(qa.iter().zip(qb)) {
-                    *v = x + t * (y - x);
-                }
-                for (v, (x, y)) in s.rho.iter_mut().zip(rho_a.iter().zip(rho_b)) {
-                    *v = x + t * (y - x);
-                }
-                s.checks += 1;
-                if self
-                    .world
-                    .in_collision_with(base, &s.q, &s.rho, &mut s.cd, s.allow)
-                {
-                    return false;
-                }
-                m += step;
+            if self.stride == 0 {
+                return None;
             }
-            first = false;
-            if stride == 1 {
-                return true;
+            if self.m < self.n {
+                let m = self.m;
+                self.m += self.step;
+                return Some(m);
             }
-            stride /= 2;
+            if self.stride == 1 {
+                self.stride = 0;
+                return None;
+            }
+            self.stride /= 2;
+            self.m = self.stride;
+            self.step = 2 * self.stride;
         }
     }
 }
@@ -660,5 +691,27 @@ impl ProblemBuilder {
             openings: Arc::default(),
             kept: Arc::default(),
         })
+    }
+}
+
+#[cfg(test)]
+mod coarse_to_fine {
+    use super::CoarseToFine;
+
+    #[test]
+    fn every_interior_point_once_coarse_first() {
+        assert_eq!(CoarseToFine::new(0).count(), 0);
+        assert_eq!(CoarseToFine::new(1).count(), 0);
+        assert_eq!(CoarseToFine::new(2).collect::<Vec<_>>(), vec![1]);
+        assert_eq!(CoarseToFine::new(5).collect::<Vec<_>>(), vec![4, 2, 1, 3]);
+        assert_eq!(
+            CoarseToFine::new(8).collect::<Vec<_>>(),
+            vec![4, 2, 6, 1, 3, 5, 7]
+        );
+        for n in 2..300 {
+            let mut v: Vec<usize> = CoarseToFine::new(n).collect();
+            v.sort();
+            assert_eq!(v, (1..n).collect::<Vec<_>>(), "n = {n}");
+        }
     }
 }

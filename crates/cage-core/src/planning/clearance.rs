@@ -198,31 +198,14 @@ impl GapCheck {
         if n < 2 {
             return true;
         }
-        let mut stride = 1usize;
-        while stride * 2 < n {
-            stride *= 2;
-        }
-        let mut first = true;
         let mut q = std::mem::take(&mut self.q);
-        let free = 'edge: loop {
-            let step = if first { stride } else { 2 * stride };
-            let mut m = stride;
-            while m < n {
-                let t = m as Real / n as Real;
-                for (v, (x, y)) in q.iter_mut().zip(a.iter().zip(b)) {
-                    *v = x + t * (y - x);
-                }
-                if !self.free(base, &q, rho) {
-                    break 'edge false;
-                }
-                m += step;
+        let free = crate::problem::CoarseToFine::new(n).all(|m| {
+            let t = m as Real / n as Real;
+            for (v, (x, y)) in q.iter_mut().zip(a.iter().zip(b)) {
+                *v = x + t * (y - x);
             }
-            first = false;
-            if stride == 1 {
-                break true;
-            }
-            stride /= 2;
-        };
+            self.free(base, &q, rho)
+        });
         self.q = q;
         free
     }

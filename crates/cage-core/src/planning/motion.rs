@@ -218,7 +218,18 @@ pub fn plan_motion(
     tree.check_q(to, "motion goal")?;
     problem.object.check_rho(rho, "motion rho")?;
     let gap = motion_gap(problem, base, rho, from, to);
-    let m = plan_motion_at(problem, gap, base, rho, from, to, settings, rng, term)?;
+    let m = plan_piece(
+        problem,
+        gap,
+        (from, to),
+        base,
+        rho,
+        from,
+        to,
+        settings,
+        rng,
+        term,
+    )?;
     let Ok(found) = &m else {
         return Ok(m);
     };
@@ -261,7 +272,20 @@ pub fn plan_motion(
             term,
         )? {
             Ok(sub) => path.extend(sub.path.into_iter().skip(1)),
-            Err(_) => return plan_motion_at(problem, gap, base, rho, from, to, &finer, rng, term),
+            Err(_) => {
+                return plan_piece(
+                    problem,
+                    gap,
+                    (from, to),
+                    base,
+                    rho,
+                    from,
+                    to,
+                    &finer,
+                    rng,
+                    term,
+                );
+            }
         }
     }
     tidy(&mut path, from, to);
@@ -269,32 +293,6 @@ pub fn plan_motion(
     motion.path = path;
     motion.collision_checks += check.gap.checks;
     Ok(Ok(motion))
-}
-
-#[allow(clippy::too_many_arguments)]
-fn plan_motion_at(
-    problem: &Problem,
-    gap: MotionGap,
-    base: &Pose,
-    rho: &[Real],
-    from: &[Real],
-    to: &[Real],
-    settings: &MotionSettings,
-    rng: &mut Pcg64Mcg,
-    term: &Termination,
-) -> Result<std::result::Result<Motion, MotionFailure>> {
-    plan_piece(
-        problem,
-        gap,
-        (from, to),
-        base,
-        rho,
-        from,
-        to,
-        settings,
-        rng,
-        term,
-    )
 }
 
 /// A free motion from `from` to `to` on the way of one from `whole.0` to `whole.1` (whose
