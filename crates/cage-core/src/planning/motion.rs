@@ -218,18 +218,22 @@ pub fn plan_motion(
     tree.check_q(to, "motion goal")?;
     problem.object.check_rho(rho, "motion rho")?;
     let gap = motion_gap(problem, base, rho, from, to);
-    let m = plan_piece(
-        problem,
-        gap,
-        (from, to),
-        base,
-        rho,
-        from,
-        to,
-        settings,
-        rng,
-        term,
-    )?;
+    // Every piece keeps the whole motion's gap: its ends are the motion's waypoints.
+    let piece = |a: &[Real], b: &[Real], settings: &MotionSettings, rng: &mut Pcg64Mcg| {
+        plan_piece(
+            problem,
+            gap,
+            (from, to),
+            base,
+            rho,
+            a,
+            b,
+            settings,
+            rng,
+            term,
+        )
+    };
+    let m = piece(from, to, settings, rng)?;
     let Ok(found) = &m else {
         return Ok(m);
     };
@@ -258,34 +262,9 @@ pub fn plan_motion(
             path.push(w[1].clone());
             continue;
         }
-        // The piece keeps the whole motion's gap: its ends are the motion's waypoints.
-        match plan_piece(
-            problem,
-            gap,
-            (from, to),
-            base,
-            rho,
-            &w[0],
-            &w[1],
-            &finer,
-            rng,
-            term,
-        )? {
+        match piece(&w[0], &w[1], &finer, rng)? {
             Ok(sub) => path.extend(sub.path.into_iter().skip(1)),
-            Err(_) => {
-                return plan_piece(
-                    problem,
-                    gap,
-                    (from, to),
-                    base,
-                    rho,
-                    from,
-                    to,
-                    &finer,
-                    rng,
-                    term,
-                );
-            }
+            Err(_) => return piece(from, to, &finer, rng),
         }
     }
     tidy(&mut path, from, to);
@@ -311,9 +290,6 @@ fn plan_piece(
     term: &Termination,
 ) -> Result<std::result::Result<Motion, MotionFailure>> {
     let tree = &problem.robot.tree;
-    tree.check_q(from, "motion start")?;
-    tree.check_q(to, "motion goal")?;
-    problem.object.check_rho(rho, "motion rho")?;
     let started = std::time::Instant::now();
     let mut check = Checker {
         base,
