@@ -159,9 +159,31 @@ fn missing_and_malformed_files() {
     let e = expect_err(
         "missing-urdf",
         scene_with(|s| s.replace("urdf = \"arm.urdf\"", "urdf = \"nope.urdf\"")),
-        &["nope.urdf"],
+        &["nope.urdf", "[robot] urdf", "scene.toml", "no such file"],
     );
-    assert!(matches!(e, Error::Io { .. }));
+    assert!(matches!(e, Error::MissingFile { .. }));
+    // The message names the folder the path was resolved against, so a scene copied away
+    // from the models it points at says where it looked.
+    let Error::MissingFile { folder, .. } = &e else {
+        unreachable!()
+    };
+    assert!(
+        e.to_string().contains(folder.as_str()) && folder.contains("missing-urdf"),
+        "{e}"
+    );
+    let e = expect_err(
+        "missing-object-urdf",
+        scene_with(|s| s.replace("urdf = \"door.urdf\"", "urdf = \"../doors/door.urdf\"")),
+        &["[object] urdf = `../doors/door.urdf`", "no such file"],
+    );
+    assert!(matches!(e, Error::MissingFile { .. }));
+    expect_err(
+        "missing-obstacle-urdf",
+        scene_with(|s| {
+            s.to_string() + "\n[[obstacles]]\nname = \"shelf\"\nurdf = \"shelf.urdf\"\n"
+        }),
+        &["obstacles[0] `shelf`.urdf = `shelf.urdf`", "no such file"],
+    );
     let e = expect_err(
         "malformed-urdf",
         arm_with(|_| "<robot name=\"x\"><link name=".into()),

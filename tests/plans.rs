@@ -61,6 +61,7 @@ fn setup() -> (Scene, GraspSet, Plan) {
     }
     let plan = Plan {
         scene: s.name.clone(),
+        fingerprint: String::new(),
         status: PlanStatus::Solved,
         steps,
         base: s.base_pose,
@@ -201,8 +202,10 @@ fn plan_files_round_trip() {
     );
 }
 
-/// A plan or trajectory file says which scene it was made for; handed to another scene it
-/// is refused, naming both (a file that does not say is let through to the validators).
+/// A plan or trajectory file says which scene it was made for and what that scene was (its
+/// fingerprint); handed to another scene, or to the same scene after its obstacles moved, it
+/// is refused in one sentence naming both, unless forced (a file that does not say is let
+/// through to the validators).
 #[test]
 fn a_file_made_for_another_scene_is_refused_naming_both() {
     use cage::planning::{MotionFile, PlanRequest, PlannerKind, Termination, plan};
@@ -219,21 +222,56 @@ fn a_file_made_for_another_scene_is_refused_naming_both() {
     let dir = std::env::temp_dir().join(format!("cage-made-for-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("plan.json");
-    p.save(&path, &s.object.tree.joint_names()).unwrap();
-    assert!(matches!(
-        MotionFile::load_for(&s, &path).unwrap(),
-        MotionFile::Plan(_)
-    ));
-    let e = MotionFile::load_for(&other, &path).unwrap_err().to_string();
+    p.save(&s, &path).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.contains(&format!("\"fingerprint\": \"{}\"", s.fingerprint())));
+    match MotionFile::load_for(&s, &path, false).unwrap() {
+        MotionFile::Plan(q) => assert_eq!(q.steps, p.steps),
+        MotionFile::Trajectory(_) => panic!("a plan file read as a trajectory"),
+    }
+    let e = MotionFile::load_for(&other, &path, false)
+        .unwrap_err()
+        .to_string();
     assert!(
-        e.contains("plan.json") && e.contains("`manus-door`") && e.contains("`panda-drawer`"),
+        e.contains("plan.json was made for `manus-door`; this is `panda-drawer`")
+            && e.contains("--force"),
         "{e}"
     );
-    // Without the stamp (a file from before it), the file loads.
-    let text = std::fs::read_to_string(&path)
-        .unwrap()
-        .replace("\"scene\": \"manus-door\",", "");
+    assert!(MotionFile::load_for(&other, &path, true).is_ok());
+    // The same scene with an obstacle moved 1 cm is another problem: refused, saying so.
+    let scene_text = std::fs::read_to_string(common::scene_path("manus-door")).unwrap();
+    let moved = scene_text.replacen("xyz = [-0.05, -0.85, 1.2]", "xyz = [-0.06, -0.85, 1.2]", 1);
+    assert_ne!(
+        moved, scene_text,
+        "manus-door's wall_left is where this test expects"
+    );
+    let changed = Scene::from_toml(
+        &moved,
+        common::scene_path("manus-door"),
+        &SceneOptions::default(),
+    )
+    .unwrap();
+    assert_ne!(changed.fingerprint(), s.fingerprint());
+    let e = MotionFile::load_for(&changed, &path, false)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("made for `manus-door` as it was then") && e.contains("changed since"),
+        "{e}"
+    );
+    // Read again from the same text, the scene has the same fingerprint.
+    let same = Scene::from_toml(
+        &scene_text,
+        common::scene_path("manus-door"),
+        &SceneOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(same.fingerprint(), s.fingerprint());
+    // Without the stamps (a file from before them), the file loads.
+    let text = text
+        .replace("\"scene\": \"manus-door\",", "")
+        .replace(&format!("\"fingerprint\": \"{}\",", s.fingerprint()), "");
     std::fs::write(&path, text).unwrap();
-    assert!(MotionFile::load_for(&other, &path).is_ok());
+    assert!(MotionFile::load_for(&other, &path, false).is_ok());
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -265,3 +265,59 @@ fn bad_stage_and_item_tables_are_scene_errors() {
     .to_string();
     assert!(e.contains("mug") && e.contains("side_table"), "{e}");
 }
+
+#[test]
+fn a_task_that_cages_nothing_needs_no_grasp_set() {
+    use cage::planning::{checked_task, needs_grasps};
+    let s = Scene::load(scene_path("wam-easy"), &SceneOptions::default()).unwrap();
+    let mut away = s.home.clone();
+    away[0] += 0.4;
+    away[1] += 0.3;
+    let stages = vec![
+        Stage {
+            name: "away".into(),
+            kind: StageKind::Move {
+                to: Target::Joints(away.clone()),
+            },
+        },
+        Stage {
+            name: "back".into(),
+            kind: StageKind::Move { to: Target::Home },
+        },
+    ];
+    assert!(!needs_grasps(&stages) && needs_grasps(&[]) && needs_grasps(&s.stages));
+    let none = GraspSet::none(&s);
+    assert!(none.grasps.is_empty());
+    let c = checked_task(
+        &s,
+        &none,
+        &request(&s, stages.clone(), 0),
+        Some(&s.limits),
+        &Termination::new(None, None),
+    )
+    .unwrap();
+    assert!(c.succeeded(), "{:?} {:?}", c.task.status, c.report);
+    assert!(
+        c.task
+            .segments
+            .iter()
+            .all(|seg| seg.kind == SegmentKind::Free && seg.grasp.iter().all(Option::is_none))
+    );
+    let last = c.task.segments.last().unwrap().q.last().unwrap().clone();
+    assert_eq!(last, s.home);
+    // A caging stage with no grasps is refused, saying why.
+    let open = vec![Stage {
+        name: "open".into(),
+        kind: StageKind::Open { to: s.goal.clone() },
+    }];
+    let e = checked_task(
+        &s,
+        &none,
+        &request(&s, open, 0),
+        None,
+        &Termination::new(None, None),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("grasp set") && e.contains("0 grasps"), "{e}");
+}

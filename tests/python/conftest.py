@@ -1,3 +1,4 @@
+import os
 import pathlib
 import sysconfig
 
@@ -5,6 +6,8 @@ import pytest
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
 SCENES = REPO / "assets" / "scenes"
+# The CLI under test: the test command sets CAGE_BIN to the binary it built.
+CAGE_BIN = os.environ.get("CAGE_BIN", str(REPO / "target" / "release" / "cage"))
 SCENE_NAMES = ["wam-easy", "wam-harder", "puma-cupboard", "manus-door", "panda-drawer", "panda-lever-door"]
 
 

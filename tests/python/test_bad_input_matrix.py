@@ -119,7 +119,7 @@ PY_CASES = [
     ("batch-width", lambda s, g: s.in_collision_batch(np.zeros((4, 2))), cage.CageError, "dof"),
     ("shape-poses-rows", lambda s, g: s.shape_poses(np.zeros((3, 6)), np.zeros((2, 1))), cage.CageError, "rhos"),
     ("experiment-trials-0", lambda s, g: cage.experiment(s, g, trials=0), cage.InvalidValueError, "trials"),
-    ("seed-top-0", lambda s, g: cage.seed(s, top=0), cage.InvalidValueError, "seed top"),
+    ("seed-top-0", lambda s, g: cage.seed(s, top=0), cage.InvalidValueError, "top"),
     ("experiment-huge", lambda s, g: cage.experiment(s, g, trials=10**8), cage.InvalidValueError, "at most"),
     ("experiment-planners", lambda s, g: cage.experiment(s, g, planners=[]), cage.InvalidValueError, "planner"),
     ("experiment-executor", lambda s, g: cage.experiment(s, g, executor=42), cage.InvalidValueError, "executor"),

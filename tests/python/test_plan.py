@@ -363,3 +363,46 @@ def test_the_task_writes_ros2_goals_for_arm_and_hand(manus, tmp_path):
     assert hand["joint_names"] == s.hand["joints"]
     with pytest.raises(ValueError, match="yaml"):
         cage.task(s, s.home, g, ros2=tmp_path / "traj.json")
+
+
+def test_files_made_for_another_scene_are_refused_by_every_reader(manus, tmp_path):
+    """Plan.load, cage.simulate, cage.motion (what view and record read) and the CLI refuse
+    a plan or trajectory file made for another scene, in one sentence naming both, before
+    anything runs; force=True / --force takes it anyway. A plan object planned for another
+    scene is refused by simulate too."""
+    import subprocess
+
+    from conftest import CAGE_BIN
+
+    s, g = manus
+    other = cage.scenes.load("panda-drawer")
+    p = cage.plan(s, g, planner="discrete")
+    path = tmp_path / "plan.json"
+    p.save(path)
+    text = path.read_text()
+    assert '"scene": "manus-door"' in text and '"fingerprint": "' in text
+    want = "plan.json was made for `manus-door`; this is `panda-drawer`"
+    for call in (lambda: cage.Plan.load(other, path), lambda: cage.simulate(other, plan=str(path)),
+                 lambda: cage.motion(other, str(path)), lambda: cage.simulate(other, plan=p)):
+        with pytest.raises(cage.PlanFileError, match="was made for `manus-door`") as info:
+            call()
+        assert "force" in str(info.value)
+    with pytest.raises(cage.PlanFileError) as info:
+        cage.Plan.load(other, path)
+    assert want in str(info.value)
+    assert len(cage.Plan.load(other, path, force=True)) == len(p)
+    # Forced past the scene check, what the file holds is still checked against the scene.
+    with pytest.raises(cage.InvalidValueError, match="expected 7 values, got 6"):
+        cage.motion(other, str(path), force=True)
+    assert len(cage.Plan.load(s, path)) == len(p)
+    # The same scene after its obstacles moved: the file says what it was made for.
+    moved = tmp_path / "manus-door.toml"
+    src = cage.scenes.path("manus-door")
+    moved.write_text(src.read_text().replace("xyz = [-0.05, -0.85, 1.2]", "xyz = [-0.06, -0.85, 1.2]")
+                     .replace('"../', f'"{src.parent.parent}/'))
+    changed = cage.Scene.load(moved)
+    with pytest.raises(cage.PlanFileError, match="as it was then"):
+        cage.Plan.load(changed, path)
+    # The CLI: one sentence, exit 2, nothing simulated.
+    r = subprocess.run([CAGE_BIN, "simulate", "panda-drawer", str(path)], capture_output=True, text=True)
+    assert r.returncode == 2 and want in r.stderr and "SUCCESS" not in r.stdout, (r.stdout, r.stderr)

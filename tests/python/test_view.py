@@ -115,3 +115,46 @@ def test_view_without_viser_names_the_extra(wam, hide_module):
     hide_module("viser")
     with pytest.raises(cage.MissingDependencyError, match=r"pip install 'cage\[view\]'"):
         cage.view(s, port=0)
+
+
+def test_cage_view_ends_with_a_sigterm_and_leaves_no_child(tmp_path):
+    """`cage view` hands over to Python; a supervisor's SIGTERM to the `cage` process must end
+    the viewer too (nothing left serving the port)."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from conftest import CAGE_BIN
+
+    env = dict(os.environ, CAGE_PYTHON=sys.executable)
+    p = subprocess.Popen([str(CAGE_BIN), "view", "manus-door", "--port", "0"], env=env,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        seen = []
+        for line in p.stdout:  # viser prints its banner first
+            seen.append(line)
+            if line.startswith("cage view:") or len(seen) > 100:
+                break
+        assert "cage view: manus-door at http://" in line, ("".join(seen), p.stderr.read() if p.poll() is not None else "")
+        url = line.split(" at ")[1].split()[0]
+        port = int(url.rsplit(":", 1)[1].strip("/"))
+        children = [int(d) for d in os.listdir("/proc") if d.isdigit()
+                    and open(f"/proc/{d}/stat").read().rsplit(")", 1)[1].split()[1] == str(p.pid)]
+        p.send_signal(signal.SIGTERM)
+        p.wait(timeout=20)
+        for c in children:
+            assert not os.path.exists(f"/proc/{c}"), f"child {c} of cage view outlived it"
+        deadline = time.monotonic() + 5
+        while time.monotonic() < deadline:
+            with socket.socket() as s:
+                if s.connect_ex(("127.0.0.1", port)) != 0:
+                    break
+            time.sleep(0.1)
+        else:
+            pytest.fail(f"port {port} still served after cage view ended")
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()

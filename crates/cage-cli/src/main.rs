@@ -101,43 +101,10 @@ enum Command {
     Record(python::RecordArgs),
 }
 
-/// The bundled scenes' folder (the source tree's `assets/scenes`, where this binary was
-/// built from).
-fn bundled_scenes() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/scenes")
-}
-
 /// A scene argument as a file: the path itself, or a bundled scene's name (`manus-door`).
 /// A name that is neither is an error listing the bundled scenes.
 pub(crate) fn scene_file(scene: &Path) -> Result<PathBuf> {
-    if scene.exists() {
-        return Ok(scene.to_path_buf());
-    }
-    let dir = bundled_scenes();
-    let is_name = scene.extension().is_none() && scene.components().count() == 1;
-    let bundled = dir.join(scene).with_extension("toml");
-    if is_name && bundled.is_file() {
-        // Named in messages as a plain path (not through the crate's folder).
-        return Ok(bundled.canonicalize().unwrap_or(bundled));
-    }
-    let mut names: Vec<String> = std::fs::read_dir(&dir)
-        .map(|rd| {
-            rd.filter_map(|e| e.ok()?.file_name().into_string().ok())
-                .filter_map(|n| n.strip_suffix(".toml").map(str::to_string))
-                .collect()
-        })
-        .unwrap_or_default();
-    names.sort();
-    let why = if names.is_empty() || !is_name {
-        "no such file".to_string()
-    } else {
-        format!("no such file, nor a bundled scene ({})", names.join(", "))
-    };
-    Err(cage_core::Error::Io {
-        path: scene.to_path_buf(),
-        source: std::io::Error::new(std::io::ErrorKind::NotFound, why),
-    }
-    .into())
+    Ok(cage_core::scenes::resolve(scene)?)
 }
 
 pub(crate) fn load(scene: &Path, g: &Global) -> Result<Scene> {

@@ -7,9 +7,7 @@ use std::sync::atomic::Ordering;
 
 use anyhow::{Result, bail};
 use cage_core::grasp::{GraspSet, GraspSource};
-use cage_core::planning::{
-    PlanRequest, PlanStatus, PlannerKind, Termination, ValidationOptions, plan, smooth, validate,
-};
+use cage_core::planning::{PlanRequest, PlanStatus, PlannerKind, Termination, checked_plan};
 use cage_core::scene::Scene;
 use clap::Args;
 
@@ -159,14 +157,8 @@ pub fn run(a: &PlanArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Result<
         };
         return crate::task::run_whole(&whole, s, g, &grasps, req, &term, out);
     }
-    let p = plan(s, &grasps, &req, &term)?;
-    let (p, smoothing) = if a.smooth && p.status.is_solved() {
-        let (q, r) = smooth(s, &grasps, &p, &req)?;
-        (q, Some(r))
-    } else {
-        (p, None)
-    };
-    if let Some(r) = &smoothing
+    let checked = checked_plan(s, &grasps, &req, &term, a.smooth)?;
+    if let Some(r) = &checked.smoothing
         && !g.quiet
     {
         eprintln!(
@@ -178,14 +170,11 @@ pub fn run(a: &PlanArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Result<
             r.seconds * 1e3
         );
     }
-    let report = p
-        .status
-        .is_solved()
-        .then(|| validate(s, &grasps, &p, &ValidationOptions::from(&opts)));
+    let valid = checked.valid();
+    let (p, report) = (checked.plan, checked.report);
     if let Some(o) = &a.output {
-        p.save(o, &s.object.tree.joint_names())?;
+        p.save(s, o)?;
     }
-    let valid = report.as_ref().is_none_or(|r| r.is_valid());
     if g.format == Format::Json {
         let (status, reason) = (p.status.name().replace('_', " "), p.status.reason());
         let v = serde_json::json!({

@@ -1,6 +1,8 @@
 //! `cage view` and `cage record`: handed over to cage's Python package (`python -m cage`),
 //! where the viewer (viser) and the recorder (rerun) live. The Python is `CAGE_PYTHON`, else
-//! `python3`; a missing package, extra or version mismatch is a clear error (exit 2).
+//! `python3`; a missing package, extra or version mismatch is a clear error (exit 2). On Unix
+//! the Python replaces the `cage` process (exec), so signals sent to `cage view` reach the
+//! viewer and no child outlives it.
 
 use std::ffi::OsString;
 use std::path::PathBuf;
@@ -30,6 +32,9 @@ pub(crate) struct ViewArgs {
     /// Address to serve on (0.0.0.0 to reach it from other machines).
     #[arg(long, default_value = "127.0.0.1")]
     pub host: String,
+    /// Play a plan file made for another scene (or for this one before it changed).
+    #[arg(long)]
+    pub force: bool,
 }
 
 #[derive(Args)]
@@ -44,7 +49,7 @@ pub(crate) struct RecordArgs {
     /// A grasp file to draw around the handle.
     #[arg(long, value_name = "FILE")]
     pub grasps: Option<PathBuf>,
-    /// Replace an existing recording.
+    /// Replace an existing recording; record a plan file made for another scene.
     #[arg(long)]
     pub force: bool,
 }
@@ -81,7 +86,30 @@ fn hand_over(what: &str, args: Vec<OsString>) -> Result<ExitCode> {
             env!("CARGO_PKG_VERSION")
         );
     }
-    let status = Command::new(&py).args(["-m", "cage"]).args(args).status()?;
+    let mut child = Command::new(&py);
+    child.args(["-m", "cage"]).args(args);
+    run_in_place(child)
+}
+
+/// Runs the Python in this process's place (Unix `exec`): it keeps this process's id, so a
+/// signal sent to `cage view` (SIGTERM from a supervisor, SIGINT from the terminal) reaches
+/// the viewer itself and nothing is left running when it ends. Elsewhere, waits for it.
+#[cfg(unix)]
+fn run_in_place(mut child: Command) -> Result<ExitCode> {
+    use std::io::Write;
+    use std::os::unix::process::CommandExt;
+    std::io::stdout().flush().ok();
+    std::io::stderr().flush().ok();
+    let e = child.exec();
+    bail!(
+        "cannot start `{}`: {e}",
+        child.get_program().to_string_lossy()
+    )
+}
+
+#[cfg(not(unix))]
+fn run_in_place(mut child: Command) -> Result<ExitCode> {
+    let status = child.status()?;
     Ok(ExitCode::from(
         status.code().unwrap_or(130).clamp(0, 255) as u8
     ))
@@ -117,6 +145,9 @@ pub(crate) fn view(a: &ViewArgs, g: &Global) -> Result<ExitCode> {
         "--host".into(),
         a.host.clone().into(),
     ]);
+    if a.force {
+        args.push("--force".into());
+    }
     hand_over("view", args)
 }
 

@@ -64,7 +64,8 @@ pub struct SimulateArgs {
     /// Write the outcome (or the studies) as JSON.
     #[arg(short, long)]
     output: Option<PathBuf>,
-    /// Overwrite an existing output file.
+    /// Overwrite an existing output file; play a plan file made for another scene (or for
+    /// this one before it changed).
     #[arg(long)]
     force: bool,
 }
@@ -207,7 +208,7 @@ pub fn run(a: &SimulateArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Res
     let input = a
         .input
         .as_deref()
-        .map(|p| MotionFile::load_for(s, p))
+        .map(|p| MotionFile::load_for(s, p, a.force))
         .transpose()?;
     let grasps = load_grasps(s, a.grasps.as_ref(), g)?;
     if a.base_error {

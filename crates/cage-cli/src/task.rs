@@ -182,7 +182,12 @@ pub fn run(a: &TaskArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Result<
         None => End::Stay,
         Some(v) => end_arg(Some(v))?,
     };
-    let grasps = load_grasps(s, a.grasps.as_ref(), g)?;
+    // A task that cages nothing (only move, carry, release) grows no grasp set.
+    let grasps = if a.grasps.is_some() || cage_core::planning::needs_grasps(&s.stages) {
+        load_grasps(s, a.grasps.as_ref(), g)?
+    } else {
+        GraspSet::none(s)
+    };
     let term = termination(g);
     let whole = Whole {
         start_q: Some(a.start_q.clone().unwrap_or_else(|| s.home.clone())),
@@ -280,7 +285,7 @@ pub(crate) fn run_whole(
         if let Some(o) = &w.task_file
             && t.status.is_solved()
         {
-            t.save(o, &s.object.tree.joint_names())?;
+            t.save(s, o)?;
         }
         if let Some((traj, _, path)) = &timed
             && !path.as_os_str().is_empty()

@@ -20,6 +20,18 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
+    /// A file a key of a scene names is not there (or cannot be read): names the scene file,
+    /// the key and the value as written, and the folder it was resolved against.
+    #[error(
+        "{file}: {entry}: {message} (a path in a scene file is relative to the file's folder, here `{folder}`)"
+    )]
+    MissingFile {
+        file: String,
+        /// The key and the value as written: ``[robot] urdf = `../robots/wam/wam.urdf` ``.
+        entry: String,
+        folder: String,
+        message: String,
+    },
     /// The URDF text is not valid URDF XML.
     #[error("{file}: malformed URDF: {message}")]
     Urdf { file: String, message: String },
@@ -91,12 +103,33 @@ pub enum Error {
     /// A plan or trajectory file that is not one, or does not fit the problem.
     #[error("{file}: plan file: {message}")]
     PlanFile { file: String, message: String },
+    /// A plan, task or trajectory file made for another scene, or for this scene before its
+    /// robot, object, obstacles or task changed: refused before anything runs.
+    #[error(
+        "{file} was made for {}; pass --force (Python: force=True) to use it anyway",
+        made_for_text(.made_for, .scene)
+    )]
+    WrongScene {
+        file: String,
+        made_for: String,
+        scene: String,
+    },
     /// Anything else about an argument (a pose that is not rigid, an empty list, ...).
     #[error("{what}: {message}")]
     Invalid { what: String, message: String },
     /// Stopped from outside (Ctrl-C) before it finished; what was done is kept.
     #[error("interrupted")]
     Interrupted,
+}
+
+fn made_for_text(made_for: &str, scene: &str) -> String {
+    if made_for == scene {
+        format!(
+            "`{scene}` as it was then: its robot, object, obstacles or task have changed since (plan again)"
+        )
+    } else {
+        format!("`{made_for}`; this is `{scene}`")
+    }
 }
 
 fn known_hint(known: &[String]) -> String {
@@ -124,7 +157,7 @@ impl Error {
     /// A short machine-readable kind, used by the CLI's JSON output and the Python exception tree.
     pub fn kind(&self) -> &'static str {
         match self {
-            Error::Io { .. } => "io",
+            Error::Io { .. } | Error::MissingFile { .. } => "io",
             Error::Urdf { .. } => "urdf",
             Error::Scene { .. } => "scene",
             Error::Mesh { .. } | Error::Package { .. } => "mesh",
@@ -133,7 +166,7 @@ impl Error {
             Error::NonFinite { .. } | Error::OutOfRange { .. } | Error::Dimension { .. } => "value",
             Error::Invalid { .. } => "value",
             Error::GraspFile { .. } => "grasp_file",
-            Error::PlanFile { .. } => "plan_file",
+            Error::PlanFile { .. } | Error::WrongScene { .. } => "plan_file",
             Error::Interrupted => "interrupted",
         }
     }

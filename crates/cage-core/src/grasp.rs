@@ -594,6 +594,24 @@ impl GraspSet {
         })
     }
 
+    /// A set with no grasps, for a task that cages nothing (only `move`, `carry` and
+    /// `release` stages): such a task needs no seed grasp and grows no set. The caging
+    /// planners refuse it with a clear error.
+    pub fn none(problem: &Problem) -> GraspSet {
+        GraspSet {
+            grasps: Vec::new(),
+            contact: Vec::new(),
+            configurations: Vec::new(),
+            origins: Vec::new(),
+            stats: GraspStats::default(),
+            seed: 0,
+            options: GraspOptions::default(),
+            seed_grasp: None,
+            geometry_hash: geometry_hash(problem),
+            scene: problem.name.clone(),
+        }
+    }
+
     /// The JSON text of the set (deterministic: byte-identical for equal sets).
     pub fn to_json(&self, problem: &Problem) -> String {
         let f = GraspFile {

@@ -38,6 +38,7 @@ pub mod problem;
 pub mod render;
 pub mod rng;
 pub mod scene;
+pub mod scenes;
 pub mod seed;
 pub mod selfmap;
 pub mod sim;

@@ -168,6 +168,29 @@ fn urdf_pose(p: &urdf_rs::Pose) -> Pose {
 }
 
 impl KinematicTree {
+    /// Feeds what the tree is (links, their placement and motion, shapes, joints and
+    /// limits, frozen joints) into `h`, not where it was read from: the part of
+    /// [`crate::problem::Problem::fingerprint`] a model contributes.
+    pub fn fingerprint_into(&self, h: &mut dyn FnMut(&str)) {
+        h(&format!("tree {} reference {}", self.name, self.reference));
+        for l in &self.links {
+            h(&format!(
+                "link {} {:?} {:?} {:?} {:?} {}",
+                l.name, l.parent, l.joint, l.offset, l.motion, l.q_index
+            ));
+            for c in &l.colliders {
+                h(&format!("{:?} {:?}", c.spec.kind, c.spec.origin));
+            }
+        }
+        for j in &self.active {
+            h(&format!("{j:?}"));
+        }
+        h(&format!(
+            "frozen {:?} root {:?}",
+            self.frozen, self.root_offset
+        ));
+    }
+
     /// Compiles a URDF string. `source` names it in errors; `base_dir` resolves relative
     /// mesh paths; `reference` is the link whose frame is the model frame (default: root).
     pub fn from_urdf_str(

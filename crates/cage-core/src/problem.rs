@@ -119,6 +119,45 @@ pub struct Problem {
 }
 
 impl Problem {
+    /// A hash (hex SHA-256) of what a plan or trajectory made for this problem depends on:
+    /// the robot (links, shapes, joints, limits, hand preshape) and its nominal base, the
+    /// object (and its pose), the obstacles, the items and the task (start, goal,
+    /// waypoints, step). Not the file paths, names of files or planner settings. Files
+    /// record it; readers refuse one whose problem has changed since
+    /// ([`crate::planning::check_made_for`]).
+    pub fn fingerprint(&self) -> String {
+        use sha2::{Digest, Sha256};
+        let mut h = Sha256::new();
+        let mut feed = |s: &str| {
+            h.update(s.as_bytes());
+            h.update(b"\n");
+        };
+        self.robot.tree.fingerprint_into(&mut feed);
+        feed(&format!("base {:?} home {:?}", self.base_pose, self.home));
+        self.object.tree.fingerprint_into(&mut feed);
+        feed(&format!(
+            "object pose {:?} handle {}",
+            self.object.pose, self.object.handle
+        ));
+        for o in &self.world.obstacles {
+            feed(&format!("obstacle {} {:?}", o.name, o.pose));
+            for c in &o.colliders {
+                feed(&format!("{:?} {:?}", c.spec.kind, c.spec.origin));
+            }
+        }
+        for it in self.items.iter() {
+            feed(&format!("item {} {:?} {:?}", it.name, it.pose, it.grip));
+            for c in &it.colliders {
+                feed(&format!("{:?} {:?}", c.spec.kind, c.spec.origin));
+            }
+        }
+        feed(&format!(
+            "task {:?} {:?} via {:?} step {:?}",
+            self.start, self.goal, self.via, self.step
+        ));
+        h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+    }
+
     /// A builder; every part but the obstacles, the home configuration and the options is
     /// required.
     pub fn builder(name: impl Into<String>) -> ProblemBuilder {

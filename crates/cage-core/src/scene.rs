@@ -521,7 +521,7 @@ impl Scene {
             mesh_mode: spec.collision.mesh,
         };
         let robot = RobotModel::from_urdf_file(
-            dir.join(&spec.robot.urdf),
+            named_file(&file, "[robot] urdf", dir, &spec.robot.urdf)?,
             &RobotOptions {
                 base_link: spec.robot.base_link.clone(),
                 tip_link: spec.robot.tip_link.clone(),
@@ -552,7 +552,7 @@ impl Scene {
         let base_pose = spec.robot.base_pose.to_pose(&file, "robot.base_pose")?;
         let object_pose = spec.object.pose.to_pose(&file, "object.pose")?;
         let object = ArticulatedObject::from_urdf_file(
-            dir.join(&spec.object.urdf),
+            named_file(&file, "[object] urdf", dir, &spec.object.urdf)?,
             &spec.object.joints,
             &spec.object.handle_link,
             object_pose,
@@ -561,18 +561,12 @@ impl Scene {
         let mut obstacles = Vec::new();
         for (i, o) in spec.obstacles.iter().enumerate() {
             let element = format!("obstacles[{i}] `{}`", o.name);
-            obstacles.extend(build_obstacle(
-                o,
-                &element,
-                &file,
-                dir,
-                &load(HashMap::new()),
-            )?);
+            obstacles.extend(o.build(&element, &file, dir, &load(HashMap::new()))?);
         }
         let mut items = Vec::new();
         for (i, it) in spec.items.iter().enumerate() {
             let element = format!("items[{i}] `{}`", it.body.name);
-            let parts = build_obstacle(&it.body, &element, &file, dir, &load(HashMap::new()))?;
+            let parts = it.body.build(&element, &file, dir, &load(HashMap::new()))?;
             let pose = it.body.pose.to_pose(&file, &format!("{element}.pose"))?;
             let grip = it.grip.to_pose(&file, &format!("{element}.grip"))?;
             let inv = pose.inverse();
@@ -1103,6 +1097,20 @@ fn parse_scene(text: &str, file: &str) -> Result<SceneFile> {
     toml::from_str(text).map_err(|e| scene_err(e.to_string()))
 }
 
+impl ObstacleSpec {
+    /// The obstacle(s) this entry describes (a `urdf` entry gives one per link), relative
+    /// paths resolved against `dir`; errors name `file` and `element` (`obstacles[2] \`shelf\``).
+    pub fn build(
+        &self,
+        element: &str,
+        file: &str,
+        dir: &Path,
+        load: &LoadOptions,
+    ) -> Result<Vec<Obstacle>> {
+        build_obstacle(self, element, file, dir, load)
+    }
+}
+
 fn build_obstacle(
     o: &ObstacleSpec,
     element: &str,
@@ -1175,7 +1183,33 @@ fn build_obstacle(
         return single(kind).map_err(named);
     }
     let urdf = o.urdf.as_ref().expect("one kind given");
-    Obstacle::urdf_file(&o.name, pose, &dir.join(urdf), load)
+    let path = named_file(file, &format!("{element}.urdf"), dir, urdf)?;
+    Obstacle::urdf_file(&o.name, pose, &path, load)
+}
+
+/// The file a scene key names, resolved against the scene's folder; one that is not there
+/// is [`Error::MissingFile`], naming the key and the folder (a bare "No such file" names
+/// neither, and a scene copied away from the models it points at is the usual cause).
+fn named_file(file: &str, key: &str, dir: &Path, value: &Path) -> Result<PathBuf> {
+    let path = dir.join(value);
+    let message = match std::fs::metadata(&path) {
+        Ok(m) if m.is_file() => return Ok(path),
+        Ok(_) => "not a file".to_string(),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => "no such file".to_string(),
+        Err(e) => e.to_string(),
+    };
+    let folder = std::fs::canonicalize(if dir.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        dir
+    })
+    .unwrap_or_else(|_| dir.to_path_buf());
+    Err(Error::MissingFile {
+        file: file.into(),
+        entry: format!("{key} = `{}`", value.display()),
+        folder: folder.display().to_string(),
+        message,
+    })
 }
 
 /// One joint in a summary.

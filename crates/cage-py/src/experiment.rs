@@ -16,11 +16,42 @@ use cage_core::scene::Scene;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::to_py;
+use crate::convert::{count, count_opt, seed_arg, to_py};
 use crate::errors::IntoPy;
 use crate::grasps::PyGraspSet;
 use crate::plan::invalid;
 use crate::scene::PyScene;
+
+/// The experiment's integer arguments checked: counts at least 1, the seed in [0, 2^64).
+#[allow(clippy::type_complexity)]
+fn counts(
+    py: Python<'_>,
+    trials: Option<i128>,
+    grid: Option<(i128, i128, i128)>,
+    seed: i128,
+    max_expansions: Option<i128>,
+) -> PyResult<(
+    Option<usize>,
+    Option<(usize, usize, usize)>,
+    u64,
+    Option<usize>,
+)> {
+    let grid = grid
+        .map(|(a, b, c)| -> PyResult<_> {
+            Ok((
+                count(py, "grid", a)?,
+                count(py, "grid", b)?,
+                count(py, "grid", c)?,
+            ))
+        })
+        .transpose()?;
+    Ok((
+        count_opt(py, "trials", trials)?,
+        grid,
+        seed_arg(py, "seed", seed)?,
+        count_opt(py, "max_expansions", max_expansions)?,
+    ))
+}
 
 /// The experiment options from Python arguments.
 #[allow(clippy::too_many_arguments)]
@@ -360,12 +391,12 @@ pub(crate) fn experiment<'py>(
     py: Python<'py>,
     scene: &PyScene,
     grasps: Option<&PyGraspSet>,
-    trials: Option<usize>,
-    grid: Option<(usize, usize, usize)>,
+    trials: Option<i128>,
+    grid: Option<(i128, i128, i128)>,
     planners: Option<Vec<String>>,
-    seed: u64,
+    seed: i128,
     time_limit: Option<f64>,
-    max_expansions: Option<usize>,
+    max_expansions: Option<i128>,
     out: Option<PathBuf>,
     resume: bool,
     force: bool,
@@ -373,6 +404,7 @@ pub(crate) fn experiment<'py>(
     executor: Option<Bound<'py, PyAny>>,
     return_records: bool,
 ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    let (trials, grid, seed, max_expansions) = counts(py, trials, grid, seed, max_expansions)?;
     let mut o = experiment_options(
         py,
         &scene.scene,
@@ -422,14 +454,15 @@ pub(crate) fn place<'py>(
     py: Python<'py>,
     scene: &PyScene,
     grasps: Option<&PyGraspSet>,
-    top: usize,
-    grid: Option<(usize, usize, usize)>,
+    top: i128,
+    grid: Option<(i128, i128, i128)>,
     planners: Option<Vec<String>>,
-    seed: u64,
+    seed: i128,
     time_limit: Option<f64>,
     yaw_scale: f64,
     records: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
+    let (top, (_, grid, seed, _)) = (count(py, "top", top)?, counts(py, None, grid, seed, None)?);
     let recs: Vec<Record> = match records {
         Some(r) => {
             let rows = if r.hasattr("to_dict")? {

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use crate::convert::{matrix_array, to_py};
+use crate::convert::{count_opt, matrix_array, seed_arg, to_py};
 use crate::errors::IntoPy;
 use crate::scene::PyScene;
 use cage_core::grasp::{GraspSet, NoProgress};
@@ -29,11 +29,17 @@ impl PyGraspSet {
     fn generate(
         py: Python<'_>,
         scene: &PyScene,
-        seed: u64,
-        size: Option<usize>,
-        contact_size: Option<usize>,
-        threads: Option<usize>,
+        seed: i128,
+        size: Option<i128>,
+        contact_size: Option<i128>,
+        threads: Option<i128>,
     ) -> PyResult<Self> {
+        let seed = seed_arg(py, "seed", seed)?;
+        let (size, contact_size) = (
+            count_opt(py, "size", size)?,
+            count_opt(py, "contact_size", contact_size)?,
+        );
+        let threads = count_opt(py, "threads", threads)?;
         let sc = scene.scene.clone();
         let mut opts = sc.grasps.clone();
         if let Some(n) = size {

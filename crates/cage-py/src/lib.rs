@@ -21,12 +21,12 @@ mod seed;
 mod sim;
 mod task;
 
+use crate::convert::ArrayArg2;
 use crate::convert::pose_arg;
 use crate::errors::EXCEPTIONS;
 use crate::grasps::PyGraspSet;
 use crate::robot::{PyIkResult, PyRobot};
 use crate::scene::PyScene;
-use numpy::{AllowTypeChange, PyArrayLike2};
 use pyo3::PyTypeInfo;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
@@ -34,10 +34,8 @@ use pyo3::types::{PyDict, PyTuple};
 
 /// Convert a 4x4 pose to (xyz, quaternion w, x, y, z) — the order cage uses everywhere.
 #[pyfunction]
-fn matrix_to_xyz_quat_wxyz(
-    py: Python<'_>,
-    m: PyArrayLike2<'_, f64, AllowTypeChange>,
-) -> PyResult<(Vec<f64>, Vec<f64>)> {
+fn matrix_to_xyz_quat_wxyz(py: Python<'_>, m: ArrayArg2<'_>) -> PyResult<(Vec<f64>, Vec<f64>)> {
+    let m = m.get(py, "m")?;
     let p = pose_arg(py, &m, "matrix")?;
     let t = p.translation.vector;
     Ok((vec![t.x, t.y, t.z], cage_core::math::quat_wxyz(&p).to_vec()))

@@ -5,15 +5,16 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use cage_core::collision::Obstacle;
-use cage_core::geometry::{MeshMode, ShapeKind};
+use cage_core::geometry::MeshMode;
 use cage_core::math::Pose;
 use cage_core::model::LoadOptions;
 use cage_core::object::ArticulatedObject;
+use cage_core::scene::ObstacleSpec;
 use numpy::PyUntypedArrayMethods;
-use numpy::{AllowTypeChange, PyArrayLike2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use crate::convert::ArrayArg2;
 use crate::convert::{matrix_array, pose_arg};
 use crate::errors::{IntoPy, exception_for};
 
@@ -34,9 +35,10 @@ impl PyObjectModel {
         path: PathBuf,
         joints: Vec<String>,
         handle_link: String,
-        pose: Option<PyArrayLike2<'_, f64, AllowTypeChange>>,
+        pose: Option<ArrayArg2<'_>>,
         package_paths: Option<Vec<PathBuf>>,
     ) -> PyResult<Self> {
+        let pose = pose.map(|a| a.get(py, "pose")).transpose()?;
         let pose = pose
             .map(|p| pose_arg(py, &p, "pose"))
             .transpose()?
@@ -76,83 +78,77 @@ fn invalid(what: String, message: String) -> cage_core::Error {
     cage_core::Error::Invalid { what, message }
 }
 
-/// An obstacle from a dict: `name`, `pose` (4x4, default identity) and exactly one of
-/// `box` ([sx, sy, sz] full sizes), `sphere` (radius), `cylinder` ([radius, length], along z),
-/// `mesh` (a file path; `scale` [sx, sy, sz]).
+/// The obstacle(s) a dict describes, in the scene file's own words (`[[obstacles]]`): `name`,
+/// `pose` (a 4x4 array, or the file's `{xyz, rpy | quat_wxyz}`; default identity) and exactly
+/// one of `box` ([sx, sy, sz] full sizes), `sphere` (radius), `cylinder` (`{radius, length}`
+/// or [radius, length], along z), `mesh` (a file; `scale` [sx, sy, sz]) or `urdf` (every link
+/// of a URDF file). Relative paths resolve against the working directory. Errors name
+/// `obstacles[i]` and the key.
 pub(crate) fn obstacle_from_dict(
     py: Python<'_>,
     i: usize,
     d: &Bound<'_, PyDict>,
-) -> PyResult<Obstacle> {
+) -> PyResult<Vec<Obstacle>> {
     let what = |k: &str| format!("obstacles[{i}].{k}");
-    let name: String = match d.get_item("name")? {
-        Some(v) => v.extract()?,
-        None => {
-            return Err(exception_for(
-                py,
-                &invalid(what("name"), "is missing".into()),
+    let bad = |k: &str, m: String| exception_for(py, &invalid(what(k), m));
+    let spec = d.copy()?;
+    // A 4x4 matrix is this module's pose; a dict is the file's and goes through serde.
+    let mut matrix = None;
+    if let Some(v) = d.get_item("pose")?
+        && !v.is_instance_of::<PyDict>()
+    {
+        let a = v.extract::<ArrayArg2<'_>>()?.get(py, &what("pose"))?;
+        if a.shape() != [4, 4] {
+            return Err(bad(
+                "pose",
+                format!("expected a 4x4 array, got shape {:?}", a.shape()),
             ));
         }
-    };
-    let pose = match d.get_item("pose")? {
-        Some(v) => {
-            let a: PyArrayLike2<'_, f64, AllowTypeChange> = v.extract()?;
-            if a.shape() != [4, 4] {
-                return Err(exception_for(
-                    py,
-                    &invalid(
-                        what("pose"),
-                        format!("expected a 4x4 array, got shape {:?}", a.shape()),
-                    ),
-                ));
-            }
-            pose_arg(py, &a, &what("pose"))?
-        }
-        None => Pose::identity(),
-    };
-    let kinds = ["box", "sphere", "cylinder", "mesh"];
-    let given: Vec<&str> = kinds
-        .iter()
-        .copied()
-        .filter(|k| d.contains(*k).unwrap_or(false))
-        .collect();
-    if given.len() != 1 {
-        return Err(exception_for(
-            py,
-            &invalid(
-                format!("obstacles[{i}] `{name}`"),
-                format!(
-                    "give exactly one of box, sphere, cylinder, mesh (found {})",
-                    given.len()
-                ),
-            ),
-        ));
+        matrix = Some(pose_arg(py, &a, &what("pose"))?);
+        spec.del_item("pose")?;
     }
-    let item = d.get_item(given[0])?.expect("present");
-    let o = match given[0] {
-        "box" => {
-            let s: [f64; 3] = item.extract()?;
-            Obstacle::cuboid(name, pose, s)
+    if let Some(v) = d.get_item("cylinder")?
+        && !v.is_instance_of::<PyDict>()
+    {
+        let [radius, length]: [f64; 2] = v.extract().map_err(|e| {
+            bad(
+                "cylinder",
+                format!("expected {{radius, length}} or [radius, length]: {e}"),
+            )
+        })?;
+        let c = PyDict::new(py);
+        c.set_item("radius", radius)?;
+        c.set_item("length", length)?;
+        spec.set_item("cylinder", c)?;
+    }
+    let mut spec: ObstacleSpec = pythonize::depythonize(spec.as_any())
+        .map_err(|e| exception_for(py, &invalid(format!("obstacles[{i}]"), e.to_string())))?;
+    // A mesh is read from where the user points, not confined to a scene's folders.
+    let mut dir = PathBuf::new();
+    if let Some(m) = &spec.mesh {
+        let abs = std::path::absolute(m).unwrap_or_else(|_| m.clone());
+        if let (Some(parent), Some(name)) = (abs.parent(), abs.file_name()) {
+            dir = parent.to_path_buf();
+            spec.mesh = Some(PathBuf::from(name));
         }
-        "sphere" => Obstacle::shape(
-            name,
-            pose,
-            ShapeKind::Sphere {
-                radius: item.extract()?,
-            },
-        ),
-        "cylinder" => {
-            let [radius, length]: [f64; 2] = item.extract()?;
-            Obstacle::shape(name, pose, ShapeKind::Cylinder { radius, length })
-        }
-        _ => {
-            let path: PathBuf = item.extract()?;
-            let scale: [f64; 3] = match d.get_item("scale")? {
-                Some(v) => v.extract()?,
-                None => [1.0; 3],
-            };
-            Obstacle::mesh_file(name, pose, &path, scale, MeshMode::ConvexHull)
-        }
+    }
+    let element = format!("obstacles[{i}] `{}`", spec.name);
+    let load = LoadOptions {
+        mesh_mode: MeshMode::ConvexHull,
+        ..Default::default()
     };
-    o.py(py)
+    // The core names the scene file and calls it a malformed scene; here it is an argument.
+    let mut parts = spec
+        .build(&element, "from_models", &dir, &load)
+        .map_err(|e| match e {
+            cage_core::Error::Scene { message, .. } => invalid("from_models".into(), message),
+            other => other,
+        })
+        .py(py)?;
+    if let Some(m) = matrix {
+        for o in &mut parts {
+            o.pose = m * o.pose;
+        }
+    }
+    Ok(parts)
 }

@@ -10,12 +10,12 @@ use cage_core::planning::{
 };
 use cage_core::scene::Scene;
 use numpy::ndarray::{Array1, Array2};
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::{matrix_array, pose_arg, to_py};
+use crate::convert::{count_opt, matrix_array, pose_arg, seed_arg, to_py};
 use crate::errors::{IntoPy, exception_for};
 use crate::grasps::PyGraspSet;
 use crate::scene::PyScene;
@@ -160,30 +160,37 @@ impl PyPlan {
                 format!("{} exists; pass overwrite=True", path.display()),
             ));
         }
-        let text = match path.extension().and_then(|e| e.to_str()) {
-            Some("json") => self.plan.to_json(),
-            Some("csv") => self.plan.to_csv(&self.scene.object.tree.joint_names()),
-            _ => {
-                return Err(invalid(
-                    py,
-                    "path",
-                    format!("{}: must end in .json or .csv", path.display()),
-                ));
-            }
-        };
-        std::fs::write(&path, text)
-            .map_err(|e| cage_core::Error::Io {
-                path: path.clone(),
-                source: e,
-            })
-            .py(py)
+        if !matches!(
+            path.extension().and_then(|e| e.to_str()),
+            Some("json" | "csv")
+        ) {
+            return Err(invalid(
+                py,
+                "path",
+                format!("{}: must end in .json or .csv", path.display()),
+            ));
+        }
+        // Atomic, and stamped with the scene's name and fingerprint.
+        self.plan.save(&self.scene, &path).py(py)
     }
 
-    /// Read a plan file written by `save` (or `cage plan -o`) for `scene`.
+    /// Read a plan file written by `save` (or `cage plan -o`) for `scene`; one made for
+    /// another scene (or for this one before it changed) is refused unless `force`.
     #[staticmethod]
-    fn load(py: Python<'_>, scene: &PyScene, path: PathBuf) -> PyResult<Self> {
+    #[pyo3(signature = (scene, path, force=false))]
+    fn load(py: Python<'_>, scene: &PyScene, path: PathBuf, force: bool) -> PyResult<Self> {
         let text = cage_core::io::read_text(&path, cage_core::io::MAX_DATA_FILE_BYTES).py(py)?;
-        let plan = Plan::from_json(&text, &path.display().to_string()).py(py)?;
+        let file = path.display().to_string();
+        let plan = Plan::from_json(&text, &file).py(py)?;
+        if !force {
+            cage_core::planning::check_made_for(
+                &plan.scene,
+                &plan.fingerprint,
+                &scene.scene,
+                &file,
+            )
+            .py(py)?;
+        }
         Ok(PyPlan {
             plan,
             scene: scene.scene.clone(),
@@ -221,14 +228,18 @@ pub(crate) fn base_arg(
     scene: &Scene,
     base: &Bound<'_, PyAny>,
 ) -> PyResult<cage_core::Pose> {
-    if let Ok(m) = base.extract::<PyReadonlyArray2<'_, f64>>() {
+    if let Some(m) = base.extract::<crate::convert::ArrayArg2<'_>>()?.ok() {
         return pose_arg(py, &m, "base");
     }
-    let v: Vec<f64> = match base.extract::<PyReadonlyArray1<'_, f64>>() {
-        Ok(a) => a.as_array().iter().copied().collect(),
-        Err(_) => base
-            .extract::<Vec<f64>>()
-            .map_err(|_| invalid(py, "base", "expected a 4x4 pose or (x, y, yaw)".into()))?,
+    let v: Vec<f64> = match base.extract::<crate::convert::ArrayArg1<'_>>()?.ok() {
+        Some(a) => a.as_array().iter().copied().collect(),
+        None => {
+            return Err(invalid(
+                py,
+                "base",
+                "expected a 4x4 pose or (x, y, yaw)".into(),
+            ));
+        }
     };
     if v.len() != 3 || v.iter().any(|x| !x.is_finite()) {
         return Err(invalid(
@@ -271,13 +282,15 @@ pub(crate) fn plan(
     scene: &PyScene,
     grasps: Option<&PyGraspSet>,
     planner: Option<&str>,
-    seed: u64,
+    seed: i128,
     time_limit: Option<f64>,
     base: Option<&Bound<'_, PyAny>>,
-    max_expansions: Option<usize>,
+    max_expansions: Option<i128>,
     options: Option<&Bound<'_, PyDict>>,
     validate: bool,
 ) -> PyResult<PyPlan> {
+    let seed = seed_arg(py, "seed", seed)?;
+    let max_expansions = count_opt(py, "max_expansions", max_expansions)?;
     let sc = scene.scene.clone();
     let mut opts: PlannerSettings = sc.planner.clone();
     if let Some(d) = options {
@@ -325,12 +338,15 @@ pub(crate) fn plan(
     };
     let term = Termination::new(None, None);
     let result = crate::interrupt::interruptible(py, &term.cancel, || {
-        cage_core::planning::plan(&sc, &set, &req, &term)
+        if validate {
+            cage_core::planning::checked_plan(&sc, &set, &req, &term, false)
+                .map(|c| (c.plan, c.report.map(|r| r.failures)))
+        } else {
+            cage_core::planning::plan(&sc, &set, &req, &term).map(|p| (p, None))
+        }
     })?;
-    let p = result.py(py)?;
+    let (p, failures) = result.py(py)?;
     let bounds = ValidationOptions::from(&opts);
-    let failures = (validate && p.status.is_solved())
-        .then(|| py.detach(|| cage_core::planning::validate(&sc, &set, &p, &bounds).failures));
     Ok(PyPlan {
         plan: p,
         scene: sc,

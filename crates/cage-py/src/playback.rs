@@ -110,13 +110,15 @@ fn from_trajectory<'py>(
 /// (its timed trajectory, or without `period` its segments' waypoints 0.05 s apart, at its
 /// base), or the path of a plan file or a trajectory file
 /// (`cage plan --trajectory`; at the scene's nominal base). Every configuration is checked
-/// against the scene (joint count, limits of the object).
+/// against the scene (joint count, limits of the object). A file made for another scene
+/// (or for this one before it changed) is refused unless `force`.
 #[pyfunction]
-#[pyo3(signature = (scene, plan=None))]
+#[pyo3(signature = (scene, plan=None, force=false))]
 pub(crate) fn motion<'py>(
     py: Python<'py>,
     scene: &PyScene,
     plan: Option<&Bound<'py, PyAny>>,
+    force: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let Some(plan) = plan else {
         let sc = &scene.scene;
@@ -215,7 +217,7 @@ pub(crate) fn motion<'py>(
                 ),
             )
         })?;
-        match MotionFile::load_for(&scene.scene, &path).py(py)? {
+        match MotionFile::load_for(&scene.scene, &path, force).py(py)? {
             MotionFile::Trajectory(t) => from_trajectory(py, scene, &t)?,
             MotionFile::Plan(p) => from_plan(py, &p)?,
         }

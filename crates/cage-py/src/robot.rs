@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
+use crate::convert::{ArrayArg1, ArrayArg2, ArrayArg3};
 use crate::convert::{enum_arg, matrix_array, pose_arg, poses_arg, vec_arg};
 use crate::errors::{IntoPy, exception_for};
 use cage_core::ik::{Ik, IkOptions, IkReport, IkSolver, IkWorkspace, Solutions};
@@ -10,10 +11,8 @@ use cage_core::math::{Pose, pose_to_matrix};
 use cage_core::model::{KinData, LoadOptions, RobotModel, RobotOptions};
 use cage_core::scene::Scene;
 use numpy::ndarray::{Array1, Array2, Array3, Array4};
-use numpy::{AllowTypeChange, PyArrayLike1, PyArrayLike2};
 use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyArray3, PyArray4, PyReadonlyArray1, PyReadonlyArray2,
-    PyReadonlyArray3,
 };
 use pyo3::prelude::*;
 use rayon::prelude::*;
@@ -259,10 +258,12 @@ impl PyRobot {
     fn fk<'py>(
         &self,
         py: Python<'py>,
-        q: PyArrayLike1<'py, f64, AllowTypeChange>,
-        base: Option<PyArrayLike2<'py, f64, AllowTypeChange>>,
+        q: ArrayArg1<'py>,
+        base: Option<ArrayArg2<'py>>,
     ) -> PyResult<Bound<'py, PyArray3<f64>>> {
-        let (q, base, mut data) = self.fk_args(py, &q, base.as_deref())?;
+        let q = q.get(py, "q")?;
+        let base = base.map(|a| a.get(py, "base")).transpose()?;
+        let (q, base, mut data) = self.fk_args(py, &q, base.as_ref())?;
         self.model.forward_kinematics(&q, &base, &mut data);
         let n = data.poses.len();
         let mut out = Array3::zeros((n, 4, 4));
@@ -279,9 +280,11 @@ impl PyRobot {
     fn fk_batch<'py>(
         &self,
         py: Python<'py>,
-        qs: PyArrayLike2<'py, f64, AllowTypeChange>,
-        base: Option<PyArrayLike2<'py, f64, AllowTypeChange>>,
+        qs: ArrayArg2<'py>,
+        base: Option<ArrayArg2<'py>>,
     ) -> PyResult<Bound<'py, PyArray4<f64>>> {
+        let qs = qs.get(py, "qs")?;
+        let base = base.map(|a| a.get(py, "base")).transpose()?;
         let arr = qs.as_array();
         let (n, d) = (arr.shape()[0], arr.shape()[1]);
         if d != self.model.dof() {
@@ -330,10 +333,12 @@ impl PyRobot {
     fn tip_pose<'py>(
         &self,
         py: Python<'py>,
-        q: PyArrayLike1<'py, f64, AllowTypeChange>,
-        base: Option<PyArrayLike2<'py, f64, AllowTypeChange>>,
+        q: ArrayArg1<'py>,
+        base: Option<ArrayArg2<'py>>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let (q, base, mut data) = self.fk_args(py, &q, base.as_deref())?;
+        let q = q.get(py, "q")?;
+        let base = base.map(|a| a.get(py, "base")).transpose()?;
+        let (q, base, mut data) = self.fk_args(py, &q, base.as_ref())?;
         Ok(matrix_array(&self.model.forward_kinematics(&q, &base, &mut data)).into_pyarray(py))
     }
 
@@ -342,10 +347,12 @@ impl PyRobot {
     fn jacobian<'py>(
         &self,
         py: Python<'py>,
-        q: PyArrayLike1<'py, f64, AllowTypeChange>,
-        base: Option<PyArrayLike2<'py, f64, AllowTypeChange>>,
+        q: ArrayArg1<'py>,
+        base: Option<ArrayArg2<'py>>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let (q, base, mut data) = self.fk_args(py, &q, base.as_deref())?;
+        let q = q.get(py, "q")?;
+        let base = base.map(|a| a.get(py, "base")).transpose()?;
+        let (q, base, mut data) = self.fk_args(py, &q, base.as_ref())?;
         self.model.forward_kinematics(&q, &base, &mut data);
         self.model.tip_jacobian(&mut data);
         let j = &data.jacobian;
@@ -376,9 +383,11 @@ impl PyRobot {
     fn ik_near(
         &self,
         py: Python<'_>,
-        pose: PyArrayLike2<'_, f64, AllowTypeChange>,
-        q_seed: PyArrayLike1<'_, f64, AllowTypeChange>,
+        pose: ArrayArg2<'_>,
+        q_seed: ArrayArg1<'_>,
     ) -> PyResult<PyIkResult> {
+        let pose = pose.get(py, "pose")?;
+        let q_seed = q_seed.get(py, "q_seed")?;
         let target = pose_arg(py, &pose, "pose")?;
         ik_near_impl(py, self.ik(py)?, target, vec_arg(&q_seed), None)
     }
@@ -387,8 +396,9 @@ impl PyRobot {
     fn ik_all<'py>(
         &self,
         py: Python<'py>,
-        pose: PyArrayLike2<'py, f64, AllowTypeChange>,
+        pose: ArrayArg2<'py>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let pose = pose.get(py, "pose")?;
         let target = pose_arg(py, &pose, "pose")?;
         ik_all_impl(py, self.ik(py)?, target, None)
     }
@@ -398,13 +408,14 @@ impl PyRobot {
     fn ik_near_batch<'py>(
         &self,
         py: Python<'py>,
-        poses: PyReadonlyArray3<'py, f64>,
+        poses: ArrayArg3<'py>,
         seeds: Bound<'py, PyAny>,
     ) -> PyResult<BatchIk<'py>> {
+        let poses = poses.get(py, "poses")?;
         let targets = poses_arg(py, &poses)?;
         let dof = self.model.dof();
         let n = targets.len();
-        let seeds: Vec<f64> = if let Ok(s2) = seeds.extract::<PyReadonlyArray2<'py, f64>>() {
+        let seeds: Vec<f64> = if let Some(s2) = seeds.extract::<ArrayArg2<'py>>()?.ok() {
             let a = s2.as_array();
             if a.shape() != [n, dof] {
                 return Err(exception_for(
@@ -417,7 +428,7 @@ impl PyRobot {
             }
             a.iter().copied().collect()
         } else {
-            let s1: PyArrayLike1<'py, f64, AllowTypeChange> = seeds.extract()?;
+            let s1 = seeds.extract::<ArrayArg1<'py>>()?.get(py, "seeds")?;
             let one = vec_arg(&s1);
             self.model.tree.check_q(&one, "seeds").py(py)?;
             (0..n).flat_map(|_| one.iter().copied()).collect()
@@ -461,8 +472,9 @@ impl PyRobot {
     fn ik_all_batch<'py>(
         &self,
         py: Python<'py>,
-        poses: PyReadonlyArray3<'py, f64>,
+        poses: ArrayArg3<'py>,
     ) -> PyResult<Vec<Bound<'py, PyArray2<f64>>>> {
+        let poses = poses.get(py, "poses")?;
         let targets = poses_arg(py, &poses)?;
         let dof = self.model.dof();
         let ik = self.ik(py)?.clone();

@@ -3,7 +3,8 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use crate::convert::{matrix_array, pose_arg, to_py, vec_arg};
+use crate::convert::{ArrayArg1, ArrayArg2};
+use crate::convert::{matrix_array, pose_arg, seed_arg, to_py, vec_arg};
 use crate::errors::{IntoPy, exception_for};
 use crate::object::{PyObjectModel, obstacle_from_dict};
 use crate::robot::{PyIkResult, PyRobot, ik_all_impl, ik_near_impl};
@@ -13,7 +14,6 @@ use cage_core::math::Pose;
 use cage_core::render::{PictureOptions, View, scene_picture, write_image};
 use cage_core::scene::{Scene, SceneOptions};
 use numpy::ndarray::{Array1, Array2};
-use numpy::{AllowTypeChange, PyArrayLike1, PyArrayLike2};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
@@ -29,7 +29,7 @@ impl PyScene {
     fn rho_or_start(
         &self,
         py: Python<'_>,
-        rho: Option<PyArrayLike1<'_, f64, AllowTypeChange>>,
+        rho: Option<numpy::PyReadonlyArray1<'_, f64>>,
     ) -> PyResult<Vec<f64>> {
         let rho = rho
             .map(|r| vec_arg(&r))
@@ -42,8 +42,8 @@ impl PyScene {
         &self,
         py: Python<'_>,
         q: &PyReadonlyArray1<'_, f64>,
-        rho: Option<PyArrayLike1<'_, f64, AllowTypeChange>>,
-        base: Option<PyArrayLike2<'_, f64, AllowTypeChange>>,
+        rho: Option<numpy::PyReadonlyArray1<'_, f64>>,
+        base: Option<Bound<'_, PyAny>>,
     ) -> PyResult<(Vec<f64>, Vec<f64>, Pose)> {
         let q = vec_arg(q);
         self.scene.robot.tree.check_q(&q, "q").py(py)?;
@@ -54,13 +54,9 @@ impl PyScene {
         ))
     }
 
-    fn base_or_nominal(
-        &self,
-        py: Python<'_>,
-        base: Option<PyArrayLike2<'_, f64, AllowTypeChange>>,
-    ) -> PyResult<Pose> {
+    fn base_or_nominal(&self, py: Python<'_>, base: Option<Bound<'_, PyAny>>) -> PyResult<Pose> {
         Ok(base
-            .map(|b| pose_arg(py, &b, "base"))
+            .map(|b| crate::plan::base_arg(py, &self.scene, &b))
             .transpose()?
             .unwrap_or(self.scene.base_pose))
     }
@@ -109,12 +105,38 @@ pub(crate) fn group_name(g: Group) -> &'static str {
     }
 }
 
+/// `path` itself when it exists or is not a bare name; else the bundled scene of that name
+/// (from the installed package's assets, through `cage.scenes`); a bare name that is
+/// neither is an error listing the bundled scenes.
+fn bundled_or(py: Python<'_>, path: PathBuf) -> PyResult<PathBuf> {
+    if path.exists() || path.extension().is_some() || path.components().count() != 1 {
+        return Ok(path);
+    }
+    let scenes = py.import("cage.scenes")?;
+    if let Ok(p) = scenes.call_method1("path", (path.to_string_lossy().into_owned(),)) {
+        return p.extract();
+    }
+    let names: Vec<String> = scenes.call_method0("names")?.extract()?;
+    Err(crate::errors::exception_for(
+        py,
+        &cage_core::Error::Io {
+            path: path.clone(),
+            source: std::io::Error::new(
+                std::io::ErrorKind::NotFound,
+                format!("no such file, nor a bundled scene ({})", names.join(", ")),
+            ),
+        },
+    ))
+}
+
 #[pymethods]
 impl PyScene {
-    /// Load a scene file. `package_paths` adds `package://` search folders.
+    /// Load a scene file, or a bundled scene by name (`Scene.load("wam-easy")`, as
+    /// `cage.scenes.load`). `package_paths` adds `package://` search folders.
     #[staticmethod]
     #[pyo3(signature = (path, package_paths=None))]
     fn load(py: Python<'_>, path: PathBuf, package_paths: Option<Vec<PathBuf>>) -> PyResult<Self> {
+        let path = bundled_or(py, path)?;
         let opts = SceneOptions {
             package_paths: package_paths.unwrap_or_default(),
         };
@@ -126,8 +148,9 @@ impl PyScene {
 
     /// A scene made in memory, without a file: the robot (its base at `base`, 4x4, default
     /// identity; `home` default zeros clamped into the limits), the object, obstacles as
-    /// dicts (`{"name": ..., "box": [sx, sy, sz], "pose": 4x4}`, or `sphere`, `cylinder`
-    /// [r, l], `mesh` path), the task from `start` to `goal` at `step` (through the object
+    /// dicts in the scene file's `[[obstacles]]` words (`{"name": ..., "box": [sx, sy, sz],
+    /// "pose": 4x4 or {"xyz": ..., "rpy" | "quat_wxyz": ...}}`, or `sphere`, `cylinder`
+    /// `{radius, length}` or [r, l], `mesh` path with `scale`, `urdf` path), the task from `start` to `goal` at `step` (through the object
     /// configurations `via`, in order, when given: a lever turned before the door opens), and the seed grasp
     /// (4x4, the tip frame in the handle frame; `None`: proposed from the geometry, as
     /// `cage.seed`'s best, and `seed_proposed` is true), `clearance` (m) the gap the whole
@@ -140,19 +163,37 @@ impl PyScene {
         py: Python<'_>,
         robot: &PyRobot,
         object: &PyObjectModel,
-        start: Vec<f64>,
-        goal: Vec<f64>,
-        seed_grasp: Option<PyArrayLike2<'_, f64, AllowTypeChange>>,
+        start: ArrayArg1<'_>,
+        goal: ArrayArg1<'_>,
+        seed_grasp: Option<ArrayArg2<'_>>,
         step: f64,
         obstacles: Option<Vec<Bound<'_, PyDict>>>,
-        base: Option<PyArrayLike2<'_, f64, AllowTypeChange>>,
-        home: Option<Vec<f64>>,
+        base: Option<ArrayArg2<'_>>,
+        home: Option<ArrayArg1<'_>>,
         name: &str,
         margin: f64,
-        via: Option<Vec<Vec<f64>>>,
+        via: Option<ArrayArg2<'_>>,
         open_preshape: Option<std::collections::HashMap<String, f64>>,
         clearance: f64,
     ) -> PyResult<Self> {
+        let seed_grasp = seed_grasp.map(|a| a.get(py, "seed_grasp")).transpose()?;
+        let base = base.map(|a| a.get(py, "base")).transpose()?;
+        let start = vec_arg(&start.get(py, "start")?);
+        let goal = vec_arg(&goal.get(py, "goal")?);
+        let home = home
+            .map(|h| h.get(py, "home").map(|h| vec_arg(&h)))
+            .transpose()?;
+        let via: Option<Vec<Vec<f64>>> = via
+            .map(|v| {
+                v.get(py, "via").map(|v| {
+                    v.as_array()
+                        .rows()
+                        .into_iter()
+                        .map(|r| r.to_vec())
+                        .collect()
+                })
+            })
+            .transpose()?;
         let seed = seed_grasp
             .map(|g| pose_arg(py, &g, "seed_grasp"))
             .transpose()?;
@@ -165,7 +206,8 @@ impl PyScene {
             .iter()
             .enumerate()
             .map(|(i, d)| obstacle_from_dict(py, i, d))
-            .collect::<PyResult<Vec<_>>>()?;
+            .collect::<PyResult<Vec<_>>>()?
+            .concat();
         let mut b = cage_core::problem::Problem::builder(name)
             .robot(robot.model.clone(), base)
             .object(object.object.clone())
@@ -231,11 +273,14 @@ impl PyScene {
     fn ik_near(
         &self,
         py: Python<'_>,
-        pose: PyArrayLike2<'_, f64, AllowTypeChange>,
-        q_seed: Option<PyArrayLike1<'_, f64, AllowTypeChange>>,
-        rho: Option<PyArrayLike1<'_, f64, AllowTypeChange>>,
+        pose: ArrayArg2<'_>,
+        q_seed: Option<ArrayArg1<'_>>,
+        rho: Option<ArrayArg1<'_>>,
         collision_free: bool,
     ) -> PyResult<PyIkResult> {
+        let pose = pose.get(py, "pose")?;
+        let q_seed = q_seed.map(|a| a.get(py, "q_seed")).transpose()?;
+        let rho = rho.map(|a| a.get(py, "rho")).transpose()?;
         let target = self.scene.base_pose.inverse() * pose_arg(py, &pose, "pose")?;
         let seed = q_seed
             .map(|s| vec_arg(&s))
@@ -255,10 +300,12 @@ impl PyScene {
     fn ik_all<'py>(
         &self,
         py: Python<'py>,
-        pose: PyArrayLike2<'py, f64, AllowTypeChange>,
-        rho: Option<PyArrayLike1<'py, f64, AllowTypeChange>>,
+        pose: ArrayArg2<'py>,
+        rho: Option<ArrayArg1<'py>>,
         collision_free: bool,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let pose = pose.get(py, "pose")?;
+        let rho = rho.map(|a| a.get(py, "rho")).transpose()?;
         let target = self.scene.base_pose.inverse() * pose_arg(py, &pose, "pose")?;
         let rho = self.rho_or_start(py, rho)?;
         ik_all_impl(
@@ -275,9 +322,11 @@ impl PyScene {
     fn cage_test<'py>(
         &self,
         py: Python<'py>,
-        grasp: PyArrayLike2<'py, f64, AllowTypeChange>,
-        rho: Option<PyArrayLike1<'py, f64, AllowTypeChange>>,
+        grasp: ArrayArg2<'py>,
+        rho: Option<ArrayArg1<'py>>,
     ) -> PyResult<Bound<'py, PyAny>> {
+        let grasp = grasp.get(py, "grasp")?;
+        let rho = rho.map(|a| a.get(py, "rho")).transpose()?;
         let g = pose_arg(py, &grasp, "grasp")?;
         let rho = self.rho_or_start(py, rho)?;
         let sc = self.scene.clone();
@@ -301,10 +350,13 @@ impl PyScene {
     fn robust_test(
         &self,
         py: Python<'_>,
-        grasp: PyArrayLike2<'_, f64, AllowTypeChange>,
-        rho: Option<PyArrayLike1<'_, f64, AllowTypeChange>>,
-        seed: u64,
+        grasp: ArrayArg2<'_>,
+        rho: Option<ArrayArg1<'_>>,
+        seed: i128,
     ) -> PyResult<bool> {
+        let grasp = grasp.get(py, "grasp")?;
+        let rho = rho.map(|a| a.get(py, "rho")).transpose()?;
+        let seed = seed_arg(py, "seed", seed)?;
         let g = pose_arg(py, &grasp, "grasp")?;
         let rho = self.rho_or_start(py, rho)?;
         let sc = self.scene.clone();
@@ -328,9 +380,11 @@ impl PyScene {
     fn contact_test(
         &self,
         py: Python<'_>,
-        grasp: PyArrayLike2<'_, f64, AllowTypeChange>,
-        rho: Option<PyArrayLike1<'_, f64, AllowTypeChange>>,
+        grasp: ArrayArg2<'_>,
+        rho: Option<ArrayArg1<'_>>,
     ) -> PyResult<bool> {
+        let grasp = grasp.get(py, "grasp")?;
+        let rho = rho.map(|a| a.get(py, "rho")).transpose()?;
         let g = pose_arg(py, &grasp, "grasp")?;
         let rho = self.rho_or_start(py, rho)?;
         let sc = self.scene.clone();
@@ -345,8 +399,9 @@ impl PyScene {
     fn seed_grasp_in_world<'py>(
         &self,
         py: Python<'py>,
-        rho: Option<PyArrayLike1<'py, f64, AllowTypeChange>>,
+        rho: Option<ArrayArg1<'py>>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let rho = rho.map(|a| a.get(py, "rho")).transpose()?;
         let rho = self.rho_or_start(py, rho)?;
         Ok(matrix_array(&self.scene.grasp_in_world(
             &self.scene.seed_grasp,
@@ -446,8 +501,9 @@ impl PyScene {
     fn task_frame<'py>(
         &self,
         py: Python<'py>,
-        rho: Option<PyArrayLike1<'py, f64, AllowTypeChange>>,
+        rho: Option<ArrayArg1<'py>>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let rho = rho.map(|a| a.get(py, "rho")).transpose()?;
         let rho = self.rho_or_start(py, rho)?;
         let mut d = self.scene.object.data();
         Ok(matrix_array(&self.scene.object.task_frame(&rho, &mut d)).into_pyarray(py))
@@ -459,10 +515,12 @@ impl PyScene {
     fn in_collision(
         &self,
         py: Python<'_>,
-        q: PyArrayLike1<'_, f64, AllowTypeChange>,
-        rho: Option<PyArrayLike1<'_, f64, AllowTypeChange>>,
-        base: Option<PyArrayLike2<'_, f64, AllowTypeChange>>,
+        q: ArrayArg1<'_>,
+        rho: Option<ArrayArg1<'_>>,
+        base: Option<Bound<'_, PyAny>>,
     ) -> PyResult<bool> {
+        let q = q.get(py, "q")?;
+        let rho = rho.map(|a| a.get(py, "rho")).transpose()?;
         let (q, rho, base) = self.q_rho_base(py, &q, rho, base)?;
         let mut data = self.scene.world.data();
         Ok(self.scene.world.in_collision(&base, &q, &rho, &mut data))
@@ -473,10 +531,12 @@ impl PyScene {
     fn in_collision_batch<'py>(
         &self,
         py: Python<'py>,
-        qs: PyArrayLike2<'py, f64, AllowTypeChange>,
-        rho: Option<PyArrayLike1<'py, f64, AllowTypeChange>>,
-        base: Option<PyArrayLike2<'py, f64, AllowTypeChange>>,
+        qs: ArrayArg2<'py>,
+        rho: Option<ArrayArg1<'py>>,
+        base: Option<Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray1<bool>>> {
+        let qs = qs.get(py, "qs")?;
+        let rho = rho.map(|a| a.get(py, "rho")).transpose()?;
         let arr = qs.as_array();
         let d = arr.shape()[1];
         let dof = self.scene.robot.dof();
@@ -511,11 +571,8 @@ impl PyScene {
     /// spherical wrist's centre) lies deeper in an obstacle than the margin plus the IK
     /// tolerances. The planners skip such targets before solving; the object is not
     /// tested.
-    fn tip_blocked(
-        &self,
-        py: Python<'_>,
-        tip: PyArrayLike2<'_, f64, AllowTypeChange>,
-    ) -> PyResult<bool> {
+    fn tip_blocked(&self, py: Python<'_>, tip: ArrayArg2<'_>) -> PyResult<bool> {
+        let tip = tip.get(py, "tip")?;
         let tip = pose_arg(py, &tip, "tip")?;
         let o = &self.scene.ik_options;
         Ok(self.scene.world.tip_blocked(
@@ -530,10 +587,12 @@ impl PyScene {
     fn collision_report<'py>(
         &self,
         py: Python<'py>,
-        q: PyArrayLike1<'py, f64, AllowTypeChange>,
-        rho: Option<PyArrayLike1<'py, f64, AllowTypeChange>>,
-        base: Option<PyArrayLike2<'py, f64, AllowTypeChange>>,
+        q: ArrayArg1<'py>,
+        rho: Option<ArrayArg1<'py>>,
+        base: Option<Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyList>> {
+        let q = q.get(py, "q")?;
+        let rho = rho.map(|a| a.get(py, "rho")).transpose()?;
         let (q, rho, base) = self.q_rho_base(py, &q, rho, base)?;
         let mut data = self.scene.world.data();
         let r = self.scene.world.report(&base, &q, &rho, &mut data);
@@ -557,10 +616,12 @@ impl PyScene {
     fn shapes<'py>(
         &self,
         py: Python<'py>,
-        q: PyArrayLike1<'py, f64, AllowTypeChange>,
-        rho: Option<PyArrayLike1<'py, f64, AllowTypeChange>>,
-        base: Option<PyArrayLike2<'py, f64, AllowTypeChange>>,
+        q: ArrayArg1<'py>,
+        rho: Option<ArrayArg1<'py>>,
+        base: Option<Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyList>> {
+        let q = q.get(py, "q")?;
+        let rho = rho.map(|a| a.get(py, "rho")).transpose()?;
         let (q, rho, base) = self.q_rho_base(py, &q, rho, base)?;
         let mut data = self.scene.world.data();
         self.scene.world.place(&base, &q, &rho, &mut data);
@@ -604,10 +665,12 @@ impl PyScene {
     fn shape_poses<'py>(
         &self,
         py: Python<'py>,
-        qs: PyArrayLike2<'py, f64, AllowTypeChange>,
-        rhos: Option<PyArrayLike2<'py, f64, AllowTypeChange>>,
-        base: Option<PyArrayLike2<'py, f64, AllowTypeChange>>,
+        qs: ArrayArg2<'py>,
+        rhos: Option<ArrayArg2<'py>>,
+        base: Option<Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, numpy::PyArray4<f64>>> {
+        let qs = qs.get(py, "qs")?;
+        let rhos = rhos.map(|a| a.get(py, "rhos")).transpose()?;
         let qs = qs.as_array();
         let n = qs.nrows();
         let rhos: Vec<Vec<f64>> = match &rhos {
@@ -705,11 +768,13 @@ impl PyScene {
         &self,
         py: Python<'_>,
         path: PathBuf,
-        q: Option<PyArrayLike1<'_, f64, AllowTypeChange>>,
-        rho: Option<PyArrayLike1<'_, f64, AllowTypeChange>>,
+        q: Option<ArrayArg1<'_>>,
+        rho: Option<ArrayArg1<'_>>,
         view: &str,
         seed: bool,
     ) -> PyResult<()> {
+        let q = q.map(|a| a.get(py, "q")).transpose()?;
+        let rho = rho.map(|a| a.get(py, "rho")).transpose()?;
         let q = q
             .map(|q| vec_arg(&q))
             .unwrap_or_else(|| self.scene.home.clone());

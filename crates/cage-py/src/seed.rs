@@ -7,7 +7,7 @@ use numpy::IntoPyArray;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use crate::convert::matrix_array;
+use crate::convert::{count, matrix_array, seed_arg};
 use crate::errors::IntoPy;
 use crate::scene::PyScene;
 
@@ -26,10 +26,12 @@ use crate::scene::PyScene;
 pub(crate) fn seed<'py>(
     py: Python<'py>,
     scene: &PyScene,
-    top: usize,
-    seed: u64,
-    preshapes: usize,
+    top: i128,
+    seed: i128,
+    preshapes: i128,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let (top, preshapes) = (count(py, "top", top)?, count(py, "preshapes", preshapes)?);
+    let seed = seed_arg(py, "seed", seed)?;
     let sc = scene.scene.clone();
     let opts = SeedOptions {
         top,

@@ -15,7 +15,7 @@ use numpy::ndarray::{Array1, Array2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::to_py;
+use crate::convert::{count, seed_arg, to_py};
 use crate::errors::IntoPy;
 use crate::grasps::PyGraspSet;
 use crate::plan::{PyPlan, invalid, merge};
@@ -33,9 +33,10 @@ use crate::scene::PyScene;
 /// z, qw, qx, qy, qz]). With `base_error=True`, a list of studies instead (the plan, and beside a plan
 /// made here the fixed-grasp plan; open loop, and closed loop when asked): `survived`
 /// (largest error per direction), `bands` (draws and successes at ±1, ±2, ±5 cm, ±1°, ±3°),
-/// `ladder`, `draws`, `replan_median`.
+/// `ladder`, `draws`, `replan_median`. A plan or file made for another scene (or for this
+/// one before it changed) is refused unless `force`.
 #[pyfunction]
-#[pyo3(signature = (scene, plan=None, grasps=None, planner=None, seed=0, offset=None, settings=None, base_error=false, draws=100, closed_loop=false, noise=None))]
+#[pyo3(signature = (scene, plan=None, grasps=None, planner=None, seed=0, offset=None, settings=None, base_error=false, draws=100, closed_loop=false, noise=None, force=false))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn simulate<'py>(
     py: Python<'py>,
@@ -43,14 +44,16 @@ pub(crate) fn simulate<'py>(
     plan: Option<&Bound<'py, PyAny>>,
     grasps: Option<&PyGraspSet>,
     planner: Option<&str>,
-    seed: u64,
+    seed: i128,
     offset: Option<[f64; 3]>,
     settings: Option<&Bound<'py, PyDict>>,
     base_error: bool,
-    draws: usize,
+    draws: i128,
     closed_loop: bool,
     noise: Option<[f64; 2]>,
+    force: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
+    let (seed, draws) = (seed_arg(py, "seed", seed)?, count(py, "draws", draws)?);
     let sc = scene.scene.clone();
     let mut set: SimSettings = sc.sim.clone();
     if let Some(d) = settings {
@@ -69,10 +72,14 @@ pub(crate) fn simulate<'py>(
         None => None,
         Some(p) => {
             if let Ok(pp) = p.cast::<PyPlan>() {
-                Some(MotionFile::Plan(pp.get().plan.clone()))
+                let plan = &pp.get().plan;
+                if !force {
+                    cage_core::planning::check_made_for(&plan.scene, "", &sc, "plan").py(py)?;
+                }
+                Some(MotionFile::Plan(plan.clone()))
             } else {
                 let path: PathBuf = p.extract()?;
-                Some(MotionFile::load_for(&sc, &path).py(py)?)
+                Some(MotionFile::load_for(&sc, &path, force).py(py)?)
             }
         }
     };

@@ -9,11 +9,11 @@ use cage_core::planning::{
 };
 use numpy::IntoPyArray;
 use numpy::ndarray::Array2;
-use numpy::{AllowTypeChange, PyArrayLike1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::{to_py, vec_arg};
+use crate::convert::{ArrayArg1, ArrayArg2};
+use crate::convert::{count, seed_arg, to_py, vec_arg};
 use crate::errors::{IntoPy, exception_for};
 use crate::grasps::PyGraspSet;
 use crate::plan::base_arg;
@@ -47,18 +47,20 @@ fn rows(v: &[Vec<f64>]) -> Array2<f64> {
 pub(crate) fn task<'py>(
     py: Python<'py>,
     scene: &PyScene,
-    q_start: Option<PyArrayLike1<'_, f64, AllowTypeChange>>,
+    q_start: Option<ArrayArg1<'_>>,
     grasps: Option<&PyGraspSet>,
     end: Option<Bound<'py, PyAny>>,
     stages: Option<Bound<'py, PyAny>>,
     planner: Option<&str>,
-    seed: u64,
+    seed: i128,
     time_limit: Option<f64>,
     base: Option<&Bound<'_, PyAny>>,
     smooth: bool,
     period: Option<f64>,
     ros2: Option<std::path::PathBuf>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let q_start = q_start.map(|a| a.get(py, "q_start")).transpose()?;
+    let seed = seed_arg(py, "seed", seed)?;
     if let Some(p) = &ros2
         && !matches!(p.extension().and_then(|e| e.to_str()), Some("yaml" | "yml"))
     {
@@ -120,6 +122,8 @@ pub(crate) fn task<'py>(
     };
     let set: Arc<GraspSet> = match grasps {
         Some(g) => Arc::new(g.set.clone()),
+        // A task that cages nothing (only move, carry, release) grows no grasp set.
+        None if !cage_core::planning::needs_grasps(&stages) => Arc::new(GraspSet::none(&sc)),
         None => Arc::new(py.detach(|| sc.grasp_set(0, false, &NoProgress)).py(py)?.0),
     };
     let req = TaskRequest {
@@ -260,13 +264,15 @@ pub(crate) fn task<'py>(
 #[pyo3(signature = (waypoints, velocity, acceleration, ss=None, intervals=200, period=0.004))]
 pub(crate) fn time_parameterize<'py>(
     py: Python<'py>,
-    waypoints: numpy::PyReadonlyArray2<'_, f64>,
+    waypoints: ArrayArg2<'_>,
     velocity: Vec<f64>,
     acceleration: Vec<f64>,
     ss: Option<Vec<f64>>,
-    intervals: usize,
+    intervals: i128,
     period: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let waypoints = waypoints.get(py, "waypoints")?;
+    let intervals = count(py, "intervals", intervals)?;
     let w = waypoints.as_array();
     let q: Vec<Vec<f64>> = w.rows().into_iter().map(|r| r.to_vec()).collect();
     cage_core::error::check_range("<argument>", "period", period, 1e-5, 10.0).py(py)?;

@@ -1,18 +1,81 @@
-//! The whole task as every face runs it: plan → validate → time → validate, in one call.
+//! Plans as every face runs them: plan (→ smooth) → validate, and the whole task's plan →
+//! validate → time → validate, each in one call.
 //!
-//! Entry points: [`checked_task`] (a [`TaskRequest`], optionally the timing's settings) →
+//! Entry points: [`checked_plan`] (one planner run, smoothed when asked, validated) →
+//! [`CheckedPlan`]; [`checked_task`] (a [`TaskRequest`], optionally the timing's settings) →
 //! [`CheckedTask`] (the task, its validator's report, the timed trajectory with its own
 //! report, and the clearance each segment keeps). The CLI and Python call it and only
 //! write and print what it returns.
 
-use super::Termination;
+use super::smooth::{SmoothReport, smooth};
 use super::task::{End, TaskPlan, TaskRequest, plan_task};
 use super::task_check::{SegmentClearance, segment_clearances, validate_task};
 use super::trajectory::{Trajectory, TrajectorySettings, time_task, validate_trajectory};
 use super::validate::{Report, ValidationOptions};
+use super::{Plan, PlanRequest, Termination};
 use crate::error::Result;
 use crate::grasp::GraspSet;
 use crate::problem::Problem;
+
+/// One caging plan found and checked ([`checked_plan`]).
+#[derive(Debug, Clone)]
+pub struct CheckedPlan {
+    /// The plan (smoothed when asked and solved); its status says whether one was found.
+    pub plan: Plan,
+    /// What smoothing did, when it ran.
+    pub smoothing: Option<SmoothReport>,
+    /// The independent validator's report on the plan; `None` when no plan was found.
+    pub report: Option<Report>,
+}
+
+impl CheckedPlan {
+    /// Whether a plan was found.
+    pub fn solved(&self) -> bool {
+        self.plan.status.is_solved()
+    }
+
+    /// Whether the validator accepted the plan (a plan not found is valid: nothing to refuse).
+    pub fn valid(&self) -> bool {
+        self.report.as_ref().is_none_or(|r| r.is_valid())
+    }
+
+    /// Whether a plan was found and validated: what may be written and run.
+    pub fn succeeded(&self) -> bool {
+        self.solved() && self.valid()
+    }
+}
+
+/// Runs one planner ([`super::plan`]), smooths a solved plan when `smooth_it` ([`smooth`]),
+/// and re-checks it with the independent validator ([`super::validate`], at the request's
+/// bounds). Bad input is an error; no plan found is the plan's status.
+pub fn checked_plan(
+    problem: &Problem,
+    grasps: &GraspSet,
+    req: &PlanRequest,
+    term: &Termination,
+    smooth_it: bool,
+) -> Result<CheckedPlan> {
+    let plan = super::plan(problem, grasps, req, term)?;
+    let (plan, smoothing) = if smooth_it && plan.status.is_solved() {
+        let (p, r) = smooth(problem, grasps, &plan, req)?;
+        (p, Some(r))
+    } else {
+        (plan, None)
+    };
+    let report = plan.status.is_solved().then(|| {
+        super::validate(
+            problem,
+            grasps,
+            &plan,
+            &ValidationOptions::from(&req.settings),
+        )
+    });
+    Ok(CheckedPlan {
+        plan,
+        smoothing,
+        report,
+    })
+}
 
 /// A whole task planned and checked ([`checked_task`]).
 #[derive(Debug, Clone)]

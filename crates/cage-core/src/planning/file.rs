@@ -19,6 +19,10 @@ struct PlanFile {
     /// The scene it was planned for.
     #[serde(default)]
     scene: String,
+    /// A hash of the robot, object, obstacles and task it was planned for
+    /// ([`crate::problem::Problem::fingerprint`]).
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    fingerprint: String,
     planner: String,
     seed: u64,
     /// {"status": "solved"} or {"status": "no_solution", "reason": "..."} (also timeout,
@@ -46,6 +50,7 @@ impl Plan {
             version: VERSION,
             cage_version: env!("CARGO_PKG_VERSION").into(),
             scene: self.scene.clone(),
+            fingerprint: self.fingerprint.clone(),
             planner: self.planner.clone(),
             seed: self.seed,
             result: self.status.clone(),
@@ -92,6 +97,7 @@ impl Plan {
                 .collect();
         Ok(Plan {
             scene: f.scene,
+            fingerprint: f.fingerprint,
             status: f.result,
             steps,
             base,
@@ -102,10 +108,17 @@ impl Plan {
         })
     }
 
-    /// Writes the plan to `path`, atomically: CSV when the name ends in `.csv` (with the
-    /// object's joint names as columns), else JSON.
-    pub fn save(&self, path: &std::path::Path, object_joints: &[String]) -> Result<()> {
-        crate::io::write_json_or_csv(path, || self.to_json(), || self.to_csv(object_joints))
+    /// Writes the plan made for `problem` to `path`, atomically: CSV when the name ends in
+    /// `.csv` (the object's joint names as columns), else JSON recording the problem's name
+    /// and [`crate::problem::Problem::fingerprint`].
+    pub fn save(&self, problem: &crate::problem::Problem, path: &std::path::Path) -> Result<()> {
+        let stamped = Plan {
+            scene: problem.name.clone(),
+            fingerprint: problem.fingerprint(),
+            ..self.clone()
+        };
+        let joints = problem.object.tree.joint_names();
+        crate::io::write_json_or_csv(path, || stamped.to_json(), || stamped.to_csv(&joints))
     }
 
     /// Reads a plan file written by [`Plan::save`] (JSON).
@@ -150,9 +163,14 @@ pub enum MotionFile {
 
 impl MotionFile {
     /// Reads a `cage-plan` or `cage-trajectory` JSON file (by its `format`) and refuses one
-    /// made for another scene than `problem`, naming both; a task file is refused with what
-    /// to pass instead.
-    pub fn load_for(problem: &crate::problem::Problem, path: &std::path::Path) -> Result<Self> {
+    /// made for another scene than `problem`, or for it before it changed
+    /// ([`check_made_for`]), unless `force`; a task file is refused with what to pass
+    /// instead. What a forced file holds is still checked by the validators.
+    pub fn load_for(
+        problem: &crate::problem::Problem,
+        path: &std::path::Path,
+        force: bool,
+    ) -> Result<Self> {
         let text = crate::io::read_text(path, crate::io::MAX_DATA_FILE_BYTES)?;
         let file = path.display().to_string();
         let bad = |message: String| Error::PlanFile {
@@ -178,30 +196,44 @@ impl MotionFile {
                 )));
             }
         };
-        check_made_for(out.scene(), problem, &file)?;
+        if !force {
+            let (scene, fingerprint) = out.made_for();
+            check_made_for(scene, fingerprint, problem, &file)?;
+        }
         Ok(out)
     }
 
-    /// The scene the file says it was made for (empty: it does not say).
-    pub fn scene(&self) -> &str {
+    /// The scene the file says it was made for and its fingerprint (empty: not said).
+    pub fn made_for(&self) -> (&str, &str) {
         match self {
-            MotionFile::Plan(p) => &p.scene,
-            MotionFile::Trajectory(t) => &t.scene,
+            MotionFile::Plan(p) => (&p.scene, &p.fingerprint),
+            MotionFile::Trajectory(t) => (&t.scene, &t.fingerprint),
         }
     }
 }
 
-/// Refuses a file made for another scene than `problem` (`made_for` empty: the file does
-/// not say, and is let through to the validators).
-pub fn check_made_for(made_for: &str, problem: &crate::problem::Problem, file: &str) -> Result<()> {
-    if made_for.is_empty() || made_for == problem.name {
-        return Ok(());
+/// Refuses a file made for another scene than `problem` ([`Error::WrongScene`], naming
+/// both), or for it before its robot, object, obstacles or task changed (the file's
+/// `fingerprint` is not [`crate::problem::Problem::fingerprint`]). A file that does not say
+/// (empty `made_for` or `fingerprint`, from before cage recorded them) is let through to the
+/// validators.
+pub fn check_made_for(
+    made_for: &str,
+    fingerprint: &str,
+    problem: &crate::problem::Problem,
+    file: &str,
+) -> Result<()> {
+    let other = !made_for.is_empty() && made_for != problem.name;
+    if other || (!fingerprint.is_empty() && fingerprint != problem.fingerprint()) {
+        return Err(Error::WrongScene {
+            file: file.into(),
+            made_for: if made_for.is_empty() {
+                problem.name.clone()
+            } else {
+                made_for.into()
+            },
+            scene: problem.name.clone(),
+        });
     }
-    Err(Error::PlanFile {
-        file: file.into(),
-        message: format!(
-            "made for the scene `{made_for}`, not `{}`: load it with the scene it was made for",
-            problem.name
-        ),
-    })
+    Ok(())
 }

@@ -7,7 +7,8 @@
 //! [`Plan`] (the result: [`PlanStatus`], steps of object configuration, arm configuration
 //! and grasp index, [`PlanStats`]); [`Termination`] (expansions, time, cancel flag);
 //! [`validate`] with [`ValidationOptions`] → [`Report`]; [`Plan::to_json`] /
-//! [`Plan::from_json`] / [`Plan::to_csv`]. The whole task: [`checked_task`] (plan →
+//! [`Plan::from_json`] / [`Plan::to_csv`]; [`checked_plan`] (plan → smooth → validate, what
+//! every face runs) → [`CheckedPlan`]. The whole task: [`checked_task`] (plan →
 //! validate → time → validate) → [`CheckedTask`].
 
 mod checked;
@@ -32,7 +33,7 @@ mod timing;
 mod trajectory;
 mod validate;
 
-pub use checked::{CheckedTask, checked_task};
+pub use checked::{CheckedPlan, CheckedTask, checked_plan, checked_task};
 pub use clearance::{GAP_RAMP, GapCheck, MotionGap, motion_gap};
 pub use file::{MotionFile, check_made_for};
 pub use motion::{Motion, MotionFailure, MotionSettings, path_length, plan_motion};
@@ -44,7 +45,7 @@ pub use ros2::{Ros2Goal, save_ros2};
 pub(crate) use search::fmt_rho;
 pub use search::start_blocked;
 pub use smooth::{SmoothReport, smooth};
-pub use stage::{Stage, StageKind, Target, check_stages};
+pub use stage::{Stage, StageKind, Target, check_stages, needs_grasps};
 pub use task::{
     End, Segment, SegmentKind, TaskPlan, TaskRequest, TaskSettings, plan_task, task_from_plan,
 };
@@ -81,6 +82,7 @@ pub fn plan(
     if term.max_expansions.is_none() {
         term.max_expansions = req.settings.max_expansions;
     }
+    search::check_grasp_set(grasps)?;
     term.start();
     match req.planner {
         PlannerKind::Discrete => discrete::plan_discrete(problem, grasps, req, &term),
@@ -260,6 +262,9 @@ pub struct Step {
 pub struct Plan {
     /// The scene (problem) it was planned for, by name; empty in a file that does not say.
     pub scene: String,
+    /// [`Problem::fingerprint`] of what it was planned for, as its file records it (empty:
+    /// not recorded; [`Plan::save`] writes the problem's).
+    pub fingerprint: String,
     pub status: PlanStatus,
     pub steps: Vec<Step>,
     /// Pose of the robot's base link in the world.

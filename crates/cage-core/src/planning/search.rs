@@ -69,6 +69,31 @@ pub(crate) struct Search<'a> {
     pub dof: usize,
 }
 
+/// A grasp set the caging planners can use: some grasps, some contact grasps, every contact
+/// index inside the set.
+pub(crate) fn check_grasp_set(grasps: &GraspSet) -> Result<()> {
+    if grasps.grasps.is_empty() || grasps.contact.is_empty() {
+        return Err(Error::Invalid {
+            what: "grasp set".into(),
+            message: format!(
+                "has {} grasps and {} contact grasps; planning needs both",
+                grasps.grasps.len(),
+                grasps.contact.len()
+            ),
+        });
+    }
+    if let Some(&bad) = grasps.contact.iter().find(|&&c| c >= grasps.grasps.len()) {
+        return Err(Error::Invalid {
+            what: "grasp set".into(),
+            message: format!(
+                "contact index {bad} is outside the set of {}",
+                grasps.grasps.len()
+            ),
+        });
+    }
+    Ok(())
+}
+
 impl<'a> Search<'a> {
     pub fn new(
         problem: &'a Problem,
@@ -80,25 +105,6 @@ impl<'a> Search<'a> {
         let dof = problem.robot.dof();
         req.settings.validate(dof)?;
         let eps2 = req.settings.epsilon2(req.planner);
-        if grasps.grasps.is_empty() || grasps.contact.is_empty() {
-            return Err(Error::Invalid {
-                what: "grasp set".into(),
-                message: format!(
-                    "has {} grasps and {} contact grasps; planning needs both",
-                    grasps.grasps.len(),
-                    grasps.contact.len()
-                ),
-            });
-        }
-        if let Some(&bad) = grasps.contact.iter().find(|&&c| c >= grasps.grasps.len()) {
-            return Err(Error::Invalid {
-                what: "grasp set".into(),
-                message: format!(
-                    "contact index {bad} is outside the set of {}",
-                    grasps.grasps.len()
-                ),
-            });
-        }
         let base = req.base.unwrap_or(problem.base_pose);
         let b = base.to_homogeneous();
         if b.iter().any(|v| !v.is_finite()) {
@@ -723,6 +729,7 @@ impl<'a> Search<'a> {
         self.stats.seconds = self.started.elapsed().as_secs_f64();
         Plan {
             scene: self.problem.name.clone(),
+            fingerprint: String::new(),
             status,
             steps,
             base: self.base,

@@ -51,6 +51,11 @@ pub enum StageKind {
 }
 
 impl StageKind {
+    /// Whether the stage cages the handle (`open`, `close`): only those need a grasp set.
+    pub fn cages(&self) -> bool {
+        matches!(self, StageKind::Open { .. } | StageKind::Close { .. })
+    }
+
     /// `open`, `close`, `move`, `carry` or `release`.
     pub fn label(&self) -> &'static str {
         match self {
@@ -113,6 +118,13 @@ impl Stage {
         self.name = name.into();
         self
     }
+}
+
+/// Whether a task of these stages needs a grasp set: it has a caging stage, or no stages
+/// at all (the scene's task: open the object to its goal). A task of only `move`, `carry`
+/// and `release` needs none (use [`crate::grasp::GraspSet::none`]).
+pub fn needs_grasps(stages: &[Stage]) -> bool {
+    stages.is_empty() || stages.iter().any(|s| s.kind.cages())
 }
 
 /// Checks the stages in order against the problem, following what each leaves (the

@@ -1216,6 +1216,12 @@ struct TaskFile {
     format: String,
     version: u32,
     cage_version: String,
+    /// The scene it was planned for, and the hash of what it depends on
+    /// ([`crate::problem::Problem::fingerprint`]); written by [`TaskPlan::save`].
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    scene: String,
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    fingerprint: String,
     planner: String,
     seed: u64,
     result: PlanStatus,
@@ -1232,10 +1238,16 @@ impl TaskPlan {
     /// hand joints with their preshape and open values, the stages and every segment (its
     /// hand openings among them).
     pub fn to_json(&self) -> String {
+        self.file_json(String::new(), String::new())
+    }
+
+    fn file_json(&self, scene: String, fingerprint: String) -> String {
         let f = TaskFile {
             format: "cage-task".into(),
             version: 3,
             cage_version: env!("CARGO_PKG_VERSION").into(),
+            scene,
+            fingerprint,
             planner: self.planner.clone(),
             seed: self.seed,
             result: self.status.clone(),
@@ -1280,9 +1292,15 @@ impl TaskPlan {
         s
     }
 
-    /// Writes the task to `path` atomically: CSV when the name ends in `.csv`, else JSON.
-    pub fn save(&self, path: &std::path::Path, object_joints: &[String]) -> Result<()> {
-        crate::io::write_json_or_csv(path, || self.to_json(), || self.to_csv(object_joints))
+    /// Writes the task made for `problem` to `path` atomically: CSV when the name ends in
+    /// `.csv`, else JSON recording the problem's name and fingerprint.
+    pub fn save(&self, problem: &Problem, path: &std::path::Path) -> Result<()> {
+        let joints = problem.object.tree.joint_names();
+        crate::io::write_json_or_csv(
+            path,
+            || self.file_json(problem.name.clone(), problem.fingerprint()),
+            || self.to_csv(&joints),
+        )
     }
 }
 

@@ -173,6 +173,8 @@ pub enum HandShape {
 pub struct Trajectory {
     /// The scene (problem) it was timed for, by name; empty in a file that does not say.
     pub scene: String,
+    /// [`Problem::fingerprint`] of what it was timed for (empty in a file that does not say).
+    pub fingerprint: String,
     pub samples: Vec<TrajectorySample>,
     pub joint_names: Vec<String>,
     /// The hand joints (see [`crate::hand::Hand::joints`]).
@@ -472,6 +474,7 @@ pub fn time_task(
         .collect();
     Ok(Trajectory {
         scene: problem.name.clone(),
+        fingerprint: problem.fingerprint(),
         samples,
         joint_names: problem.robot.tree.joint_names(),
         hand_joint_names: problem.hand.joints.clone(),
@@ -772,6 +775,9 @@ struct TrajectoryFile {
     /// The scene it was timed for.
     #[serde(default)]
     scene: String,
+    /// A hash of the robot, object, obstacles and task it was timed for.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    fingerprint: String,
     joint_names: Vec<String>,
     object_joints: Vec<String>,
     period: Real,
@@ -815,6 +821,7 @@ impl Trajectory {
             version: 3,
             cage_version: env!("CARGO_PKG_VERSION").into(),
             scene: self.scene.clone(),
+            fingerprint: self.fingerprint.clone(),
             joint_names: self.joint_names.clone(),
             object_joints: self.object_joints.clone(),
             period: self.period,
@@ -902,6 +909,7 @@ impl Trajectory {
             .collect();
         Ok(Trajectory {
             scene: f.scene,
+            fingerprint: f.fingerprint,
             samples,
             joint_names: f.joint_names,
             hand_joint_names: f.hand_joint_names,

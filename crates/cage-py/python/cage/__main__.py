@@ -35,12 +35,14 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     v.add_argument("--experiment", help="an experiment folder whose placements to draw")
     v.add_argument("--port", type=int, default=8080)
     v.add_argument("--host", default="127.0.0.1")
+    v.add_argument("--force", action="store_true", help="play a plan file made for another scene")
     r = sub.add_parser("record", help="write a rerun recording")
     r.add_argument("scene")
     r.add_argument("plan")
     r.add_argument("-o", "--output", default="plan.rrd")
     r.add_argument("--grasps")
-    r.add_argument("--force", action="store_true", help="replace an existing output file")
+    r.add_argument("--force", action="store_true",
+                   help="replace an existing output file; record a plan file made for another scene")
     sub.add_parser("version", help="print cage's version")
     a = p.parse_args(argv)
     try:
@@ -52,13 +54,14 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         if a.command == "view":
             from .view import view
 
-            viewer = view(scene, plan=a.plan, grasps=grasps, experiment=a.experiment, port=a.port, host=a.host)
+            viewer = view(scene, plan=a.plan, grasps=grasps, experiment=a.experiment, port=a.port, host=a.host,
+                          force=a.force)
             print(f"cage view: {scene.name} at {viewer.url} ({viewer.frames} frames); Ctrl-C stops", flush=True)
             viewer.wait()
             return 0
         from .record import record
 
-        out = record(scene, a.plan, a.output, grasps=grasps, overwrite=a.force)
+        out = record(scene, a.plan, a.output, grasps=grasps, overwrite=a.force, force=a.force)
         print(f"cage record: {out['frames']} frames of {out['shapes']} shapes ({out['duration']:.2f} s) -> {out['path']}")
         return 0
     except _cage.CageError as e:

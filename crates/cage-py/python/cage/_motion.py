@@ -132,14 +132,15 @@ class Playback:
     poses: np.ndarray
 
 
-def playback(scene: "_cage.Scene", plan: Any = None) -> Playback:
+def playback(scene: "_cage.Scene", plan: Any = None, force: bool = False) -> Playback:
     """The motion of `plan` (a Plan, the dict `cage.task` returns, a plan or trajectory file),
     or the scene standing still at home with the object at its start when `plan` is None;
     with every shape's pose per frame, in the order of :func:`shape_meshes` (the items
-    carried where the motion holds them)."""
+    carried where the motion holds them). A file made for another scene (or for this one
+    before it changed) is refused unless `force`."""
     if isinstance(plan, os.PathLike):
         plan = os.fspath(plan)
-    m = _cage.motion(scene, plan)
+    m = _cage.motion(scene, plan, force)
     q = np.ascontiguousarray(m["q"], dtype=float)
     rho = np.ascontiguousarray(m["rho"], dtype=float)
     base = np.asarray(m["base"], dtype=float)

@@ -19,16 +19,18 @@ from ._extras import need
 
 
 def record(scene: "_cage.Scene", plan: Any, path: Union[str, "os.PathLike[str]"] = "plan.rrd",
-           grasps: Optional["_cage.GraspSet"] = None, overwrite: bool = False) -> dict[str, Any]:
+           grasps: Optional["_cage.GraspSet"] = None, overwrite: bool = False,
+           force: bool = False) -> dict[str, Any]:
     """Write `plan` (a Plan, the dict ``cage.task`` returns, or a plan or trajectory file)
     moving in `scene` to the rerun recording `path`; `grasps` adds the grasp set as points
-    around the handle. An existing file is refused unless `overwrite`. Returns
+    around the handle. An existing file is refused unless `overwrite`; a plan file made for
+    another scene (or for this one before it changed) unless `force`. Returns
     ``{path, frames, shapes, duration}``."""
     rr = need("rerun", "view", "cage.record")
     path = os.fspath(path)
     if os.path.exists(path) and not overwrite:
         raise _cage.CageIOError(f"{path} exists; pass overwrite=True to replace it")
-    pb = _motion.playback(scene, plan)
+    pb = _motion.playback(scene, plan, force)
     meshes = _motion.shape_meshes(scene)
     rec = rr.RecordingStream("cage", recording_id=f"cage-{scene.name}")
     tmp = f"{path}.partial"

@@ -39,10 +39,10 @@ class Viewer:
     """A running viser server showing one scene (and a plan, grasps, an experiment)."""
 
     def __init__(self, scene: "_cage.Scene", plan: Any, grasps: Optional["_cage.GraspSet"], experiment: Any,
-                 host: str, port: int) -> None:
+                 host: str, port: int, force: bool = False) -> None:
         viser = need("viser", "view", "cage.view")
         self.scene = scene
-        self.playback = _motion.playback(scene, plan)
+        self.playback = _motion.playback(scene, plan, force)
         meshes = _motion.shape_meshes(scene)
         port = _free_port(host, port)
         self.server = viser.ViserServer(host=host, port=port, verbose=False)
@@ -188,12 +188,14 @@ class Viewer:
 
 
 def view(scene: "_cage.Scene", plan: Any = None, grasps: Optional["_cage.GraspSet"] = None, experiment: Any = None,
-         port: int = 8080, host: str = "127.0.0.1") -> Viewer:
+         port: int = 8080, host: str = "127.0.0.1", force: bool = False) -> Viewer:
     """Open a browser viewer of `scene` on http://host:port and return it (the server runs in
     background threads; ``Viewer.wait()`` blocks). `plan`: a Plan, the dict ``cage.task``
     returns, or a plan or trajectory file; `grasps`: a GraspSet; `experiment`: records (what
     ``cage.experiment`` returns, a DataFrame, a list of dicts or an experiment folder).
-    `port=0` picks a free port; a port in use is an error, never silently another."""
+    `port=0` picks a free port; a port in use is an error, never silently another. A plan
+    file made for another scene (or for this one before it changed) is refused unless
+    `force`."""
     if not isinstance(scene, _cage.Scene):
         raise _cage.InvalidValueError(f"scene: expected a cage.Scene, got {type(scene).__name__}")
-    return Viewer(scene, plan, grasps, experiment, host, port)
+    return Viewer(scene, plan, grasps, experiment, host, port, force)
