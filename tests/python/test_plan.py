@@ -406,3 +406,19 @@ def test_files_made_for_another_scene_are_refused_by_every_reader(manus, tmp_pat
     # The CLI: one sentence, exit 2, nothing simulated.
     r = subprocess.run([CAGE_BIN, "simulate", "panda-drawer", str(path)], capture_output=True, text=True)
     assert r.returncode == 2 and want in r.stderr and "SUCCESS" not in r.stdout, (r.stdout, r.stderr)
+
+
+def test_experiments_show_progress_in_python(manus, monkeypatch, capsys):
+    """progress=True: a tqdm bar when tqdm is installed, else a line on sys.stderr counting
+    the trials (what a notebook shows); progress=False: nothing."""
+    import sys
+
+    s, g = manus
+    monkeypatch.setitem(sys.modules, "tqdm.auto", None)  # as if tqdm were not installed
+    cage.experiment(s, g, trials=12, seed=0, progress=True)
+    err = capsys.readouterr().err
+    assert "cage.experiment: trials 12/12 (100%)" in err, err
+    cage.experiment(s, g, trials=12, seed=0, progress=False)
+    assert capsys.readouterr().err == ""
+    cage.place(s, g, top=2, grid=(2, 2, 1), progress=True)
+    assert "cage.place: trials 4/4 (100%)" in capsys.readouterr().err

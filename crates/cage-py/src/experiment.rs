@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
 use cage_core::experiment::{ExperimentOptions, Record, RecordStore, Tally};
-use cage_core::grasp::{GraspSet, NoProgress};
+use cage_core::grasp::{GraspSet, NoProgress, Progress};
 use cage_core::planning::PlannerKind;
 use cage_core::scene::Scene;
 use pyo3::prelude::*;
@@ -20,6 +20,7 @@ use crate::convert::{count, count_opt, seed_arg, to_py};
 use crate::errors::IntoPy;
 use crate::grasps::PyGraspSet;
 use crate::plan::invalid;
+use crate::progress::progress_arg;
 use crate::scene::PyScene;
 
 /// The experiment's integer arguments checked: counts at least 1, the seed in [0, 2^64).
@@ -149,11 +150,12 @@ fn grasp_set(
     py: Python<'_>,
     scene: &PyScene,
     grasps: Option<&PyGraspSet>,
+    progress: &dyn Progress,
 ) -> PyResult<Arc<GraspSet>> {
     let sc = scene.scene.clone();
     Ok(match grasps {
         Some(g) => Arc::new(g.set.clone()),
-        None => Arc::new(py.detach(|| sc.grasp_set(0, false, &NoProgress)).py(py)?.0),
+        None => Arc::new(py.detach(|| sc.grasp_set(0, false, progress)).py(py)?.0),
     })
 }
 
@@ -178,6 +180,7 @@ fn write_outputs(dir: &Path, sc: &Scene, tally: &Tally) -> cage_core::Result<()>
 /// Runs the trials (locally or by the executor, into the store when there is one). Returns
 /// the grasp set, the records in (trial, planner) order when `keep` (else none are held:
 /// memory does not grow with them), and the tally of every record.
+#[allow(clippy::too_many_arguments)]
 fn run_trials(
     py: Python<'_>,
     scene: &PyScene,
@@ -186,9 +189,10 @@ fn run_trials(
     store: Option<Store<'_>>,
     executor: Executor<'_>,
     keep: bool,
+    progress: &dyn Progress,
 ) -> PyResult<(Arc<GraspSet>, Option<Vec<Record>>, Tally)> {
     let sc = scene.scene.clone();
-    let set = grasp_set(py, scene, grasps)?;
+    let set = grasp_set(py, scene, grasps, progress)?;
     let opened = match &store {
         None => None,
         Some(st) => {
@@ -233,7 +237,7 @@ fn run_trials(
                         }
                         Ok(())
                     },
-                    &NoProgress,
+                    progress,
                 )
             })?
             .py(py)?;
@@ -247,7 +251,7 @@ fn run_trials(
                     o,
                     &sc.planner,
                     s,
-                    &NoProgress,
+                    progress,
                     &stopped,
                 )
             })?
@@ -383,9 +387,11 @@ fn run_external(
 /// local run's (each trial has its own seed) and stream to `out` as they arrive.
 /// `return_records=False` returns `(None, summary)` and holds no records in memory: the
 /// summary (and `out`'s figures) are tallied as records stream by, for sweeps whose
-/// records are better read from `out/records.jsonl` than held in Python.
+/// records are better read from `out/records.jsonl` than held in Python. `progress`: a
+/// tqdm bar (when tqdm is installed) or a line on stderr counting trials; default on when
+/// stderr is a terminal or in a notebook.
 #[pyfunction]
-#[pyo3(signature = (scene, grasps=None, trials=None, grid=None, planners=None, seed=0, time_limit=None, max_expansions=None, out=None, resume=false, force=false, simulate=false, executor=None, return_records=true))]
+#[pyo3(signature = (scene, grasps=None, trials=None, grid=None, planners=None, seed=0, time_limit=None, max_expansions=None, out=None, resume=false, force=false, simulate=false, executor=None, return_records=true, progress=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn experiment<'py>(
     py: Python<'py>,
@@ -403,6 +409,7 @@ pub(crate) fn experiment<'py>(
     simulate: bool,
     executor: Option<Bound<'py, PyAny>>,
     return_records: bool,
+    progress: Option<bool>,
 ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
     let (trials, grid, seed, max_expansions) = counts(py, trials, grid, seed, max_expansions)?;
     let mut o = experiment_options(
@@ -424,7 +431,21 @@ pub(crate) fn experiment<'py>(
     }
     let executor = Executor::from_arg(py, executor)?;
     let store = out.as_deref().map(|dir| Store { dir, resume, force });
-    let (_, recs, tally) = run_trials(py, scene, grasps, &o, store, executor, return_records)?;
+    let shown = progress_arg(py, "cage.experiment", progress)?;
+    let ran = run_trials(
+        py,
+        scene,
+        grasps,
+        &o,
+        store,
+        executor,
+        return_records,
+        shown.as_ref().map_or(&NoProgress as &dyn Progress, |p| p),
+    );
+    if let Some(p) = &shown {
+        p.close(py);
+    }
+    let (_, recs, tally) = ran?;
     let summary = tally.summary();
     let records = match recs {
         None => py.None().into_bound(py),
@@ -448,7 +469,7 @@ pub(crate) fn experiment<'py>(
 /// nearest infeasible placement, yaw counted as `yaw_scale` m/rad), the fastest planner
 /// there and its time.
 #[pyfunction]
-#[pyo3(signature = (scene, grasps=None, top=5, grid=None, planners=None, seed=0, time_limit=None, yaw_scale=0.3, records=None))]
+#[pyo3(signature = (scene, grasps=None, top=5, grid=None, planners=None, seed=0, time_limit=None, yaw_scale=0.3, records=None, progress=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn place<'py>(
     py: Python<'py>,
@@ -461,6 +482,7 @@ pub(crate) fn place<'py>(
     time_limit: Option<f64>,
     yaw_scale: f64,
     records: Option<Bound<'py, PyAny>>,
+    progress: Option<bool>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let (top, (_, grid, seed, _)) = (count(py, "top", top)?, counts(py, None, grid, seed, None)?);
     let recs: Vec<Record> = match records {
@@ -484,9 +506,21 @@ pub(crate) fn place<'py>(
                 time_limit,
                 None,
             )?;
-            run_trials(py, scene, grasps, &o, None, Executor::Local, true)?
-                .1
-                .unwrap_or_default()
+            let shown = progress_arg(py, "cage.place", progress)?;
+            let ran = run_trials(
+                py,
+                scene,
+                grasps,
+                &o,
+                None,
+                Executor::Local,
+                true,
+                shown.as_ref().map_or(&NoProgress as &dyn Progress, |p| p),
+            );
+            if let Some(p) = &shown {
+                p.close(py);
+            }
+            ran?.1.unwrap_or_default()
         }
     };
     let ranked = cage_core::experiment::rank_placements(&recs, yaw_scale);

@@ -23,9 +23,10 @@ pub(crate) struct PyGraspSet {
 #[pymethods]
 impl PyGraspSet {
     /// Grow the scene's grasp set from its seed grasp (GIL released; `threads` workers, default
-    /// all cores). The same seed gives the same set whatever the thread count.
+    /// all cores). The same seed gives the same set whatever the thread count. `progress`:
+    /// a tqdm bar or a line on stderr (default: on a terminal or in a notebook).
     #[staticmethod]
-    #[pyo3(signature = (scene, seed=0, size=None, contact_size=None, threads=None))]
+    #[pyo3(signature = (scene, seed=0, size=None, contact_size=None, threads=None, progress=None))]
     fn generate(
         py: Python<'_>,
         scene: &PyScene,
@@ -33,6 +34,7 @@ impl PyGraspSet {
         size: Option<i128>,
         contact_size: Option<i128>,
         threads: Option<i128>,
+        progress: Option<bool>,
     ) -> PyResult<Self> {
         let seed = seed_arg(py, "seed", seed)?;
         let (size, contact_size) = (
@@ -52,11 +54,15 @@ impl PyGraspSet {
             .num_threads(threads.unwrap_or(0))
             .build()
             .map_err(|e| PyException::new_err(e.to_string()))?;
-        let set = py
-            .detach(|| {
-                pool.install(|| GraspSet::generate(&sc, &sc.seed_grasp, &opts, seed, &NoProgress))
-            })
-            .py(py)?;
+        let shown = crate::progress::progress_arg(py, "GraspSet.generate", progress)?;
+        let shown_ref: &dyn cage_core::grasp::Progress = shown.as_ref().map_or(&NoProgress, |p| p);
+        let made = py.detach(|| {
+            pool.install(|| GraspSet::generate(&sc, &sc.seed_grasp, &opts, seed, shown_ref))
+        });
+        if let Some(p) = &shown {
+            p.close(py);
+        }
+        let set = made.py(py)?;
         Ok(PyGraspSet { set, scene: sc })
     }
 

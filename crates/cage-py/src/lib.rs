@@ -15,6 +15,7 @@ mod interrupt;
 mod object;
 mod plan;
 mod playback;
+mod progress;
 mod robot;
 mod scene;
 mod seed;

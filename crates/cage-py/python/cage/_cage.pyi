@@ -41,7 +41,7 @@ class IkResult:
 @final
 class GraspSet:
     @staticmethod
-    def generate(scene: Scene, seed: int = 0, size: Optional[int] = None, contact_size: Optional[int] = None, threads: Optional[int] = None) -> GraspSet: ...
+    def generate(scene: Scene, seed: int = 0, size: Optional[int] = None, contact_size: Optional[int] = None, threads: Optional[int] = None, progress: Optional[bool] = None) -> GraspSet: ...
     @staticmethod
     def load(scene: Scene, path: _Path) -> GraspSet: ...
     def save(self, path: _Path) -> None: ...
@@ -299,6 +299,7 @@ def experiment(
     simulate: bool = False,
     executor: Any = None,
     return_records: bool = True,
+    progress: Optional[bool] = None,
 ) -> tuple[Any, dict[str, Any]]: ...
 
 def run_shard(
@@ -323,4 +324,5 @@ def place(
     time_limit: Optional[float] = None,
     yaw_scale: float = 0.3,
     records: Any = None,
+    progress: Optional[bool] = None,
 ) -> list[dict[str, Any]]: ...
