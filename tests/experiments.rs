@@ -238,6 +238,16 @@ fn a_tally_keeps_exact_tables_and_draws_cells_above_max_dots() {
         assert!((d.success_median_s.unwrap() - 1e-3 * (half + 1.0) / 2.0).abs() < 1e-12);
         assert_eq!(d.increase_over_fixed_percent, Some(100.0));
         let svg = cage::figures::feasibility_map(&s, &t).unwrap();
+        // The caption names only colours that appear (these records: solved and failed,
+        // none blocked); the object at its start and goal and the walls are drawn.
+        assert!(svg.contains("green solved, red failed)"), "caption");
+        assert!(
+            !svg.contains("grey blocked"),
+            "no blocked placement, no grey in the caption"
+        );
+        for label in ["obstacles", "object at the start", "object at the goal"] {
+            assert_eq!(count(&svg, label), 2, "`{label}` in each panel's legend");
+        }
         if n <= MAX_DOTS {
             assert_eq!(
                 count(&svg, "<circle"),

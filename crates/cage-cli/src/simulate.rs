@@ -314,7 +314,7 @@ pub fn run(a: &SimulateArgs, s: &Scene, g: &Global, out: &mut impl Write) -> Res
     };
     let o = simulate(s, &traj, &truth, &set)?;
     if let Some(p) = &a.plot {
-        let svg = cage_core::figures::sim_trace(&o, &s.object.tree.joint_names())?;
+        let svg = cage_core::figures::sim_trace(&o, &s.object)?;
         cage_core::render::write_image(&svg, p)?;
     }
     if let Some(f) = &a.output {

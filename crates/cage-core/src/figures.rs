@@ -59,6 +59,54 @@ fn draw_err<E: std::fmt::Debug>(e: E) -> Error {
 const SOLVED: RGBColor = RGBColor(30, 140, 60);
 const FAILED: RGBColor = RGBColor(210, 70, 60);
 const BLOCKED: RGBColor = RGBColor(160, 160, 160);
+const OBSTACLE: RGBColor = RGBColor(60, 60, 60);
+const OBJECT_START: RGBColor = RGBColor(150, 90, 30);
+const OBJECT_GOAL: RGBColor = RGBColor(230, 150, 40);
+
+/// A shape seen from above: the outline (convex, counter-clockwise) of its link-frame
+/// bounding box's corners placed at `pose` and dropped onto the floor.
+fn footprint(pose: &crate::math::Pose, c: &crate::geometry::Collider) -> Vec<(Real, Real)> {
+    let (lo, hi) = (c.local_aabb.mins, c.local_aabb.maxs);
+    let mut pts: Vec<(Real, Real)> = (0..8)
+        .map(|k| {
+            let p = nalgebra::Point3::new(
+                if k & 1 == 0 { lo.x } else { hi.x },
+                if k & 2 == 0 { lo.y } else { hi.y },
+                if k & 4 == 0 { lo.z } else { hi.z },
+            );
+            let w = pose * p;
+            (w.x, w.y)
+        })
+        .collect();
+    convex_hull_2d(&mut pts)
+}
+
+/// The convex hull of a few points, counter-clockwise (Andrew's monotone chain).
+fn convex_hull_2d(pts: &mut [(Real, Real)]) -> Vec<(Real, Real)> {
+    pts.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
+    let cross = |o: (Real, Real), a: (Real, Real), b: (Real, Real)| {
+        (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
+    };
+    let mut hull: Vec<(Real, Real)> = Vec::with_capacity(2 * pts.len());
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &(Real, Real)>> = if pass == 0 {
+            Box::new(pts.iter())
+        } else {
+            Box::new(pts.iter().rev())
+        };
+        for &p in iter {
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(p);
+        }
+        hull.pop();
+    }
+    hull
+}
 
 /// Paper Fig. 6: one panel per planner, each placement a dot at its (x, y) coloured by the
 /// outcome (a tick shows the yaw), the handle's path (start to goal) and the nominal base.
@@ -101,6 +149,52 @@ pub fn feasibility_map(problem: &Problem, tally: &Tally) -> Result<String> {
     }
     let b = problem.base_pose.translation.vector;
     grow(b.x, b.y);
+    // Seen from above: the obstacles, and the object at its start and its goal.
+    let obstacles: Vec<Vec<(Real, Real)>> = problem
+        .world
+        .obstacles
+        .iter()
+        .flat_map(|o| o.colliders.iter().map(move |c| footprint(&o.pose, c)))
+        .collect();
+    let object_at = |rho: &[Real]| -> Vec<Vec<(Real, Real)>> {
+        let mut d = problem.object.data();
+        problem.object.forward(rho, &mut d);
+        problem
+            .object
+            .tree
+            .links
+            .iter()
+            .enumerate()
+            .flat_map(|(l, link)| {
+                let pose = d.poses[l];
+                link.colliders.iter().map(move |c| footprint(&pose, c))
+            })
+            .collect()
+    };
+    let (at_start, at_goal) = (object_at(&problem.start), object_at(&problem.goal));
+    for &(x, y) in obstacles.iter().chain(&at_start).chain(&at_goal).flatten() {
+        grow(x, y);
+    }
+    // The caption names only the colours that appear.
+    let shown = |o: Outcome| {
+        tally.per.values().any(|p| {
+            p.dots.iter().any(|d| d.outcome == o)
+                || p.cells.iter().any(|c| match o {
+                    Outcome::Blocked => c[0] > 0 && c[1] + c[2] == 0,
+                    Outcome::Failed => c[1] > 0,
+                    Outcome::Solved => c[2] > 0,
+                })
+        })
+    };
+    let legend: Vec<&str> = [
+        (Outcome::Solved, "green solved"),
+        (Outcome::Failed, "red failed"),
+        (Outcome::Blocked, "grey blocked"),
+    ]
+    .iter()
+    .filter(|(o, _)| shown(*o))
+    .map(|(_, s)| *s)
+    .collect();
     // Square cells, a margin around everything.
     let span = (x1 - x0).max(y1 - y0).max(0.2) * 1.1;
     let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
@@ -117,10 +211,15 @@ pub fn feasibility_map(problem: &Problem, tally: &Tally) -> Result<String> {
         let (title, body) = root.split_vertically(40);
         title
             .titled(
-                &format!(
-                    "{}: feasible base placements (green solved, red failed, grey blocked)",
-                    problem.name
-                ),
+                &if legend.is_empty() {
+                    format!("{}: feasible base placements (none tried)", problem.name)
+                } else {
+                    format!(
+                        "{}: feasible base placements ({}), seen from above",
+                        problem.name,
+                        legend.join(", ")
+                    )
+                },
                 (FONT, 16),
             )
             .map_err(draw_err)?;
@@ -201,6 +300,25 @@ pub fn feasibility_map(problem: &Problem, tally: &Tally) -> Result<String> {
                         .map_err(draw_err)?;
                 }
             }
+            let mut outline = |shapes: &[Vec<(Real, Real)>], colour: RGBColor, label: &str| {
+                let mut series = chart
+                    .draw_series(shapes.iter().map(|s| {
+                        let mut closed = s.clone();
+                        closed.extend(s.first().copied());
+                        PathElement::new(closed, colour.stroke_width(1))
+                    }))
+                    .map_err(draw_err)?;
+                if !shapes.is_empty() {
+                    series = series.label(label.to_string()).legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 14, y)], colour.stroke_width(2))
+                    });
+                }
+                let _ = series;
+                Ok::<(), Error>(())
+            };
+            outline(&obstacles, OBSTACLE, "obstacles")?;
+            outline(&at_start, OBJECT_START, "object at the start")?;
+            outline(&at_goal, OBJECT_GOAL, "object at the goal")?;
             chart
                 .draw_series(LineSeries::new(handle.clone(), BLUE.stroke_width(3)))
                 .map_err(draw_err)?
@@ -324,8 +442,21 @@ pub fn time_histogram(tally: &Tally) -> Result<String> {
 /// A simulation's object trace: each task joint's simulated value against the plan's over
 /// time, and the hand–object force below (SVG).
 #[cfg(feature = "sim")]
-pub fn sim_trace(o: &crate::sim::SimOutcome, object_joints: &[String]) -> Result<String> {
+pub fn sim_trace(
+    o: &crate::sim::SimOutcome,
+    object: &crate::object::ArticulatedObject,
+) -> Result<String> {
     ensure_font()?;
+    let object_joints = object.tree.joint_names();
+    let prismatic =
+        |j: &crate::model::ActiveJoint| matches!(j.kind, crate::model::JointKind::Prismatic);
+    let unit = if object.tree.active.iter().all(prismatic) {
+        "object joint (m)"
+    } else if object.tree.active.iter().any(prismatic) {
+        "object joints (rad, m)"
+    } else {
+        "object joint (rad)"
+    };
     let tr = &o.trace;
     let t_end = tr.t.last().copied().unwrap_or(1.0).max(1e-3);
     let (lo, hi) = tr
@@ -362,7 +493,7 @@ pub fn sim_trace(o: &crate::sim::SimOutcome, object_joints: &[String]) -> Result
         chart
             .configure_mesh()
             .x_desc("t (s)")
-            .y_desc("object joint")
+            .y_desc(unit)
             .label_style((FONT, 11))
             .draw()
             .map_err(draw_err)?;
