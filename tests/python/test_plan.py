@@ -422,3 +422,31 @@ def test_experiments_show_progress_in_python(manus, monkeypatch, capsys):
     assert capsys.readouterr().err == ""
     cage.place(s, g, top=2, grid=(2, 2, 1), progress=True)
     assert "cage.place: trials 4/4 (100%)" in capsys.readouterr().err
+
+
+def test_a_task_of_moves_needs_no_grasp_set_even_where_the_seed_cannot_cage(tmp_path):
+    """Only move stages: no grasp set is grown (none written beside the scene), so a scene
+    whose seed grasp cannot cage still plans its moves, from Python and from `cage task`."""
+    import subprocess
+
+    from conftest import CAGE_BIN
+
+    src = cage.scenes.path("wam-easy")
+    text = src.read_text().replace('"../', f'"{src.parent.parent}/')
+    # The seed grasp 30 cm off the handle: it cages nothing.
+    seed_line = "xyz = [0.04398018, -0.030478322, -0.001259001]"
+    assert seed_line in text, "wam-easy's seed grasp is where this test expects"
+    text = text.replace(seed_line, "xyz = [0.34398018, -0.030478322, -0.001259001]")
+    text += '\n[[stages]]\nkind = "move"\nto = [0.3, -0.5, 0.0, 1.2, 0.0, 0.3, 0.0]\n\n[[stages]]\nkind = "move"\nto = "home"\n'
+    scene_file = tmp_path / "moves.toml"
+    scene_file.write_text(text)
+    s = cage.Scene.load(scene_file)
+    with pytest.raises(cage.CageError):
+        cage.GraspSet.generate(s, size=20, contact_size=10)  # the seed does not cage
+    t = cage.task(s)
+    assert t["status"] == "solved" and t["valid"], t["reason"]
+    assert {seg["kind"] for seg in t["segments"]} == {"free"}
+    r = subprocess.run([CAGE_BIN, "task", str(scene_file), "-o", str(tmp_path / "traj.json")],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert not list(tmp_path.glob("*.grasps.json")), "no grasp set was grown"
