@@ -384,7 +384,7 @@ fn values_out_of_range_or_shape() {
     expect_err(
         "obstacle-size",
         scene_with(|s| s.to_string() + "\n[[obstacles]]\nname = \"w\"\nbox = [1.0, -1.0, 1.0]\n"),
-        &["`w`", "-0.5"],
+        &["`w`", "box size[1]", "got -1"],
     );
 }
 

@@ -128,8 +128,9 @@ impl Collider {
         );
         let (shape, local) = match &spec.kind {
             ShapeKind::Box { half_extents: h } => {
+                // Named as the files give it: the full size, twice the half extent.
                 for (i, &v) in h.iter().enumerate() {
-                    positive(&format!("box size[{i}]"), v)?;
+                    positive(&format!("box size[{i}]"), 2.0 * v)?;
                 }
                 (SharedShape::cuboid(h[0], h[1], h[2]), spec.origin)
             }
