@@ -22,23 +22,23 @@ use crate::{Bar, Format, Global};
 pub(crate) struct TrialArgs {
     /// Random placements instead of the default sampling (experiment: 200 random; place: a
     /// 9 × 9 × 5 grid).
-    #[arg(long, conflicts_with = "grid", allow_negative_numbers = true, value_parser = crate::plan::count_arg)]
+    #[arg(long, conflicts_with = "grid", allow_negative_numbers = true, value_parser = crate::args::count_arg)]
     pub(crate) trials: Option<usize>,
     /// A grid of NX × NY × NYAW placements over the region instead of random ones.
-    #[arg(long, num_args = 3, value_names = ["NX", "NY", "NYAW"], allow_negative_numbers = true, value_parser = crate::plan::count_arg)]
+    #[arg(long, num_args = 3, value_names = ["NX", "NY", "NYAW"], allow_negative_numbers = true, value_parser = crate::args::count_arg)]
     pub(crate) grid: Option<Vec<usize>>,
     /// Comma-separated planners (discrete, randomized, fixed; experiment default: all, place:
     /// discrete and randomized).
-    #[arg(long, value_delimiter = ',', value_parser = crate::plan::planner_arg)]
+    #[arg(long, value_delimiter = ',', value_parser = crate::args::planner_arg)]
     pub(crate) planners: Option<Vec<PlannerKind>>,
     /// Experiment seed: placements and each trial's planner seed derive from it.
     #[arg(long, default_value_t = 0)]
     pub(crate) seed: u64,
     /// Worker threads (default: all cores).
-    #[arg(long, allow_negative_numbers = true, value_parser = crate::plan::count_arg)]
+    #[arg(long, allow_negative_numbers = true, value_parser = crate::args::count_arg)]
     pub(crate) threads: Option<usize>,
     /// Time limit per planner per trial, e.g. 2s, 500ms (experiment default 2 s, place 1 s).
-    #[arg(long, value_parser = crate::plan::seconds_arg)]
+    #[arg(long, value_parser = crate::args::seconds_arg)]
     pub(crate) time_limit: Option<f64>,
     /// Expansion limit per planner per trial (for runs that must repeat bit for bit).
     #[arg(long)]

@@ -3,6 +3,7 @@
 //! Exit codes: 0 success, 1 negative result (e.g. the home configuration collides),
 //! 2 bad input. Data goes to stdout (`--format json` for machines), logs to stderr.
 
+mod args;
 mod check;
 mod experiment;
 mod fk;

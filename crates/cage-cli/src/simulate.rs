@@ -15,7 +15,7 @@ use cage_core::sim::study::{Offset, Study, StudySettings, Subject, base_error};
 use cage_core::sim::{SimOutcome, SimSettings, plan_trajectory, simulate};
 use clap::Args;
 
-use crate::plan::{load_grasps, planner_arg, termination};
+use crate::args::{load_grasps, planner_arg, termination};
 use crate::{Format, Global};
 
 #[derive(Args)]

@@ -16,7 +16,7 @@ use cage_core::render::{View, task_picture, write_image};
 use cage_core::scene::Scene;
 use clap::Args;
 
-use crate::plan::{load_grasps, planner_arg, seconds_arg, termination};
+use crate::args::{load_grasps, planner_arg, seconds_arg, termination};
 use crate::{Format, Global};
 
 #[derive(Args)]

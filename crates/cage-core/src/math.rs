@@ -199,3 +199,9 @@ pub mod pose_serde {
             .map_err(serde::de::Error::custom)
     }
 }
+
+/// An object configuration as messages print it: `[0.785, 0.100]` (three decimals).
+pub(crate) fn fmt_rho(rho: &[Real]) -> String {
+    let v: Vec<String> = rho.iter().map(|x| format!("{x:.3}")).collect();
+    format!("[{}]", v.join(", "))
+}

@@ -63,7 +63,7 @@ impl std::fmt::Display for TaskCollision {
             "the object's link `{}` runs into obstacle `{}` at rho = {} ({:.3} m deep)",
             self.object_link,
             self.obstacle,
-            crate::planning::fmt_rho(&self.rho),
+            crate::math::fmt_rho(&self.rho),
             (-self.distance).max(0.0)
         )
     }

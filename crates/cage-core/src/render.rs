@@ -673,7 +673,7 @@ pub fn grasp_picture(
         set.grasps.len(),
         set.contact.len(),
         problem.object.tree.links[problem.object.handle].name,
-        crate::planning::fmt_rho(rho)
+        crate::math::fmt_rho(rho)
     );
     Ok(render_svg_with(
         &layers,

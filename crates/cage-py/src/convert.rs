@@ -124,7 +124,7 @@ pub(crate) fn enum_arg<T: serde::de::DeserializeOwned>(
 pub(crate) fn count(py: Python<'_>, name: &str, v: i128) -> PyResult<usize> {
     match usize::try_from(v) {
         Ok(n) if n >= 1 => Ok(n),
-        _ => Err(crate::plan::invalid(
+        _ => Err(crate::errors::invalid(
             py,
             name,
             format!("{v}: must be at least 1"),
@@ -141,7 +141,7 @@ pub(crate) fn count_opt(py: Python<'_>, name: &str, v: Option<i128>) -> PyResult
 /// naming the argument.
 pub(crate) fn seed_arg(py: Python<'_>, name: &str, v: i128) -> PyResult<u64> {
     u64::try_from(v).map_err(|_| {
-        crate::plan::invalid(py, name, format!("{v}: must be an integer in [0, 2^64)"))
+        crate::errors::invalid(py, name, format!("{v}: must be an integer in [0, 2^64)"))
     })
 }
 
@@ -209,11 +209,40 @@ impl<'py, D: numpy::ndarray::Dimension> ArrayArg<'py, D> {
         py: Python<'_>,
         name: &str,
     ) -> PyResult<numpy::PyReadonlyArray<'py, f64, D>> {
-        self.0.map_err(|m| crate::plan::invalid(py, name, m))
+        self.0.map_err(|m| crate::errors::invalid(py, name, m))
     }
 
     /// The array, if it could be read with this dimension.
     pub(crate) fn ok(self) -> Option<numpy::PyReadonlyArray<'py, f64, D>> {
         self.0.ok()
     }
+}
+
+/// The base argument: a 4x4 pose, or (x, y, yaw) with the scene's height, roll and pitch.
+pub(crate) fn base_arg(
+    py: Python<'_>,
+    scene: &cage_core::scene::Scene,
+    base: &Bound<'_, PyAny>,
+) -> PyResult<cage_core::Pose> {
+    if let Some(m) = base.extract::<ArrayArg2<'_>>()?.ok() {
+        return pose_arg(py, &m, "base");
+    }
+    let v: Vec<f64> = match base.extract::<ArrayArg1<'_>>()?.ok() {
+        Some(a) => a.as_array().iter().copied().collect(),
+        None => {
+            return Err(crate::errors::invalid(
+                py,
+                "base",
+                "expected a 4x4 pose or (x, y, yaw)".into(),
+            ));
+        }
+    };
+    if v.len() != 3 || v.iter().any(|x| !x.is_finite()) {
+        return Err(crate::errors::invalid(
+            py,
+            "base",
+            format!("expected (x, y, yaw) of finite numbers, got {v:?}"),
+        ));
+    }
+    Ok(scene.placed_base(v[0], v[1], v[2]))
 }

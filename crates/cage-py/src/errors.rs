@@ -45,3 +45,14 @@ impl<T> IntoPy<T> for cage_core::Result<T> {
         self.map_err(|e| exception_for(py, &e))
     }
 }
+
+/// An `InvalidValueError` naming the argument `what`.
+pub(crate) fn invalid(py: Python<'_>, what: &str, message: String) -> PyErr {
+    exception_for(
+        py,
+        &cage_core::Error::Invalid {
+            what: what.into(),
+            message,
+        },
+    )
+}

@@ -18,8 +18,8 @@ use pyo3::types::PyDict;
 
 use crate::convert::{count, count_opt, seed_arg, to_py};
 use crate::errors::IntoPy;
+use crate::errors::invalid;
 use crate::grasps::PyGraspSet;
-use crate::plan::invalid;
 use crate::progress::progress_arg;
 use crate::scene::PyScene;
 

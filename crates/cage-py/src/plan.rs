@@ -15,20 +15,10 @@ use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::{count_opt, matrix_array, pose_arg, seed_arg, to_py};
-use crate::errors::{IntoPy, exception_for};
+use crate::convert::{base_arg, count_opt, matrix_array, seed_arg, to_py};
+use crate::errors::{IntoPy, invalid};
 use crate::grasps::PyGraspSet;
 use crate::scene::PyScene;
-
-pub(crate) fn invalid(py: Python<'_>, what: &str, message: String) -> PyErr {
-    exception_for(
-        py,
-        &cage_core::Error::Invalid {
-            what: what.into(),
-            message,
-        },
-    )
-}
 
 /// A planning result: status and reason, the path as arrays, counters; `save` writes it.
 #[pyclass(name = "Plan", module = "cage", frozen)]
@@ -220,35 +210,6 @@ impl PyPlan {
             }
         )
     }
-}
-
-/// The base argument: a 4x4 pose, or (x, y, yaw) with the scene's height, roll and pitch.
-pub(crate) fn base_arg(
-    py: Python<'_>,
-    scene: &Scene,
-    base: &Bound<'_, PyAny>,
-) -> PyResult<cage_core::Pose> {
-    if let Some(m) = base.extract::<crate::convert::ArrayArg2<'_>>()?.ok() {
-        return pose_arg(py, &m, "base");
-    }
-    let v: Vec<f64> = match base.extract::<crate::convert::ArrayArg1<'_>>()?.ok() {
-        Some(a) => a.as_array().iter().copied().collect(),
-        None => {
-            return Err(invalid(
-                py,
-                "base",
-                "expected a 4x4 pose or (x, y, yaw)".into(),
-            ));
-        }
-    };
-    if v.len() != 3 || v.iter().any(|x| !x.is_finite()) {
-        return Err(invalid(
-            py,
-            "base",
-            format!("expected (x, y, yaw) of finite numbers, got {v:?}"),
-        ));
-    }
-    Ok(scene.placed_base(v[0], v[1], v[2]))
 }
 
 /// `add` merged into `base`, tables key by key (so `{"randomized": {"moves": 5}}` keeps the

@@ -14,7 +14,8 @@ use pyo3::types::PyDict;
 
 use crate::convert::matrix_array;
 use crate::errors::IntoPy;
-use crate::plan::{PyPlan, invalid};
+use crate::errors::invalid;
+use crate::plan::PyPlan;
 use crate::scene::PyScene;
 
 /// Seconds between the steps of a plan, which has no timing of its own, when played back.

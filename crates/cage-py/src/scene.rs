@@ -56,7 +56,7 @@ impl PyScene {
 
     fn base_or_nominal(&self, py: Python<'_>, base: Option<Bound<'_, PyAny>>) -> PyResult<Pose> {
         Ok(base
-            .map(|b| crate::plan::base_arg(py, &self.scene, &b))
+            .map(|b| crate::convert::base_arg(py, &self.scene, &b))
             .transpose()?
             .unwrap_or(self.scene.base_pose))
     }

@@ -17,8 +17,9 @@ use pyo3::types::PyDict;
 
 use crate::convert::{count, seed_arg, to_py};
 use crate::errors::IntoPy;
+use crate::errors::invalid;
 use crate::grasps::PyGraspSet;
-use crate::plan::{PyPlan, invalid, merge};
+use crate::plan::{PyPlan, merge};
 use crate::scene::PyScene;
 
 /// Play a plan in physics. `plan` is a `cage.Plan`, the path of a plan or trajectory file,

@@ -12,11 +12,11 @@ use numpy::ndarray::Array2;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use crate::convert::base_arg;
 use crate::convert::{ArrayArg1, ArrayArg2};
 use crate::convert::{count, seed_arg, to_py, vec_arg};
 use crate::errors::{IntoPy, exception_for};
 use crate::grasps::PyGraspSet;
-use crate::plan::base_arg;
 use crate::scene::PyScene;
 
 fn rows(v: &[Vec<f64>]) -> Array2<f64> {

@@ -16,7 +16,6 @@
 use serde::{Deserialize, Serialize};
 
 use super::search::dist;
-use super::task_check::{GRAZE, deepest_contact};
 use crate::collision::{CollisionData, Contacts};
 use crate::math::{Pose, Real};
 use crate::problem::Problem;
@@ -248,3 +247,37 @@ impl GapCheck {
         })
     }
 }
+
+/// The deepest colliding pair that `allow` does not permit.
+pub(crate) fn deepest_contact(
+    world: &Problem,
+    base: &Pose,
+    q: &[Real],
+    rho: &[Real],
+    allow: Contacts,
+) -> Option<crate::collision::Contact> {
+    let mut cd = world.world.data();
+    let r = world.world.report(base, q, rho, &mut cd);
+    let handle = &world.object.tree.links[world.object.handle].name;
+    let hand: Vec<&str> = world
+        .robot
+        .hand
+        .iter()
+        .map(|&l| world.robot.tree.links[l].name.as_str())
+        .collect();
+    let item = match allow {
+        Contacts::HandOnObstacle(e) => world.world.obstacles.get(e).map(|o| o.name.as_str()),
+        _ => None,
+    };
+    r.contacts.into_iter().find(|c| {
+        let hand_on = hand.contains(&c.a.as_str());
+        !((allow == Contacts::HandOnHandle && hand_on && &c.b == handle)
+            || (hand_on && item == Some(c.b.as_str())))
+    })
+}
+
+/// Penetration (m) below which a trajectory sample's contact is a graze, not a collision:
+/// edges are checked at discrete points (free motions finally at 0.001 rad: a millimetre of
+/// fingertip travel on a one-metre arm), and a surface the path passes tangentially can be
+/// touched between two of them by up to about half that spacing.
+pub const GRAZE: Real = 5e-4;

@@ -21,11 +21,12 @@
 
 use std::collections::HashSet;
 
-use super::search::{Search, fmt_rho, q_key};
+use super::search::{Search, q_key};
 use super::{PlanRequest, PlanStatus, Step, StopReason, Termination};
 use crate::error::Result;
 use crate::grasp::GraspSet;
 use crate::ik::Solutions;
+use crate::math::fmt_rho;
 use crate::math::{Pose, Real};
 use crate::problem::Problem;
 

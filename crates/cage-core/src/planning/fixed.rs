@@ -21,12 +21,13 @@ use std::hash::{Hash, Hasher};
 
 use rustc_hash::{FxHashMap, FxHasher};
 
-use super::search::{Search, fmt_rho, q_key};
+use super::search::{Search, q_key};
 use super::{Plan, PlanRequest, PlanStatus, Step, Termination};
 use crate::error::Result;
 use crate::grasp::GraspSet;
 use crate::ik::Solutions;
 use crate::math::Real;
+use crate::math::fmt_rho;
 use crate::problem::Problem;
 
 const MEMO_CELL: Real = 0.02;

@@ -29,12 +29,13 @@ mod stage;
 mod straight;
 mod task;
 mod task_check;
+mod task_settings;
 mod timing;
 mod trajectory;
 mod validate;
 
 pub use checked::{CheckedPlan, CheckedTask, checked_plan, checked_task};
-pub use clearance::{GAP_RAMP, GapCheck, MotionGap, motion_gap};
+pub use clearance::{GAP_RAMP, GRAZE, GapCheck, MotionGap, motion_gap};
 pub use file::{MotionFile, check_made_for};
 pub use motion::{Motion, MotionFailure, MotionSettings, path_length, plan_motion};
 pub use options::{
@@ -42,7 +43,6 @@ pub use options::{
     RandomizedSettings,
 };
 pub use ros2::{Ros2Goal, save_ros2};
-pub(crate) use search::fmt_rho;
 pub use search::start_blocked;
 pub use smooth::{SmoothReport, smooth};
 pub use stage::{Stage, StageKind, Target, check_stages, needs_grasps};
@@ -50,7 +50,7 @@ pub use task::{
     End, Segment, SegmentKind, TaskPlan, TaskRequest, TaskSettings, plan_task, task_from_plan,
 };
 pub use task_check::{
-    CLEARANCE_REPORTED, GRAZE, LeastClearance, SegmentClearance, TaskFrame, item_poses,
+    CLEARANCE_REPORTED, LeastClearance, SegmentClearance, TaskFrame, item_poses,
     segment_clearances, validate_task,
 };
 pub use timing::{Limits, Sample, Spline, Timing, parameterize};

@@ -53,10 +53,11 @@ use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 
 use super::node_index::NodeIndex;
-use super::search::{Search, dist, fmt_rho};
+use super::search::{Search, dist};
 use super::{Plan, PlanRequest, PlanStatus, Step, Termination};
 use crate::error::Result;
 use crate::grasp::GraspSet;
+use crate::math::fmt_rho;
 use crate::math::{Pose, Real};
 use crate::path::TaskPath;
 use crate::problem::Problem;

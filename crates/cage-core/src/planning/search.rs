@@ -15,7 +15,7 @@ use crate::collision::{CollisionData, Contacts, Group};
 use crate::error::{Error, Result};
 use crate::grasp::GraspSet;
 use crate::ik::{Accept, Ik, IkOptions, IkSolver, IkWorkspace, Solutions};
-use crate::math::{Pose, Real, pose_distance_sq};
+use crate::math::{Pose, Real, fmt_rho, pose_distance_sq};
 use crate::model::KinData;
 use crate::problem::{EdgeScratch, Problem};
 
@@ -756,11 +756,6 @@ pub(crate) fn q_key(q: &[Real], cell: Real) -> u64 {
 }
 
 /// "[0.785]"-style text of an object configuration.
-pub(crate) fn fmt_rho(rho: &[Real]) -> String {
-    let v: Vec<String> = rho.iter().map(|x| format!("{x:.3}")).collect();
-    format!("[{}]", v.join(", "))
-}
-
 /// Why no plan can start with the base at `base`, if the robot's fixed links (those no joint
 /// moves) touch an obstacle or the object at the start: the colliding pair.
 pub fn start_blocked(problem: &Problem, base: &Pose, cd: &mut CollisionData) -> Option<String> {

@@ -160,7 +160,7 @@ pub fn check_stages(problem: &Problem, stages: &[Stage]) -> Result<Vec<Option<us
                 if moves < 1e-9 {
                     return Err(bad(format!(
                         "to = {} leaves the object where the stages before leave it",
-                        super::fmt_rho(to)
+                        crate::math::fmt_rho(to)
                     )));
                 }
                 rho = to.clone();

@@ -9,7 +9,7 @@
 use super::Step;
 use super::hand_motion::hand_motion;
 use super::search::{Search, dist};
-use super::task::TaskSettings;
+use super::task_settings::TaskSettings;
 use crate::collision::Contacts;
 use crate::grasp::GraspSet;
 pub(crate) use crate::hand::back_off_directions;

@@ -15,13 +15,14 @@
 use serde::{Deserialize, Serialize};
 
 use super::hand_motion::hand_motion;
-use super::motion::{MotionSettings, plan_motion};
+use super::motion::plan_motion;
 use super::search::{Search, dist};
 use super::stage::{Stage, StageKind, Target, check_stages};
 use super::straight::{Release, Releases, back_off, back_off_directions};
+pub use super::task_settings::TaskSettings;
 use super::{Plan, PlanRequest, PlanStatus, SmoothReport, Termination, plan, smooth};
 use crate::caging::cages;
-use crate::error::{Error, Result, check_range};
+use crate::error::{Error, Result};
 use crate::grasp::GraspSet;
 use crate::ik::Solutions;
 use crate::item::ItemState;
@@ -40,59 +41,6 @@ pub enum End {
     Home,
     /// Back off the handle and move to this configuration (a last `move` stage).
     At(Vec<Real>),
-}
-
-/// Settings of the whole task. Defaults in brackets.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct TaskSettings {
-    /// [0.08] Pre-grasp distance (m): the first grasp backed off along the hand's approach
-    /// axis (tip z); the retreat backs off the last grasp as far; items are approached,
-    /// lifted, placed and left as far.
-    pub approach: Real,
-    /// [0.005] Spacing of the straight lines (m of tip travel per IK solve).
-    pub approach_step: Real,
-    /// [0.2] Largest ‖Δq‖ between successive configurations of a straight line (rad): a
-    /// larger jump means the arm would change branch, and the straight line fails.
-    pub approach_joint_step: Real,
-    /// [true] Smooth the caging plans (fewer grasp switches, see [`smooth`]).
-    pub smooth: bool,
-    /// [256] IK solutions kept for an item's grip at the pick and at the place (nearest
-    /// the arm first); pairs of them are ranked by their joint distance.
-    pub grip_solutions: usize,
-    /// The free motions.
-    pub motion: MotionSettings,
-}
-
-impl Default for TaskSettings {
-    fn default() -> Self {
-        TaskSettings {
-            approach: 0.08,
-            approach_step: 0.005,
-            approach_joint_step: 0.2,
-            smooth: true,
-            grip_solutions: 256,
-            motion: MotionSettings::default(),
-        }
-    }
-}
-
-impl TaskSettings {
-    /// Refuses out-of-range values, naming the allowed range.
-    pub fn validate(&self) -> Result<()> {
-        let f = "<task settings>";
-        check_range(f, "approach", self.approach, 0.0, 1.0)?;
-        check_range(f, "approach_step", self.approach_step, 1e-4, 0.1)?;
-        check_range(
-            f,
-            "approach_joint_step",
-            self.approach_joint_step,
-            1e-3,
-            3.2,
-        )?;
-        check_range(f, "grip_solutions", self.grip_solutions as Real, 1.0, 1e5)?;
-        self.motion.validate()
-    }
 }
 
 /// A whole task: the caging plans' request, where the arm is, the stages and where it

@@ -5,14 +5,12 @@
 //! [`ItemTrack`] (the items' states followed along a task's segments or a trajectory's
 //! samples, the worlds that go with them), shared with the trajectory validator.
 
-use super::search::fmt_rho;
 use super::stage::{StageKind, check_stages};
 use super::task::{SegmentKind, TaskPlan};
 use super::validate::{Failure, FailureKind, Report, ValidationOptions, validate};
-use crate::collision::Contacts;
 use crate::grasp::GraspSet;
 use crate::item::ItemState;
-use crate::math::{Pose, Real};
+use crate::math::{Pose, Real, fmt_rho};
 use crate::model::KinData;
 use crate::problem::Problem;
 use serde::Serialize;
@@ -234,7 +232,7 @@ pub(crate) fn pose_error(a: &Pose, b: &Pose) -> (Real, Real) {
 /// and reaching its stage's target, equal to its caging segment; every other segment
 /// keeping the object still, every waypoint within the joint limits and collision-free and
 /// every edge collision-free at `opts.edge_resolution` (contacts shallower than
-/// [`GRAZE`] between waypoints are grazes) against the items where they are
+/// [`super::GRAZE`] between waypoints are grazes) against the items where they are
 /// (the held one moving with the hand, checked against everything); an item picked up at
 /// its grip and put at its `carry` target; the first configuration `q_start` and the last
 /// `q_end` when given.
@@ -670,40 +668,6 @@ fn check_free_segment(
         }
     }
 }
-
-/// The deepest colliding pair that `allow` does not permit.
-pub(crate) fn deepest_contact(
-    world: &Problem,
-    base: &Pose,
-    q: &[Real],
-    rho: &[Real],
-    allow: Contacts,
-) -> Option<crate::collision::Contact> {
-    let mut cd = world.world.data();
-    let r = world.world.report(base, q, rho, &mut cd);
-    let handle = &world.object.tree.links[world.object.handle].name;
-    let hand: Vec<&str> = world
-        .robot
-        .hand
-        .iter()
-        .map(|&l| world.robot.tree.links[l].name.as_str())
-        .collect();
-    let item = match allow {
-        Contacts::HandOnObstacle(e) => world.world.obstacles.get(e).map(|o| o.name.as_str()),
-        _ => None,
-    };
-    r.contacts.into_iter().find(|c| {
-        let hand_on = hand.contains(&c.a.as_str());
-        !((allow == Contacts::HandOnHandle && hand_on && &c.b == handle)
-            || (hand_on && item == Some(c.b.as_str())))
-    })
-}
-
-/// Penetration (m) below which a trajectory sample's contact is a graze, not a collision:
-/// edges are checked at discrete points (free motions finally at 0.001 rad: a millimetre of
-/// fingertip travel on a one-metre arm), and a surface the path passes tangentially can be
-/// touched between two of them by up to about half that spacing.
-pub const GRAZE: Real = 5e-4;
 
 /// Where everything is at one moment of a task.
 #[derive(Debug, Clone, PartialEq)]
