@@ -142,6 +142,9 @@ def test_obstacles_take_the_scene_files_own_forms(world):
     as_array = scene([{"name": "post", "cylinder": [0.05, 1.0],
                        "pose": [[math.cos(0.3), -math.sin(0.3), 0, 2.0], [math.sin(0.3), math.cos(0.3), 0, 2.0],
                                 [0, 0, 1, 0.5], [0, 0, 0, 1]]}])
+    # An empty list where a list of rows goes is no rows (no waypoints), not a shape error.
+    assert len(cage.Scene.from_models(wam, door, start=[0.0], goal=[1.57], seed_grasp=grip, via=[],
+                                      base=np.eye(4)).waypoints) == 2
     a = [sh for sh in as_file.shapes(as_file.home) if sh["owner"] == "post"]
     b = [sh for sh in as_array.shapes(as_array.home) if sh["owner"] == "post"]
     assert len(a) == 1 and len(b) == 1, (a, b)

@@ -176,8 +176,15 @@ impl<'py, D: numpy::ndarray::Dimension> FromPyObject<'_, 'py> for ArrayArg<'py, 
                 ))));
             }
         };
-        let shape: Vec<usize> = a.getattr("shape")?.extract()?;
+        let mut shape: Vec<usize> = a.getattr("shape")?.extract()?;
         let want = D::NDIM.unwrap_or(shape.len());
+        // An empty list is an empty array of any dimension (`via=[]`: no waypoints).
+        let a = if shape == [0] && want > 1 {
+            shape = vec![0; want];
+            a.call_method1("reshape", (shape.clone(),))?
+        } else {
+            a
+        };
         if shape.len() != want {
             let shown = match shape.len() {
                 0 => "a scalar".to_string(),
